@@ -1,0 +1,103 @@
+"""``slides sweep FILES...`` and ``slides show FOLDER``."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import typer
+
+from slides.cli import app, fail
+from slides.errors import SlidesError
+
+
+def _default_workers() -> int:
+    return max(1, min(os.cpu_count() or 1, 8))
+
+
+@app.command()
+def sweep(
+    files: list[Path] = typer.Argument(..., help="Design files and study files, mixed."),
+    results: Path = typer.Option(Path("results"), help="Folder for results/<study>/."),
+    workers: int = typer.Option(0, "--workers", "-j", help="Local processes (0 = one per core)."),
+    dask_workers: int | None = typer.Option(
+        None, "--dask-workers", help="Start a local Dask cluster with N workers."
+    ),
+    scheduler: str | None = typer.Option(
+        None, "--scheduler", help="Use an existing Dask scheduler, tcp://HOST:PORT."
+    ),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bar on stderr."),
+):
+    """Evaluate every design (resuming from each study's store) and rank by machine cut-off."""
+    from slides.sweep.run import sweep_paths
+
+    n = workers or _default_workers()
+    try:
+        out = sweep_paths(
+            files,
+            results,
+            workers=n,
+            dask_workers=dask_workers,
+            scheduler=scheduler,
+            progress=progress,
+        )
+    except SlidesError as exc:
+        fail(exc)
+    for line in out.errors:
+        typer.echo(line, err=True)
+    for s in out.studies:
+        r, st = s.ranking, s.stats
+        typer.echo(
+            f"\n== {s.name}: {st.total} cases, {st.evaluated} evaluated now, "
+            f"{st.from_store} from the store"
+            + (f", {st.invalid} invalid" if st.invalid else "")
+            + (f" ({st.rate:.1f} designs/s)" if st.evaluated else "")
+        )
+        if not r.feasible:
+            typer.echo("   no design is feasible")
+        else:
+            typer.echo(f"   {'#':>3}  {'name':32s} {'cut-off':>8}  {'z':>6}  {'x':>6}  kxp set by")
+            for i, rec in enumerate(r.feasible[:10], 1):
+                typer.echo(
+                    f"   {i:>3}  {rec['name'][:32]:32s} {rec['cutoff_hz']:8.1f}  "
+                    f"{rec['z_cutoff_hz']:6.1f}  {rec['x_cutoff_hz']:6.1f}  "
+                    f"{rec.get('kxp_limiting_axis') or '-'}"
+                )
+        bad = len(r.infeasible) + len(r.unstable) + len(r.failed)
+        if bad:
+            typer.echo(
+                f"   {len(r.infeasible)} infeasible, {len(r.unstable)} without stable tuning, "
+                f"{len(r.failed)} failed (see ranking.md)"
+            )
+            for rec in (r.infeasible + r.unstable + r.failed)[:5]:
+                typer.echo(f"     - {rec.get('name')}: {rec.get('reason')}")
+        typer.echo(f"   wrote {', '.join(str(f) for f in s.files)}")
+    if out.errors:
+        raise typer.Exit(2)
+
+
+@app.command()
+def show(folder: Path = typer.Argument(..., help="A study folder results/<study> (or its store).")):
+    """Summarise a finished or partial study from its case store."""
+    from slides.sweep.run import show as show_study
+
+    try:
+        name, r, n = show_study(folder)
+    except SlidesError as exc:
+        fail(exc)
+    typer.echo(
+        f"study {name}: {n} cases stored: {len(r.feasible)} feasible, {len(r.infeasible)} "
+        f"infeasible, {len(r.unstable)} without stable tuning, {len(r.failed)} failed"
+    )
+    if not r.feasible:
+        typer.echo("no design is feasible")
+    for i, rec in enumerate(r.feasible[:10], 1):
+        typer.echo(
+            f"{i:>3}  {rec['name']:32s} {rec['cutoff_hz']:8.1f} Hz  (z {rec['z_cutoff_hz']:.1f}, "
+            f"x {rec['x_cutoff_hz']:.1f}; kxp set by {rec.get('kxp_limiting_axis') or '-'})"
+        )
+    if r.pareto:
+        typer.echo(
+            f"Pareto front vs {r.objective}: "
+            + ", ".join(f"{p['name']} ({p['cutoff_hz']:.1f} Hz)" for p in r.pareto)
+        )

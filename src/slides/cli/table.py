@@ -1,0 +1,46 @@
+"""``slides table``: regenerate results/table_4_1.{csv,md}; ``--check`` compares."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from slides.cli import app, fail
+from slides.errors import CheckError, SlidesError
+
+
+@app.command()
+def table(
+    configs: Path = typer.Option(Path("configs"), help="Folder with the Table 4.1 machines."),
+    out: Path = typer.Option(Path("results"), help="Folder to write table_4_1.csv/.md."),
+    check: bool = typer.Option(False, "--check", help="Exit 1 if the files differ."),
+):
+    """Regenerate the thesis's Table 4.1 from the model, with its error against the thesis."""
+    from slides import table41
+
+    try:
+        rows = table41.compute(configs)
+        files = {"table_4_1.csv": table41.to_csv(rows), "table_4_1.md": table41.to_markdown(rows)}
+        if check:
+            stale = [
+                n
+                for n, text in files.items()
+                if not (out / n).exists() or (out / n).read_text() != text
+            ]
+            if stale:
+                raise CheckError(
+                    f"{', '.join(stale)} differ from what the code computes; run `slides table`",
+                    source=str(out),
+                )
+            typer.echo(
+                f"{out}/table_4_1.csv and .md are up to date "
+                f"(MAE {table41.mean_absolute_error(rows):.1f} Hz)"
+            )
+            return
+        out.mkdir(parents=True, exist_ok=True)
+        for n, text in files.items():
+            (out / n).write_text(text)
+    except SlidesError as exc:
+        fail(exc)
+    typer.echo(table41.to_markdown(rows))

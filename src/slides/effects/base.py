@@ -1,0 +1,61 @@
+"""What an effect is: a named, versioned, switchable piece of physics for one slot."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict
+from pydantic import ValidationError as PydanticValidationError
+
+from slides.errors import EffectError
+
+
+class NoParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+@dataclass(frozen=True)
+class Effect:
+    """A registered effect.
+
+    Attributes
+    ----------
+    name : str
+        Versioned name, ``slot.model.vN`` (``none`` for a slot's null choice).
+    slot : str
+        The pipeline slot it fills.
+    params : type[BaseModel]
+        Frozen pydantic model of its parameters (SI, units accepted).
+    source : str
+        Where the equations come from.
+    signature : str
+        The residual it explains when it is missing (used by diagnosis).
+    mechanics, plant, loop : callable or None
+        Hooks: ``mechanics(axis_name, mech, params) -> mech``;
+        ``plant(axis_name, plant, params, mech) -> plant``;
+        ``loop(axis_name, blocks, params) -> blocks``.
+    needs : tuple of str
+        Design fields the effect reads.
+    """
+
+    name: str
+    slot: str
+    params: type[BaseModel] = NoParams
+    source: str = ""
+    signature: str = ""
+    mechanics: Callable | None = None
+    plant: Callable | None = None
+    loop: Callable | None = None
+    needs: tuple[str, ...] = field(default_factory=tuple)
+
+    def validate_params(self, raw: dict[str, Any]) -> BaseModel:
+        try:
+            return self.params.model_validate(raw or {})
+        except PydanticValidationError as exc:
+            err = exc.errors()[0]
+            loc = ".".join(str(p) for p in err["loc"])
+            raise EffectError(
+                f"{err['msg']}", field=f"effects.{self.slot}.params.{loc}".rstrip(".")
+            ) from None

@@ -1,0 +1,1 @@
+"""IO: YAML designs, result writers, plots. Nothing below this layer imports it."""

@@ -1,0 +1,122 @@
+"""Plots (matplotlib, Agg): Bode plots of the closed loops, Pareto fronts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def bode_machine(result, path: Path) -> Path:
+    """Closed position loop and closed speed loop of both axes, with the cut-off marked."""
+    plt = _plt()
+    fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    colors = {"z": "tab:blue", "x": "tab:red"}
+    for name, a in result.axes.items():
+        cl = a.closed_loop
+        if cl is None:
+            continue
+        f = cl.omega / (2 * np.pi)
+        am.semilogx(
+            f,
+            20 * np.log10(np.abs(cl.position_frf)),
+            color=colors[name],
+            label=f"{name} position loop",
+        )
+        am.semilogx(
+            f,
+            20 * np.log10(np.abs(cl.speed_frf)),
+            color=colors[name],
+            ls=":",
+            label=f"{name} speed loop",
+        )
+        ap.semilogx(f, np.degrees(np.unwrap(np.angle(cl.position_frf))), color=colors[name])
+        if cl.cutoff_hz:
+            am.axvline(cl.cutoff_hz, color=colors[name], lw=0.8, ls="--")
+            am.annotate(
+                f"{name}: {cl.cutoff_hz:.1f} Hz",
+                (cl.cutoff_hz, -3),
+                color=colors[name],
+                xytext=(4, 6 if name == "z" else -14),
+                textcoords="offset points",
+            )
+    am.axhline(-3, color="k", lw=0.6)
+    ap.axhline(-180, color="k", lw=0.6)
+    am.set_ylim(-30, 10)
+    ap.set_ylim(-400, 20)
+    am.set_ylabel("magnitude [dB]")
+    ap.set_ylabel("phase [deg]")
+    ap.set_xlabel("frequency [Hz]")
+    am.set_title(f"{result.machine.name}: closed loops (cut-off: -3 dB or -180 deg)")
+    am.legend(fontsize=8, loc="lower left")
+    for ax in (am, ap):
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def pareto_plot(ranking, path: Path, *, title: str) -> Path:
+    """Feasible designs (grey), Pareto front (line) and infeasible designs (x)."""
+    from slides.sweep.ranking import objective_value
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    obj = ranking.objective
+
+    def pts(recs):
+        xs, ys = [], []
+        for r in recs:
+            v = objective_value(r, obj)
+            if v is not None and r.get("cutoff_hz") is not None:
+                xs.append(v)
+                ys.append(r["cutoff_hz"])
+        return xs, ys
+
+    x, y = pts(ranking.feasible)
+    ax.scatter(x, y, s=10, color="0.6", label=f"feasible ({len(ranking.feasible)})")
+    xi, yi = pts(ranking.infeasible)
+    if xi:
+        ax.scatter(
+            xi,
+            yi,
+            s=12,
+            marker="x",
+            color="tab:red",
+            alpha=0.5,
+            label=f"infeasible ({len(ranking.infeasible)})",
+        )
+    px, py = pts(ranking.pareto)
+    if px:
+        ax.step(px, py, where="post", color="tab:blue", lw=1.5)
+        ax.scatter(px, py, s=28, color="tab:blue", zorder=3, label=f"Pareto front ({len(px)})")
+    if ranking.best:
+        b = ranking.best
+        ax.annotate(
+            f"best: {b['name']} {b['cutoff_hz']:.1f} Hz",
+            (objective_value(b, obj), b["cutoff_hz"]),
+            xytext=(5, 5),
+            textcoords="offset points",
+            fontsize=8,
+        )
+    ax.set_xlabel(f"{obj} ({'lower' if ranking.sense == 'min' else 'higher'} is better)")
+    ax.set_ylabel("machine cut-off [Hz]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    if not ranking.feasible:
+        ax.text(0.5, 0.5, "no feasible design", transform=ax.transAxes, ha="center", fontsize=14)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

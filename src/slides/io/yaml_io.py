@@ -1,0 +1,97 @@
+"""Read designs from YAML (with ``extends:``), turn pydantic errors into one line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError as PydanticValidationError
+
+from slides.errors import InputFileError, SlidesError, ValidationError
+from slides.model.design import Machine
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise InputFileError("file not found", source=str(path)) from None
+    except OSError as exc:
+        raise InputFileError(f"cannot read file ({exc.strerror})", source=str(path)) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise InputFileError(f"not valid YAML{where}", source=str(path)) from None
+    if not isinstance(data, dict):
+        raise InputFileError("expected a YAML mapping at the top level", source=str(path))
+    return data
+
+
+def deep_merge(base: dict, over: dict) -> dict:
+    """``over`` on top of ``base``; mappings merge, everything else replaces."""
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def resolve_extends(path: str | Path, data: dict, _seen=()) -> dict:
+    """Apply ``extends: other.yaml`` (relative to the file), recursively."""
+    if "extends" not in data:
+        return data
+    parent = data["extends"]
+    p = Path(path)
+    if not isinstance(parent, str):
+        raise ValidationError("expected a file path", source=str(path), field="extends")
+    ppath = (p.parent / parent).resolve()
+    if ppath in _seen:
+        raise ValidationError("extends forms a cycle", source=str(path), field="extends")
+    pdata = resolve_extends(ppath, read_yaml(ppath), (*_seen, ppath))
+    child = {k: v for k, v in data.items() if k != "extends"}
+    return deep_merge(pdata, child)
+
+
+def pydantic_line(exc: PydanticValidationError) -> tuple[str, str]:
+    """(field path, message) of the first error, phrased for a user."""
+    err = exc.errors()[0]
+    loc = [str(p) for p in err["loc"] if not str(p).startswith("function-")]
+    # drop union-branch tags pydantic inserts ("Gains", "literal['auto']")
+    loc = [p for p in loc if not (p[:1].isupper() or p.startswith("literal["))]
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, ") :]
+    if err["type"] == "missing":
+        msg = "required field is missing"
+    elif err["type"] == "extra_forbidden":
+        msg = "unknown field"
+    return ".".join(loc) or "(top level)", msg
+
+
+def machine_from_data(data: dict, *, source: str = "<design>") -> Machine:
+    try:
+        return Machine.model_validate(data)
+    except PydanticValidationError as exc:
+        field, msg = pydantic_line(exc)
+        raise ValidationError(msg, source=source, field=field) from None
+    except SlidesError as exc:
+        exc.source = exc.source or source
+        raise type(exc)(exc.message, source=exc.source, field=exc.field) from None
+
+
+def load_machine(path: str | Path) -> Machine:
+    """Read, resolve ``extends`` and validate one design file."""
+    data = resolve_extends(path, read_yaml(path))
+    data.pop("kind", None) if data.get("kind") == "design" else None
+    return machine_from_data(data, source=str(path))
+
+
+def dump_machine(machine: Machine) -> str:
+    """The validated design as YAML (SI numbers); reading it back gives the same model."""
+    return yaml.safe_dump(machine.model_dump(mode="json"), sort_keys=False)

@@ -1,0 +1,1 @@
+"""Pydantic models of what a user writes."""

@@ -1,0 +1,68 @@
+"""The ``effects`` section of a design: one named slot per place an effect can act.
+
+Every slot holds an explicit choice; the null choice is the string ``none``, so a
+validated design never holds ``None``. Names are versioned (``sensors.delay.v1``)
+and checked against the registry in :mod:`slides.effects`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, model_validator
+
+SLOTS: tuple[str, ...] = (
+    "axial_stiffness",
+    "torsion",
+    "tool_structure",
+    "sensors",
+    "friction",
+    "current_loop",
+    "hydrostatics",
+    "cross_coupling",
+)
+
+
+class EffectChoice(BaseModel):
+    """One slot's choice: a registered effect name and its parameters (SI or with units)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    name: str = "none"
+    params: dict[str, Any] = {}
+
+    @model_validator(mode="before")
+    @classmethod
+    def _shorthand(cls, data: Any) -> Any:
+        if data is None:
+            return {"name": "none"}
+        if isinstance(data, str):
+            return {"name": data}
+        return data
+
+
+class EffectsSpec(BaseModel):
+    """Effect choices per slot; unknown slots and unknown effect names are errors."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    axial_stiffness: EffectChoice = EffectChoice()
+    torsion: EffectChoice = EffectChoice()
+    tool_structure: EffectChoice = EffectChoice()
+    sensors: EffectChoice = EffectChoice()
+    friction: EffectChoice = EffectChoice()
+    current_loop: EffectChoice = EffectChoice()
+    hydrostatics: EffectChoice = EffectChoice()
+    cross_coupling: EffectChoice = EffectChoice()
+
+    @model_validator(mode="after")
+    def _known(self) -> EffectsSpec:
+        from slides.effects import registry  # lazy: effects import the model
+
+        for slot in SLOTS:
+            choice: EffectChoice = getattr(self, slot)
+            registry.get(slot, choice.name).validate_params(choice.params)
+        return self
+
+    def active(self) -> dict[str, EffectChoice]:
+        return {s: getattr(self, s) for s in SLOTS if getattr(self, s).name != "none"}

@@ -1,0 +1,72 @@
+"""Frequency-domain blocks of a sampled P-PI cascade, exact in s (no Pade).
+
+All functions take a complex frequency ``s`` [rad/s] (``1j*omega`` on the imaginary
+axis, anything else on a Nyquist indentation) and broadcast over array parameters,
+so a whole grid of candidate gains is evaluated in one call.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def delay(s, t):
+    """Dead time e^{-s T} [-]."""
+    return np.exp(-s * t)
+
+
+def zoh(s, t):
+    """Zero-order hold of period T, (1 - e^{-sT}) / (sT) [-]; 1 at s = 0."""
+    st = s * t
+    small = np.abs(st) < 1e-8
+    safe = np.where(small, 1.0, st)
+    return np.where(small, 1.0 - st / 2, -np.expm1(-safe) / safe)
+
+
+def backward_difference(s, t):
+    """Euler backward difference of a sampled signal, (1 - e^{-sT}) / T [1/s].
+
+    Applied to the motor angle it gives the measured speed (thesis §2.3.1).
+    """
+    return -np.expm1(-s * t) / t
+
+
+def discrete_pi(s, kp, tn, t):
+    """PI with a backward-Euler integrator at period T: kp (1 + T / (Tn (1 - z^-1))).
+
+    Parameters
+    ----------
+    s : array_like
+        Complex frequency [rad/s].
+    kp : array_like
+        Proportional gain (units of the loop).
+    tn : array_like
+        Integral (reset) time [s].
+    t : float
+        Controller period [s].
+    """
+    zinv = np.exp(-s * t)
+    return kp * (1.0 + t / (tn * (1.0 - zinv)))
+
+
+def first_order_lag(s, bandwidth):
+    """1 / (tau s + 1) with tau = 1 / (2 pi f_bw) (eq. 2.4)."""
+    return 1.0 / (s / (2 * np.pi * bandwidth) + 1.0)
+
+
+def pt2(s, frequency, damping):
+    """w^2 / (s^2 + 2 zeta w s + w^2) with w = 2 pi f."""
+    w = 2 * np.pi * frequency
+    return w**2 / (s**2 + 2 * damping * w * s + w**2)
+
+
+def notch(s, frequency, bandwidth, depth_db):
+    """Band-stop (s^2 + 2 zeta_z w s + w^2) / (s^2 + 2 zeta_p w s + w^2).
+
+    ``zeta_p = bandwidth / (2 f)`` sets the -3 dB width, ``zeta_z = zeta_p 10^(depth/20)``
+    the depth at the centre frequency.
+    """
+    w = 2 * np.pi * frequency
+    zp = bandwidth / (2 * frequency)
+    zz = zp * 10 ** (depth_db / 20)
+    return (s**2 + 2 * zz * w * s + w**2) / (s**2 + 2 * zp * w * s + w**2)

@@ -1,0 +1,97 @@
+"""Two-mass ball-screw drive (thesis §1.7): equivalent mass, eigenfrequencies, transfers."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def equivalent_rotary_mass(inertia, lead):
+    """Rotary inertia as an equivalent translating mass, m1 = I (2 pi / l)^2 [kg] (eq. 1.31).
+
+    Parameters
+    ----------
+    inertia : array_like
+        Rotor + coupling + screw inertia [kg m^2].
+    lead : array_like
+        Screw lead [m].
+
+    Examples
+    --------
+    >>> round(float(equivalent_rotary_mass(1.3678e-3, 0.006)))
+    1500
+    """
+    return inertia * (2 * np.pi / np.asarray(lead)) ** 2
+
+
+def locked_rotor_frequency(k, m2):
+    """Anti-resonance of torque->shaft (locked rotor), sqrt(k/m2) / 2 pi [Hz] (eq. 1.34, 2.1).
+
+    Examples
+    --------
+    >>> round(float(locked_rotor_frequency(1.6e8, 350)), 1)
+    107.6
+    """
+    return np.sqrt(k / m2) / (2 * np.pi)
+
+
+def structural_resonance_frequency(k, m1, m2):
+    """Resonance of torque->shaft, sqrt(k (m1+m2) / (m1 m2)) / 2 pi [Hz] (eq. 1.33).
+
+    Examples
+    --------
+    >>> round(float(structural_resonance_frequency(1.6e8, 1500, 350)), 1)
+    119.5
+    """
+    return np.sqrt(k * (m1 + m2) / (m1 * m2)) / (2 * np.pi)
+
+
+def mass_ratio(m2, m1):
+    """Translating over equivalent rotary mass, p = m2 / m1 [-] (eq. 1.38)."""
+    return np.asarray(m2) / m1
+
+
+def force_to_shaft_position(m1, m2, k, c):
+    """Numerator and denominator of eq. 1.32 (force on the shaft -> shaft position) [m/N].
+
+    Returns polynomial coefficients in s, highest power first.
+    """
+    num = np.array([m2, c, k], dtype=float)
+    den = np.array([m1 * m2, c * (m1 + m2), k * (m1 + m2), 0.0, 0.0])
+    return num, den
+
+
+def shaft_to_slide_position(m2, k, c):
+    """Eq. 1.37, shaft position -> slide position (normalised to 1 at 0 Hz) [-]."""
+    return np.array([c, k], dtype=float), np.array([m2, c, k], dtype=float)
+
+
+def substructure_a(m1, m2a, k, c):
+    """Analytic substructure A of §2.2.4 (shaft, screw and nut without the slide).
+
+    Returns ``(num21, num22, den)`` of eq. 2.8 (force on the shaft -> nut position;
+    the thesis calls it "motor shaft position", which it is not) and eq. 2.9 (force
+    on the nut -> nut position).
+    """
+    den = np.array([m1 * m2a, c * (m1 + m2a), k * (m1 + m2a), 0.0, 0.0])
+    num21 = np.array([c, k], dtype=float)
+    num22 = np.array([m1, c, k], dtype=float)
+    return num21, num22, den
+
+
+def modal_sum(s, alpha0, modes):
+    """Modal extension eq. 1.35: alpha0/s^2 + sum alpha_i/(s^2 + 2 xi_i w_i s + w_i^2).
+
+    Parameters
+    ----------
+    s : array_like
+        Complex frequency [rad/s].
+    alpha0 : float
+        Rigid-body residue.
+    modes : iterable of (alpha, xi, omega)
+        Residue, damping ratio [-] and eigenfrequency [rad/s] of each mode.
+    """
+    s = np.asarray(s, dtype=complex)
+    out = alpha0 / s**2
+    for alpha, xi, w in modes:
+        out = out + alpha / (s**2 + 2 * xi * w * s + w**2)
+    return out

@@ -1,0 +1,143 @@
+"""Layer 3: the fixed chain of stages with its effect slots.
+
+``mechanics -> [axial_stiffness, torsion, hydrostatics effects] -> eigen -> plant ->
+[torsion, tool_structure, friction effects] -> loop blocks -> [sensors, current_loop
+effects] -> tuning (if ``controller: auto``) -> closed loop -> constraints``.
+
+A run records which effects were on, with their sources.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+
+from slides.effects import registry
+from slides.model.design import Machine
+from slides.model.effects import SLOTS
+from slides.stages import tuning as tn
+from slides.stages.closed_loop import ClosedLoopResult, LoopBlocks, closed_loop, loop_blocks
+from slides.stages.constraints import ConstraintsResult, constraints
+from slides.stages.eigen import EigenResult, eigen
+from slides.stages.mechanics import AxisMechanics, axis_mechanics
+from slides.stages.plant import PlantResult, plant
+
+
+@dataclass(frozen=True)
+class AxisResult:
+    name: str
+    mechanics: AxisMechanics
+    eigen: EigenResult
+    plant: PlantResult
+    blocks: LoopBlocks
+    closed_loop: ClosedLoopResult | None
+    tuning: tn.AxisTuning | None
+    constraints: ConstraintsResult
+
+    @property
+    def cutoff_hz(self) -> float | None:
+        return None if self.closed_loop is None else self.closed_loop.cutoff_hz
+
+    @property
+    def stable(self) -> bool:
+        return self.closed_loop is not None and self.closed_loop.stable
+
+
+@dataclass(frozen=True)
+class MachineResult:
+    machine: Machine
+    axes: dict[str, AxisResult]
+    effects: tuple[tuple[str, str, str], ...]  # (slot, name, source)
+    shared_kxp: float | None
+    limiting_axis: str | None
+    tuning_note: str
+
+    @property
+    def cutoff_hz(self) -> float | None:
+        """Machine cut-off: the lower of the two axes (None if either has none)."""
+        vals = [a.cutoff_hz for a in self.axes.values()]
+        return None if any(v is None for v in vals) else min(vals)
+
+    @property
+    def cutoff_axis(self) -> str | None:
+        if self.cutoff_hz is None:
+            return None
+        return min(self.axes, key=lambda n: self.axes[n].cutoff_hz)
+
+    @property
+    def stable(self) -> bool:
+        return all(a.stable for a in self.axes.values())
+
+    @property
+    def feasible(self) -> bool:
+        return self.stable and all(a.constraints.feasible for a in self.axes.values())
+
+    def problems(self) -> list[str]:
+        out = []
+        for n, a in self.axes.items():
+            if a.closed_loop is None:
+                out.append(f"{n}: {a.tuning.reason if a.tuning else 'not evaluated'}")
+            elif not a.stable:
+                out.append(f"{n}: closed loop unstable at the given gains (Nyquist)")
+            for c in a.constraints.violated:
+                out.append(f"{n}: {c.name} violated: {c.reason}")
+        return out
+
+
+def _effects(machine: Machine):
+    chosen = []
+    for slot in SLOTS:
+        choice = getattr(machine.effects, slot)
+        eff = registry.get(slot, choice.name)
+        chosen.append((eff, eff.validate_params(choice.params)))
+    return chosen
+
+
+def evaluate(machine: Machine, *, omega=None) -> MachineResult:
+    """Run the whole chain for ``machine``; returns a frozen :class:`MachineResult`."""
+    chosen = _effects(machine)
+    pre = {}
+    for name, axis in machine.axes.items():
+        mech = axis_mechanics(axis)
+        for eff, params in chosen:
+            if eff.mechanics:
+                mech = eff.mechanics(name, mech, params)
+        eig = eigen(axis, mech)
+        pl = plant(mech)
+        for eff, params in chosen:
+            if eff.plant:
+                pl = eff.plant(name, pl, params, mech)
+        hooks = [partial(eff.loop, name, params=params) for eff, params in chosen if eff.loop]
+        blocks = loop_blocks(axis, pl, effects_loop=[lambda b, h=h: h(b) for h in hooks])
+        pre[name] = (axis, mech, eig, pl, blocks)
+
+    auto = {n for n, (axis, *_) in pre.items() if axis.controller == "auto"}
+    tunings: dict[str, tn.AxisTuning] = {}
+    shared, limiting, note = None, None, "gains given"
+    if auto:
+        mt = tn.tune_machine({n: pre[n][4] for n in auto}, machine.tuning)
+        tunings = mt.axes
+        shared, limiting, note = mt.shared_kxp, mt.limiting_axis, mt.reason
+        if len(auto) == 1:
+            shared, limiting = None, None
+
+    axes = {}
+    for name, (axis, mech, eig, pl, blocks) in pre.items():
+        if name in auto:
+            t = tunings[name]
+            cl = tn.evaluate_tuned(blocks, t, omega=omega)
+        else:
+            t = None
+            cl = closed_loop(blocks, axis.controller, omega=omega)
+        axes[name] = AxisResult(
+            name=name,
+            mechanics=mech,
+            eigen=eig,
+            plant=pl,
+            blocks=blocks,
+            closed_loop=cl,
+            tuning=t,
+            constraints=constraints(axis, mech, eig.mass_ratio),
+        )
+    effects = tuple((e.slot, e.name, e.source) for e, _ in chosen)
+    return MachineResult(machine, axes, effects, shared, limiting, note)

@@ -1,0 +1,1 @@
+"""Layer 2: stages. A validated model in, a frozen result out; pure functions."""

@@ -1,0 +1,377 @@
+"""Closed-loop stage: the sampled P-PI cascade of one axis in the frequency domain.
+
+Signal chain (thesis §2.3.1, fig. 2.16; Sinumerik 840D sl):
+
+* speed loop at the speed clock ``Tv``: discrete PI (backward-Euler integrator),
+  one cycle of computation delay ``e^{-s Tv}`` and a zero-order hold, current-setpoint
+  filters (PT2 low-pass, notches), the closed current loop (first order, eq. 2.4, or
+  PT2), the plant torque -> motor angle, speed measured by the Euler backward
+  difference of the sampled angle ``(1 - e^{-s Tv}) / Tv``;
+* position loop: P controller ``kxp`` [1/s] turning the position error into a speed
+  setpoint; without DSC it runs at the position clock ``Tp`` with one cycle of delay
+  and a hold; with DSC it is closed in the drive at ``Tv`` and the NC's setpoint
+  arrives one position cycle late and held;
+* the linear encoder's actual value reaches the position controller after
+  ``position_feedback_delay``.
+
+Delays are exact (``e^{-sT}``); the sampled loop is treated quasi-continuously
+(aliases neglected), which the multirate time-domain simulation in
+:mod:`slides.stages.timesim` checks. Every function broadcasts over gain arrays,
+so the tuner evaluates a whole grid of candidates in one call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from slides.model.design import Axis, Gains
+from slides.physics import control_blocks as cb
+from slides.stages.plant import PlantResult
+
+
+@dataclass(frozen=True)
+class LoopBlocks:
+    """What the loop needs besides the gains, for one axis (SI)."""
+
+    plant: PlantResult
+    lead: float
+    speed_period: float
+    position_period: float
+    dsc: bool
+    current_model: str
+    current_bandwidth: float
+    current_damping: float
+    lowpass: tuple[float, float] | None
+    notches: tuple[tuple[float, float, float], ...]
+    position_feedback_delay: float
+    speed_feedback_delay: float
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def g(self) -> float:
+        """Translation to rotation, 2 pi / l [rad/m]."""
+        return 2 * np.pi / self.lead
+
+    # --- pieces that do not depend on the gains -------------------------------------
+    def actuator(self, s):
+        """Torque setpoint -> motor torque: delay, hold, filters, current loop."""
+        tv = self.speed_period
+        out = cb.delay(s, tv) * cb.zoh(s, tv)
+        if self.lowpass is not None:
+            out = out * cb.pt2(s, *self.lowpass)
+        for f, bw, depth in self.notches:
+            out = out * cb.notch(s, f, bw, depth)
+        if self.current_model == "pt2":
+            out = out * cb.pt2(s, self.current_bandwidth, self.current_damping)
+        else:
+            out = out * cb.first_order_lag(s, self.current_bandwidth)
+        return out
+
+    def angle(self, s):
+        """Torque -> motor angle [rad/(N m)], with any modal extension."""
+        out = self.plant.torque_to_angle(s)
+        for alpha, xi, w in self.plant.extra_modes:
+            out = out + alpha / (s**2 + 2 * xi * w * s + w**2)
+        return out
+
+    def speed_sensor(self, s):
+        """Motor angle -> measured speed: backward difference at Tv, encoder delay."""
+        return cb.backward_difference(s, self.speed_period) * cb.delay(s, self.speed_feedback_delay)
+
+    def slide(self, s):
+        """Motor angle -> slide position [m/rad]."""
+        return self.plant.angle_to_slide(s)
+
+    def precompute(self, s):
+        """Gain-independent factors on ``s``: (plant_v, slide_per_angle, fb, setpoint)."""
+        a = self.actuator(s) * self.angle(s)
+        tp = self.position_period
+        hold_p = cb.delay(s, tp) * cb.zoh(s, tp)
+        return {
+            "ap": a,  # torque setpoint -> angle
+            "apm": a * self.speed_sensor(s),  # torque setpoint -> measured speed
+            "slide": self.slide(s) * self.g,  # angle -> slide, per (rad/m)
+            "fb": cb.delay(s, self.position_feedback_delay),
+            # no DSC: the P controller's own delay and hold; DSC: the NC setpoint's.
+            "hold_p": hold_p,
+        }
+
+
+def loop_blocks(axis: Axis, plant: PlantResult, *, effects_loop=()) -> LoopBlocks:
+    d = axis.drive
+    blocks = LoopBlocks(
+        plant=plant,
+        lead=axis.screw.lead,
+        speed_period=1.0 / d.speed_clock,
+        position_period=1.0 / d.position_clock,
+        dsc=d.dsc,
+        current_model=d.current_loop.model,
+        current_bandwidth=d.current_loop.bandwidth,
+        current_damping=d.current_loop.damping,
+        lowpass=None
+        if d.filters.lowpass is None
+        else (d.filters.lowpass.frequency, d.filters.lowpass.damping),
+        notches=tuple((n.frequency, n.bandwidth, n.depth_db) for n in d.filters.notches),
+        position_feedback_delay=d.position_feedback_delay,
+        speed_feedback_delay=d.speed_feedback_delay,
+    )
+    for hook in effects_loop:
+        blocks = hook(blocks)
+    return blocks
+
+
+# --- loops, broadcasting over gains -----------------------------------------------------
+def speed_open_loop(blocks: LoopBlocks, pre, s, kvp, tn):
+    """L_v = C_v * actuator * plant * speed sensor, shape ``broadcast(kvp, tn) + s``."""
+    c = cb.discrete_pi(
+        s, np.asarray(kvp)[..., None], np.asarray(tn)[..., None], blocks.speed_period
+    )
+    return c, c * pre["apm"]
+
+
+def speed_stage(blocks: LoopBlocks, pre, s, kvp, tn):
+    """Speed loop pieces: ``(L_v, T_v, V)``; V maps a linear speed setpoint to the slide."""
+    c, lv = speed_open_loop(blocks, pre, s, kvp, tn)
+    one_lv = 1.0 + lv
+    tv = c * pre["ap"] * s / one_lv  # speed setpoint [rad/s] -> motor speed
+    v = c * pre["ap"] * pre["slide"] / one_lv  # linear speed setpoint [m/s] -> slide [m]
+    return lv, tv, v
+
+
+def position_stage(blocks: LoopBlocks, pre, v, kxp):
+    """Open and closed position loop ``(L_p, T_p)`` from the speed stage's ``V``."""
+    fwd = np.asarray(kxp)[..., None] * v
+    if not blocks.dsc:
+        fwd = fwd * pre["hold_p"]
+    lp = fwd * pre["fb"]
+    tp = fwd / (1.0 + lp)
+    if blocks.dsc:
+        tp = tp * pre["hold_p"]
+    return lp, tp
+
+
+def position_loops(blocks: LoopBlocks, pre, s, kvp, tn, kxp):
+    """Open and closed position loops and the closed speed loop.
+
+    Returns ``(L_v, T_v, L_p, T_p)`` where ``T_v`` is motor speed / speed setpoint
+    and ``T_p`` slide position / position setpoint.
+    """
+    lv, tv, v = speed_stage(blocks, pre, s, kvp, tn)
+    lp, tp = position_stage(blocks, pre, v, kxp)
+    return lv, tv, lp, tp
+
+
+# --- figures of merit, vectorised over the leading axes ---------------------------------
+def margins(loop, omega):
+    """Phase margin [deg], gain margin [dB] and crossover [Hz] of open loops ``loop``.
+
+    The phase margin is the smallest distance to -180 deg over *all* gain crossovers;
+    the gain margin the smallest over all crossings of the negative real axis. No
+    crossover gives +inf. Only the grid intervals holding a crossing are interpolated
+    (linear in log magnitude), so the cost is a few comparisons per point.
+    """
+    loop = np.asarray(loop)
+    shape = loop.shape[:-1]
+    re, im = loop.real, loop.imag
+    m2 = re * re + im * im
+    above = m2 >= 1.0
+    cross = above[..., :-1] != above[..., 1:]
+    pm = np.full(shape, np.inf)
+    wc = np.full(shape, np.nan)
+    idx = np.nonzero(cross)
+    if idx[0].size or (cross.ndim == 1 and cross.any()):
+        lead, i = idx[:-1], idx[-1]
+        a = np.log(m2[(*lead, i)])
+        b = np.log(m2[(*lead, i + 1)])
+        f = a / (a - b)
+        lc = loop[(*lead, i)] + f * (loop[(*lead, i + 1)] - loop[(*lead, i)])
+        d = np.pi - np.abs(np.angle(lc))
+        w = omega[i] * (omega[i + 1] / omega[i]) ** f
+        if shape:
+            np.minimum.at(pm, lead, d)
+            # first crossover: the smallest frequency per row
+            wc_first = np.full(shape, np.inf)
+            np.minimum.at(wc_first, lead, w)
+            wc = np.where(np.isfinite(wc_first), wc_first, np.nan)
+        else:
+            pm = np.asarray(d.min())
+            wc = np.asarray(w.min())
+    neg = re < 0
+    pc = (im[..., :-1] >= 0) != (im[..., 1:] >= 0)
+    pc &= neg[..., :-1] & neg[..., 1:]
+    worst = np.zeros(shape)
+    jdx = np.nonzero(pc)
+    if jdx[0].size:
+        lead, i = jdx[:-1], jdx[-1]
+        ia, ib = im[(*lead, i)], im[(*lead, i + 1)]
+        f = ia / (ia - ib)
+        la, lb = np.log(m2[(*lead, i)]), np.log(m2[(*lead, i + 1)])
+        mag = np.exp(0.5 * (la + f * (lb - la)))
+        if shape:
+            np.maximum.at(worst, lead, mag)
+        else:
+            worst = np.asarray(mag.max())
+    with np.errstate(divide="ignore"):
+        gm = -20 * np.log10(worst)
+    return np.degrees(pm), gm, wc / (2 * np.pi)
+
+
+def cutoff(closed, omega):
+    """Cut-off [Hz]: first crossing of -3 dB or -180 deg (thesis §4.1); NaN if none.
+
+    Also returns the peak magnitude [dB] over ``omega``.
+    """
+    mag = 20 * np.log10(np.abs(closed))
+    ph = np.unwrap(np.angle(closed), axis=-1)
+    bad = (mag < -3.0) | (ph < -np.pi)
+    idx = np.argmax(bad, axis=-1)
+    has = bad.any(axis=-1) & (idx > 0)
+    i1 = np.clip(idx, 1, None)[..., None]
+    i0 = i1 - 1
+    m0, m1 = np.take_along_axis(mag, i0, -1)[..., 0], np.take_along_axis(mag, i1, -1)[..., 0]
+    p0, p1 = np.take_along_axis(ph, i0, -1)[..., 0], np.take_along_axis(ph, i1, -1)[..., 0]
+    lw = np.log(omega)
+    w0, w1 = lw[i0[..., 0]], lw[i1[..., 0]]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fm = np.where(m1 < -3.0, (m0 + 3.0) / (m0 - m1), np.inf)
+        fp = np.where(p1 < -np.pi, (p0 + np.pi) / (p0 - p1), np.inf)
+    f = np.clip(np.minimum(fm, fp), 0.0, 1.0)
+    wcut = np.exp(w0 + f * (w1 - w0))
+    return np.where(has, wcut / (2 * np.pi), np.nan), mag.max(axis=-1)
+
+
+#: A closed-loop magnitude is "smoothly declining" when, from DC up to half the
+#: position clock, it never rises more than this above its running minimum [dB].
+SMOOTH_RISE_DB = 1.0
+
+
+def smoothly_declining(closed, omega, f_max):
+    """True where |T| never rises > SMOOTH_RISE_DB above its running minimum below f_max."""
+    sel = omega <= 2 * np.pi * f_max
+    mag = 20 * np.log10(np.abs(closed[..., sel]))
+    rise = mag - np.minimum.accumulate(mag, axis=-1)
+    return rise.max(axis=-1) <= SMOOTH_RISE_DB
+
+
+def nyquist_stable(loop_fn, *, omega_max, origin_poles, extra_omega=(), n=1500):
+    """Nyquist verdict for ``1 + L`` with no open-loop poles in the open right half-plane.
+
+    The contour runs up the imaginary axis, indented to the right around the
+    ``origin_poles`` at s = 0; by conjugate symmetry the net encirclements of -1 are
+    twice the phase change of ``1 + L`` along the upper half. Returns
+    ``(stable, encirclements)``.
+    """
+    eps = 2 * np.pi * 1e-3
+    theta = np.linspace(0.0, np.pi / 2, 64)
+    s_arc = eps * np.exp(1j * theta)
+    w = np.unique(np.r_[np.geomspace(eps, omega_max, n), np.asarray(extra_omega, float)])
+    s = np.r_[s_arc, 1j * w[1:]]
+    f = 1.0 + loop_fn(s)
+    if not np.all(np.isfinite(f)):
+        return False, np.nan
+    ph = np.unwrap(np.angle(f))
+    if np.abs(f[-1] - 1.0) > 0.5:
+        # the loop has not rolled off: the closing arc is not negligible
+        return False, np.nan
+    turns = 2 * (ph[-1] - ph[0]) / (2 * np.pi)
+    n_enc = int(np.rint(turns))
+    return n_enc == 0, n_enc
+
+
+@dataclass(frozen=True)
+class Margins:
+    phase_margin_deg: float
+    gain_margin_db: float
+    crossover_hz: float
+
+
+@dataclass(frozen=True)
+class ClosedLoopResult:
+    """Closed loop of one axis at given gains.
+
+    ``cutoff_hz`` is None whenever the loop is not Nyquist-stable: an unstable loop
+    has no cut-off.
+    """
+
+    gains: Gains
+    omega: np.ndarray
+    position_frf: np.ndarray
+    speed_frf: np.ndarray
+    speed_open: np.ndarray
+    position_open: np.ndarray
+    speed_margins: Margins
+    position_margins: Margins
+    stable_speed: bool
+    stable_position: bool
+    cutoff_hz: float | None
+    peak_db: float
+    smooth: bool
+
+    @property
+    def stable(self) -> bool:
+        return self.stable_speed and self.stable_position
+
+
+def default_omega(blocks: LoopBlocks, n: int = 600):
+    """Log grid from 0.5 Hz to half the speed clock [rad/s]."""
+    return 2 * np.pi * np.geomspace(0.5, 0.5 / blocks.speed_period, n)
+
+
+def verify_stability(blocks: LoopBlocks, kvp, tn, kxp):
+    """Nyquist verdicts (speed, position) on a dense contour."""
+    wmax = 2 * np.pi * 4.0 / blocks.speed_period
+
+    def lv(s):
+        pre = blocks.precompute(s)
+        return speed_open_loop(blocks, pre, s, kvp, tn)[1]
+
+    res = blocks.plant
+    extra = []
+    for p in np.r_[res.torque_to_angle.poles(), res.torque_to_angle.zeros()]:
+        if abs(p) > 0:
+            extra.append(np.geomspace(abs(p) * 0.8, abs(p) * 1.25, 120))
+    extra = np.concatenate(extra) if extra else ()
+    sv, _ = nyquist_stable(lv, omega_max=wmax, origin_poles=2, extra_omega=extra)
+    if not sv:
+        return False, False
+
+    def lp(s):
+        pre = blocks.precompute(s)
+        return position_loops(blocks, pre, s, kvp, tn, kxp)[2]
+
+    sp, _ = nyquist_stable(lp, omega_max=wmax, origin_poles=1, extra_omega=extra)
+    return sv, sp
+
+
+def closed_loop(blocks: LoopBlocks, gains: Gains, *, omega=None, verified=None) -> ClosedLoopResult:
+    """Evaluate the cascade of ``blocks`` at ``gains`` on ``omega`` [rad/s].
+
+    ``verified`` passes Nyquist verdicts already computed for these gains (by the tuner).
+    """
+    omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
+    s = 1j * omega
+    pre = blocks.precompute(s)
+    lv, tv, lp, tp = position_loops(blocks, pre, s, gains.kvp, gains.tn, gains.kxp)
+    pm_v, gm_v, wc_v = margins(lv, omega)
+    pm_p, gm_p, wc_p = margins(lp, omega)
+    sv, sp = verified or verify_stability(blocks, gains.kvp, gains.tn, gains.kxp)
+    fc, peak = cutoff(tp, omega)
+    smooth = smoothly_declining(tp, omega, 0.5 / blocks.position_period)
+    stable = sv and sp
+    return ClosedLoopResult(
+        gains=gains,
+        omega=omega,
+        position_frf=tp,
+        speed_frf=tv,
+        speed_open=lv,
+        position_open=lp,
+        speed_margins=Margins(float(pm_v), float(gm_v), float(wc_v)),
+        position_margins=Margins(float(pm_p), float(gm_p), float(wc_p)),
+        stable_speed=bool(sv),
+        stable_position=bool(sp),
+        cutoff_hz=float(fc) if stable and np.isfinite(fc) else None,
+        peak_db=float(peak),
+        smooth=bool(smooth),
+    )

@@ -1,0 +1,387 @@
+"""Study files and the generators that turn them into cases.
+
+A study names a base design (a path relative to the study file, or inline) and
+variables over any design field: a list of ``values``, a ``range`` with units, and,
+with ``sampling: {method: sobol|lhs, n, seed}``, quasi-random samples of the ranges
+(``scipy.stats.qmc``, seeded). ``field`` may name several paths that take the same
+value, and a value may be a mapping merged into a sub-tree (``axes.z.drive``).
+Couplings copy one field to others (the thesis's equal lead on both axes);
+``tuning.shared_kxp`` is the shared-kxp rule.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import itertools
+import types
+import typing
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import ValidationError as PydanticValidationError
+
+from slides.errors import SlidesError, StudyError
+from slides.io.yaml_io import (
+    deep_merge,
+    machine_from_data,
+    pydantic_line,
+    read_yaml,
+    resolve_extends,
+)
+from slides.model.design import Machine
+from slides.model.units import UnitTag, registry
+from slides.sweep.cases import Case, design_key
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Range(_Frozen):
+    start: float | str
+    stop: float | str
+    num: Annotated[int, Field(ge=1, le=100000)] | None = None
+    step: float | str | None = None
+
+    @model_validator(mode="after")
+    def _one(self) -> Range:
+        if (self.num is None) == (self.step is None):
+            raise ValueError("give exactly one of num or step")
+        return self
+
+
+class Variable(_Frozen):
+    name: str | None = None
+    field: str | list[str]
+    values: list[Any] | None = None
+    range: Range | None = None
+
+    @model_validator(mode="after")
+    def _one(self) -> Variable:
+        if (self.values is None) == (self.range is None):
+            raise ValueError("give exactly one of values or range")
+        if self.values is not None and len(self.values) == 0:
+            raise ValueError("values is empty: an empty sweep")
+        return self
+
+    @property
+    def fields(self) -> list[str]:
+        return [self.field] if isinstance(self.field, str) else list(self.field)
+
+    @property
+    def label(self) -> str:
+        return self.name or self.fields[0]
+
+
+class Sampling(_Frozen):
+    method: Literal["grid", "sobol", "lhs"] = "grid"
+    n: Annotated[int, Field(ge=1, le=1_000_000)] | None = None
+    seed: int = 0
+
+    @model_validator(mode="after")
+    def _n(self) -> Sampling:
+        if self.method != "grid" and self.n is None:
+            raise ValueError(f"{self.method} sampling needs n")
+        return self
+
+
+class Coupling(_Frozen):
+    equal: Annotated[list[str], Field(min_length=2)]
+
+
+class Pareto(_Frozen):
+    objective: str = "screw_diameter_sum_mm"
+    sense: Literal["min", "max"] = "min"
+
+
+class Search(_Frozen):
+    maxiter: Annotated[int, Field(ge=1, le=1000)] = 30
+    popsize: Annotated[int, Field(ge=2, le=200)] = 10
+    seed: int = 0
+    tol: Annotated[float, Field(ge=0)] = 1e-3
+
+
+class Study(_Frozen):
+    """A design study file (``kind: study``)."""
+
+    kind: Literal["study"]
+    name: Annotated[str, Field(min_length=1, max_length=80, pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    base: str | dict
+    variables: Annotated[list[Variable], Field(min_length=1)]
+    couplings: list[Coupling] = []
+    sampling: Sampling = Sampling()
+    pareto: Pareto = Pareto()
+    search: Search = Search()
+
+
+# --- the design's field paths ------------------------------------------------------------
+def _model_of(annotation):
+    """The BaseModel class inside an annotation (Optional, Union, Annotated), if any."""
+    origin = typing.get_origin(annotation)
+    if origin is Annotated:
+        return _model_of(typing.get_args(annotation)[0])
+    if origin in (typing.Union, types.UnionType):
+        for a in typing.get_args(annotation):
+            m = _model_of(a)
+            if m is not None:
+                return m
+        return None
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    return None
+
+
+def field_paths(model=Machine, prefix="") -> dict[str, Any]:
+    """Every dotted field path of ``model`` -> its FieldInfo (leaves and sub-models)."""
+    out = {}
+    for name, info in model.model_fields.items():
+        path = f"{prefix}{name}"
+        out[path] = info
+        sub = _model_of(info.annotation)
+        if sub is not None:
+            out.update(field_paths(sub, path + "."))
+    return out
+
+
+def _unit_of(info) -> str | None:
+    for m in info.metadata:
+        if isinstance(m, UnitTag):
+            return m.unit
+    a = info.annotation
+    if typing.get_origin(a) is Annotated:
+        for m in typing.get_args(a)[1:]:
+            if isinstance(m, UnitTag):
+                return m.unit
+    for a in typing.get_args(info.annotation):
+        if typing.get_origin(a) is Annotated:
+            for m in typing.get_args(a)[1:]:
+                if isinstance(m, UnitTag):
+                    return m.unit
+    return None
+
+
+def check_field(path: str, paths: dict) -> Any:
+    if path in paths:
+        return paths[path]
+    close = difflib.get_close_matches(path, list(paths), n=3, cutoff=0.6)
+    hint = f"; close matches: {', '.join(close)}" if close else ""
+    raise StudyError(f"unknown design field {path!r}{hint}")
+
+
+# --- values --------------------------------------------------------------------------------
+def _split(q) -> tuple[float, str]:
+    if isinstance(q, int | float):
+        return float(q), ""
+    qq = registry().Quantity(str(q))
+    return float(qq.magnitude), str(qq.units)
+
+
+def range_values(r: Range, unit: str | None, where: str) -> tuple[float, float, str, list]:
+    """(start, stop, unit text, grid values) of a range, checked against the field unit."""
+    import numpy as np
+
+    ureg = registry()
+    try:
+        a, ua = _split(r.start)
+        b_q = (
+            ureg.Quantity(r.stop)
+            if isinstance(r.stop, str)
+            else ureg.Quantity(float(r.stop), ua or "")
+        )
+    except Exception:
+        raise StudyError(f"cannot read the range {r.start!r} .. {r.stop!r}", field=where) from None
+    if unit is not None and ua:
+        if ureg.Quantity(1.0, ua).dimensionality != ureg.Quantity(1.0, unit).dimensionality:
+            raise StudyError(
+                f"range unit {ua!r} has the wrong dimension: expected {unit}", field=where
+            )
+    try:
+        b = float(b_q.to(ua).magnitude) if ua else float(b_q.magnitude)
+    except Exception:
+        raise StudyError(
+            f"range start and stop have different dimensions ({r.start!r}, {r.stop!r})", field=where
+        ) from None
+    if r.num is not None:
+        vals = list(np.linspace(a, b, r.num))
+    else:
+        st, _ = _split(r.step) if isinstance(r.step, str) else (float(r.step), "")
+        if st <= 0:
+            raise StudyError("range step must be positive", field=where)
+        vals = list(np.arange(a, b + st * 1e-9, st))
+    if not vals:
+        raise StudyError("range is empty: an empty sweep", field=where)
+    return a, b, ua, vals
+
+
+def _with_unit(v: float, unit: str):
+    return f"{v:.10g} {unit}" if unit else float(v)
+
+
+def _set(data: dict, path: str, value: Any) -> None:
+    parts = path.split(".")
+    node = data
+    for p in parts[:-1]:
+        nxt = node.get(p)
+        if not isinstance(nxt, dict):
+            nxt = {} if nxt is None else nxt
+            node[p] = nxt
+        node = nxt
+    old = node.get(parts[-1])
+    if isinstance(value, dict) and isinstance(old, dict):
+        node[parts[-1]] = deep_merge(old, value)
+    else:
+        node[parts[-1]] = copy.deepcopy(value)
+
+
+def _get(data: dict, path: str):
+    node = data
+    for p in path.split("."):
+        if not isinstance(node, dict) or p not in node:
+            return None
+        node = node[p]
+    return node
+
+
+def _pretty(v):
+    if isinstance(v, dict):
+        return ",".join(f"{k}={_pretty(x)}" for k, x in v.items())
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+# --- loading -------------------------------------------------------------------------------
+def is_study(data: dict) -> bool:
+    return data.get("kind") == "study"
+
+
+def load_study(path: str | Path, data: dict | None = None) -> tuple[Study, dict]:
+    """Validate a study file; returns (study, resolved base design data)."""
+    p = Path(path)
+    data = read_yaml(p) if data is None else data
+    try:
+        study = Study.model_validate(data)
+    except PydanticValidationError as exc:
+        field, msg = pydantic_line(exc)
+        raise StudyError(msg, source=str(p), field=field) from None
+    if isinstance(study.base, str):
+        bp = p.parent / study.base
+        if not bp.exists():
+            raise StudyError(f"base design {study.base!r} not found", source=str(p), field="base")
+        base = resolve_extends(bp, read_yaml(bp))
+    else:
+        base = resolve_extends(p, dict(study.base))
+    try:
+        machine_from_data(base, source=f"{p} (base)")
+    except SlidesError as exc:
+        raise StudyError(
+            f"base design is invalid: {exc.line()}", source=str(p), field="base"
+        ) from None
+    paths = field_paths()
+    for i, v in enumerate(study.variables):
+        for f in v.fields:
+            try:
+                check_field(f, paths)
+            except StudyError as exc:
+                raise StudyError(exc.message, source=str(p), field=f"variables.{i}.field") from None
+        if v.range is not None:
+            unit = _unit_of(paths[v.fields[0]])
+            try:
+                range_values(v.range, unit, f"variables.{i}.range")
+            except StudyError as exc:
+                raise StudyError(exc.message, source=str(p), field=exc.field) from None
+    for i, c in enumerate(study.couplings):
+        for f in c.equal:
+            try:
+                check_field(f, paths)
+            except StudyError as exc:
+                raise StudyError(exc.message, source=str(p), field=f"couplings.{i}.equal") from None
+    return study, base
+
+
+def _assignments(study: Study, path: str) -> tuple[list[list[Any]], list[str]]:
+    """Per variable, the list of values (grid) or the qmc-sampled values."""
+    paths = field_paths()
+    per_var = []
+    for i, v in enumerate(study.variables):
+        if v.values is not None:
+            per_var.append(list(v.values))
+        else:
+            unit = _unit_of(paths[v.fields[0]])
+            _, _, u, vals = range_values(v.range, unit, f"variables.{i}.range")
+            per_var.append([_with_unit(x, u) for x in vals])
+    return per_var, [v.label for v in study.variables]
+
+
+def _qmc(study: Study) -> list[list[Any]]:
+    from scipy.stats import qmc
+
+    d = len(study.variables)
+    s = study.sampling
+    eng = (
+        qmc.Sobol(d, scramble=True, seed=s.seed)
+        if s.method == "sobol"
+        else qmc.LatinHypercube(d, seed=s.seed)
+    )
+    u = eng.random(s.n)
+    paths = field_paths()
+    rows = []
+    for row in u:
+        vals = []
+        for i, v in enumerate(study.variables):
+            if v.values is not None:
+                vals.append(v.values[min(int(row[i] * len(v.values)), len(v.values) - 1)])
+            else:
+                a, b, unit, _ = range_values(
+                    v.range, _unit_of(paths[v.fields[0]]), f"variables.{i}.range"
+                )
+                vals.append(_with_unit(a + row[i] * (b - a), unit))
+        rows.append(vals)
+    return rows
+
+
+def apply(study: Study, base: dict, values: list[Any]) -> dict:
+    data = copy.deepcopy(base)
+    for v, val in zip(study.variables, values, strict=True):
+        for f in v.fields:
+            _set(data, f, val)
+    for c in study.couplings:
+        src = _get(data, c.equal[0])
+        for f in c.equal[1:]:
+            _set(data, f, src)
+    return data
+
+
+def generate(study: Study, base: dict, *, source: str = "<study>"):
+    """Yield the study's cases in a deterministic order (grid or qmc)."""
+    if study.sampling.method == "grid":
+        per_var, _ = _assignments(study, source)
+        combos = itertools.product(*per_var)
+        total = 1
+        for vals in per_var:
+            total *= len(vals)
+        if total > 1_000_000:
+            raise StudyError(f"grid has {total} cases (more than 1,000,000)", source=source)
+    else:
+        combos = _qmc(study)
+    for i, vals in enumerate(combos):
+        vals = list(vals)
+        data = apply(study, base, vals)
+        label = f"{study.name}-{i:05d}"
+        data["name"] = label
+        variables = {v.label: _pretty(x) for v, x in zip(study.variables, vals, strict=True)}
+        try:
+            m = machine_from_data(data, source=label)
+        except SlidesError as exc:
+            yield Case(
+                key=f"invalid-{label}",
+                label=label,
+                machine=None,
+                variables=variables,
+                error=exc.line(),
+            )
+            continue
+        yield Case(key=design_key(m), label=label, machine=m, variables=variables)
