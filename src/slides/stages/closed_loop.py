@@ -70,11 +70,8 @@ class LoopBlocks:
         return out
 
     def angle(self, s):
-        """Torque -> motor angle [rad/(N m)], with any modal extension."""
-        out = self.plant.torque_to_angle(s)
-        for alpha, xi, w in self.plant.extra_modes:
-            out = out + alpha / (s**2 + 2 * xi * w * s + w**2)
-        return out
+        """Torque -> motor angle [rad/(N m)], with every effect on the plant."""
+        return self.plant.angle(s)
 
     def speed_sensor(self, s):
         """Motor angle -> measured speed: backward difference at Tv, encoder delay."""
@@ -82,7 +79,7 @@ class LoopBlocks:
 
     def slide(self, s):
         """Motor angle -> slide position [m/rad]."""
-        return self.plant.angle_to_slide(s)
+        return self.plant.slide(s)
 
     def precompute(self, s):
         """Gain-independent factors on ``s``: (plant_v, slide_per_angle, fb, setpoint)."""
@@ -327,11 +324,7 @@ def verify_stability(blocks: LoopBlocks, kvp, tn, kxp):
         pre = blocks.precompute(s)
         return speed_open_loop(blocks, pre, s, kvp, tn)[1]
 
-    res = blocks.plant
-    extra = []
-    for p in np.r_[res.torque_to_angle.poles(), res.torque_to_angle.zeros()]:
-        if abs(p) > 0:
-            extra.append(np.geomspace(abs(p) * 0.8, abs(p) * 1.25, 120))
+    extra = [np.geomspace(w * 0.8, w * 1.25, 120) for w in blocks.plant.resonances()]
     extra = np.concatenate(extra) if extra else ()
     sv, _ = nyquist_stable(lv, omega_max=wmax, origin_poles=2, extra_omega=extra)
     if not sv:

@@ -43,6 +43,29 @@ class PlantResult:
     torque_to_slide: Rational
     extra_modes: tuple = field(default_factory=tuple)
 
+    def angle(self, s):
+        """T -> phi at complex ``s`` [rad/(N m)], with every effect's contribution.
+
+        The closed loop uses only this and :meth:`slide`, so an effect may replace the
+        plant with any model that evaluates at complex ``s`` (rational, modal, FE).
+        """
+        s = np.asarray(s, dtype=complex)
+        out = self.torque_to_angle(s)
+        for alpha, xi, w in self.extra_modes:
+            out = out + alpha / (s**2 + 2 * xi * w * s + w**2)
+        return out
+
+    def slide(self, s):
+        """phi -> x2 at complex ``s`` [m/rad]."""
+        return self.angle_to_slide(s)
+
+    def resonances(self) -> np.ndarray:
+        """|pole| and |zero| frequencies [rad/s] where a Nyquist contour needs more points."""
+        roots = np.r_[self.torque_to_angle.poles(), self.torque_to_angle.zeros()]
+        extra = [w for _, _, w in self.extra_modes]
+        w = np.abs(np.r_[roots, extra])
+        return np.unique(w[w > 0])
+
     @property
     def torque_to_speed(self) -> Rational:
         """T -> d(phi)/dt [rad/(s N m)]."""
@@ -50,11 +73,7 @@ class PlantResult:
 
     def angle_frf(self, omega):
         """T -> phi on ``omega`` [rad/s], including any modal extension terms."""
-        s = 1j * np.asarray(omega, float)
-        out = self.torque_to_angle(s)
-        for alpha, xi, w in self.extra_modes:
-            out = out + alpha / (s**2 + 2 * xi * w * s + w**2)
-        return out
+        return self.angle(1j * np.asarray(omega, float))
 
 
 def plant(mech: AxisMechanics) -> PlantResult:

@@ -59,9 +59,9 @@ def _grid(blocks: LoopBlocks, n: int = 130):
 
 
 def _inertia(blocks: LoopBlocks) -> float:
-    # T -> phi at low frequency is 1 / (J s^2): read J off the plant's s^2 coefficient
-    den, num = blocks.plant.torque_to_angle.den, blocks.plant.torque_to_angle.num
-    return float(den[-3] / num[-1])
+    # T -> phi at low frequency is 1 / (J s^2): read J off the plant at a low frequency
+    s = 1j * 2 * np.pi * 0.05
+    return float(np.abs(1.0 / (blocks.plant.angle(s) * s**2)))
 
 
 class _Evaluator:
