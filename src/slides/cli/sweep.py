@@ -27,6 +27,9 @@ def sweep(
         None, "--scheduler", help="Use an existing Dask scheduler, tcp://HOST:PORT."
     ),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bar on stderr."),
+    fresh: bool = typer.Option(
+        False, "--fresh", help="Set existing stores aside (renamed, never deleted) and start over."
+    ),
 ):
     """Evaluate every design (resuming from each study's store) and rank by machine cut-off."""
     from slides.sweep.run import sweep_paths
@@ -36,6 +39,7 @@ def sweep(
         out = sweep_paths(
             files,
             results,
+            fresh=fresh,
             workers=n,
             dask_workers=dask_workers,
             scheduler=scheduler,

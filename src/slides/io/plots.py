@@ -105,7 +105,8 @@ def pareto_plot(ranking, path: Path, *, title: str) -> Path:
         ax.annotate(
             f"best: {b['name']} {b['cutoff_hz']:.1f} Hz",
             (objective_value(b, obj), b["cutoff_hz"]),
-            xytext=(5, 5),
+            xytext=(-8, -14),
+            ha="right",
             textcoords="offset points",
             fontsize=8,
         )

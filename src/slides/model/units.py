@@ -52,21 +52,7 @@ def to_si(value: Any, unit: str) -> float:
     if isinstance(value, int | float):
         out = float(value)
     elif isinstance(value, str):
-        text = value.strip()
-        try:
-            out = float(text)
-        except ValueError:
-            ureg = registry()
-            try:
-                q = ureg.Quantity(text)
-            except Exception as exc:  # pint raises many types
-                raise ValueError(f"cannot read {value!r} as a quantity in {unit}") from exc
-            target = ureg.Quantity(1.0, unit)
-            if q.dimensionality != target.dimensionality:
-                raise ValueError(
-                    f"{value!r} has the wrong dimension: expected a quantity in {unit}"
-                ) from None
-            out = float(q.to(unit).magnitude)
+        out = _parse_text(value.strip(), unit)
     else:
         raise ValueError(f"expected a number or a string with units ({unit}), got {value!r}")
     if not math.isfinite(out):
@@ -82,6 +68,26 @@ class UnitTag:
 
     def __repr__(self) -> str:
         return f"UnitTag({self.unit!r})"
+
+
+@functools.lru_cache(maxsize=4096)
+def _parse_text(text: str, unit: str) -> float:
+    """String -> SI float, memoised: a study repeats the same few strings thousands of times."""
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    ureg = registry()
+    try:
+        q = ureg.Quantity(text)
+    except Exception as exc:  # pint raises many types
+        raise ValueError(f"cannot read {text!r} as a quantity in {unit}") from exc
+    target = ureg.Quantity(1.0, unit)
+    if q.dimensionality != target.dimensionality:
+        raise ValueError(
+            f"{text!r} has the wrong dimension: expected a quantity in {unit}"
+        ) from None
+    return float(q.to(unit).magnitude)
 
 
 def quantity(unit: str, description: str = ""):

@@ -172,7 +172,7 @@ def margins(loop, omega):
     loop = np.asarray(loop)
     shape = loop.shape[:-1]
     re, im = loop.real, loop.imag
-    m2 = re * re + im * im
+    m2 = np.maximum(re * re + im * im, np.finfo(loop.real.dtype).tiny)
     above = m2 >= 1.0
     cross = above[..., :-1] != above[..., 1:]
     pm = np.full(shape, np.inf)
@@ -252,7 +252,7 @@ def smoothly_declining(closed, omega, f_max):
     return rise.max(axis=-1) <= SMOOTH_RISE_DB
 
 
-def nyquist_stable(loop_fn, *, omega_max, origin_poles, extra_omega=(), n=1500):
+def nyquist_stable(loop_fn, *, omega_max, origin_poles, extra_omega=(), n=1000):
     """Nyquist verdict for ``1 + L`` with no open-loop poles in the open right half-plane.
 
     The contour runs up the imaginary axis, indented to the right around the
@@ -324,7 +324,7 @@ def verify_stability(blocks: LoopBlocks, kvp, tn, kxp):
         pre = blocks.precompute(s)
         return speed_open_loop(blocks, pre, s, kvp, tn)[1]
 
-    extra = [np.geomspace(w * 0.8, w * 1.25, 120) for w in blocks.plant.resonances()]
+    extra = [np.geomspace(w * 0.8, w * 1.25, 80) for w in blocks.plant.resonances()]
     extra = np.concatenate(extra) if extra else ()
     sv, _ = nyquist_stable(lv, omega_max=wmax, origin_poles=2, extra_omega=extra)
     if not sv:

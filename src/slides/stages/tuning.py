@@ -7,7 +7,7 @@ Search (deterministic, vectorised over candidates):
    all evaluated at once; candidates violating the speed-loop phase or gain margin
    are dropped;
 2. for every surviving candidate at once, the largest kxp meeting the position-loop
-   margins and the closed-loop peak limit, by bisection in log kxp (feasibility
+   margins and the closed-loop peak limit, bracketed on log grids (feasibility
    shrinks as kxp grows); the cut-off is taken at 0.6-1.0 of that limit;
 3. a finer grid around the best candidate, then the same again;
 4. the winner is re-evaluated on the dense grid with a Nyquist verdict; if it fails,
@@ -37,7 +37,8 @@ from slides.stages.closed_loop import (
 )
 
 KXP_MIN, KXP_MAX = 5.0, 1500.0
-BISECTIONS = 8
+KXP_GRID_COARSE = (8, 5)  # global scan: ~10 % resolution in kxp
+KXP_GRID_FINE = (8, 6, 6)  # local refinement: ~3 % resolution, then KXP_FRACTIONS
 KXP_FRACTIONS = np.array([0.6, 0.75, 0.9, 1.0])
 
 
@@ -53,7 +54,7 @@ class AxisTuning:
     verified: tuple[bool, bool] | None = None
 
 
-def _grid(blocks: LoopBlocks, n: int = 130):
+def _grid(blocks: LoopBlocks, n: int = 100):
     fv = 1.0 / blocks.speed_period
     return 2 * np.pi * np.geomspace(1.0, 0.5 * fv, n)
 
@@ -70,10 +71,14 @@ class _Evaluator:
         self.lim = limits
         self.omega = _grid(blocks)
         self.s = 1j * self.omega
-        self.pre = blocks.precompute(self.s)
+        # the search runs in single precision (margins and cut-offs need ~4 digits);
+        # the winner is re-evaluated in double precision by closed_loop()
+        self.pre = {k: v.astype(np.complex64) for k, v in blocks.precompute(self.s).items()}
+        self.s = self.s.astype(np.complex64)
         self.n = 0
 
     def speed_ok(self, kvp, tn):
+        kvp, tn = np.asarray(kvp, np.float32), np.asarray(tn, np.float32)
         _, lv = speed_open_loop(self.b, self.pre, self.s, kvp, tn)
         pm, gm, _ = margins(lv, self.omega)
         self.n += np.size(pm)
@@ -81,6 +86,7 @@ class _Evaluator:
 
     def speed_v(self, kvp, tn):
         """The speed stage's V for candidates (computed once, reused for every kxp)."""
+        kvp, tn = np.asarray(kvp, np.float32), np.asarray(tn, np.float32)
         return speed_stage(self.b, self.pre, self.s, kvp, tn)[2]
 
     def position_v(self, v, kxp, *, with_cutoff=True):
@@ -103,29 +109,45 @@ class _Evaluator:
     def position(self, kvp, tn, kxp, *, with_cutoff=True):
         return self.position_v(self.speed_v(kvp, tn), kxp, with_cutoff=with_cutoff)
 
-    def kxp_limit(self, v):
-        """Largest feasible kxp per candidate (NaN where even KXP_MIN fails)."""
-        n = v.shape[:-1]
+    def kxp_limit(self, v, grid=KXP_GRID_FINE):
+        """Largest feasible kxp per candidate (NaN where even KXP_MIN fails).
+
+        Feasibility shrinks as kxp grows, so the limit is bracketed on a coarse log
+        grid and the bracket refined on finer grids (``grid`` points per level), one
+        vectorised evaluation per level.
+        """
+        n = v.shape[0]
         lo = np.full(n, np.log(KXP_MIN))
         hi = np.full(n, np.log(KXP_MAX))
-        ok_lo, _, _ = self.position_v(v, np.exp(lo), with_cutoff=False)
-        ok_hi, _, _ = self.position_v(v, np.exp(hi), with_cutoff=False)
-        for _ in range(BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            ok, _, _ = self.position_v(v, np.exp(mid), with_cutoff=False)
-            lo = np.where(ok, mid, lo)
-            hi = np.where(ok, hi, mid)
-        lim = np.where(ok_hi, np.log(KXP_MAX), lo)
-        return np.where(ok_lo, np.exp(lim), np.nan)
+        ok_any = np.ones(n, bool)
+        all_ok = np.ones(n, bool)
+        for level, npts in enumerate(grid):
+            t = np.linspace(0.0, 1.0, npts)
+            grid = lo[:, None] + t[None, :] * (hi - lo)[:, None]
+            ok, _, _ = self.position_v(
+                v[:, None, :], np.exp(grid).astype(np.float32), with_cutoff=False
+            )
+            # first infeasible point: the limit lies just below it
+            bad = ~ok
+            first = np.where(bad.any(axis=1), np.argmax(bad, axis=1), npts)
+            if level == 0:
+                ok_any = first > 0
+                all_ok = first == npts
+            j = np.clip(first, 1, npts - 1)
+            rows = np.arange(n)
+            lo, hi = grid[rows, j - 1], np.where(first == npts, grid[:, -1], grid[rows, j])
+        lim = np.where(all_ok, np.log(KXP_MAX), lo)
+        return np.where(ok_any, np.exp(lim), np.nan)
 
     def best_kxp(self, v, limit):
-        """Best cut-off over fractions of each candidate's kxp limit."""
-        k = limit[:, None] * KXP_FRACTIONS[None, :]
+        """Cut-offs at fractions of each candidate's kxp limit: (best kxp, best cut-off,
+        all kxp, all cut-offs) per candidate."""
+        k = (limit[:, None] * KXP_FRACTIONS[None, :]).astype(np.float32)
         ok, fc, _ = self.position_v(v[:, None, :], k)
         score = np.where(ok & np.isfinite(fc), fc, -np.inf)
         j = np.argmax(score, axis=1)
         rows = np.arange(len(limit))
-        return k[rows, j], score[rows, j]
+        return k[rows, j], score[rows, j], k, score
 
 
 def _speed_grid(j, fv, n_fc=16, n_tn=8):
@@ -163,94 +185,211 @@ def _why_none(ev: _Evaluator, kvp, tn, ok_v, pm_v, gm_v) -> str:
     return "no stable tuning: " + ("; ".join(fails) or "no gain set meets all limits at once")
 
 
-def tune_axis(blocks: LoopBlocks, limits: Tuning, *, kxp: float | None = None) -> AxisTuning:
-    """Tune one axis; with ``kxp`` given, only the speed loop is tuned at that kxp."""
-    ev = _Evaluator(blocks, limits)
-    j = _inertia(blocks)
-    fv = 1.0 / blocks.speed_period
-    kvp, tn = _speed_grid(j, fv)
-    ok_v, pm_v, gm_v = ev.speed_ok(kvp, tn)
-    if not ok_v.any():
-        return AxisTuning(None, None, None, _why_none(ev, kvp, tn, ok_v, pm_v, gm_v), ev.n)
+class _Search:
+    """Candidate arrays of one axis search, so a coarse scan can be refined later.
 
-    def score(k, t):
-        okv, _, _ = ev.speed_ok(k, t)
-        k, t = k[okv], t[okv]
+    Modes: ``"free"`` maximises the cut-off over kvp, Tn and kxp; ``"limit"``
+    maximises the feasible kxp (an axis's kxp limit); ``"fixed"`` maximises the
+    cut-off at the given ``kxp``.
+    """
+
+    def __init__(
+        self,
+        blocks: LoopBlocks,
+        limits: Tuning,
+        *,
+        mode: str = "free",
+        kxp: float | None = None,
+        seeds=None,
+        evaluator=None,
+        scan: bool = True,
+    ):
+        self.ev = evaluator or _Evaluator(blocks, limits)
+        self.blocks, self.mode, self.kxp = blocks, mode, kxp
+        j = _inertia(blocks)
+        self.kvp0, self.tn0 = _speed_grid(j, 1.0 / blocks.speed_period)
+        self.ok_v, self.pm_v, self.gm_v = self.ev.speed_ok(self.kvp0, self.tn0)
+        empty = np.array([])
+        self.k = self.t = self.kx = self.fc = self.lim = empty
+        self.pairs: list = []  # every (kxp, cut-off) evaluated in free mode
+        self.vs: list = []  # speed-stage V of every stored candidate, for at_kxp()
+        self.refined = False
+        if scan and self.ok_v.any():
+            self._add(self.kvp0[self.ok_v], self.tn0[self.ok_v], KXP_GRID_COARSE, checked=True)
+        if seeds is not None and len(seeds[0]):
+            # speed-loop candidates another search already found feasible (shared kxp)
+            self._add(np.asarray(seeds[0]), np.asarray(seeds[1]), KXP_GRID_FINE, checked=True)
+
+    def _add(self, k, t, grid, checked=False):
+        ev = self.ev
+        if not checked:
+            okv, _, _ = ev.speed_ok(k, t)
+            k, t = k[okv], t[okv]
         if k.size == 0:
-            return k, t, np.array([]), np.array([]), np.array([])
+            return
         v = ev.speed_v(k, t)
-        if kxp is None:
-            lim = ev.kxp_limit(v)
-            good = np.isfinite(lim)
-            k, t, lim, v = k[good], t[good], lim[good], v[good]
-            if k.size == 0:
-                return k, t, lim, lim, lim
-            kx, fc = ev.best_kxp(v, lim)
-        else:
-            kx = np.full(k.shape, kxp)
+        if self.mode == "fixed":
+            kx = np.full(k.shape, self.kxp, dtype=np.float32)
             ok, fc, _ = ev.position_v(v, kx)
             fc = np.where(ok & np.isfinite(fc), fc, -np.inf)
             lim = kx
-        return k, t, kx, fc, lim
+        else:
+            lim = ev.kxp_limit(v, grid)
+            good = np.isfinite(lim)
+            k, t, lim, v = k[good], t[good], lim[good], v[good]
+            if k.size == 0:
+                return
+            if self.mode == "free":
+                kx, fc, kall, fall = ev.best_kxp(v, lim)
+                self.pairs.append((kall.ravel(), fall.ravel()))
+            else:
+                kx, fc = lim, lim.astype(float)  # the score is the kxp limit itself
+        self.k, self.t = np.r_[self.k, k], np.r_[self.t, t]
+        self.kx, self.fc, self.lim = np.r_[self.kx, kx], np.r_[self.fc, fc], np.r_[self.lim, lim]
+        self.vs.append(v)
 
-    k, t, kx, fc, lim = score(kvp, tn)
-    if k.size == 0 or not np.isfinite(fc).any() or np.nanmax(fc) == -np.inf:
-        return AxisTuning(None, None, None, _why_none(ev, kvp, tn, ok_v, pm_v, gm_v), ev.n)
-    # refine around the best few (the cut-off surface has several ridges), then the best
-    for top, step in ((3, np.log(1.6)), (1, np.log(1.25))):
-        picks = np.argsort(-fc)[:top]
-        grids = [_local_grid(k[i], t[i], step, step) for i in picks if np.isfinite(fc[i])]
-        if not grids:
-            break
-        k2, t2, kx2, fc2, lim2 = score(
-            np.concatenate([g[0] for g in grids]), np.concatenate([g[1] for g in grids])
-        )
-        if k2.size:
-            k, t, kx, fc, lim = (
-                np.r_[k, k2],
-                np.r_[t, t2],
-                np.r_[kx, kx2],
-                np.r_[fc, fc2],
-                np.r_[lim, lim2],
+    def at_kxp(self, kxp: float, top: int = 0):
+        """Best cut-off over the stored candidates at a fixed ``kxp`` (cached speed stages).
+
+        With ``top`` > 0 also returns the (kvp, Tn) of the ``top`` best candidates.
+        """
+        v = np.concatenate(self.vs, axis=0)
+        ok, fc, _ = self.ev.position_v(v, np.full(v.shape[0], kxp, dtype=np.float32))
+        fc = np.where(ok & np.isfinite(fc), fc, -np.inf)
+        best = float(np.max(fc)) if fc.size else -np.inf
+        if not top:
+            return best
+        order = np.argsort(-fc)[:top]
+        order = order[np.isfinite(fc[order])]
+        return best, (self.k[order], self.t[order])
+
+    @property
+    def found(self) -> bool:
+        return self.fc.size > 0 and bool(np.isfinite(self.fc).any())
+
+    def refine(self):
+        """Local grids around the best few (the score surface has several ridges)."""
+        if self.refined or not self.found:
+            return
+        self.refined = True
+        for top, step in REFINEMENT:
+            picks = [i for i in np.argsort(-self.fc)[:top] if np.isfinite(self.fc[i])]
+            if not picks:
+                break
+            grids = [_local_grid(self.k[i], self.t[i], step, step, n=3) for i in picks]
+            self._add(
+                np.concatenate([g[0] for g in grids]),
+                np.concatenate([g[1] for g in grids]),
+                KXP_GRID_FINE,
             )
-    order = np.argsort(-fc)
-    for i in order[:8]:
-        if not np.isfinite(fc[i]):
-            break
-        sv, sp = verify_stability(blocks, k[i], t[i], kx[i])
-        if sv and sp:
-            g = Gains(kxp=float(kx[i]), kvp=float(k[i]), tn=float(t[i]))
-            return AxisTuning(g, float(fc[i]), float(lim[i]), "tuned", ev.n, (sv, sp))
-    return AxisTuning(
-        None, None, None, "no stable tuning: no candidate passed the Nyquist check", ev.n
-    )
+
+    def usable_kxp(self) -> float | None:
+        """Highest kxp whose cut-off is within USABLE_LOSS of the best (free mode)."""
+        if not self.found:
+            return None
+        k = np.concatenate([p[0] for p in self.pairs])
+        f = np.concatenate([p[1] for p in self.pairs])
+        best = np.max(f)
+        return float(np.max(k[f >= (1.0 - USABLE_LOSS) * best]))
+
+    def result(self) -> AxisTuning:
+        ev = self.ev
+        if not self.found:
+            reason = _why_none(ev, self.kvp0, self.tn0, self.ok_v, self.pm_v, self.gm_v)
+            return AxisTuning(None, None, None, reason, ev.n)
+        for i in np.argsort(-self.fc)[:8]:
+            if not np.isfinite(self.fc[i]):
+                break
+            k, t, kx = float(self.k[i]), float(self.t[i]), float(self.kx[i])
+            sv, sp = verify_stability(self.blocks, k, t, kx)
+            if sv and sp:
+                g = Gains(kxp=kx, kvp=k, tn=t)
+                return AxisTuning(g, float(self.fc[i]), float(self.lim[i]), "tuned", ev.n, (sv, sp))
+        return AxisTuning(
+            None, None, None, "no stable tuning: no candidate passed the Nyquist check", ev.n
+        )
+
+
+#: (how many of the best candidates, log step) of each refinement round, 3 x 3 grids
+REFINEMENT = ((3, np.log(1.5)), (1, np.log(1.22)), (1, np.log(1.1)))
+
+
+def tune_axis(
+    blocks: LoopBlocks, limits: Tuning, *, kxp: float | None = None, seeds=None
+) -> AxisTuning:
+    """Tune one axis for the highest cut-off; with ``kxp`` given, at that kxp."""
+    search = _Search(blocks, limits, mode="free" if kxp is None else "fixed", kxp=kxp, seeds=seeds)
+    search.refine()
+    return search.result()
+
+
+#: an axis's usable kxp limit costs it at most this fraction of its best cut-off
+USABLE_LOSS = 0.01
+#: shared-kxp candidates tried between the two axes' usable limits
+SHARED_POINTS = 5
+#: speed-loop candidates carried from the free search into the final fixed-kxp search
+SEEDS = 12
 
 
 @dataclass(frozen=True)
 class MachineTuning:
-    """Per-axis tuned gains with the shared kxp; ``limiting_axis`` sets kxp."""
+    """Per-axis tuned gains with the shared kxp.
+
+    ``own`` holds each axis's standalone best tuning, ``usable`` each axis's usable
+    kxp limit [1/s]; ``limiting_axis`` is the axis with the lower usable limit, the
+    one that limits kxp (the machine cut-off's axis is reported by the pipeline).
+    """
 
     axes: dict
     own: dict
+    usable: dict
     shared_kxp: float | None
     limiting_axis: str | None
     reason: str
 
 
 def tune_machine(blocks: dict[str, LoopBlocks], limits: Tuning) -> MachineTuning:
-    """Tune each axis alone, share the lower kxp (assumption 7), re-tune the other axis."""
-    own = {name: tune_axis(b, limits) for name, b in blocks.items()}
-    if not limits.shared_kxp:
-        return MachineTuning(own, own, None, None, "independent kxp")
+    """Shared kxp (ch. 4 assumption 7), chosen for the highest machine cut-off.
+
+    1. Each axis alone: its best tuning and its usable kxp limit, the highest kxp
+       at which it keeps 99 % of its best cut-off (USABLE_LOSS).
+    2. The shared kxp lies between the lower usable limit (the axis that cannot go
+       higher without losing bandwidth) and the higher one (beyond which no axis
+       gains); SHARED_POINTS log-spaced values there are scanned for the highest
+       machine cut-off min(z, x), each axis's speed loop re-tuned at each kxp.
+    3. Both axes are tuned fully at the chosen kxp and verified (Nyquist).
+
+    The cut-off is not monotone in kxp (the -180 deg and peak limits bind), so the
+    shared kxp trades one axis's bandwidth against the other's.
+    """
+    searches = {n: _Search(b, limits, mode="free") for n, b in blocks.items()}
+    for se in searches.values():
+        se.refine()
+    own = {n: se.result() for n, se in searches.items()}
+    if not limits.shared_kxp or len(blocks) == 1:
+        return MachineTuning(own, own, {}, None, None, "independent kxp")
     bad = [n for n, t in own.items() if t.gains is None]
     if bad:
-        return MachineTuning(own, own, None, bad[0], f"axis {bad[0]}: {own[bad[0]].reason}")
-    limiting = min(own, key=lambda n: own[n].gains.kxp)
-    kxp = own[limiting].gains.kxp
+        return MachineTuning(own, own, {}, None, bad[0], f"axis {bad[0]}: {own[bad[0]].reason}")
+    usable = {n: max(se.usable_kxp(), own[n].gains.kxp) for n, se in searches.items()}
+    lo, hi = min(usable.values()), max(usable.values())
+    ks = [lo] if hi <= lo * 1.02 else list(np.geomspace(lo, hi, SHARED_POINTS))
+    best_k, best_m = lo, -np.inf
+    for k in ks:
+        m = min(se.at_kxp(k) for se in searches.values())
+        if m > best_m + 1e-6:
+            best_k, best_m = k, m
     out = {}
-    for name, b in blocks.items():
-        out[name] = own[name] if name == limiting else tune_axis(b, limits, kxp=kxp)
-    return MachineTuning(out, own, kxp, limiting, "shared kxp")
+    for n, se in searches.items():
+        _, seeds = se.at_kxp(best_k, top=SEEDS)
+        fixed = _Search(
+            blocks[n], limits, mode="fixed", kxp=best_k, seeds=seeds, evaluator=se.ev, scan=False
+        )
+        fixed.refine()
+        out[n] = fixed.result()
+    # the axis that limits kxp: the one that would lose bandwidth first if kxp rose
+    limiting = min(usable, key=usable.get)
+    return MachineTuning(out, own, usable, best_k, limiting, "shared kxp")
 
 
 def evaluate_tuned(blocks: LoopBlocks, tuning: AxisTuning, *, omega=None):

@@ -16,7 +16,7 @@ from slides.io.yaml_io import load_machine, read_yaml
 from slides.sweep.cases import Case, design_key
 from slides.sweep.driver import RunStats, run_cases
 from slides.sweep.ranking import Ranking, rank
-from slides.sweep.store import CaseStore, open_existing
+from slides.sweep.store import CaseStore, open_existing, set_aside
 from slides.sweep.study import generate, is_study, load_study
 
 STORE = "store.sqlite"
@@ -85,9 +85,11 @@ def collect(paths: list[str | Path]) -> tuple[list[Group], list[str]]:
     return groups, errors
 
 
-def run_group(g: Group, results: Path, **engine) -> StudyOutcome:
+def run_group(g: Group, results: Path, *, fresh: bool = False, **engine) -> StudyOutcome:
     folder = results / g.name
     folder.mkdir(parents=True, exist_ok=True)
+    if fresh:
+        set_aside(folder / STORE)
     with CaseStore(folder / STORE, g.name) as store:
         stats = run_cases(g.cases, store, label=g.name, **engine)
         keys = {c.key for c in g.cases}
@@ -114,6 +116,7 @@ def sweep_paths(
     dask_workers: int | None = None,
     scheduler: str | None = None,
     progress: bool = True,
+    fresh: bool = False,
 ) -> SweepOutcome:
     groups, errors = collect(paths)
     outs = []
@@ -122,6 +125,7 @@ def sweep_paths(
             run_group(
                 g,
                 Path(results),
+                fresh=fresh,
                 workers=workers,
                 dask_workers=dask_workers,
                 scheduler=scheduler,

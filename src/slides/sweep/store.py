@@ -16,13 +16,22 @@ from pathlib import Path
 from slides.errors import StoreError
 
 FORMAT = "slides-case-store"
+
+
+class StaleStoreError(StoreError):
+    code = "E121"
+
+
 VERSION = 1
 
 
 class CaseStore:
-    def __init__(self, path: str | Path, study: str):
+    def __init__(self, path: str | Path, study: str, model: str | None = None):
+        from slides.fingerprint import model_fingerprint
+
         self.path = Path(path)
         self.study = study
+        self.model = model or model_fingerprint()
         existed = self.path.exists() and self.path.stat().st_size > 0
         try:
             self.db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
@@ -54,7 +63,12 @@ class CaseStore:
         )
         self.db.executemany(
             "INSERT INTO meta VALUES (?, ?)",
-            [("format", FORMAT), ("version", str(VERSION)), ("study", self.study)],
+            [
+                ("format", FORMAT),
+                ("version", str(VERSION)),
+                ("study", self.study),
+                ("model", self.model),
+            ],
         )
 
     def _check(self):
@@ -77,6 +91,12 @@ class CaseStore:
         if meta.get("study") != self.study:
             raise StoreError(
                 f"store belongs to study {meta.get('study')!r}, not {self.study!r}",
+                source=str(self.path),
+            )
+        if meta.get("model") != self.model:
+            raise StaleStoreError(
+                f"store was computed by another model version ({meta.get('model')} vs "
+                f"{self.model}); its cases would be stale: rerun with --fresh to set it aside",
                 source=str(self.path),
             )
 
@@ -119,6 +139,21 @@ class CaseStore:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def set_aside(path: str | Path) -> Path | None:
+    """Rename an existing store (and its WAL files) to ``<name>.<time>.bak``; never delete."""
+    p = Path(path)
+    if not p.exists():
+        return None
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    dest = p.with_name(f"{p.name}.{stamp}.bak")
+    p.rename(dest)
+    for ext in ("-wal", "-shm"):
+        side = p.with_name(p.name + ext)
+        if side.exists():
+            side.rename(dest.with_name(dest.name + ext))
+    return dest
 
 
 def open_existing(path: str | Path) -> tuple[str, list[dict]]:
