@@ -35,7 +35,7 @@ def fail(exc: SlidesError) -> None:
 
 
 def _register():
-    from slides.cli import run, schema, sweep, table  # noqa: F401
+    from slides.cli import run, schema, search, sweep, table  # noqa: F401
 
 
 _register()

@@ -58,19 +58,34 @@ def resolve_extends(path: str | Path, data: dict, _seen=()) -> dict:
     return deep_merge(pdata, child)
 
 
-def pydantic_line(exc: PydanticValidationError) -> tuple[str, str]:
-    """(field path, message) of the first error, phrased for a user."""
-    err = exc.errors()[0]
+def _loc(err) -> list[str]:
     loc = [str(p) for p in err["loc"] if not str(p).startswith("function-")]
     # drop union-branch tags pydantic inserts ("Gains", "literal['auto']")
-    loc = [p for p in loc if not (p[:1].isupper() or p.startswith("literal["))]
+    return [p for p in loc if not (p[:1].isupper() or p.startswith("literal["))]
+
+
+def pydantic_line(exc: PydanticValidationError) -> tuple[str, str]:
+    """(field path, message) of the most useful error, phrased for a user.
+
+    An unknown field is reported before a missing one (a typo causes both), with the
+    closest missing or known field name as a suggestion.
+    """
+    import difflib
+
+    errors = exc.errors()
+    extra = [e for e in errors if e["type"] == "extra_forbidden"]
+    err = extra[0] if extra else errors[0]
+    loc = _loc(err)
     msg = err["msg"]
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, ") :]
     if err["type"] == "missing":
         msg = "required field is missing"
     elif err["type"] == "extra_forbidden":
-        msg = "unknown field"
+        parent = loc[:-1]
+        missing = [_loc(e)[-1] for e in errors if e["type"] == "missing" and _loc(e)[:-1] == parent]
+        close = difflib.get_close_matches(loc[-1], missing, n=1, cutoff=0.5) if loc else []
+        msg = "unknown field" + (f" (did you mean {close[0]!r}?)" if close else "")
     return ".".join(loc) or "(top level)", msg
 
 

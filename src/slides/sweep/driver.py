@@ -106,7 +106,7 @@ def run_cases(
     workers: int = 1,
     dask_workers: int | None = None,
     scheduler: str | None = None,
-    batch: int = 8,
+    batch: int | None = None,
     progress: bool = True,
     label: str = "",
 ) -> RunStats:
@@ -128,6 +128,10 @@ def run_cases(
             todo.append(c)
     meta = {c.key: _vars(c) for c in todo}
     payloads = [(c.key, c.label, c.machine.model_dump(mode="json")) for c in todo]
+    if batch is None:
+        # in-process: every case is committed the moment it finishes; workers return
+        # small batches (a batch is recorded when it returns) to amortise scheduling
+        batch = 8 if (dask_workers or scheduler) else (4 if workers > 1 else 1)
     batches = [payloads[i : i + batch] for i in range(0, len(payloads), batch)]
     bar = None
     if progress and payloads:

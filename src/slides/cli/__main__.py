@@ -1,0 +1,3 @@
+from slides.cli import main
+
+main()

@@ -1,0 +1,249 @@
+"""Search, not only grids: differential evolution over a study's variables.
+
+Each study variable is one search dimension: a ``range`` is continuous over
+[start, stop]; a ``values`` list is an integer index (scipy's ``integrality``), or,
+with ``continuous=True``, continuous over [min, max] when its values are numbers
+with one unit. The objective is the machine cut-off (the lower axis) of feasible
+designs; an infeasible design scores below every feasible one by its worst
+constraint utilisation, an unstable or failed one lower still. Evaluations are
+cached by design hash (integer dimensions revisit designs often) and run through
+the same worker function as the sweep, in a process pool when ``workers > 1``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from slides.errors import StudyError
+from slides.model.units import registry
+from slides.sweep.cases import design_key
+from slides.sweep.evaluate import evaluate_payload
+from slides.sweep.study import Study, _unit_of, apply, field_paths, load_study, range_values
+
+
+@dataclass(frozen=True)
+class Dimension:
+    label: str
+    kind: str  # "index" or "continuous"
+    low: float
+    high: float
+    values: tuple = ()
+    unit: str = ""
+
+    def value(self, x: float):
+        if self.kind == "index":
+            return self.values[int(np.clip(np.rint(x), 0, len(self.values) - 1))]
+        return f"{x:.10g} {self.unit}" if self.unit else float(x)
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    study: str
+    best: dict | None
+    best_values: dict
+    evaluations: int
+    unique_designs: int
+    seconds: float
+    history: tuple  # best machine cut-off after each generation
+    grid_best: dict | None
+
+    @property
+    def improvement_hz(self) -> float | None:
+        if not self.best or not self.grid_best or self.best.get("cutoff_hz") is None:
+            return None
+        return self.best["cutoff_hz"] - self.grid_best["cutoff_hz"]
+
+
+def _numeric(values) -> tuple[list[float], str] | None:
+    ureg = registry()
+    mags, unit = [], None
+    for v in values:
+        if isinstance(v, bool) or isinstance(v, dict):
+            return None
+        if isinstance(v, int | float):
+            m, u = float(v), ""
+        else:
+            try:
+                q = ureg.Quantity(str(v))
+            except Exception:
+                return None
+            m, u = float(q.magnitude), f"{q.units:~}"
+        if unit is None:
+            unit = u
+        elif u != unit:
+            return None
+        mags.append(m)
+    return mags, unit or ""
+
+
+def dimensions(study: Study, *, continuous: bool = False) -> list[Dimension]:
+    paths = field_paths()
+    dims = []
+    for i, v in enumerate(study.variables):
+        if v.range is not None:
+            a, b, unit, _ = range_values(
+                v.range, _unit_of(paths[v.fields[0]]), f"variables.{i}.range"
+            )
+            dims.append(Dimension(v.label, "continuous", min(a, b), max(a, b), unit=unit))
+            continue
+        num = _numeric(v.values) if continuous else None
+        if num is not None and len(v.values) > 1:
+            mags, unit = num
+            dims.append(Dimension(v.label, "continuous", min(mags), max(mags), unit=unit))
+        else:
+            dims.append(Dimension(v.label, "index", 0, len(v.values) - 1, tuple(v.values)))
+    return dims
+
+
+def score(rec: dict) -> float:
+    """Value to minimise: -cut-off if feasible, else a penalty ordered by badness."""
+    status = rec.get("status")
+    if status == "feasible" and rec.get("cutoff_hz") is not None:
+        return -float(rec["cutoff_hz"])
+    if status == "infeasible":
+        util = max(
+            (v for k, v in rec.items() if k.endswith("_utilisation") and v is not None),
+            default=10.0,
+        )
+        return 1000.0 + 100.0 * util
+    return 10_000.0
+
+
+def search(
+    path: str | Path,
+    *,
+    continuous: bool = False,
+    workers: int = 1,
+    grid_best: dict | None = None,
+    progress=None,
+) -> SearchResult:
+    """Maximise the machine cut-off of the study at ``path`` under its constraints."""
+    from scipy.optimize import differential_evolution
+
+    study, base = load_study(path)
+    dims = dimensions(study, continuous=continuous)
+    if not dims:
+        raise StudyError("the study has no variable to search", source=str(path))
+    cache: dict[str, dict] = {}
+    state = {"evals": 0, "history": []}
+    pool = None
+    if workers > 1:
+        import multiprocessing as mp
+
+        pool = mp.get_context("fork").Pool(workers)
+
+    def designs(xs):
+        out = []
+        for x in xs:
+            vals = [d.value(xi) for d, xi in zip(dims, x, strict=True)]
+            data = apply(study, base, vals)
+            data["name"] = f"{study.name}-search"
+            out.append((vals, data))
+        return out
+
+    def objective(x):
+        xs = np.atleast_2d(x.T) if x.ndim == 2 else np.atleast_2d(x)
+        from slides.io.yaml_io import machine_from_data
+
+        todo, keys, scores = {}, [], []
+        for vals, data in designs(xs):
+            try:
+                m = machine_from_data(data, source="search")
+            except Exception as exc:  # an invalid combination is a failed case
+                key = f"invalid:{vals}"
+                cache.setdefault(key, {"status": "failed", "reason": str(exc)})
+                keys.append(key)
+                continue
+            key = design_key(m)
+            keys.append(key)
+            if key not in cache and key not in todo:
+                todo[key] = (key, m.name, m.model_dump(mode="json"), vals)
+        payloads = [(k, n, d) for k, n, d, _ in todo.values()]
+        results = pool.map(evaluate_payload, payloads) if pool else map(evaluate_payload, payloads)
+        for key, rec in results:
+            rec["values"] = {d.label: str(v) for d, v in zip(dims, todo[key][3], strict=True)}
+            cache[key] = rec
+        state["evals"] += len(payloads)
+        scores = np.array([score(cache[k]) for k in keys])
+        return scores if x.ndim == 2 else scores[0]
+
+    def callback(*args, **kwargs):
+        best = min((score(r) for r in cache.values()), default=np.inf)
+        state["history"].append(-best if best < 0 else None)
+        if progress:
+            progress(len(state["history"]), state["evals"], -best if best < 0 else None)
+
+    s = study.search
+    t0 = time.perf_counter()
+    try:
+        differential_evolution(
+            objective,
+            bounds=[(d.low, d.high) for d in dims],
+            integrality=[d.kind == "index" for d in dims],
+            seed=s.seed,
+            maxiter=s.maxiter,
+            popsize=s.popsize,
+            tol=s.tol,
+            polish=False,
+            init="sobol",
+            vectorized=True,
+            updating="deferred",
+            callback=callback,
+        )
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
+    feasible = [r for r in cache.values() if r.get("status") == "feasible" and r.get("cutoff_hz")]
+    best = max(feasible, key=lambda r: r["cutoff_hz"]) if feasible else None
+    return SearchResult(
+        study=study.name,
+        best=best,
+        best_values=dict(best["values"]) if best else {},
+        evaluations=state["evals"],
+        unique_designs=len(cache),
+        seconds=time.perf_counter() - t0,
+        history=tuple(state["history"]),
+        grid_best=grid_best,
+    )
+
+
+def report_markdown(r: SearchResult) -> str:
+    lines = [
+        f"# Search: {r.study}",
+        "",
+        "Generated by `slides search`; differential evolution "
+        "(scipy) over the study's variables, maximising the machine cut-off among feasible "
+        "designs.",
+        "",
+    ]
+    lines.append(
+        f"- evaluations: {r.evaluations} tuned designs ({r.unique_designs} distinct), "
+        f"{r.seconds:.1f} s"
+    )
+    if r.best is None:
+        lines.append("- **no feasible design found**")
+    else:
+        b = r.best
+        lines.append(
+            f"- best: machine cut-off **{b['cutoff_hz']:.1f} Hz** (z {b.get('z_cutoff_hz')} Hz, "
+            f"x {b.get('x_cutoff_hz')} Hz; kxp {b.get('kxp_per_s')} 1/s set by "
+            f"{b.get('kxp_limiting_axis')})"
+        )
+        lines.append("- at: " + ", ".join(f"{k} = {v}" for k, v in r.best_values.items()))
+    if r.grid_best:
+        g = r.grid_best
+        lines.append(
+            f"- best grid case: {g['name']} {g['cutoff_hz']:.1f} Hz"
+            + (f"; search {r.improvement_hz:+.1f} Hz" if r.improvement_hz is not None else "")
+        )
+    else:
+        lines.append("- no grid ranking to compare with (run `slides sweep` on the study first)")
+    hist = [h for h in r.history if h is not None]
+    if hist:
+        lines.append("- best cut-off by generation: " + ", ".join(f"{h:.1f}" for h in hist))
+    return "\n".join(lines) + "\n"

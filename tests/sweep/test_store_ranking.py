@@ -1,0 +1,100 @@
+"""The case store (SQLite) and the pure ranking."""
+
+import sqlite3
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from slides.errors import StoreError
+from slides.sweep.ranking import pareto_front, rank
+from slides.sweep.store import CaseStore
+
+
+def test_put_is_idempotent(tmp_path):
+    with CaseStore(tmp_path / "s.sqlite", "st") as s:
+        assert s.put("k1", {"name": "a", "status": "feasible", "cutoff_hz": 50.0})
+        assert not s.put("k1", {"name": "a", "status": "feasible", "cutoff_hz": 99.0})
+        assert len(s) == 1 and s.records()[0]["cutoff_hz"] == 50.0
+    with CaseStore(tmp_path / "s.sqlite", "st") as s:  # reopened: still there
+        assert s.keys() == {"k1"}
+
+
+def test_foreign_and_corrupt_files_refused_not_overwritten(tmp_path):
+    corrupt = tmp_path / "corrupt.sqlite"
+    corrupt.write_bytes(b"this is not a database" * 100)
+    with pytest.raises(StoreError, match="corrupt or foreign"):
+        CaseStore(corrupt, "st")
+    assert corrupt.read_bytes() == b"this is not a database" * 100
+    foreign = tmp_path / "foreign.sqlite"
+    db = sqlite3.connect(foreign)
+    db.execute("CREATE TABLE t (x)")
+    db.commit()
+    db.close()
+    before = foreign.read_bytes()
+    with pytest.raises(StoreError):
+        CaseStore(foreign, "st")
+    assert foreign.read_bytes() == before
+
+
+def test_other_study_and_stale_model_refused(tmp_path):
+    CaseStore(tmp_path / "s.sqlite", "one", model="m1").close()
+    with pytest.raises(StoreError, match="belongs to study 'one'"):
+        CaseStore(tmp_path / "s.sqlite", "two", model="m1")
+    with pytest.raises(StoreError, match="another model version"):
+        CaseStore(tmp_path / "s.sqlite", "one", model="m2")
+
+
+def _rec(key, status, cut, dia):
+    return {
+        "key": key,
+        "name": key,
+        "status": status,
+        "cutoff_hz": cut,
+        "z_diameter_mm": dia,
+        "x_diameter_mm": dia,
+    }
+
+
+def test_rank_orders_and_separates():
+    recs = [
+        _rec("a", "feasible", 50, 32),
+        _rec("b", "infeasible", 90, 50),
+        _rec("c", "feasible", 70, 40),
+        _rec("d", "unstable", None, 20),
+        _rec("e", "failed", None, None),
+    ]
+    r = rank(recs)
+    assert [x["key"] for x in r.feasible] == ["c", "a"]
+    assert [x["key"] for x in r.infeasible] == ["b"]
+    assert r.best["key"] == "c"
+    assert [x["key"] for x in r.pareto] == ["a", "c"]  # cheaper-and-slower, dearer-and-faster
+
+
+def test_nothing_feasible():
+    r = rank([_rec("b", "infeasible", 90, 50)])
+    assert r.best is None and r.pareto == ()
+
+
+@given(st.lists(st.tuples(st.floats(1, 200), st.integers(16, 50)), min_size=1, max_size=40))
+def test_pareto_front_is_exact(pts):
+    recs = [_rec(str(i), "feasible", c, d) for i, (c, d) in enumerate(pts)]
+    front = pareto_front(recs, "screw_diameter_sum_mm")
+    fk = {r["key"] for r in front}
+
+    def dominates(a, b):
+        return (
+            a["cutoff_hz"] >= b["cutoff_hz"]
+            and 2 * a["z_diameter_mm"] <= 2 * b["z_diameter_mm"]
+            and (a["cutoff_hz"] > b["cutoff_hz"] or a["z_diameter_mm"] < b["z_diameter_mm"])
+        )
+
+    for r in front:  # no front point is dominated
+        assert not any(dominates(o, r) for o in recs)
+    for r in recs:  # every other point is dominated or ties a front point
+        if r["key"] not in fk:
+            assert any(
+                dominates(f, r)
+                or (f["cutoff_hz"] == r["cutoff_hz"] and f["z_diameter_mm"] == r["z_diameter_mm"])
+                for f in front
+            )
