@@ -57,6 +57,9 @@ def sweep(
             + (f", {st.invalid} invalid" if st.invalid else "")
             + (f" ({st.rate:.1f} designs/s)" if st.evaluated else "")
         )
+        if st.duplicates:
+            typer.echo(f"   {len(st.duplicates)} duplicate design(s) evaluated once: "
+                       + "; ".join(st.duplicates))
         if not r.feasible:
             typer.echo("   no design is feasible")
         else:

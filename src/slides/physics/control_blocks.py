@@ -70,3 +70,30 @@ def notch(s, frequency, bandwidth, depth_db):
     zp = bandwidth / (2 * frequency)
     zz = zp * 10 ** (depth_db / 20)
     return (s**2 + 2 * zz * w * s + w**2) / (s**2 + 2 * zp * w * s + w**2)
+
+
+def sampled_hold(s, t_hold, t_sample):
+    """A hold of period Th read by a controller sampling at Ts = Th / N [-].
+
+    ``(1/N) sum_{i<N} e^{-s i Ts}``, which equals ZOH_Th / ZOH_Ts: the speed controller
+    re-samples the position controller's held output every Ts, so the staircase it
+    sees lags by (Th - Ts)/2, not Th/2. Written as the finite sum because the ratio
+    is 0/0 at multiples of the sampling frequency.
+
+    Notes
+    -----
+    Found by the multirate time-domain check (:mod:`slides.verify.timesim`): with a
+    plain ZOH_Th the frequency-domain model lagged by half a speed period, 10.7 deg
+    at 475 Hz for 1 kHz / 8 kHz clocks.
+
+    Examples
+    --------
+    >>> s = 1j * 2 * np.pi * 100.0
+    >>> bool(np.isclose(sampled_hold(s, 1e-3, 1.25e-4), zoh(s, 1e-3) / zoh(s, 1.25e-4)))
+    True
+    """
+    n = int(round(t_hold / t_sample))
+    if n < 1 or abs(n * t_sample - t_hold) > 1e-9 * t_hold:
+        raise ValueError("the hold period must be an integer multiple of the sampling period")
+    i = np.arange(n) * t_sample
+    return np.mean(np.exp(-np.multiply.outer(np.asarray(s), i)), axis=-1)

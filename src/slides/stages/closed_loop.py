@@ -16,7 +16,7 @@ Signal chain (thesis §2.3.1, fig. 2.16; Sinumerik 840D sl):
 
 Delays are exact (``e^{-sT}``); the sampled loop is treated quasi-continuously
 (aliases neglected), which the multirate time-domain simulation in
-:mod:`slides.stages.timesim` checks. Every function broadcasts over gain arrays,
+:mod:`slides.verify.timesim` checks. Every function broadcasts over gain arrays,
 so the tuner evaluates a whole grid of candidates in one call.
 """
 
@@ -85,7 +85,8 @@ class LoopBlocks:
         """Gain-independent factors on ``s``: (plant_v, slide_per_angle, fb, setpoint)."""
         a = self.actuator(s) * self.angle(s)
         tp = self.position_period
-        hold_p = cb.delay(s, tp) * cb.zoh(s, tp)
+        # the P output (or the NC setpoint) is held for Tp and re-sampled every Tv
+        hold_p = cb.delay(s, tp) * cb.sampled_hold(s, tp, self.speed_period)
         return {
             "ap": a,  # torque setpoint -> angle
             "apm": a * self.speed_sensor(s),  # torque setpoint -> measured speed

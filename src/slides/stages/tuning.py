@@ -54,9 +54,15 @@ class AxisTuning:
     verified: tuple[bool, bool] | None = None
 
 
-def _grid(blocks: LoopBlocks, n: int = 100):
+def _grid(blocks: LoopBlocks, n: int = 110):
+    """Search grid [rad/s]: 0.1 Hz to half the speed clock.
+
+    It must start below the lowest position-loop crossover the search can produce
+    (about KXP_MIN / 2 pi = 0.8 Hz), or a loop with no crossover on the grid would
+    read as an infinite phase margin.
+    """
     fv = 1.0 / blocks.speed_period
-    return 2 * np.pi * np.geomspace(1.0, 0.5 * fv, n)
+    return 2 * np.pi * np.geomspace(0.1, 0.5 * fv, n)
 
 
 def _inertia(blocks: LoopBlocks) -> float:

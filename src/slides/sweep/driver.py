@@ -31,6 +31,7 @@ class RunStats:
     evaluated: int
     invalid: int
     seconds: float
+    duplicates: tuple[str, ...] = ()
 
     @property
     def rate(self) -> float:
@@ -113,12 +114,13 @@ def run_cases(
     """Evaluate every case not yet in ``store``; record each as it finishes."""
     t0 = time.perf_counter()
     have = store.keys()
-    seen: set[str] = set()
-    todo, invalid, from_store = [], 0, 0
+    seen: dict[str, str] = {}
+    todo, invalid, from_store, dups = [], 0, 0, []
     for c in cases:
         if c.key in seen:
+            dups.append(f"{c.label} = {seen[c.key]}")
             continue
-        seen.add(c.key)
+        seen[c.key] = c.label
         if c.key in have:
             from_store += 1
         elif c.machine is None:
@@ -187,7 +189,7 @@ def run_cases(
     engine.shutdown()
     if bar is not None:
         bar.close()
-    return RunStats(len(seen), from_store, evaluated, invalid, time.perf_counter() - t0)
+    return RunStats(len(seen), from_store, evaluated, invalid, time.perf_counter() - t0, tuple(dups))
 
 
 def _vars(c: Case) -> dict:
