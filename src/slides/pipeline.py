@@ -9,7 +9,7 @@ A run records which effects were on, with their sources.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import partial
 
 from slides.effects import registry
@@ -51,6 +51,8 @@ class MachineResult:
     shared_kxp: float | None
     limiting_axis: str | None
     tuning_note: str
+    #: each auto-tuned axis's best cut-off with its own kxp (no sharing) [Hz]
+    standalone_cutoff_hz: dict = field(default_factory=dict)
 
     @property
     def cutoff_hz(self) -> float | None:
@@ -113,11 +115,12 @@ def evaluate(machine: Machine, *, omega=None) -> MachineResult:
 
     auto = {n for n, (axis, *_) in pre.items() if axis.controller == "auto"}
     tunings: dict[str, tn.AxisTuning] = {}
-    shared, limiting, note = None, None, "gains given"
+    shared, limiting, note, alone = None, None, "gains given", {}
     if auto:
         mt = tn.tune_machine({n: pre[n][4] for n in auto}, machine.tuning)
         tunings = mt.axes
         shared, limiting, note = mt.shared_kxp, mt.limiting_axis, mt.reason
+        alone = {n: t.cutoff_hz for n, t in mt.own.items()}
         if len(auto) == 1:
             shared, limiting = None, None
 
@@ -140,4 +143,4 @@ def evaluate(machine: Machine, *, omega=None) -> MachineResult:
             constraints=constraints(axis, mech, eig.mass_ratio),
         )
     effects = tuple((e.slot, e.name, e.source) for e, _ in chosen)
-    return MachineResult(machine, axes, effects, shared, limiting, note)
+    return MachineResult(machine, axes, effects, shared, limiting, note, alone)

@@ -95,5 +95,11 @@ def sampled_hold(s, t_hold, t_sample):
     n = int(round(t_hold / t_sample))
     if n < 1 or abs(n * t_sample - t_hold) > 1e-9 * t_hold:
         raise ValueError("the hold period must be an integer multiple of the sampling period")
-    i = np.arange(n) * t_sample
-    return np.mean(np.exp(-np.multiply.outer(np.asarray(s), i)), axis=-1)
+    s = np.asarray(s)
+    den = -np.expm1(-s * t_sample)  # geometric series: (1 - z^-N) / (N (1 - z^-1))
+    near = np.abs(den) < 1e-3
+    out = -np.expm1(-s * t_hold) / (n * np.where(near, 1.0, den))
+    if np.any(near):
+        i = np.arange(n) * t_sample
+        out = np.where(near, np.mean(np.exp(-np.multiply.outer(s, i)), axis=-1), out)
+    return out

@@ -216,6 +216,22 @@ def margins(loop, omega):
     return np.degrees(pm), gm, wc / (2 * np.pi)
 
 
+def peak_db(mag_db):
+    """Largest magnitude [dB] along the last axis, refined by a parabola through the
+    maximum and its neighbours (the grids are uniform in log frequency), so a sharp
+    resonance between two grid points is not under-read."""
+    mag_db = np.asarray(mag_db)
+    n = mag_db.shape[-1]
+    i = np.clip(np.argmax(mag_db, axis=-1), 1, n - 2)[..., None]
+    y0 = np.take_along_axis(mag_db, i - 1, -1)[..., 0]
+    y1 = np.take_along_axis(mag_db, i, -1)[..., 0]
+    y2 = np.take_along_axis(mag_db, i + 1, -1)[..., 0]
+    curv = y0 - 2 * y1 + y2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vertex = np.where(curv < 0, y1 - (y0 - y2) ** 2 / (8 * curv), y1)
+    return np.maximum(mag_db.max(axis=-1), np.where(np.isfinite(vertex), vertex, y1))
+
+
 def cutoff(closed, omega):
     """Cut-off [Hz]: first crossing of -3 dB or -180 deg (thesis §4.1); NaN if none.
 
@@ -237,7 +253,7 @@ def cutoff(closed, omega):
         fp = np.where(p1 < -np.pi, (p0 + np.pi) / (p0 - p1), np.inf)
     f = np.clip(np.minimum(fm, fp), 0.0, 1.0)
     wcut = np.exp(w0 + f * (w1 - w0))
-    return np.where(has, wcut / (2 * np.pi), np.nan), mag.max(axis=-1)
+    return np.where(has, wcut / (2 * np.pi), np.nan), peak_db(mag)
 
 
 #: A closed-loop magnitude is "smoothly declining" when, from DC up to half the
@@ -253,29 +269,40 @@ def smoothly_declining(closed, omega, f_max):
     return rise.max(axis=-1) <= SMOOTH_RISE_DB
 
 
-def nyquist_stable(loop_fn, *, omega_max, origin_poles, extra_omega=(), n=1000):
-    """Nyquist verdict for ``1 + L`` with no open-loop poles in the open right half-plane.
-
-    The contour runs up the imaginary axis, indented to the right around the
-    ``origin_poles`` at s = 0; by conjugate symmetry the net encirclements of -1 are
-    twice the phase change of ``1 + L`` along the upper half. Returns
-    ``(stable, encirclements)``.
-    """
+def nyquist_contour(omega_max, extra_omega=(), n=1000):
+    """Upper half of the Nyquist contour: a quarter circle of radius 2 pi 1e-3 rad/s
+    around s = 0 (indented to the right), then the imaginary axis to ``omega_max``."""
     eps = 2 * np.pi * 1e-3
     theta = np.linspace(0.0, np.pi / 2, 64)
-    s_arc = eps * np.exp(1j * theta)
     w = np.unique(np.r_[np.geomspace(eps, omega_max, n), np.asarray(extra_omega, float)])
-    s = np.r_[s_arc, 1j * w[1:]]
-    f = 1.0 + loop_fn(s)
+    return np.r_[eps * np.exp(1j * theta), 1j * w[1:]]
+
+
+def winding(loop_values):
+    """(stable, net encirclements of -1) from ``L`` on :func:`nyquist_contour`.
+
+    No open-loop poles may lie in the open right half-plane (true for every loop here:
+    the plant, filters and delays are stable and the integrators sit at s = 0, which
+    the contour excludes). By conjugate symmetry the encirclements are twice the
+    phase change of ``1 + L`` along the upper half.
+    """
+    f = 1.0 + loop_values
     if not np.all(np.isfinite(f)):
         return False, np.nan
-    ph = np.unwrap(np.angle(f))
     if np.abs(f[-1] - 1.0) > 0.5:
-        # the loop has not rolled off: the closing arc is not negligible
-        return False, np.nan
-    turns = 2 * (ph[-1] - ph[0]) / (2 * np.pi)
-    n_enc = int(np.rint(turns))
+        return False, np.nan  # the loop has not rolled off: the closing arc matters
+    ph = np.unwrap(np.angle(f))
+    n_enc = int(np.rint(2 * (ph[-1] - ph[0]) / (2 * np.pi)))
     return n_enc == 0, n_enc
+
+
+def nyquist_stable(loop_fn, *, omega_max, origin_poles, extra_omega=(), n=1000):
+    """Nyquist verdict for ``1 + loop_fn(s)``; returns ``(stable, encirclements)``.
+
+    ``origin_poles`` documents the indentation (the contour passes s = 0 on the
+    right, so those poles are outside it).
+    """
+    return winding(loop_fn(nyquist_contour(omega_max, extra_omega, n)))
 
 
 @dataclass(frozen=True)
@@ -318,24 +345,16 @@ def default_omega(blocks: LoopBlocks, n: int = 600):
 
 
 def verify_stability(blocks: LoopBlocks, kvp, tn, kxp):
-    """Nyquist verdicts (speed, position) on a dense contour."""
+    """Nyquist verdicts (speed, position) on one dense contour."""
     wmax = 2 * np.pi * 4.0 / blocks.speed_period
-
-    def lv(s):
-        pre = blocks.precompute(s)
-        return speed_open_loop(blocks, pre, s, kvp, tn)[1]
-
     extra = [np.geomspace(w * 0.8, w * 1.25, 80) for w in blocks.plant.resonances()]
-    extra = np.concatenate(extra) if extra else ()
-    sv, _ = nyquist_stable(lv, omega_max=wmax, origin_poles=2, extra_omega=extra)
+    s = nyquist_contour(wmax, np.concatenate(extra) if extra else ())
+    pre = blocks.precompute(s)
+    lv, _, lp, _ = position_loops(blocks, pre, s, kvp, tn, kxp)
+    sv, _ = winding(lv)
     if not sv:
         return False, False
-
-    def lp(s):
-        pre = blocks.precompute(s)
-        return position_loops(blocks, pre, s, kvp, tn, kxp)[2]
-
-    sp, _ = nyquist_stable(lp, omega_max=wmax, origin_poles=1, extra_omega=extra)
+    sp, _ = winding(lp)
     return sv, sp
 
 

@@ -30,6 +30,7 @@ from slides.stages.closed_loop import (
     closed_loop,
     cutoff,
     margins,
+    peak_db,
     position_stage,
     speed_open_loop,
     speed_stage,
@@ -37,6 +38,9 @@ from slides.stages.closed_loop import (
 )
 
 KXP_MIN, KXP_MAX = 5.0, 1500.0
+#: guard band of the search grid's limits: its 80 log points interpolate peaks and
+#: margins slightly optimistically, and the winner must pass on the dense grid
+GUARD_DEG, GUARD_DB = 0.5, 0.05
 KXP_GRID_COARSE = (8, 5)  # global scan: ~10 % resolution in kxp
 KXP_GRID_FINE = (8, 6, 6)  # local refinement: ~3 % resolution, then KXP_FRACTIONS
 KXP_FRACTIONS = np.array([0.6, 0.75, 0.9, 1.0])
@@ -52,9 +56,10 @@ class AxisTuning:
     reason: str
     evaluations: int
     verified: tuple[bool, bool] | None = None
+    closed: object | None = None  # the verified ClosedLoopResult on the default grid
 
 
-def _grid(blocks: LoopBlocks, n: int = 110):
+def _grid(blocks: LoopBlocks, n: int = 80):
     """Search grid [rad/s]: 0.1 Hz to half the speed clock.
 
     It must start below the lowest position-loop crossover the search can produce
@@ -88,7 +93,10 @@ class _Evaluator:
         _, lv = speed_open_loop(self.b, self.pre, self.s, kvp, tn)
         pm, gm, _ = margins(lv, self.omega)
         self.n += np.size(pm)
-        return (pm >= self.lim.speed_phase_margin_deg) & (gm >= self.lim.gain_margin_db), pm, gm
+        ok = (pm >= self.lim.speed_phase_margin_deg + GUARD_DEG) & (
+            gm >= self.lim.gain_margin_db + GUARD_DB
+        )
+        return ok, pm, gm
 
     def speed_v(self, kvp, tn):
         """The speed stage's V for candidates (computed once, reused for every kxp)."""
@@ -103,12 +111,12 @@ class _Evaluator:
             fc, peak = cutoff(tp, self.omega)
         else:
             a = tp.real * tp.real + tp.imag * tp.imag
-            fc, peak = None, 10 * np.log10(a.max(axis=-1))
+            fc, peak = None, peak_db(10 * np.log10(np.maximum(a, np.finfo(a.dtype).tiny)))
         self.n += np.size(pm)
         ok = (
-            (pm >= self.lim.position_phase_margin_deg)
-            & (gm >= self.lim.gain_margin_db)
-            & (peak <= self.lim.max_peak_db)
+            (pm >= self.lim.position_phase_margin_deg + GUARD_DEG)
+            & (gm >= self.lim.gain_margin_db + GUARD_DB)
+            & (peak <= self.lim.max_peak_db - GUARD_DB)
         )
         return ok, fc, (pm, gm, peak)
 
@@ -231,6 +239,12 @@ class _Search:
         if not checked:
             okv, _, _ = ev.speed_ok(k, t)
             k, t = k[okv], t[okv]
+        if self.k.size:  # skip candidates already evaluated (refinement grids overlap)
+            seen = set(zip(self.k.tolist(), self.t.tolist(), strict=True))
+            new = np.array(
+                [(a, b) not in seen for a, b in zip(k.tolist(), t.tolist(), strict=True)]
+            )
+            k, t = k[new], t[new]
         if k.size == 0:
             return
         v = ev.speed_v(k, t)
@@ -298,22 +312,58 @@ class _Search:
         best = np.max(f)
         return float(np.max(k[f >= (1.0 - USABLE_LOSS) * best]))
 
-    def result(self) -> AxisTuning:
+    def result(self, *, verify: bool = True) -> AxisTuning:
+        """The best candidate, verified: Nyquist-stable and within every limit on the
+        dense grid of :func:`closed_loop` (kxp backed off in 2 % steps if the search
+        grid was optimistic). ``verify=False`` returns the search's estimate."""
         ev = self.ev
         if not self.found:
             reason = _why_none(ev, self.kvp0, self.tn0, self.ok_v, self.pm_v, self.gm_v)
             return AxisTuning(None, None, None, reason, ev.n)
-        for i in np.argsort(-self.fc)[:8]:
+        order = np.argsort(-self.fc)
+        if not verify:
+            i = order[0]
+            g = Gains(kxp=float(self.kx[i]), kvp=float(self.k[i]), tn=float(self.t[i]))
+            return AxisTuning(g, float(self.fc[i]), float(self.lim[i]), "estimate", ev.n)
+        backoff = (1.0,) if self.mode == "fixed" else BACKOFF
+        for i in order[:8]:
             if not np.isfinite(self.fc[i]):
                 break
-            k, t, kx = float(self.k[i]), float(self.t[i]), float(self.kx[i])
-            sv, sp = verify_stability(self.blocks, k, t, kx)
-            if sv and sp:
+            k, t = float(self.k[i]), float(self.t[i])
+            for f in backoff:
+                kx = (self.kxp if self.mode == "fixed" else float(self.kx[i])) * f
+                sv, sp = verify_stability(self.blocks, k, t, kx)
+                if not (sv and sp):
+                    break
                 g = Gains(kxp=kx, kvp=k, tn=t)
-                return AxisTuning(g, float(self.fc[i]), float(self.lim[i]), "tuned", ev.n, (sv, sp))
+                cl = closed_loop(self.blocks, g, verified=(sv, sp))
+                if _within(cl, ev.lim):
+                    return AxisTuning(
+                        g, cl.cutoff_hz, float(self.lim[i]), "tuned", ev.n, (sv, sp), cl
+                    )
         return AxisTuning(
-            None, None, None, "no stable tuning: no candidate passed the Nyquist check", ev.n
+            None,
+            None,
+            None,
+            "no stable tuning: no candidate passed the Nyquist check and the limits on the dense grid",
+            ev.n,
         )
+
+
+#: kxp factors tried when the dense grid finds a limit the search grid just missed
+BACKOFF = (1.0, 0.98, 0.96, 0.94)
+
+
+def _within(cl, lim: Tuning) -> bool:
+    """Every robustness limit holds on the dense grid (and a cut-off exists)."""
+    return (
+        cl.cutoff_hz is not None
+        and cl.speed_margins.phase_margin_deg >= lim.speed_phase_margin_deg
+        and cl.speed_margins.gain_margin_db >= lim.gain_margin_db
+        and cl.position_margins.phase_margin_deg >= lim.position_phase_margin_deg
+        and cl.position_margins.gain_margin_db >= lim.gain_margin_db
+        and cl.peak_db <= lim.max_peak_db
+    )
 
 
 #: (how many of the best candidates, log step) of each refinement round, 3 x 3 grids
@@ -371,7 +421,8 @@ def tune_machine(blocks: dict[str, LoopBlocks], limits: Tuning) -> MachineTuning
     searches = {n: _Search(b, limits, mode="free") for n, b in blocks.items()}
     for se in searches.values():
         se.refine()
-    own = {n: se.result() for n, se in searches.items()}
+    shared = limits.shared_kxp and len(blocks) > 1
+    own = {n: se.result(verify=not shared) for n, se in searches.items()}
     if not limits.shared_kxp or len(blocks) == 1:
         return MachineTuning(own, own, {}, None, None, "independent kxp")
     bad = [n for n, t in own.items() if t.gains is None]
@@ -385,14 +436,19 @@ def tune_machine(blocks: dict[str, LoopBlocks], limits: Tuning) -> MachineTuning
         m = min(se.at_kxp(k) for se in searches.values())
         if m > best_m + 1e-6:
             best_k, best_m = k, m
-    out = {}
-    for n, se in searches.items():
-        _, seeds = se.at_kxp(best_k, top=SEEDS)
-        fixed = _Search(
-            blocks[n], limits, mode="fixed", kxp=best_k, seeds=seeds, evaluator=se.ev, scan=False
-        )
-        fixed.refine()
-        out[n] = fixed.result()
+    for f in BACKOFF:  # the dense-grid verification may need a slightly lower kxp
+        k = best_k * f
+        out = {}
+        for n, se in searches.items():
+            _, seeds = se.at_kxp(k, top=SEEDS)
+            fixed = _Search(
+                blocks[n], limits, mode="fixed", kxp=k, seeds=seeds, evaluator=se.ev, scan=False
+            )
+            fixed.refine()
+            out[n] = fixed.result()
+        if all(t.gains is not None for t in out.values()):
+            best_k = k
+            break
     # the axis that limits kxp: the one that would lose bandwidth first if kxp rose
     limiting = min(usable, key=usable.get)
     return MachineTuning(out, own, usable, best_k, limiting, "shared kxp")
@@ -402,4 +458,6 @@ def evaluate_tuned(blocks: LoopBlocks, tuning: AxisTuning, *, omega=None):
     """The closed loop at the tuned gains (None when there are none)."""
     if tuning.gains is None:
         return None
+    if tuning.closed is not None and omega is None:
+        return tuning.closed
     return closed_loop(blocks, tuning.gains, omega=omega, verified=tuning.verified)
