@@ -15,6 +15,9 @@ def table(
     configs: Path = typer.Option(Path("configs"), help="Folder with the Table 4.1 machines."),
     out: Path = typer.Option(Path("results"), help="Folder to write table_4_1.csv/.md."),
     check: bool = typer.Option(False, "--check", help="Exit 1 if the files differ."),
+    readme: Path | None = typer.Option(
+        None, "--readme", help="Also refresh the table block of this README (between markers)."
+    ),
 ):
     """Regenerate the thesis's Table 4.1 from the model, with its error against the thesis."""
     from slides import table41
@@ -41,6 +44,8 @@ def table(
         out.mkdir(parents=True, exist_ok=True)
         for n, text in files.items():
             (out / n).write_text(text)
+        if readme is not None:
+            readme.write_text(table41.with_readme_block(readme.read_text(), files["table_4_1.md"]))
     except SlidesError as exc:
         fail(exc)
     typer.echo(table41.to_markdown(rows))

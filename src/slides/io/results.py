@@ -63,7 +63,7 @@ def _fmt(v):
 
 def ranking_csv(r: Ranking) -> str:
     var_cols = sorted({k for _, rec in _rows(r) for k in rec if k.startswith("var:")})
-    cols = BASE_COLUMNS + var_cols + ["reason"]
+    cols = BASE_COLUMNS + var_cols + ["aliases", "reason"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
@@ -80,6 +80,10 @@ def _design(rec) -> str:
         f"{rec['x_lead_mm']:g}, {rec['position_clock_hz']:g}/{rec['speed_clock_hz']:g} Hz"
         f"{' DSC' if rec.get('dsc') else ''}"
     )
+
+
+def _aliases(rec) -> str:
+    return f" (= {rec['aliases']})" if rec.get("aliases") else ""
 
 
 def ranking_markdown(r: Ranking, *, title: str, top: int = 30) -> str:
@@ -110,7 +114,7 @@ def ranking_markdown(r: Ranking, *, title: str, top: int = 30) -> str:
                 default=float("nan"),
             )
             out.append(
-                f"| {i} | {rec['name']} | {_design(rec)} | {rec['cutoff_hz']:.1f} "
+                f"| {i} | {rec['name']}{_aliases(rec)} | {_design(rec)} | {rec['cutoff_hz']:.1f} "
                 f"| {rec['z_cutoff_hz']:.1f} / {rec['x_cutoff_hz']:.1f} "
                 f"| {_fmt(rec.get('kxp_per_s'))} ({rec.get('kxp_limiting_axis') or '-'}) "
                 f"| {rec['z_mass_ratio']:.3f} / {rec['x_mass_ratio']:.3f} | {util:.2f} |"

@@ -129,6 +129,11 @@ def run_cases(
         else:
             todo.append(c)
     meta = {c.key: _vars(c) for c in todo}
+    for d in dups:  # "label = first label": the first keeps the record, the rest are aliases
+        alias, first = d.split(" = ", 1)
+        key = next((c.key for c in todo if c.label == first), None)
+        if key is not None:
+            meta[key]["aliases"] = ", ".join(filter(None, [meta[key].get("aliases"), alias]))
     payloads = [(c.key, c.label, c.machine.model_dump(mode="json")) for c in todo]
     if batch is None:
         # in-process: every case is committed the moment it finishes; workers return
@@ -189,7 +194,9 @@ def run_cases(
     engine.shutdown()
     if bar is not None:
         bar.close()
-    return RunStats(len(seen), from_store, evaluated, invalid, time.perf_counter() - t0, tuple(dups))
+    return RunStats(
+        len(seen), from_store, evaluated, invalid, time.perf_counter() - t0, tuple(dups)
+    )
 
 
 def _vars(c: Case) -> dict:
