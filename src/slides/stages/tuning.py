@@ -164,7 +164,7 @@ class _Evaluator:
         return k[rows, j], score[rows, j], k, score
 
 
-def _speed_grid(j, fv, n_fc=16, n_tn=8):
+def _speed_grid(j, fv, n_fc=14, n_tn=7):
     fc = np.geomspace(15.0, min(0.25 * fv, 3000.0), n_fc)
     kvp = 2 * np.pi * fc * j
     tn = np.geomspace(0.3e-3, 30e-3, n_tn)
@@ -287,12 +287,12 @@ class _Search:
     def found(self) -> bool:
         return self.fc.size > 0 and bool(np.isfinite(self.fc).any())
 
-    def refine(self):
+    def refine(self, rounds=None):
         """Local grids around the best few (the score surface has several ridges)."""
         if self.refined or not self.found:
             return
         self.refined = True
-        for top, step in REFINEMENT:
+        for top, step in REFINEMENT if rounds is None else rounds:
             picks = [i for i in np.argsort(-self.fc)[:top] if np.isfinite(self.fc[i])]
             if not picks:
                 break
@@ -418,10 +418,12 @@ def tune_machine(blocks: dict[str, LoopBlocks], limits: Tuning) -> MachineTuning
     The cut-off is not monotone in kxp (the -180 deg and peak limits bind), so the
     shared kxp trades one axis's bandwidth against the other's.
     """
+    shared = limits.shared_kxp and len(blocks) > 1
     searches = {n: _Search(b, limits, mode="free") for n, b in blocks.items()}
     for se in searches.values():
-        se.refine()
-    shared = limits.shared_kxp and len(blocks) > 1
+        # with a shared kxp these searches only locate the usable limits and seed the
+        # final fixed-kxp searches, which refine again: two rounds suffice
+        se.refine(REFINEMENT[:2] if shared else None)
     own = {n: se.result(verify=not shared) for n, se in searches.items()}
     if not limits.shared_kxp or len(blocks) == 1:
         return MachineTuning(own, own, {}, None, None, "independent kxp")
