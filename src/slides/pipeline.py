@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from functools import partial
 
 from slides.effects import registry
+from slides.effects.base import call_hook
 from slides.model.design import Machine
 from slides.model.effects import SLOTS
 from slides.stages import tuning as tn
@@ -103,12 +104,12 @@ def evaluate(machine: Machine, *, omega=None) -> MachineResult:
         mech = axis_mechanics(axis)
         for eff, params in chosen:
             if eff.mechanics:
-                mech = eff.mechanics(name, mech, params)
+                mech = call_hook(eff.mechanics, name, mech, params, axis=axis)
         eig = eigen(axis, mech)
         pl = plant(mech)
         for eff, params in chosen:
             if eff.plant:
-                pl = eff.plant(name, pl, params, mech)
+                pl = call_hook(eff.plant, name, pl, params, mech, axis=axis)
         hooks = [partial(eff.loop, name, params=params) for eff, params in chosen if eff.loop]
         blocks = loop_blocks(axis, pl, effects_loop=[lambda b, h=h: h(b) for h in hooks])
         pre[name] = (axis, mech, eig, pl, blocks)

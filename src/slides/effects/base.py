@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -33,9 +34,10 @@ class Effect:
     signature : str
         The residual it explains when it is missing (used by diagnosis).
     mechanics, plant, loop : callable or None
-        Hooks: ``mechanics(axis_name, mech, params) -> mech``;
-        ``plant(axis_name, plant, params, mech) -> plant``;
-        ``loop(axis_name, blocks, params) -> blocks``.
+        Hooks: ``mechanics(axis_name, mech, params, *, axis) -> mech``;
+        ``plant(axis_name, plant, params, mech, *, axis) -> plant``;
+        ``loop(axis_name, blocks, params) -> blocks``. ``axis`` (the axis design) is
+        passed only to hooks that declare it (see :func:`call_hook`).
     needs : tuple of str
         Design fields the effect reads.
     """
@@ -59,3 +61,13 @@ class Effect:
             raise EffectError(
                 f"{err['msg']}", field=f"effects.{self.slot}.params.{loc}".rstrip(".")
             ) from None
+
+
+def call_hook(hook, *args, axis):
+    """Call an effect hook, passing ``axis=`` only if the hook declares it (so effects
+    from other packages written against the shorter signature keep working)."""
+    try:
+        takes_axis = "axis" in inspect.signature(hook).parameters
+    except (TypeError, ValueError):
+        takes_axis = False
+    return hook(*args, axis=axis) if takes_axis else hook(*args)

@@ -31,6 +31,23 @@ def _load() -> None:
     from slides.effects import sensors
 
     register(sensors.EFFECT)
+    try:
+        from slides.effects import axial_stiffness, current_loop, friction, tool_structure, torsion
+    except ImportError as exc:
+        # The design model validates its default (all-"none") effects while its class is
+        # being defined; when that happens halfway through an import of slides.stages
+        # (which these effects build on), they cannot load yet. The null choices, all
+        # that validation needs, are registered; the rest loads at the next lookup (a
+        # genuine import error surfaces there).
+        if "partially initialized" not in str(exc):
+            raise
+        _LOADED = False
+        return
+    register(torsion.EFFECT)
+    register(axial_stiffness.EFFECT)
+    register(tool_structure.EFFECT)
+    register(friction.EFFECT)
+    register(current_loop.EFFECT)
     from importlib.metadata import entry_points
 
     for ep in entry_points(group="slides.effects"):

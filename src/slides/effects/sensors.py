@@ -3,32 +3,107 @@
 Source: a measurement chain (encoder interface, filtering, bus) adds a pure delay
 e^{-sT} to the fed-back signal; thesis §2.3.1 ("with a sensor delay the feedback
 loop is closed") gives the structure but no value.
+
+This module also holds :class:`AxisParams`, the per-axis parameter convention every
+effect's params model shares (top-level values for both axes, ``z:``/``x:`` overrides,
+``axes:`` to act on one axis only). It belongs in :mod:`slides.effects.base`; it lives
+here, with the first registered effect, until it moves.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Annotated
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import ValidationError as PydanticValidationError
 
 from slides.effects.base import Effect
 from slides.model.units import quantity
 
+AxisName = Literal["z", "x"]
+_SCOPE = ("axes", "z", "x")
 
-class Params(BaseModel):
+
+class AxisParams(BaseModel):
+    """Parameters of an effect, the same for both axes unless overridden per axis.
+
+    ``axes`` lists the axes the effect acts on; ``z`` and ``x`` hold per-axis overrides of
+    any other field (with units), e.g. ``{coupling_stiffness: 20 kN*m/rad,
+    x: {coupling_stiffness: 12 kN*m/rad}}``. :meth:`for_axis` returns the merged,
+    validated parameters of one axis.
+    """
+
     model_config = ConfigDict(extra="forbid", frozen=True)
 
+    axes: tuple[AxisName, ...] = ("z", "x")
+    z: dict[str, Any] = {}
+    x: dict[str, Any] = {}
+
+    @model_validator(mode="after")
+    def _overrides(self):
+        for name in ("z", "x"):
+            over = getattr(self, name)
+            bad = sorted(set(over) & set(_SCOPE))
+            if bad:
+                raise ValueError(f"{name}: a per-axis override cannot set {', '.join(bad)}")
+            if over:
+                try:
+                    self._merged(name)
+                except PydanticValidationError as exc:
+                    err = exc.errors()[0]
+                    loc = ".".join([name, *(str(p) for p in err["loc"])])
+                    msg = err["msg"].removeprefix("Value error, ")
+                    raise ValueError(f"{loc}: {msg}") from None
+        return self
+
+    def _merged(self, name: str):
+        data = self.model_dump(exclude=set(_SCOPE))
+        data.update(getattr(self, name))
+        return type(self).model_validate(data)
+
+    def for_axis(self, name: str):
+        """The parameters of axis ``name`` (overrides applied)."""
+        return self._merged(name) if getattr(self, name) else self
+
+    def applies(self, name: str) -> bool:
+        """True when the effect acts on axis ``name``."""
+        return name in self.axes
+
+
+class Params(AxisParams):
+    # A measurement delay beyond 50 ms (25 position cycles at 500 Hz) would make any
+    # position loop unstable; the thesis's NC chain is of the order of 1-2 ms.
     position_delay: Annotated[quantity("s"), Field(ge=0, le=0.05)] = 0.0
     speed_delay: Annotated[quantity("s"), Field(ge=0, le=0.05)] = 0.0
 
 
 def loop(axis_name, blocks, params: Params):
+    if not params.applies(axis_name):
+        return blocks
+    p = params.for_axis(axis_name)
     return replace(
         blocks,
-        position_feedback_delay=blocks.position_feedback_delay + params.position_delay,
-        speed_feedback_delay=blocks.speed_feedback_delay + params.speed_delay,
+        position_feedback_delay=blocks.position_feedback_delay + p.position_delay,
+        speed_feedback_delay=blocks.speed_feedback_delay + p.speed_delay,
     )
+
+
+def frf(params=None, omega=None, *, axis_name: str = "z") -> dict[str, np.ndarray]:
+    """The extra feedback delays of this effect on ``omega`` [rad/s] (no closed loop).
+
+    Returns ``{"position_feedback": e^{-j w T_p}, "speed_feedback": e^{-j w T_v}}`` [-].
+    """
+    p = EFFECT.validate_params(params or {}) if not isinstance(params, Params) else params
+    s = 1j * np.asarray(omega, float)
+    if not p.applies(axis_name):
+        return {"position_feedback": np.ones_like(s), "speed_feedback": np.ones_like(s)}
+    p = p.for_axis(axis_name)
+    return {
+        "position_feedback": np.exp(-s * p.position_delay),
+        "speed_feedback": np.exp(-s * p.speed_delay),
+    }
 
 
 EFFECT = Effect(

@@ -256,7 +256,7 @@ class Machine(_Frozen):
     description: str = ""
     axes: Axes
     tuning: Tuning = Tuning()
-    effects: EffectsSpec = EffectsSpec()
+    effects: EffectsSpec = Field(default_factory=EffectsSpec)
 
     @field_validator("name")
     @classmethod

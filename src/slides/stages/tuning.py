@@ -73,7 +73,8 @@ def _grid(blocks: LoopBlocks, n: int = 80):
 def _inertia(blocks: LoopBlocks) -> float:
     # T -> phi at low frequency is 1 / (J s^2): read J off the plant at a low frequency
     s = 1j * 2 * np.pi * 0.05
-    return float(np.abs(1.0 / (blocks.plant.angle(s) * s**2)))
+    # the real part: viscous friction adds an imaginary (damping) term at low frequency
+    return float(np.real(1.0 / (blocks.plant.angle(s) * s**2)))
 
 
 class _Evaluator:

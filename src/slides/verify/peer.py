@@ -146,7 +146,9 @@ def peer_closed_loop(
     """
     if blocks.lowpass is not None or blocks.notches:
         raise ValueError("the python-control peer is for the filter-free loop")
-    if blocks.plant.extra_modes:
+    from slides.stages.plant import PlantResult
+
+    if type(blocks.plant) is not PlantResult or blocks.plant.extra_modes:
         raise ValueError("the python-control peer models the two-mass plant only")
     omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
     m1, m2, k, c = mechanics.m1, mechanics.m2, mechanics.k, mechanics.c

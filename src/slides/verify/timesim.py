@@ -191,7 +191,11 @@ class _Cascade:
     def __init__(self, mech: AxisMechanics, blocks: LoopBlocks, gains: Gains):
         if blocks.lowpass is not None or blocks.notches:
             raise ValueError("the time-domain simulation models no current-setpoint filters")
-        if blocks.plant.extra_modes:
+        from slides.stages.plant import PlantResult
+
+        # an effect that changes the structure (torsion, tool, friction, actuator delay)
+        # returns another plant type: refuse it rather than simulate the wrong plant
+        if type(blocks.plant) is not PlantResult or blocks.plant.extra_modes:
             raise ValueError("the time-domain simulation models the two-mass plant only")
         tv, tp = blocks.speed_period, blocks.position_period
         self.tv, self.tp = tv, tp

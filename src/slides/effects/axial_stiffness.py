@@ -1,0 +1,139 @@
+"""``axial_stiffness.nut_position.v1``: the screw's axial stiffness from the nut position.
+
+Source: a thrust load at the nut stretches only the screw between the nut and the
+axially fixed bearing, so EA / span replaces thesis Table 2.3's EA / effective_length
+(fixed-free, fixed-supported: span = bearing -> nut; fixed-fixed: the two spans in
+parallel, EA / a + EA / (L - a)); see :func:`slides.physics.nut_position.screw_stiffness_at_nut`.
+The chain k (side plate, bearings, screw, nut in series, §2.2) is recomputed; the nut
+damping c stays proportional to the unchanged nut stiffness (ch. 4 assumption 4).
+
+Evidence: thesis Appendix A, the z axial mode at 121 / 129 / 145 Hz for the z slide at
+160 / 288 / 480 mm (tests/effects/test_axial_stiffness.py reproduces the trend with
+one parameter, the span at z = 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field
+
+from slides.effects.base import Effect
+from slides.effects.sensors import AxisParams
+from slides.errors import EffectError
+from slides.model.units import quantity
+from slides.physics import nut_position as nutp
+from slides.physics import screw
+from slides.stages.mechanics import AxisMechanics
+
+Supports = Literal["fixed-free", "fixed-supported", "fixed-fixed", "supported-supported"]
+
+
+@dataclass(frozen=True)
+class NutMechanics(AxisMechanics):
+    """Axis mechanics with the nut position that set ``k_screw`` [m] (read by the torsion effect)."""
+
+    nut_position: float = 0.0
+    screw_span: float = 0.0
+
+
+class Params(AxisParams):
+    # Distance of the nut from the screw's driven (motor) end; None: where the span equals
+    # the design's effective_length (the design's k unchanged; mid-screw for fixed-fixed).
+    # Checked against the screw length when applied (the span must stay > 0).
+    nut_position: Annotated[quantity("m"), Field(ge=0.0, le=20.0)] | None = None
+    # The end whose bearing takes the thrust: the nut moving away from it softens the axis.
+    fixed_end: Literal["motor_end", "far_end"] = "motor_end"
+    # Design values, read from the axis when the pipeline passes it; give them here
+    # otherwise. 20 m bounds any machine-tool screw.
+    supports: Supports | None = None
+    screw_length: Annotated[quantity("m"), Field(gt=0.0, le=20.0)] | None = None
+    effective_length: Annotated[quantity("m"), Field(gt=0.0, le=20.0)] | None = None
+
+
+def _design(p: Params, axis):
+    s = None if axis is None else axis.screw
+    out = {
+        "screw_length": p.screw_length or (s.length if s else None),
+        "effective_length": p.effective_length or (s.effective_length if s else None),
+        "supports": p.supports or (s.supports if s else None),
+    }
+    missing = [k for k, v in out.items() if v is None]
+    if missing:
+        raise EffectError(
+            f"needs {', '.join(missing)}: give them in params (the pipeline does not pass the "
+            "axis design to effect hooks)",
+            field=f"effects.axial_stiffness.params.{missing[0]}",
+        )
+    return out["screw_length"], out["effective_length"], out["supports"]
+
+
+def default_nut_position(screw_length, effective_length, supports, fixed_end) -> float:
+    """The nut position [m] whose span reproduces the design's EA / effective_length."""
+    if supports == "fixed-fixed":
+        return screw_length / 2
+    return effective_length if fixed_end == "motor_end" else screw_length - effective_length
+
+
+def mechanics(axis_name, mech: AxisMechanics, params: Params, axis=None) -> AxisMechanics:
+    """Mechanics hook: ``mech`` with k_screw and k from the nut position (a :class:`NutMechanics`).
+
+    ``axis`` is the axis design (screw length, effective length, supports); without it
+    they come from ``params``.
+    """
+    if not params.applies(axis_name):
+        return mech
+    p = params.for_axis(axis_name)
+    length, l_eff, supports = _design(p, axis)
+    a = p.nut_position
+    if a is None:
+        a = default_nut_position(length, l_eff, supports, p.fixed_end)
+    span = float(nutp.screw_span(a, length, p.fixed_end))
+    inside = 0.0 < a < length if supports == "fixed-fixed" else 0.0 < span <= length
+    if not inside:
+        raise EffectError(
+            f"nut position {a:g} m leaves no screw between the nut and the fixed bearing "
+            f"(screw {length:g} m, fixed bearing at the {p.fixed_end.replace('_', ' ')})",
+            field="effects.axial_stiffness.params.nut_position",
+        )
+    ea = mech.k_screw * l_eff  # E A of the design's screw
+    k_screw = float(nutp.screw_stiffness_at_nut(ea, a, length, supports, p.fixed_end))
+    k = float(screw.series_stiffness(mech.k_side_plate, mech.k_bearings, k_screw, mech.k_nut))
+    base = {f.name: getattr(mech, f.name) for f in fields(AxisMechanics)}
+    base.update(k_screw=k_screw, k=k)
+    return NutMechanics(**base, nut_position=float(a), screw_span=span)
+
+
+def frf(axis, params=None, omega=None, *, axis_name: str = "z") -> dict[str, np.ndarray]:
+    """Plant FRFs of ``axis`` with this effect on (see :func:`slides.effects.torsion.model_frfs`)."""
+    from slides.effects.torsion import model_frfs
+
+    return model_frfs(axis, [(EFFECT, params or {})], omega, axis_name=axis_name)
+
+
+EFFECT = Effect(
+    name="axial_stiffness.nut_position.v1",
+    slot="axial_stiffness",
+    params=Params,
+    source=(
+        "screw axial stiffness EA / span with the span from the thrust bearing to the nut "
+        "(fixed-fixed: EA/a + EA/(L-a)), in series with side plate, bearings and nut "
+        "(thesis §2.2); replaces Table 2.3's fixed effective length"
+    ),
+    signature=(
+        "axial resonance/anti-resonance (eq. 1.33/1.34) moving with slide position, e.g. "
+        "the z mode at 121/129/145 Hz for z = 160/288/480 mm (Appendix A), where the "
+        "two-mass model has one fixed frequency"
+    ),
+    mechanics=mechanics,
+    needs=(
+        "screw.length",
+        "screw.effective_length",
+        "screw.supports",
+        "screw.diameter",
+        "screw.material.youngs_modulus",
+        "stiffness",
+    ),
+)

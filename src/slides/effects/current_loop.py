@@ -1,0 +1,151 @@
+"""``current_loop.lag.v1``: the closed current loop's lag, and an optional dead time.
+
+Source: thesis §2.2.1, eq. 2.4 approximates the closed current loop by a first-order
+lag ``1 / (tau s + 1)``; a PT2 ``w^2 / (s^2 + 2 zeta w s + w^2)`` is the usual next step
+for a PI current loop. The effect overrides the design's ``drive.current_loop`` model
+through the loop blocks. ``dead_time`` adds the current controller's computation and
+PWM delay ``e^{-s T_d}`` on the current setpoint (not in the thesis; of the order of one
+or two current-controller periods).
+
+The dead time acts in series with the actuator; since :class:`LoopBlocks` has no slot
+for it, the loop's copy of the plant (``blocks.plant``, not the stage's result) is
+wrapped so that ``angle(s)`` carries ``e^{-s T_d}``. Actuator and plant multiply in every
+loop transfer, so this is exact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from slides.effects.base import Effect
+from slides.effects.sensors import AxisParams
+from slides.model.units import quantity
+from slides.physics import control_blocks as cb
+from slides.stages.plant import PlantResult
+
+
+class Params(AxisParams):
+    model: Literal["first_order", "pt2"] = "first_order"
+    # None (with time_constant None): keep the design's bandwidth. A sampled current loop
+    # cannot close above half its clock; 16 kHz covers current clocks up to 32 kHz, and a
+    # current loop below 50 Hz would be slower than the axial mode it must drive.
+    bandwidth: Annotated[quantity("Hz"), Field(ge=50.0, le=16e3)] | None = None
+    # Eq. 2.4's tau = 1 / (2 pi f_bw), as an alternative to bandwidth (same bounds).
+    time_constant: Annotated[quantity("s"), Field(ge=1e-5, le=3.2e-3)] | None = None
+    # PT2 damping, as drive.current_loop.damping (0 < zeta <= 2).
+    damping: Annotated[float, Field(gt=0.0, le=2.0)] = 0.7
+    # One to two current-controller periods is 30-250 us; 1 ms is eight speed periods at
+    # 8 kHz, beyond which no speed loop of this kind could be closed.
+    dead_time: Annotated[quantity("s"), Field(ge=0.0, le=1e-3)] = 0.0
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        if self.bandwidth is not None and self.time_constant is not None:
+            raise ValueError("give bandwidth or time_constant, not both")
+        return self
+
+    def resolved_bandwidth(self, design_bandwidth: float) -> float:
+        """The closed current loop's bandwidth [Hz]."""
+        if self.time_constant is not None:
+            return 1.0 / (2 * np.pi * self.time_constant)
+        return design_bandwidth if self.bandwidth is None else self.bandwidth
+
+
+@dataclass(frozen=True)
+class DelayedPlant(PlantResult):
+    """The loop's view of ``inner`` with a dead time on the torque: ``angle(s) e^{-s T}``."""
+
+    inner: PlantResult | None = None
+    delay: float = 0.0
+
+    def angle(self, s):
+        s = np.asarray(s, complex)
+        return self.inner.angle(s) * cb.delay(s, self.delay)
+
+    def slide(self, s):
+        return self.inner.slide(s)
+
+    def resonances(self) -> np.ndarray:
+        return self.inner.resonances()
+
+    def __getattr__(self, name):  # anything else (tool, spec, frfs ...) from the inner plant
+        if name.startswith("__") or name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+
+def delayed(plant: PlantResult, delay: float) -> PlantResult:
+    """``plant`` with a dead time ``delay`` [s] on its torque input (``plant`` if 0)."""
+    if delay <= 0:
+        return plant
+    if isinstance(plant, DelayedPlant):
+        return replace(plant, delay=plant.delay + delay)
+    keep = {
+        k: getattr(plant, k)
+        for k in (
+            "force_to_shaft",
+            "shaft_to_slide",
+            "torque_to_angle",
+            "angle_to_slide",
+            "torque_to_slide",
+            "extra_modes",
+        )
+    }
+    return DelayedPlant(**keep, inner=plant, delay=delay)
+
+
+def loop(axis_name, blocks, params: Params):
+    """Loop hook: the current-loop model, bandwidth and damping, and the dead time."""
+    if not params.applies(axis_name):
+        return blocks
+    p = params.for_axis(axis_name)
+    return replace(
+        blocks,
+        current_model=p.model,
+        current_bandwidth=p.resolved_bandwidth(blocks.current_bandwidth),
+        current_damping=p.damping,
+        plant=delayed(blocks.plant, p.dead_time),
+    )
+
+
+def frf(params=None, omega=None, *, axis_name: str = "z", design_bandwidth: float = 1000.0):
+    """Current setpoint -> actual current (closed current loop with dead time) on ``omega``.
+
+    Returns ``{"current_loop": ...}`` [-] (the quantity pair ``current_setpoint`` ->
+    ``motor_current`` of :mod:`slides.model.measurements`); ``design_bandwidth`` [Hz]
+    stands in for the design's when the params give none.
+    """
+    p = EFFECT.validate_params(params or {}) if not isinstance(params, Params) else params
+    s = 1j * np.asarray(omega, float)
+    if not p.applies(axis_name):
+        return {"current_loop": cb.first_order_lag(s, design_bandwidth)}
+    p = p.for_axis(axis_name)
+    bw = p.resolved_bandwidth(design_bandwidth)
+    lag = cb.pt2(s, bw, p.damping) if p.model == "pt2" else cb.first_order_lag(s, bw)
+    return {"current_loop": lag * cb.delay(s, p.dead_time)}
+
+
+EFFECT = Effect(
+    name="current_loop.lag.v1",
+    slot="current_loop",
+    params=Params,
+    source=(
+        "closed current loop as a first-order lag (thesis eq. 2.4) or a PT2, plus an "
+        "optional current-setpoint dead time e^{-sT}"
+    ),
+    signature=(
+        "speed-loop phase lag (and lower phase margin) growing towards the current-loop "
+        "bandwidth, magnitude roll-off of the closed speed loop near 1 kHz not explained "
+        "by the mechanics"
+    ),
+    loop=loop,
+    needs=(
+        "drive.current_loop.model",
+        "drive.current_loop.bandwidth",
+        "drive.current_loop.damping",
+    ),
+)

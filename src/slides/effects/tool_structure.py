@@ -1,0 +1,74 @@
+"""``tool_structure.tool_mode.v1``: a tool-side structural mode joined by substructuring.
+
+Source: thesis §2.2.4, eq. 2.5 ``Y31 = Y32B (Y22A + Y22B)^-1 Y21A``: substructure A is the
+drive (shaft or torsional screw, nut; eq. 2.8/2.9), substructure B the slide with a tool
+mass on a spring and damper instead of the rigid ``Y22B = Y32B = 1/(m2b s^2)`` of the
+thesis. The tool's modal mass is taken out of m2b, so the total translating mass and the
+low-frequency plant are unchanged; with a zero tool mass the motor and slide transfers
+are the rigid slide's exactly (the massless tool still follows the slide through its
+base-excitation transfer, the mode's frequency being sqrt(k_t / m_t)).
+Evidence: the ~305 Hz cover-plate bending mode seen only at the tool (§2.1.2, §3.1,
+Appendix A series 7), and tool/slide amplitude ratios of 1.25-1.51 at the z axial mode
+(§3.1).
+
+The plant gains ``tool(s)``, motor torque -> tool position [m/(N m)] (the tool in the
+axis direction); the slide and motor transfers change only through the tool mass
+hanging on the slide.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Annotated
+
+import numpy as np
+from pydantic import Field
+
+from slides.effects.base import Effect
+from slides.effects.sensors import AxisParams
+from slides.effects.torsion import ToolSpec, as_drive_plant, drive_spec, model_frfs
+from slides.model.units import quantity
+
+
+class Params(AxisParams):
+    # Frequency of the tool mode with the slide held still, sqrt(k_t / m_t). 305 Hz is the
+    # thesis's cover-plate bending (§3.1). Below 20 Hz it would be a loose part, not a
+    # structural mode; above 5 kHz it is beyond the speed loop's reach (8-16 kHz clocks).
+    frequency: Annotated[quantity("Hz"), Field(ge=20.0, le=5000.0)] = 305.0
+    # Share of m2b (slide with attachments) that moves in the mode. 0 is the rigid slide;
+    # more than half of the slide mass would be the slide itself, not a tool-side mode.
+    mass_fraction: Annotated[float, Field(ge=0.0, le=0.5)] = 0.05
+    # Bolted steel structures: 0.01-0.05; 0.3 leaves room for a fit.
+    damping_ratio: Annotated[float, Field(ge=0.0, le=0.3)] = 0.03
+
+
+def plant(axis_name, plant, params: Params, mech, axis=None):
+    """Plant hook: ``plant`` with the tool mode on the slide (a ``DrivePlant`` with ``tool``)."""
+    if not params.applies(axis_name):
+        return plant
+    p = params.for_axis(axis_name)
+    tool = ToolSpec(p.mass_fraction, 2 * np.pi * p.frequency, p.damping_ratio)
+    return as_drive_plant(plant, replace(drive_spec(plant, mech), tool=tool))
+
+
+def frf(axis, params=None, omega=None, *, axis_name: str = "z") -> dict[str, np.ndarray]:
+    """Plant FRFs of ``axis`` with this effect on, including ``tool_position``."""
+    return model_frfs(axis, [(EFFECT, params or {})], omega, axis_name=axis_name)
+
+
+EFFECT = Effect(
+    name="tool_structure.tool_mode.v1",
+    slot="tool_structure",
+    params=Params,
+    source=(
+        "dynamic substructuring, thesis eq. 2.5 (with eq. 2.8/2.9 or the torsional drive as "
+        "substructure A), substructure B = slide + tool modal mass on a spring/damper"
+    ),
+    signature=(
+        "a resonance seen at the tool but not at the slide encoder or the motor (e.g. "
+        "~305 Hz cover-plate bending, Appendix A series 7), and tool/slide amplitude ratios "
+        "above 1 growing towards the axial mode (§3.1, §3.3.1)"
+    ),
+    plant=plant,
+    needs=("masses.slide", "masses.nut"),
+)

@@ -1,0 +1,126 @@
+"""axial_stiffness.nut_position.v1 against the chain of §2.2 and Appendix A."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
+from scipy.optimize import least_squares
+
+from slides.effects import axial_stiffness as A
+from slides.errors import EffectError
+from slides.physics import drive
+from slides.physics import nut_position as nutp
+from slides.pipeline import evaluate
+from slides.stages.eigen import eigen
+
+# thesis Appendix A, series 5 (z motor -> z slide): the axial mode vs z position
+APPENDIX_A_Z = {0.160: 121.0, 0.288: 129.0, 0.480: 145.0}
+
+
+def structural_resonance(mech):
+    return float(drive.structural_resonance_frequency(mech.k, mech.m1, mech.m2))
+
+
+def test_default_position_is_the_design(axes):
+    # identity: with no nut position the span is the design's effective length
+    for name in ("z", "x"):
+        ax, mech, _ = axes[name]
+        m2 = A.mechanics(name, mech, A.Params(), axis=ax)
+        assert m2.k == pytest.approx(mech.k, rel=1e-12)
+        assert m2.k_screw == pytest.approx(mech.k_screw, rel=1e-12)
+        assert m2.c == mech.c  # nut damping ~ nut stiffness, unchanged
+        assert m2.screw_span == pytest.approx(ax.screw.effective_length, rel=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(a=st.floats(0.05, 0.70), da=st.floats(0.001, 0.3))
+@example(a=0.05, da=0.3)
+def test_nut_towards_the_fixed_bearing_stiffens(axes, a, da):
+    ax, mech, _ = axes["z"]
+    far = A.mechanics("z", mech, A.Params(nut_position=min(a + da, 0.72)), axis=ax)
+    near = A.mechanics("z", mech, A.Params(nut_position=a), axis=ax)
+    assert near.k >= far.k
+    assert eigen(ax, near).locked_rotor_frequency >= eigen(ax, far).locked_rotor_frequency
+    # the same nut positions measured from a thrust bearing at the far end: the other way
+    far_f = A.mechanics("z", mech, A.Params(nut_position=a, fixed_end="far_end"), axis=ax)
+    near_f = A.mechanics(
+        "z", mech, A.Params(nut_position=min(a + da, 0.719), fixed_end="far_end"), axis=ax
+    )
+    assert near_f.k >= far_f.k
+
+
+def test_fixed_fixed_spans_in_parallel(axes):
+    ax, mech, _ = axes["z"]
+    ea = mech.k_screw * ax.screw.effective_length
+    p = A.Params(nut_position=0.18, supports="fixed-fixed")
+    m2 = A.mechanics("z", mech, p, axis=ax)
+    assert m2.k_screw == pytest.approx(ea / 0.18 + ea / 0.54, rel=1e-12)
+    # symmetric about mid-screw, softest there (4 EA / L)
+    k = [nutp.screw_stiffness_at_nut(ea, a, 0.72, "fixed-fixed") for a in (0.2, 0.36, 0.52)]
+    assert k[0] == pytest.approx(k[2], rel=1e-12)
+    assert k[1] == pytest.approx(4 * ea / 0.72, rel=1e-12) and k[1] < k[0]
+
+
+def test_appendix_a_trend_with_one_parameter(axes):
+    """Appendix A: the z axial mode 121 / 129 / 145 Hz at z = 160 / 288 / 480 mm.
+
+    One parameter for all three positions, the span s0 at z = 0 (span = s0 - z: the nut
+    approaches the thrust bearing as z grows); the rest of the chain is the design's
+    (Table 2.3 reproduced). The fit lands at s0 = 0.639 m, inside the 0.72 m screw, and
+    the frequencies within 0.3 % (the thesis prints whole Hz on a 3.9 Hz excitation
+    comb, §3.1); the slope -1 of span vs z is not fitted. The opposite arrangement
+    (span = s0 + z) predicts a falling frequency, contradicting the data.
+    """
+    ax, mech, _ = axes["z"]
+    z = np.array(list(APPENDIX_A_Z))
+    f_meas = np.array(list(APPENDIX_A_Z.values()))
+
+    def model(s0, sign=-1.0):
+        return np.array(
+            [
+                structural_resonance(
+                    A.mechanics("z", mech, A.Params(nut_position=s0 + sign * zi), axis=ax)
+                )
+                for zi in z
+            ]
+        )
+
+    fit = least_squares(lambda p: model(p[0]) / f_meas - 1, [0.6], bounds=([0.49], [0.72]))
+    assert fit.x[0] == pytest.approx(0.639, abs=0.002)
+    assert model(fit.x[0]) == pytest.approx(f_meas, rel=3e-3)
+    away = model(0.1, sign=+1.0)
+    assert np.all(np.diff(away) < 0)
+
+
+def test_nut_outside_the_screw_is_an_error(axes):
+    ax, mech, _ = axes["z"]
+    with pytest.raises(EffectError, match="no screw between"):
+        A.mechanics("z", mech, A.Params(nut_position=0.8), axis=ax)
+    with pytest.raises(EffectError, match="screw_length"):
+        A.mechanics("z", mech, A.Params(nut_position=0.3))
+
+
+def test_yaml_switches_it_on(design_yaml, baseline_result):
+    # z at position C of Table 3.2 (z = 480 mm): span 0.639 - 0.480 m
+    m = design_yaml(
+        """
+        effects:
+          axial_stiffness:
+            name: axial_stiffness.nut_position.v1
+            params:
+              axes: [z]
+              nut_position: 159 mm
+              screw_length: 720 mm
+              effective_length: 500 mm
+              supports: fixed-supported
+        """
+    )
+    r = evaluate(m)
+    assert r.stable
+    z, z0 = r.axes["z"], baseline_result.axes["z"]
+    assert z.eigen.structural_resonance_frequency == pytest.approx(145.0, rel=5e-3)
+    assert z.eigen.locked_rotor_frequency > z0.eigen.locked_rotor_frequency
+    # x untouched (axes: [z])
+    assert r.axes["x"].mechanics.k == baseline_result.axes["x"].mechanics.k

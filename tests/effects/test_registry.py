@@ -1,0 +1,52 @@
+"""Registrations of the effects library: names, docs, defaults, import order."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from slides.effects import registry
+from slides.errors import ValidationError
+
+
+def test_every_effect_is_registered_with_its_docs():
+    names = {
+        "torsion": "torsion.coupled_screw.v1",
+        "axial_stiffness": "axial_stiffness.nut_position.v1",
+        "tool_structure": "tool_structure.tool_mode.v1",
+        "sensors": "sensors.delay.v1",
+        "friction": "friction.viscous.v1",
+        "current_loop": "current_loop.lag.v1",
+    }
+    for slot, name in names.items():
+        eff = registry.get(slot, name)
+        assert eff.source and eff.signature and eff.needs
+        assert eff.mechanics or eff.plant or eff.loop
+        eff.validate_params({})  # every parameter has a default
+
+
+def test_unknown_effect_lists_the_known_ones(design_yaml):
+    with pytest.raises(ValidationError, match="torsion.coupled_screw.v1"):
+        design_yaml("effects: {torsion: torsion.coupled_screw.v2}\n")
+
+
+@pytest.mark.parametrize(
+    "module",
+    [
+        "slides.stages.plant",
+        "slides.stages.mechanics",
+        "slides.effects.torsion",
+        "slides.effects.axial_stiffness",
+    ],
+)
+def test_any_import_order_loads_the_registry(module):
+    # the design model validates its default effects while being defined, i.e. in the
+    # middle of importing slides.stages; the registry must cope with that first import
+    code = (
+        f"import {module}\n"
+        "from slides.effects import registry\n"
+        "assert 'torsion.coupled_screw.v1' in registry.known()['torsion']\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)

@@ -1,0 +1,211 @@
+"""torsion.coupled_screw.v1 and the torsion physics (textbook shaft, exact solution, limits)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.linalg import eigh
+
+from slides.effects import torsion as T
+from slides.errors import EffectError
+from slides.physics import torsion as tp
+from slides.pipeline import evaluate
+
+G, RHO, D = 80e9, 7850.0, 0.032  # steel and the 32 mm screws, thesis §2.1.3 / Table 2.3
+IP = float(tp.polar_moment(D))
+
+# thesis Table 3.3 (measured torsional modes, Hz)
+TABLE_3_3 = {"z": (912.0, 1867.0), "x": (889.0, 2239.0)}
+
+
+def torsion_plant(axes, name, **params):
+    ax, mech, p0 = axes[name]
+    return T.plant(name, p0, T.Params(**params), mech, axis=ax)
+
+
+# --- physics ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("n", [8, 16])
+def test_clamped_free_shaft_is_textbook(n):
+    # f_i = (2i - 1)/(4L) sqrt(G/rho) (any text on shaft torsion). The mixed-inertia FE
+    # error is the dispersion -(beta h)^4/480 (physics.torsion.shaft_matrices): checked
+    # to 5 % of itself, which also proves the h^4 convergence.
+    length = 0.72
+    k, m = tp.shaft_matrices(G * IP, RHO * IP, np.full(n, length / n))
+    f = np.sqrt(eigh(k[1:, 1:], m[1:, 1:], eigvals_only=True)[:3]) / (2 * np.pi)
+    exact = tp.clamped_free_frequencies(G, RHO, length, [1, 2, 3])
+    bh = (2 * np.arange(1, 4) - 1) * np.pi / (2 * n)
+    assert f / exact - 1 == pytest.approx(-(bh**4) / 480, rel=0.05)
+    assert exact[0] == pytest.approx(3192.5 / (4 * length), rel=1e-4)
+
+
+def test_exact_solution_limits():
+    # rigid motor + rigid coupling: clamped-free; no motor, no hub: free-free c/(2L)
+    c, length = float(tp.torsional_wave_speed(G, RHO)), 0.64
+    f = tp.coupled_shaft_frequencies(1e9, 1e20, 0.0, G * IP, c, length, modes=2)
+    assert f == pytest.approx(tp.clamped_free_frequencies(G, RHO, length, [1, 2]), rel=1e-9)
+    f = tp.coupled_shaft_frequencies(0.0, 2e4, 0.0, G * IP, c, length, modes=2)
+    assert f == pytest.approx([c / (2 * length), c / length], rel=1e-9)
+
+
+@pytest.mark.parametrize("name", ["z", "x"])
+def test_fe_drive_matches_continuous_solution(axes, name):
+    pl = torsion_plant(axes, name, coupling_stiffness=2e4)
+    t = pl.spec.torsion
+    args = (t.motor_inertia, t.coupling_stiffness, t.screw_side_inertia, t.torsional_rigidity)
+    c = np.sqrt(t.torsional_rigidity / t.inertia_per_length)
+    exact = tp.coupled_shaft_frequencies(*args, c, t.length, modes=2)
+    # without the nut chain the FE model is the continuous one up to discretisation: the
+    # inertia-loaded driven end converges as h^2 (2e-4 for mode 2 at 16 elements, 4x
+    # less at 32), the uniform shaft as h^4
+    errors = []
+    for n in (16, 32):
+        t_n = replace(t, elements=n)
+        free = T.as_drive_plant(pl, replace(pl.spec, k=1e-6, c=0.0, torsion=t_n))
+        errors.append(T.torsional_frequencies(free, above=300.0)[:2] / exact - 1)
+    assert np.all(np.abs(errors[0]) < 3e-4)
+    assert np.all(np.abs(errors[1]) < 0.3 * np.abs(errors[0]))
+    # the nut loads the screw with k (l/2pi)^2 = 146 N m/rad, ~1 % of the screw's
+    # G Ip / L: the first mode rises by 0.1-0.3 %, not more
+    shift = T.torsional_frequencies(pl)[:2] / exact - 1
+    assert np.all((shift > 0) & (shift < 3e-3))
+
+
+@pytest.mark.parametrize("name", ["z", "x"])
+def test_rigid_coupling_and_screw_is_the_two_mass_plant(axes, name):
+    # limit identity: the torsional modes go to ~1e8 Hz, so below 300 Hz the deviation is
+    # (f / f_t)^2 < 1e-11; 1e-9 leaves room for rounding, nothing physical
+    ax, mech, p0 = axes[name]
+    pl = torsion_plant(axes, name, coupling_stiffness=1e8)
+    t = replace(pl.spec.torsion, coupling_stiffness=1e16, torsional_rigidity=1e16)
+    pl = T.as_drive_plant(pl, replace(pl.spec, torsion=t))
+    w = 2 * np.pi * np.geomspace(1.0, 300.0, 50)
+    s = np.r_[1j * w, 2 * np.pi * 1e-3 * np.exp(1j * np.linspace(0, np.pi / 2, 8))]
+    assert pl.angle(s) == pytest.approx(p0.angle(s), rel=1e-9)
+    assert pl.slide(s) == pytest.approx(p0.slide(s), rel=1e-9)
+    # and the low-frequency Rationals other code reads are the two-mass ones
+    assert pl.torque_to_angle.den == pytest.approx(p0.torque_to_angle.den, rel=1e-12)
+
+
+# --- the effect on the Hembrug axes ----------------------------------------------------------
+@pytest.mark.parametrize("name", ["z", "x"])
+def test_motor_frf_has_axial_and_torsional_modes(axes, name):
+    ax, mech, p0 = axes[name]
+    pl = torsion_plant(axes, name, coupling_stiffness=2e4, damping_ratio=0.02)
+    f_t = T.torsional_frequencies(pl)
+    # the axial two-mass behaviour is kept: same structural resonance (eq. 1.33) within
+    # the 0.5 % the slightly lighter motor side moves it
+    f_axial = pl.modal_frequencies()[0]
+    p0_poles = np.abs(p0.torque_to_angle.poles())
+    assert f_axial == pytest.approx(p0_poles.max() / (2 * np.pi), rel=5e-3)
+    # a lightly damped resonance in the motor FRF at each torsional mode
+    f = np.linspace(0.9, 1.1, 801) * f_t[0]
+    mag = np.abs(pl.angle(2j * np.pi * f) / p0.angle(2j * np.pi * f))
+    assert f[np.argmax(mag)] == pytest.approx(f_t[0], rel=2e-3)
+    assert 20 * np.log10(mag.max()) > 15  # zeta = 0.02: a sharp peak over the rigid plant
+    # phi -> slide: 1/g at low frequency, and the torsional mode shows in it too
+    g = 2 * np.pi / mech.lead
+    assert abs(pl.slide(2j * np.pi * 1.0)) == pytest.approx(1 / g, rel=1e-4)
+
+
+@pytest.mark.parametrize("name", ["z", "x"])
+def test_table_3_3_with_one_parameter(axes, name):
+    """Issue 5: fit the coupling stiffness to the first mode; the second is predicted.
+
+    Thesis Table 3.3: z 912 / 1867 Hz, x 889 / 2239 Hz. The consistent model (the whole
+    screw as the shaft, half the coupling inertia on the screw side) fits the first mode
+    exactly and predicts the second at 2354 Hz (z, +26 %) and 2484 Hz (x, +11 %): the 5 %
+    goal is not met (see the report). Interlacing explains why no coupling stiffness or
+    motor inertia can: mode 2 of motor + coupling + screw lies above the first elastic
+    mode of the free screw with its hub, which is 2045 Hz for z, 9.5 % above the measured
+    1867 Hz. The predicted values are pinned as a regression guard (0.5 %).
+    """
+    ax, mech, p0 = axes[name]
+    f1, f2 = TABLE_3_3[name]
+    kc = T.fit_coupling_stiffness(ax, f1, axis_name=name)
+    pl = torsion_plant(axes, name, coupling_stiffness=kc)
+    f = T.torsional_frequencies(pl)
+    assert f[0] == pytest.approx(f1, rel=1e-6)
+    t = pl.spec.torsion
+    c = np.sqrt(t.torsional_rigidity / t.inertia_per_length)
+    free_screw = tp.coupled_shaft_frequencies(
+        0.0, kc, t.screw_side_inertia, t.torsional_rigidity, c, t.length, modes=1
+    )[0]
+    assert f[1] > free_screw
+    if name == "z":
+        assert free_screw > 1.05 * f2
+    expected = {"z": (16.5e3, 2354.0), "x": (10.7e3, 2484.0)}[name]
+    assert kc == pytest.approx(expected[0], rel=0.01)
+    assert f[1] == pytest.approx(expected[1], rel=5e-3)
+
+
+@pytest.mark.parametrize(
+    ("name", "kc", "j_b"),
+    # two parameters per axis (least squares on both modes, see the report)
+    [("z", 13.70e3, 2.406e-4), ("x", 9.98e3, 1.175e-4)],
+)
+def test_both_modes_fit_with_screw_side_inertia(axes, name, kc, j_b):
+    # the missing ingredient: inertia at the screw's driven end (hub, bearing inner rings,
+    # locknut; taken from the motor side so m1 is unchanged) as a second parameter fits
+    # both modes; the printed 4 digits of the parameters hold the modes to 0.1 %
+    pl = torsion_plant(axes, name, coupling_stiffness=kc, screw_side_inertia=j_b)
+    assert T.torsional_frequencies(pl)[:2] == pytest.approx(TABLE_3_3[name], rel=1e-3)
+    assert pl.torque_to_angle.den == pytest.approx(axes[name][2].torque_to_angle.den, rel=1e-12)
+
+
+def test_nut_position_comes_from_the_axial_effect(axes):
+    from slides.effects import axial_stiffness as A
+
+    ax, mech, p0 = axes["z"]
+    m2 = A.mechanics("z", mech, A.Params(nut_position=0.2), axis=ax)
+    pl = T.plant("z", p0, T.Params(), m2, axis=ax)
+    assert pl.spec.torsion.nut_position == 0.2
+    with pytest.raises(EffectError, match="differs"):
+        T.plant("z", p0, T.Params(nut_position=0.3), m2, axis=ax)
+
+
+def test_without_the_axis_the_screw_length_is_required(axes):
+    ax, mech, p0 = axes["z"]
+    with pytest.raises(EffectError, match="screw length"):
+        T.plant("z", p0, T.Params(), mech)
+    # given in params, the screw's polar moment follows from the design's screw inertia
+    pl = T.plant("z", p0, T.Params(screw_length=0.72), mech)
+    ref = T.plant("z", p0, T.Params(), mech, axis=ax)
+    assert pl.spec.torsion.torsional_rigidity == pytest.approx(G * IP, rel=1e-12)
+    assert T.torsional_frequencies(pl) == pytest.approx(T.torsional_frequencies(ref), rel=1e-12)
+
+
+def test_frf_api(baseline):
+    ax = baseline.axis("x")
+    w = 2 * np.pi * np.geomspace(10.0, 3000.0, 50)
+    r = T.frf(ax, {"coupling_stiffness": "12 kN*m/rad"}, w, axis_name="x")
+    assert set(r) >= {"motor_angle", "motor_speed", "slide_position", "slide_acceleration"}
+    assert r["motor_speed"] == pytest.approx(1j * w * r["motor_angle"], rel=1e-12)
+    assert r["slide_acceleration"] == pytest.approx(-(w**2) * r["slide_position"], rel=1e-12)
+
+
+def test_yaml_switches_it_on(design_yaml):
+    # thesis §2.3.1: the real drives filter the torsional modes with current-setpoint
+    # notches; without them the tuner (coarse grid) finds no Nyquist-stable x tuning
+    m = design_yaml(
+        """
+        axes:
+          z: {drive: {filters: {notches: [{frequency: 912 Hz, bandwidth: 400 Hz, depth_db: -25}]}}}
+          x: {drive: {filters: {notches: [{frequency: 889 Hz, bandwidth: 400 Hz, depth_db: -25}]}}}
+        effects:
+          torsion:
+            name: torsion.coupled_screw.v1
+            params:
+              damping_ratio: 0.02
+              z: {coupling_stiffness: 16.5 kN*m/rad, screw_length: 720 mm}
+              x: {coupling_stiffness: 10.7 kN*m/rad, screw_length: 640 mm}
+        """
+    )
+    r = evaluate(m)
+    assert r.stable
+    assert ("torsion", "torsion.coupled_screw.v1") in [(s, n) for s, n, _ in r.effects]
+    assert isinstance(r.axes["z"].plant, T.DrivePlant)
+    # reported cut-offs (Table 4.1 baseline without torsion: z 50, x 40 Hz): ~46 / ~42 Hz
+    assert 35 < r.axes["z"].cutoff_hz < 55
+    assert 35 < r.axes["x"].cutoff_hz < 50
