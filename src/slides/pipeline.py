@@ -114,7 +114,9 @@ def evaluate(machine: Machine, *, omega=None) -> MachineResult:
         blocks = loop_blocks(axis, pl, effects_loop=[lambda b, h=h: h(b) for h in hooks])
         pre[name] = (axis, mech, eig, pl, blocks)
 
-    auto = {n for n, (axis, *_) in pre.items() if axis.controller == "auto"}
+    # a list in machine order (z, x), never a set: ties must break the same way in
+    # every process (set order follows the per-process string hash seed)
+    auto = [n for n, (axis, *_) in pre.items() if axis.controller == "auto"]
     tunings: dict[str, tn.AxisTuning] = {}
     shared, limiting, note, alone = None, None, "gains given", {}
     if auto:

@@ -84,3 +84,32 @@ def test_effects_recorded(baseline_result):
     slots = [s for s, _, _ in baseline_result.effects]
     assert "torsion" in slots and "sensors" in slots
     assert all(n == "none" for _, n, _ in baseline_result.effects)
+
+
+def test_results_do_not_depend_on_the_hash_seed(configs):
+    # CI once ranked a tie differently from the committed results: the tuned axes were
+    # held in a set, whose order follows PYTHONHASHSEED. Two seeds, one answer.
+    import os
+    import subprocess
+    import sys
+
+    outs = []
+    for seed in ("1", "7"):
+        env = dict(os.environ, PYTHONHASHSEED=seed)
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "slides.cli",
+                "run",
+                "--json",
+                str(configs / "hembrug100-z40-8-x20-8.yaml"),
+            ],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=120,
+            check=True,
+        )
+        outs.append(r.stdout)
+    assert outs[0] == outs[1]

@@ -453,7 +453,9 @@ def tune_machine(blocks: dict[str, LoopBlocks], limits: Tuning) -> MachineTuning
             best_k = k
             break
     # the axis that limits kxp: the one that would lose bandwidth first if kxp rose
-    limiting = min(usable, key=usable.get)
+    # ties (within 0.1 %) go to the first axis in machine order (z): deterministic
+    lowest = min(usable.values())
+    limiting = next(n for n in blocks if usable[n] <= lowest * 1.001)
     return MachineTuning(out, own, usable, best_k, limiting, "shared kxp")
 
 
