@@ -11,9 +11,14 @@ from slides.cli import app
 
 @app.command()
 def schema(
-    kind: str = typer.Argument("design", help="design or study"),
+    kind: str = typer.Argument("design", help="design, study or measurements"),
 ):
-    """Print the JSON Schema of a design (or a study) file."""
+    """Print the JSON Schema of a design, study or measurement-manifest file."""
+    if kind == "measurements":
+        from slides.model.measurements import Manifest
+
+        typer.echo(json.dumps(Manifest.model_json_schema(), indent=2))
+        return
     if kind == "study":
         from slides.sweep.study import Study
 

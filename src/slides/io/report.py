@@ -86,6 +86,11 @@ def machine_dict(r: MachineResult) -> dict:
         "kxp_limiting_axis": r.limiting_axis,
         "problems": r.problems(),
         "axes": {name: axis_dict(a) for name, a in r.axes.items()},
+        "plant_modes_hz": {
+            name: [_f(x, 2) for x in a.plant.modal_frequencies()]
+            for name, a in r.axes.items()
+            if callable(getattr(a.plant, "modal_frequencies", None))
+        },
         "effects": [{"slot": s, "name": n, "source": src} for s, n, src in r.effects],
     }
 
@@ -107,6 +112,12 @@ def machine_text(r: MachineResult) -> str:
             f"{e.structural_resonance_frequency:7.1f} Hz   eq. 2.2 torsion "
             f"{e.torsional_eq_2_2_hz[0]:.0f}/{e.torsional_eq_2_2_hz[1]:.0f} Hz (as printed)",
         ]
+        modes = getattr(a.plant, "modal_frequencies", None)
+        if callable(modes):
+            f = [x for x in modes() if x < 5000]
+            lines.append(
+                "  plant modes with effects (< 5 kHz): " + ", ".join(f"{x:.0f}" for x in f) + " Hz"
+            )
         if cl is None:
             lines.append(f"  closed loop: {a.tuning.reason if a.tuning else 'not evaluated'}")
         else:
