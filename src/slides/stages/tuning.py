@@ -228,6 +228,7 @@ class _Search:
         self.k = self.t = self.kx = self.fc = self.lim = empty
         self.pairs: list = []  # every (kxp, cut-off) evaluated in free mode
         self.vs: list = []  # speed-stage V of every stored candidate, for at_kxp()
+        self._pool = None
         self.refined = False
         if scan and self.ok_v.any():
             self._add(self.kvp0[self.ok_v], self.tn0[self.ok_v], KXP_GRID_COARSE, checked=True)
@@ -274,14 +275,20 @@ class _Search:
 
         With ``top`` > 0 also returns the (kvp, Tn) of the ``top`` best candidates.
         """
-        v = np.concatenate(self.vs, axis=0)
+        if self._pool is None or self._pool[0] != len(self.vs):
+            # the AT_KXP_POOL best candidates of this search: the speed loops worth
+            # trying at another kxp (the rest lost at every kxp they were tried at)
+            v = np.concatenate(self.vs, axis=0)
+            idx = np.argsort(-self.fc)[:AT_KXP_POOL]
+            self._pool = (len(self.vs), v[idx], idx)
+        _, v, idx = self._pool
         ok, fc, _ = self.ev.position_v(v, np.full(v.shape[0], kxp, dtype=np.float32))
         fc = np.where(ok & np.isfinite(fc), fc, -np.inf)
         best = float(np.max(fc)) if fc.size else -np.inf
         if not top:
             return best
         order = np.argsort(-fc)[:top]
-        order = order[np.isfinite(fc[order])]
+        order = idx[order[np.isfinite(fc[order])]]
         return best, (self.k[order], self.t[order])
 
     @property
@@ -386,6 +393,8 @@ USABLE_LOSS = 0.01
 SHARED_POINTS = 5
 #: speed-loop candidates carried from the free search into the final fixed-kxp search
 SEEDS = 12
+#: candidates of a free search re-scored at other kxp values by at_kxp()
+AT_KXP_POOL = 48
 
 
 @dataclass(frozen=True)
