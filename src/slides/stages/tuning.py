@@ -203,9 +203,8 @@ def _why_none(ev: _Evaluator, kvp, tn, ok_v, pm_v, gm_v) -> str:
 class _Search:
     """Candidate arrays of one axis search, so a coarse scan can be refined later.
 
-    Modes: ``"free"`` maximises the cut-off over kvp, Tn and kxp; ``"limit"``
-    maximises the feasible kxp (an axis's kxp limit); ``"fixed"`` maximises the
-    cut-off at the given ``kxp``.
+    Modes: ``"free"`` maximises the cut-off over kvp, Tn and kxp; ``"fixed"``
+    maximises the cut-off at the given ``kxp``.
     """
 
     def __init__(
@@ -261,11 +260,8 @@ class _Search:
             k, t, lim, v = k[good], t[good], lim[good], v[good]
             if k.size == 0:
                 return
-            if self.mode == "free":
-                kx, fc, kall, fall = ev.best_kxp(v, lim)
-                self.pairs.append((kall.ravel(), fall.ravel()))
-            else:
-                kx, fc = lim, lim.astype(float)  # the score is the kxp limit itself
+            kx, fc, kall, fall = ev.best_kxp(v, lim)
+            self.pairs.append((kall.ravel(), fall.ravel()))
         self.k, self.t = np.r_[self.k, k], np.r_[self.t, t]
         self.kx, self.fc, self.lim = np.r_[self.kx, kx], np.r_[self.fc, fc], np.r_[self.lim, lim]
         self.vs.append(v)
