@@ -27,6 +27,11 @@ def sweep(
         None, "--scheduler", help="Use an existing Dask scheduler, tcp://HOST:PORT."
     ),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bar on stderr."),
+    objective: str | None = typer.Option(
+        None,
+        "--objective",
+        help="Pareto's second objective: a ranking.csv column, FIELD or FIELD:max.",
+    ),
     fresh: bool = typer.Option(
         False, "--fresh", help="Set existing stores aside (renamed, never deleted) and start over."
     ),
@@ -40,6 +45,7 @@ def sweep(
             files,
             results,
             fresh=fresh,
+            objective=objective,
             workers=n,
             dask_workers=dask_workers,
             scheduler=scheduler,
@@ -58,8 +64,10 @@ def sweep(
             + (f" ({st.rate:.1f} designs/s)" if st.evaluated else "")
         )
         if st.duplicates:
-            typer.echo(f"   {len(st.duplicates)} duplicate design(s) evaluated once: "
-                       + "; ".join(st.duplicates))
+            typer.echo(
+                f"   {len(st.duplicates)} duplicate design(s) evaluated once: "
+                + "; ".join(st.duplicates)
+            )
         if not r.feasible:
             typer.echo("   no design is feasible")
         else:

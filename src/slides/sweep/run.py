@@ -117,8 +117,15 @@ def sweep_paths(
     scheduler: str | None = None,
     progress: bool = True,
     fresh: bool = False,
+    objective: str | None = None,
 ) -> SweepOutcome:
+    """Evaluate and rank every input; ``objective`` ("FIELD" or "FIELD:max") overrides
+    each study's Pareto objective."""
     groups, errors = collect(paths)
+    if objective:
+        field, _, sense = objective.partition(":")
+        for g in groups:
+            g.objective, g.sense = field, (sense or "min")
     outs = []
     for g in groups:
         outs.append(
