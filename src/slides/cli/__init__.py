@@ -35,7 +35,17 @@ def fail(exc: SlidesError) -> None:
 
 
 def _register():
-    from slides.cli import run, schema, search, sweep, table  # noqa: F401
+    from slides.cli import (  # noqa: F401
+        disturbance,
+        export_frf,
+        run,
+        schema,
+        search,
+        spindle,
+        sweep,
+        table,
+        track,
+    )
 
 
 _register()

@@ -1,0 +1,219 @@
+"""Plots of issue 6 (matplotlib, Agg): dynamic compliance, spindle map, eccentric turning."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from slides.io.plots import _plt
+
+COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple")
+REGION_COLORS = {"suppressed": "0.92", "peak": "#cfe2ff", "plant_following": "#fff2cc"}
+
+
+def _db(h):
+    return 20 * np.log10(np.abs(h))
+
+
+def plot_disturbance(results, path: Path, *, title: str = "") -> Path:
+    """Compliance magnitude (dB re 1 m/N) and phase of ``[(label, DisturbanceResult), ...]``.
+
+    Sampled cascade solid, thesis eq. 2.11 dashed, open-loop plant dotted (fig. 2.19);
+    the regions of the first result shaded, peaks marked.
+    """
+    plt = _plt()
+    fig, (am, ap) = plt.subplots(2, 1, figsize=(8.5, 7), sharex=True, height_ratios=(2, 1))
+    first = results[0][1]
+    sm = first.sampled_summary
+    for name, (lo, hi) in (
+        ("suppressed", sm.suppressed),
+        ("peak", sm.peak_band),
+        ("plant_following", sm.plant_following),
+    ):
+        am.axvspan(lo, hi, color=REGION_COLORS[name], zorder=0, lw=0)
+        am.text(
+            np.sqrt(lo * hi),
+            0.97,
+            name.replace("_", "-"),
+            transform=am.get_xaxis_transform(),
+            ha="center",
+            va="top",
+            fontsize=7,
+            color="0.35",
+        )
+    lows = []
+    for (label, d), color in zip(results, COLORS, strict=False):
+        f = d.frequency_hz
+        am.semilogx(f, _db(d.compliance), color=color, lw=1.6, label=f"{label}: sampled cascade")
+        am.semilogx(f, _db(d.continuous), color=color, lw=1.0, ls="--", label=f"{label}: eq. 2.11")
+        am.semilogx(f, _db(d.plant), color=color, lw=0.8, ls=":", label=f"{label}: open-loop plant")
+        pk = d.sampled_summary.axial_peak
+        am.plot(pk.frequency_hz, pk.db, "o", color=color, ms=5)
+        am.annotate(
+            f"{pk.um_per_n:.3f} um/N @ {pk.frequency_hz:.0f} Hz",
+            (pk.frequency_hz, pk.db),
+            xytext=(6, 4),
+            textcoords="offset points",
+            fontsize=7,
+            color=color,
+        )
+        ap.semilogx(f, np.degrees(np.angle(d.compliance)), color=color, lw=1.2)
+        ap.semilogx(f, np.degrees(np.angle(d.continuous)), color=color, lw=0.8, ls="--")
+        lows.append(np.min(_db(d.compliance)))
+    for db, um in ((-140, "0.1"), (-160, "0.01"), (-180, "0.001"), (-200, "0.0001")):
+        am.axhline(db, color="0.6", lw=0.5)  # Table 4.4
+        am.text(first.frequency_hz[-1], db + 0.5, f"{um} um/N", fontsize=6, color="0.4", ha="right")
+    top = max(max(_db(d.compliance).max(), _db(d.continuous).max()) for _, d in results)
+    am.set_ylim(max(min(lows), top - 80), top + 8)
+    am.set_ylabel("compliance [dB re 1 m/N]")
+    ap.set_ylabel("phase [deg]")
+    ap.set_xlabel("frequency [Hz]")
+    ap.set_ylim(-185, 185)
+    am.set_title(
+        title
+        or f"load-side disturbance rejection, axis {first.axis} ({first.point}); "
+        f"regions of {results[0][0]} (sampled)",
+        fontsize=10,
+    )
+    am.legend(fontsize=7, loc="lower left", ncol=1)
+    for ax in (am, ap):
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_spindle(smap, path: Path, *, disturbance=None, title: str = "") -> Path:
+    """Slide error vs spindle speed with the threshold and the recommended windows; below,
+    the compliance with the avoided band and the harmonics of the best and worst speeds."""
+    plt = _plt()
+    rows = 2 if disturbance is not None else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(8.5, 3.6 * rows + 0.6), squeeze=False)
+    ax = axes[0, 0]
+    rpm = smap.rpm
+    ax.plot(rpm, smap.error * 1e6, color="tab:blue", lw=1.3, label="magnitude sum")
+    ax.plot(rpm, smap.rms * 1e6, color="tab:blue", lw=0.8, ls=":", label="RMS")
+    ax.axhline(smap.threshold * 1e6, color="tab:red", lw=0.8, ls="--", label="threshold")
+    to_rpm = 60 / (2 * np.pi)
+    for i, (lo, hi) in enumerate(smap.windows):
+        ax.axvspan(
+            lo * to_rpm,
+            hi * to_rpm,
+            color="tab:green",
+            alpha=0.2,
+            lw=0,
+            label="recommended" if i == 0 else None,
+        )
+    ax.set_xlabel("spindle speed [rpm]")
+    ax.set_ylabel("slide error [um]")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(
+        title
+        or f"N = {smap.interruptions}, F0 = {smap.force:g} N, d = {smap.contact:g}: slide error"
+    )
+    if disturbance is not None:
+        bx = axes[1, 0]
+        d = disturbance
+        bx.semilogx(d.frequency_hz, _db(d.compliance), color="k", lw=1.2)
+        for i, band in enumerate(smap.avoid_bands):
+            bx.axvspan(
+                *band,
+                color=REGION_COLORS["peak"],
+                lw=0,
+                label="avoided (high compliance)" if i == 0 else None,
+            )
+        n = np.arange(1, len(smap.coefficients) + 1)
+        for speed, color, lab in (
+            (smap.best_speed, "tab:green", "best"),
+            (smap.worst_speed, "tab:red", "worst"),
+        ):
+            fh = n * smap.interruptions * speed / (2 * np.pi)
+            keep = (fh <= d.frequency_hz[-1]) & (np.abs(smap.coefficients) > 0)
+            vals = _db(d.at(2 * np.pi * fh[keep]))
+            bx.plot(
+                fh[keep],
+                vals,
+                "v",
+                color=color,
+                ms=4,
+                label=f"{lab}: {speed * to_rpm:.0f} rpm harmonics",
+            )
+        bx.set_xlabel("frequency [Hz]")
+        bx.set_ylabel("compliance [dB re 1 m/N]")
+        bx.grid(True, which="both", alpha=0.3)
+        bx.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_tracking(results, path: Path, *, exaggeration: float | None = None) -> Path:
+    """Eccentric turning: polar plot of the contour with the radial error exaggerated
+    (fig. 4.15), roundness error vs angle (fig. 4.16), tracking error vs time (fig. 4.14).
+
+    The polar radius is ``R + k (r(theta) - R)``: the eccentricity and the error are
+    magnified ``k`` times (default: the eccentricity becomes a quarter of the radius).
+    """
+    plt = _plt()
+    first = results[0]
+    r0, e0 = first.radius, max(first.eccentricity, 1e-12)
+    k = exaggeration or 0.25 * r0 / e0
+    fig = plt.figure(figsize=(12, 5.2))
+    pol = fig.add_subplot(1, 3, 1, projection="polar")
+    dev = fig.add_subplot(1, 3, 2)
+    err = fig.add_subplot(1, 3, 3)
+    th = first.setpoint.theta
+    close = np.r_[th, th[:1]]
+
+    def ring(r):
+        return np.r_[r, r[:1]]
+
+    pol.plot(
+        close,
+        ring(r0 + k * (first.setpoint.radial - r0)) * 1e6,
+        color="k",
+        lw=1.0,
+        ls="--",
+        label="setpoint",
+    )
+    for res, color in zip(results, COLORS, strict=False):
+        a = res.actual
+        pol.plot(close, ring(r0 + k * (a.radial - r0)) * 1e6, color=color, lw=1.2, label=res.label)
+        c = a.circle
+        pol.plot([c.angle], [k * c.eccentricity * 1e6], "o", color=color, ms=4)
+        dev.plot(
+            np.degrees(a.theta),
+            a.deviation * 1e6,
+            color=color,
+            lw=1.2,
+            label=f"{res.label}: {a.roundness * 1e6:.3f} um p-p",
+        )
+        err.plot(res.time * 1e3, res.tracking_error * 1e6, color=color, lw=1.2, label=res.label)
+    sc = first.setpoint.circle
+    pol.plot([sc.angle], [k * sc.eccentricity * 1e6], "ko", ms=4)
+    pol.set_title(
+        f"contour, radial error x{k:.0f} (fig. 4.15)\ndashed: setpoint; dots: circle midpoints",
+        fontsize=9,
+    )
+    pol.set_rlim(0, (r0 + 1.6 * k * e0) * 1e6)
+    pol.set_yticklabels([])
+    dev.set_xlabel("workpiece angle [deg]")
+    dev.set_ylabel("deviation from least-squares circle [um]")
+    dev.set_xlim(0, 360)
+    dev.set_title("roundness error (fig. 4.16)", fontsize=9)
+    dev.grid(alpha=0.3)
+    dev.legend(fontsize=7)
+    err.set_xlabel("time [ms] (one revolution)")
+    err.set_ylabel("setpoint - actual [um]")
+    err.set_title(f"tracking error at {first.spindle_speed:g} rad/s (fig. 4.14)", fontsize=9)
+    err.grid(alpha=0.3)
+    err.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,88 @@
+"""Tool-point (or slide) FRF export for chatter and cutting-simulation tools.
+
+Formats, chosen by the file suffix:
+
+* ``.frf``, ``.txt``: CutPro-style plain text, one line per frequency with three
+  tab-separated columns, frequency [Hz], real and imaginary part of the compliance
+  [m/N], no header (numbers only, so an importer that expects three numeric columns
+  reads it without configuration). The layout follows the common frequency / real /
+  imaginary text convention of chatter tools; it was not checked against CutPro's own
+  documentation, so set the importer's unit to m/N;
+* ``.csv``: a header line ``frequency_hz,real_m_per_n,imag_m_per_n`` and the same columns.
+
+Numbers are written with 10 significant digits (``%.10g``), enough that a round trip
+reproduces the compliance to 1e-10 relative.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from slides.errors import InputFileError, ValidationError
+
+TEXT_SUFFIXES = (".frf", ".txt")
+CSV_HEADER = "frequency_hz,real_m_per_n,imag_m_per_n"
+
+
+def linear_grid(f_min: float, f_max: float, step: float) -> np.ndarray:
+    """``f_min, f_min + step, ... <= f_max`` [Hz], validated (all positive, ``f_min < f_max``).
+
+    Examples
+    --------
+    >>> linear_grid(1.0, 3.0, 1.0).tolist()
+    [1.0, 2.0, 3.0]
+    """
+    for name, v in (("fmin", f_min), ("fmax", f_max), ("step", step)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValidationError(f"must be positive, got {v:g} Hz", field=name)
+    if f_max <= f_min:
+        raise ValidationError(f"must exceed fmin {f_min:g} Hz, got {f_max:g} Hz", field="fmax")
+    n = int(np.floor((f_max - f_min) / step + 1e-9)) + 1
+    return f_min + step * np.arange(n)
+
+
+def write_frf(path, frequency_hz, compliance, *, fmt: str | None = None) -> Path:
+    """Write an FRF: frequency [Hz] and complex compliance [m/N].
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file; the suffix picks the format unless ``fmt`` is given.
+    frequency_hz : array_like
+        Frequencies [Hz].
+    compliance : array_like
+        Complex compliance [m/N], same length.
+    fmt : {"frf", "csv"}, optional
+        Override the suffix.
+
+    Returns
+    -------
+    Path
+    """
+    p = Path(path)
+    f = np.asarray(frequency_hz, float).ravel()
+    h = np.asarray(compliance, complex).ravel()
+    if f.shape != h.shape:
+        raise ValueError("frequency_hz and compliance must have the same length")
+    kind = fmt or ("csv" if p.suffix.lower() == ".csv" else "frf")
+    if kind not in ("frf", "csv"):
+        raise ValidationError(f"unknown format {kind!r}; expected 'frf' or 'csv'", field="fmt")
+    data = np.column_stack([f, h.real, h.imag])
+    try:
+        if kind == "csv":
+            np.savetxt(p, data, fmt="%.10g", delimiter=",", header=CSV_HEADER, comments="")
+        else:
+            np.savetxt(p, data, fmt="%.10g", delimiter="\t")
+    except OSError as exc:
+        raise InputFileError(f"cannot write file ({exc.strerror})", source=str(p)) from None
+    return p
+
+
+def read_frf(path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a file written by :func:`write_frf`: ``(frequency_hz, compliance)``."""
+    p = Path(path)
+    csv = p.suffix.lower() == ".csv"
+    data = np.loadtxt(p, delimiter="," if csv else "\t", skiprows=1 if csv else 0, ndmin=2)
+    return data[:, 0], data[:, 1] + 1j * data[:, 2]

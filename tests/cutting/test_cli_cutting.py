@@ -1,0 +1,173 @@
+"""CLI wiring and exit codes of the issue-6 commands (physics is tested in the library)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from slides.cli import app, disturbance, export_frf, spindle, track  # noqa: F401  (registers them)
+
+runner = CliRunner()
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def _one_error_line(r, *words):
+    assert r.exit_code == 2, r.output
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error[E1"), lines
+    for w in words:
+        assert w in lines[0]
+    assert "Traceback" not in r.output
+
+
+def test_disturbance_json_and_plot(configs, tmp_path):
+    png = tmp_path / "d.png"
+    r = invoke(
+        "disturbance",
+        configs / "hembrug100.yaml",
+        "--compare",
+        configs / "hembrug100-z40-8-x32-8.yaml",
+        "--axis",
+        "z",
+        "--json",
+        "--plot",
+        png,
+    )
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.stdout)
+    assert set(data) == {"hembrug100", "hembrug100-z40-8-x32-8"}
+    z = data["hembrug100"]["z"]
+    for model in ("sampled", "continuous_eq_2_11"):
+        assert {"peak_um_per_n", "peak_db", "regions_hz", "plant_following_threshold_hz"} <= set(
+            z[model]
+        )
+        assert z[model]["peak_db"] == pytest.approx(
+            20 * __import__("math").log10(z[model]["peak_um_per_n"] * 1e-6)
+        )
+    assert z["tool"]["has_tool_model"] is False
+    assert png.stat().st_size > 10_000
+
+
+def test_disturbance_text(configs):
+    r = invoke("disturbance", configs / "hembrug100.yaml")
+    assert r.exit_code == 0, r.output
+    assert "eq. 2.11" in r.stdout and "sampled" in r.stdout and "um/N" in r.stdout
+
+
+def test_spindle_json(configs, tmp_path):
+    png = tmp_path / "s.png"
+    r = invoke(
+        "spindle",
+        configs / "hembrug100.yaml",
+        "--interruptions",
+        4,
+        "--force",
+        "15N",
+        "--contact",
+        0.5,
+        "--speeds",
+        "100..3000rpm",
+        "--points",
+        120,
+        "--json",
+        "--plot",
+        png,
+    )
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.stdout)
+    assert data["interruptions"] == 4 and data["force_n"] == 15.0
+    assert data["windows_rpm"] and data["best_rpm"] >= 100.0
+    assert png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "words"),
+    [
+        ("--force", "-15N", ("force", "positive")),
+        ("--force", "0N", ("force",)),
+        ("--force", "15 kg", ("force", "wrong dimension")),
+        ("--contact", "1.5", ("contact", "(0, 1]")),
+        ("--contact", "0", ("contact",)),
+        ("--speeds", "0..3000rpm", ("speeds", "positive")),
+        ("--speeds", "-100rpm", ("speeds", "positive")),
+        ("--interruptions", "0", ("interruptions",)),
+    ],
+)
+def test_spindle_bad_input(configs, option, value, words):
+    r = invoke("spindle", configs / "hembrug100.yaml", "--points", 20, option, value)
+    _one_error_line(r, *words)
+
+
+def test_track_json_and_plot(configs, tmp_path):
+    png = tmp_path / "t.png"
+    r = invoke(
+        "track",
+        configs / "hembrug100.yaml",
+        "--clocks",
+        "500Hz/8kHz",
+        "--compare",
+        configs / "hembrug100-z40-8-x32-8.yaml",
+        "--compare-clocks",
+        "1kHz/16kHz",
+        "--json",
+        "--plot",
+        png,
+    )
+    assert r.exit_code == 0, r.output
+    runs = json.loads(r.stdout)
+    assert len(runs) == 2
+    assert runs[0]["setpoint"]["midpoint_angle_deg"] == pytest.approx(180.0)
+    assert set(runs[1]["actual"]) >= {"radius_um", "eccentricity_um", "roundness_pp_um"}
+    assert png.stat().st_size > 10_000
+
+
+def test_track_tune_for_text(configs):
+    r = invoke("track", configs / "hembrug100.yaml", "--tune-for", "30Hz")
+    assert r.exit_code == 0, r.output
+    assert "tuned for 30Hz" in r.stdout and "roundness" in r.stdout
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "words"),
+    [
+        ("--eccentricity", "5000um", ("eccentricity", "smaller than the radius")),
+        ("--eccentricity", "6mm", ("eccentricity",)),
+        ("--radius", "-5mm", ("radius",)),
+        ("--speed", "0rpm", ("speed",)),
+        ("--clocks", "500Hz", ("clocks", "POSITION/SPEED")),
+        ("--tune-for", "-30Hz", ("tune-for",)),
+    ],
+)
+def test_track_bad_input(configs, option, value, words):
+    _one_error_line(invoke("track", configs / "hembrug100.yaml", option, value), *words)
+
+
+def test_export_frf(configs, tmp_path):
+    out = tmp_path / "tool.frf"
+    r = invoke(
+        "export-frf",
+        configs / "hembrug100.yaml",
+        "--axis",
+        "z",
+        "--out",
+        out,
+        "--fmax",
+        "1kHz",
+        "--json",
+    )
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.stdout)
+    assert info["lines"] == 1000 and info["point"] == "slide"
+    assert len(out.read_text().splitlines()) == 1000
+
+
+def test_export_frf_bad_fmax(configs, tmp_path):
+    r = invoke(
+        "export-frf", configs / "hembrug100.yaml", "--out", tmp_path / "x.frf", "--fmax", "5kHz"
+    )
+    _one_error_line(r, "fmax", "half the speed clock")

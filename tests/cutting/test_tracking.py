@@ -1,0 +1,243 @@
+"""Eccentric turning (thesis §4.2 eq. 4.3, Tables 4.2/4.3, fig. 4.14-4.16)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
+
+from slides.physics import circle as circ
+from slides.physics.cutting import OperatingPointError
+from slides.stages import tracking as trk
+from slides.verify.timesim import _Cascade
+
+R, D, W0 = trk.RADIUS, trk.ECCENTRICITY, trk.SPINDLE_SPEED
+
+
+# --- circle fit and eq. 4.3 ------------------------------------------------------------------
+@given(
+    xc=st.floats(-1e-2, 1e-2),
+    yc=st.floats(-1e-2, 1e-2),
+    r=st.floats(1e-4, 1.0),
+    start=st.floats(0, 2 * np.pi),
+    arc=st.floats(0.3, 2 * np.pi),
+)
+@example(xc=-1e-4, yc=0.0, r=5e-3, start=0.0, arc=2 * np.pi)
+def test_circle_fit_recovers_a_known_circle(xc, yc, r, start, arc):
+    # identity: points on a circle (any arc) give that circle, Kasa and geometric alike
+    t = start + np.linspace(0, arc, 50)
+    x, y = xc + r * np.cos(t), yc + r * np.sin(t)
+    for c in (circ.kasa_fit(x, y), circ.circle_fit(x, y)):
+        assert (c.x, c.y, c.radius) == pytest.approx((xc, yc, r), abs=1e-9 * r, rel=1e-9)
+    assert np.max(np.abs(circ.radial_deviation(x, y, c))) < 1e-9 * r
+
+
+def test_geometric_fit_removes_kasa_bias():
+    # Kasa's algebraic fit underestimates the radius of a noisy short arc; the geometric
+    # refinement minimises the true residuals, so its sum of squares is never larger
+    rng = np.random.default_rng(7)
+    t = np.linspace(0, 0.6, 200)
+    x = 3.0 * np.cos(t) + rng.normal(0, 0.02, t.size)
+    y = 3.0 * np.sin(t) + rng.normal(0, 0.02, t.size)
+    k, g = circ.kasa_fit(x, y), circ.circle_fit(x, y)
+    ssq = [np.sum(circ.radial_deviation(x, y, c) ** 2) for c in (k, g)]
+    assert ssq[1] < ssq[0]
+    assert abs(g.radius - 3.0) < abs(k.radius - 3.0)
+
+
+@given(th=st.floats(0, 2 * np.pi), r=st.floats(1e-3, 1.0), frac=st.floats(0.0, 0.99))
+def test_setpoint_lies_on_the_eccentric_circle(th, r, frac):
+    # eq. 4.3: P (cos th, sin th) is on the circle of radius R about (-d, 0)
+    d = frac * r
+    p = circ.eccentric_setpoint(th, radius=r, eccentricity=d)
+    assert np.hypot(p * np.cos(th) + d, p * np.sin(th)) == pytest.approx(r, rel=1e-12)
+
+
+def test_setpoint_harmonics():
+    # sqrt(R^2 - d^2 sin^2) = R - d^2/(4R) + d^2/(4R) cos 2th + O(d^4 / R^3): the FFT
+    # coefficients agree with the expansion to its remainder (d^4/R^3 = 0.8 nm)
+    c = trk.setpoint_harmonics(radius=R, eccentricity=D)
+    rem = D**4 / R**3
+    assert c[0].real == pytest.approx(R - D**2 / (4 * R), abs=rem)
+    assert c[1] == pytest.approx(-D, abs=1e-15)
+    assert c[2].real == pytest.approx(D**2 / (4 * R), abs=rem)
+    assert np.max(np.abs(c[3::2])) < 1e-15  # the odd part is -d cos(th) alone
+    # identity: T = 1 at every harmonic reproduces the setpoint
+    th = np.linspace(0, 2 * np.pi, 97)
+    x = trk.steady_state_contour(c, th, harmonics=16)
+    assert x == pytest.approx(circ.eccentric_setpoint(th, radius=R, eccentricity=D), abs=1e-15)
+
+
+def test_setpoint_circle_is_table_4_3_setpoint(thesis_table_4_3):
+    th = 2 * np.pi * np.arange(720) / 720
+    ct = trk.contour(th, circ.eccentric_setpoint(th, radius=R, eccentricity=D)).table(R)
+    ref = thesis_table_4_3
+    assert ct["radius_um"] == pytest.approx(ref["radius"]["setpoint"], abs=1e-9)
+    assert ct["midpoint_x_um"] == pytest.approx(ref["midpoint_x"]["setpoint"], abs=1e-9)
+    assert ct["midpoint_y_um"] == pytest.approx(ref["midpoint_y"]["setpoint"], abs=1e-9)
+    assert ct["midpoint_angle_deg"] == pytest.approx(ref["midpoint_angle"]["setpoint"], abs=1e-9)
+    assert ct["eccentricity_um"] == pytest.approx(ref["eccentricity"]["setpoint"], abs=1e-9)
+    assert ct["roundness_pp_um"] == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"eccentricity": 5e-3}, "eccentricity"),
+        ({"eccentricity": 6e-3}, "eccentricity"),
+        ({"eccentricity": -1e-6}, "eccentricity"),
+        ({"radius": 0.0}, "radius"),
+        ({"spindle_speed": -188.0}, "spindle_speed"),
+    ],
+)
+def test_bad_geometry(kwargs, field):
+    args = {"radius": R, "eccentricity": D, "spindle_speed": W0} | kwargs
+    with pytest.raises(OperatingPointError) as exc:
+        trk.check_geometry(**args)
+    assert exc.value.field == field and exc.value.exit_code == 2
+
+
+# --- the two configurations of Table 4.2 ----------------------------------------------------
+@pytest.fixture(scope="module")
+def default_runs(table_4_2):
+    return {
+        i: trk.track_axis(res.axes["x"], label=f"configuration {i}")
+        for i, (_, res) in table_4_2.items()
+    }
+
+
+@pytest.fixture(scope="module")
+def tuned_runs(table_4_2):
+    return {
+        i: trk.track_axis(res.axes["x"], tune_for=W0, limits=m.tuning)
+        for i, (m, res) in table_4_2.items()
+    }
+
+
+def test_first_order_relations(default_runs):
+    # module docstring: eccentricity d |T1|, midpoint angle 180 deg - arg T1, radius
+    # R - d^2 (1 - |T1|^2) / (4R); the second harmonic perturbs them by O(d / R) = 2 %
+    # of the second-order terms: 0.01 um, 0.01 deg, 2 % of the radius change + 1e-4 um
+    for r in default_runs.values():
+        t = r.actual.table(R)
+        assert t["eccentricity_um"] == pytest.approx(D * abs(r.response) * 1e6, abs=1e-2)
+        angle = np.mod(180.0 - np.degrees(np.angle(r.response)), 360.0)
+        assert t["midpoint_angle_deg"] == pytest.approx(angle, abs=0.01)
+        dr = -(D**2) * (1 - abs(r.response) ** 2) / (4 * R) * 1e6
+        assert t["radius_um"] - R * 1e6 == pytest.approx(dr, rel=0.02, abs=1e-4)
+
+
+def _simulate(axis, gains, *, revolutions=12):
+    """Multirate time simulation (slides.verify.timesim) of eq. 4.3 as the setpoint."""
+    sim = _Cascade(axis.mechanics, axis.blocks, gains)
+    rho = float(np.abs(np.linalg.eigvals(sim.monodromy())).max())
+    settle = int(np.ceil(np.log(1e-9) / np.log(rho))) * sim.n
+    meas = int(np.ceil(revolutions * 2 * np.pi / W0 / sim.tv))
+    z = np.zeros((1, sim.nz))
+    x2 = np.empty(settle + meas)
+    for k in range(settle + meas):
+        j = k % sim.n
+        r = circ.eccentric_setpoint(W0 * k * sim.tv, radius=R, eccentricity=D) if j == 0 else 0.0
+        z, xk = sim.step(z, j, np.array([r]))
+        x2[k] = xk[0]
+    t = np.arange(settle, settle + meas) * sim.tv
+    return W0 * t, x2[settle:]
+
+
+@pytest.mark.parametrize("config", [1, 2])
+def test_steady_state_agrees_with_the_time_simulation(table_4_2, default_runs, config):
+    # The FRF method is quasi-continuous: it neglects the aliases of the Tp-sampled
+    # position loop (at m/Tp +- k f0, not harmonics of the revolution). The time
+    # simulation holds them, so they are the residual of a least-squares fit of the
+    # revolution's harmonics to it. Every difference between the two methods must stay
+    # within that residual: harmonics within 3 x its RMS, the Table 4.3 quantities
+    # within its peak-to-peak.
+    _, res = table_4_2[config]
+    a = res.axes["x"]
+    run = default_runs[config]
+    th, x = _simulate(a, run.gains)
+    k = np.arange(1, 5)
+    basis = np.column_stack([np.ones_like(th), *[f(n * th) for n in k for f in (np.cos, np.sin)]])
+    coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
+    resid = x - basis @ coef
+    sim_c = coef[1::2] - 1j * coef[2::2]
+    c = trk.setpoint_harmonics(radius=R, eccentricity=D)[1:5]
+    frf_c = c * trk.closed_position_response(a.blocks, run.gains, k * W0)
+    assert np.abs(sim_c - frf_c).max() <= 3 * resid.std()
+    sim_t = trk.contour(np.mod(th, 2 * np.pi), x).table(R)
+    frf_t = run.actual.table(R)
+    pp = np.ptp(resid) * 1e6
+    for key in (
+        "radius_um",
+        "midpoint_x_um",
+        "midpoint_y_um",
+        "eccentricity_um",
+        "roundness_pp_um",
+    ):
+        assert sim_t[key] == pytest.approx(frf_t[key], abs=pp), key
+    # the aliases are small against the roundness error itself (500 Hz: < 10 %)
+    assert pp < 0.1 * frf_t["roundness_pp_um"]
+
+
+def _errors(run):
+    t = run.actual.table(R)
+    return {
+        "eccentricity": abs(t["eccentricity_um"] - D * 1e6),
+        "midpoint_angle": abs(t["midpoint_angle_deg"] - 180.0),
+        "roundness": t["roundness_pp_um"],
+    }
+
+
+@pytest.mark.parametrize("runs", ["default_runs", "tuned_runs"])
+@pytest.mark.parametrize("quantity", ["midpoint_angle", "roundness"])
+def test_table_4_3_configuration_2_tracks_better(request, runs, quantity, thesis_table_4_3):
+    # Table 4.3: configuration 2 (32-8, 1000/16000 Hz) has the smaller midpoint-angle
+    # error (45.0 vs 72.3 deg) and roundness error (0.10 vs 0.244 um) than configuration 1
+    r = request.getfixturevalue(runs)
+    e1, e2 = _errors(r[1]), _errors(r[2])
+    ref = thesis_table_4_3
+    assert ref["midpoint_angle"][2] - 180 < ref["midpoint_angle"][1] - 180
+    assert ref["peak_to_peak_roundness_error"][2] < ref["peak_to_peak_roundness_error"][1]
+    assert e2[quantity] < e1[quantity]
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="Table 4.3's eccentricity 85.82 um (config 1) means |T(j 188)| = 0.86; in this "
+    "model configuration 1 reaches |T| = 1.00 at 30 Hz within the robustness limits "
+    "(only its phase lag, 94-105 deg, is worse), so both eccentricity errors are < 5 um "
+    "and their order is not the thesis's",
+)
+@pytest.mark.parametrize("runs", ["default_runs", "tuned_runs"])
+def test_table_4_3_eccentricity_order(request, runs):
+    r = request.getfixturevalue(runs)
+    assert _errors(r[2])["eccentricity"] < _errors(r[1])["eccentricity"]
+
+
+def test_tuning_for_30_hz_improves_its_objective(table_4_2, default_runs, tuned_runs):
+    # the option minimises |log T(j w0)| within the same limits as the cut-off tuner
+    for i, (m, _) in table_4_2.items():
+        before = trk.tracking_objective(default_runs[i].response)
+        after = trk.tracking_objective(tuned_runs[i].response)
+        assert after < before
+        cl = trk.tune_for_tracking(table_4_2[i][1].axes["x"].blocks, m.tuning, omega0=W0).closed
+        lim = m.tuning
+        assert cl.stable and cl.cutoff_hz > W0 / (2 * np.pi)
+        assert cl.speed_margins.phase_margin_deg >= lim.speed_phase_margin_deg
+        assert cl.position_margins.phase_margin_deg >= lim.position_phase_margin_deg
+        assert (
+            min(cl.speed_margins.gain_margin_db, cl.position_margins.gain_margin_db)
+            >= lim.gain_margin_db
+        )
+        assert cl.peak_db <= lim.max_peak_db
+
+
+def test_objective_does_not_reward_a_dead_loop():
+    # |1 - T| prefers T = 0 to any T lagging more than 60 deg; |log T| does not
+    t = 1.0 * np.exp(-1j * np.radians(95.0))
+    assert abs(1 - t) > abs(1 - 0.01 * t)
+    assert trk.tracking_objective(t) < trk.tracking_objective(0.01 * t)
+    # and for small errors they agree to first order
+    e = 1e-3 * (1 + 1j)
+    assert trk.tracking_objective(1 - e) == pytest.approx(abs(e), rel=2e-3)
