@@ -1,8 +1,9 @@
 """Layer 3: the fixed chain of stages with its effect slots.
 
-``mechanics -> [axial_stiffness, torsion, hydrostatics effects] -> eigen -> plant ->
-[torsion, tool_structure, friction effects] -> loop blocks -> [sensors, current_loop
-effects] -> tuning (if ``controller: auto``) -> closed loop -> constraints``.
+``mechanics -> [axial_stiffness effect] -> eigen -> plant -> [torsion, tool_structure,
+friction, hydrostatics, cross_coupling effects] -> loop blocks -> [sensors, current_loop
+effects] -> tuning (if ``controller: auto``) -> closed loop -> constraints``. Hooks get
+the axis design and the machine when they declare them.
 
 A run records which effects were on, with their sources.
 """
@@ -104,12 +105,12 @@ def evaluate(machine: Machine, *, omega=None) -> MachineResult:
         mech = axis_mechanics(axis)
         for eff, params in chosen:
             if eff.mechanics:
-                mech = call_hook(eff.mechanics, name, mech, params, axis=axis)
+                mech = call_hook(eff.mechanics, name, mech, params, axis=axis, machine=machine)
         eig = eigen(axis, mech)
         pl = plant(mech)
         for eff, params in chosen:
             if eff.plant:
-                pl = call_hook(eff.plant, name, pl, params, mech, axis=axis)
+                pl = call_hook(eff.plant, name, pl, params, mech, axis=axis, machine=machine)
         hooks = [partial(eff.loop, name, params=params) for eff, params in chosen if eff.loop]
         blocks = loop_blocks(axis, pl, effects_loop=[lambda b, h=h: h(b) for h in hooks])
         pre[name] = (axis, mech, eig, pl, blocks)

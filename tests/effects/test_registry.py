@@ -19,6 +19,8 @@ def test_every_effect_is_registered_with_its_docs():
         "sensors": "sensors.delay.v1",
         "friction": "friction.viscous.v1",
         "current_loop": "current_loop.lag.v1",
+        "hydrostatics": "hydrostatics.rigid_body.v1",
+        "cross_coupling": "cross_coupling.other_axis.v1",
     }
     for slot, name in names.items():
         eff = registry.get(slot, name)

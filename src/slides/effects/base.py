@@ -36,8 +36,8 @@ class Effect:
     mechanics, plant, loop : callable or None
         Hooks: ``mechanics(axis_name, mech, params, *, axis) -> mech``;
         ``plant(axis_name, plant, params, mech, *, axis) -> plant``;
-        ``loop(axis_name, blocks, params) -> blocks``. ``axis`` (the axis design) is
-        passed only to hooks that declare it (see :func:`call_hook`).
+        ``loop(axis_name, blocks, params) -> blocks``. ``axis`` (the axis design) and
+        ``machine`` are passed only to hooks that declare them (see :func:`call_hook`).
     needs : tuple of str
         Design fields the effect reads.
     """
@@ -63,11 +63,13 @@ class Effect:
             ) from None
 
 
-def call_hook(hook, *args, axis):
-    """Call an effect hook, passing ``axis=`` only if the hook declares it (so effects
-    from other packages written against the shorter signature keep working)."""
+def call_hook(hook, *args, axis, **context):
+    """Call an effect hook, passing ``axis=`` and each ``context`` keyword (e.g. the
+    ``machine``) only if the hook declares it, so effects written against the shorter
+    signature keep working."""
     try:
-        takes_axis = "axis" in inspect.signature(hook).parameters
+        params = inspect.signature(hook).parameters
     except (TypeError, ValueError):
-        takes_axis = False
-    return hook(*args, axis=axis) if takes_axis else hook(*args)
+        params = {}
+    kwargs = {k: v for k, v in {"axis": axis, **context}.items() if k in params}
+    return hook(*args, **kwargs)

@@ -32,7 +32,15 @@ def _load() -> None:
 
     register(sensors.EFFECT)
     try:
-        from slides.effects import axial_stiffness, current_loop, friction, tool_structure, torsion
+        from slides.effects import (
+            axial_stiffness,
+            cross_coupling,
+            current_loop,
+            friction,
+            hydrostatics,
+            tool_structure,
+            torsion,
+        )
     except ImportError as exc:
         # The design model validates its default (all-"none") effects while its class is
         # being defined; when that happens halfway through an import of slides.stages
@@ -48,6 +56,8 @@ def _load() -> None:
     register(tool_structure.EFFECT)
     register(friction.EFFECT)
     register(current_loop.EFFECT)
+    register(hydrostatics.EFFECT)
+    register(cross_coupling.EFFECT)
     from importlib.metadata import entry_points
 
     for ep in entry_points(group="slides.effects"):

@@ -179,9 +179,14 @@ class DrivePlant(PlantResult):
         self._last[:] = [key, out]
         return out
 
-    def _receptances(self, s):
-        shape = s.shape
-        s = s.ravel()
+    def substructure_receptances(self, s) -> tuple[np.ndarray, ...]:
+        """``Y11A, Y12A, Y21A, Y22A, Y22B, Y32B`` at ``s`` (flattened).
+
+        Substructure A: motor, coupling, screw and nut (unit torque on the motor, unit
+        force on the nut); B: the slide with its tool mode and friction b2. Without a
+        tool mode the tool moves with the slide, ``Y32B = Y22B``.
+        """
+        s = np.asarray(s, complex).ravel()
         a, spec = self._a, self.spec
         n = a["mass"].shape[0]
         loads = np.zeros((n, 2))
@@ -196,18 +201,19 @@ class DrivePlant(PlantResult):
             loads,
             outputs=(a["motor"], a["nut"]),
         )
-        y11a, y12a = x[:, 0, 0], x[:, 0, 1]
-        y21a, y22a = x[:, 1, 0] / spec.g, x[:, 1, 1] / spec.g
         ms, mt = spec.slide_and_tool_masses()
         t = spec.tool
-        y22b, y32b = sub.tool_mode_receptances(
-            s,
-            ms,
-            mt,
-            1.0 if t is None else t.frequency,
-            0.0 if t is None else t.damping_ratio,
-            spec.b2,
-        )
+        if t is None:
+            y22b = sub.tool_mode_receptances(s, ms, 0.0, 1.0, 0.0, spec.b2)[0]
+            y32b = y22b
+        else:
+            y22b, y32b = sub.tool_mode_receptances(s, ms, mt, t.frequency, t.damping_ratio, spec.b2)
+        return x[:, 0, 0], x[:, 0, 1], x[:, 1, 0] / spec.g, x[:, 1, 1] / spec.g, y22b, y32b
+
+    def _receptances(self, s):
+        shape = s.shape
+        s = s.ravel()
+        y11a, y12a, y21a, y22a, y22b, y32b = self.substructure_receptances(s)
         y11, y21, y31 = sub.join(y11a, y12a, y21a, y22a, y22b, y32b)
         return {
             "motor_angle": y11.reshape(shape),

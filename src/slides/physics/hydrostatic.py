@@ -54,7 +54,7 @@ def bearing(length, width, wall, gap, pump_pressure, pressure_ratio, viscosity):
     --------
     >>> b = bearing(0.1, 0.1, 0.01, 20e-6, 5e6, 0.5, 0.03)
     >>> round(b["stiffness"] / 1e9, 2)
-    3.04
+    1.52
     """
     a = effective_area(length, width, wall)
     rp = pump_pressure * pressure_ratio

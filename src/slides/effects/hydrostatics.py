@@ -1,0 +1,592 @@
+"""``hydrostatics.rigid_body.v1``: rigid-body modes of the slide on its hydrostatic bearings.
+
+Source: thesis §1.2 and §1.3. Every bearing pad is a spring (and damper) along its
+normal, out of plane: lambda of eq. 1.6 and C_oop of eq. 1.7, from the pad geometry and
+oil data of eq. 1.1-1.5 (:func:`slides.physics.hydrostatic.bearing`), or given per pad.
+The slide is a rigid body on those pads (§1.3): its mass and stiffness matrices follow
+from the Lagrange equations (eq. 1.9, 1.10; :func:`slides.physics.rigid_body.point_support_matrix`),
+its eigenfrequencies from eq. 1.11 and its mode shapes from eq. 1.12/1.13. The feed
+translation is the drive's (the pads carry no in-plane load; the screw does), so the
+modes are the out-of-feed ones: translations across the feed (bounce in y, sideways),
+pitch, yaw and roll.
+
+Excitation and response: the drive pushes the slide at the nut, which sits below (and
+possibly beside) the centre of mass, so the nut force ``F`` (the interface force of eq.
+2.5) is also a moment ``r_nut x F``; the modes answer through eq. 1.15/1.16 and move
+the tool by ``v + theta x r_tool`` (rotation times lever arm). The tool gains
+responses in all three directions (``tool_position_x/y/z``), the feed direction
+included (pitch times the tool's height).
+
+One-way coupling: the modes are driven by the nut force but do not load the drive
+back. Their back-reaction would be the compliance ``(r_nut x e_feed) . theta`` of the
+nut point, in series with the slide; it is left out, so the motor-side and linear-encoder
+FRFs are the drive model's exactly (the encoder is taken on the slide's feed line, which
+the rotations do not move). This is the signature the thesis describes for such modes:
+seen at the tool, not at the encoders (§2.1.2 Table 2.2, §3.1).
+
+The thesis keeps the Hembrug's pad stiffnesses, preloads and positions confidential
+(§2.1: "<confidential value> N/m"), so there is no thesis value to test against: the
+pad geometry, stiffness, damping, the slide's inertia and the nut and tool positions
+are user parameters, and the defaults below are orders of magnitude, not the machine.
+
+Damping: eq. 1.7's squeeze-film damping is large for the gaps of real pads (a 0.1 m pad
+with a 20 um gap gives C_oop ~ 4e7 N s/m, damping ratios far above 1, i.e. no visible
+resonance; the formula ignores oil compressibility and the restrictors). ``damping:
+modal`` (default) therefore gives every mode the ratio ``damping_ratio`` (a fit
+parameter); ``damping: pads`` uses the pads' C_oop as a (non-proportional) damping
+matrix.
+
+This module also holds :class:`SlideAssemblyPlant`, the structural plant with the
+slide's out-of-feed parts (these rigid-body modes, and the other axis's axial mode of
+``cross_coupling.other_axis.v1``); like :class:`~slides.effects.torsion.DrivePlant`, it
+belongs in :mod:`slides.stages.plant`.
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass, replace
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from slides.effects.base import Effect
+from slides.effects.sensors import AxisParams
+from slides.effects.torsion import (
+    OMEGA,
+    DrivePlant,
+    drive_spec,
+    plant_frfs,
+    two_mass_rationals,
+)
+from slides.errors import EffectError
+from slides.model.units import quantity
+from slides.physics import hydrostatic as hs
+from slides.physics import rigid_body as rb
+from slides.physics import substructure as sub
+from slides.stages.mechanics import AxisMechanics
+
+#: Machine directions, in the order of every 3-vector here.
+DIRECTIONS = ("x", "y", "z")
+
+#: Pad stiffness [N/m] when neither ``pad`` nor ``pad_stiffness`` is given: eq. 1.6 for a
+#: pad of fig. 1.6's typical size (W = L = 0.1 m, d = 0.01 m) at 50 bar, beta = 0.5 and a
+#: 20 um gap is 1.5e9 N/m; 1e9 is that order, not a Hembrug value (confidential, §2.1).
+DEFAULT_PAD_STIFFNESS = 1.0e9
+
+Direction = Literal["x", "y", "z"]
+Length = quantity("m")
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Point(_Frozen):
+    """A point of the slide from its centre of mass, in machine axes [m]."""
+
+    # A machine-tool slide and its tool fit within a few metres of its centre of mass.
+    x: Annotated[Length, Field(ge=-5.0, le=5.0)] = 0.0
+    y: Annotated[Length, Field(ge=-5.0, le=5.0)] = 0.0
+    z: Annotated[Length, Field(ge=-5.0, le=5.0)] = 0.0
+
+    def vector(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.z])
+
+
+class Pad(Point):
+    """One bearing pad: where it acts on the slide and along which normal."""
+
+    # The direction the oil film is stiff in (out of plane, §1.2); not the feed direction.
+    direction: Direction
+    # This pad's own lambda / C_oop (the latter with damping: pads), overriding the
+    # effect's (e.g. a softer opposed pad);
+    # bounds as Params.pad_stiffness / pad_damping.
+    stiffness: Annotated[quantity("N/m"), Field(ge=1e6, le=1e11)] | None = None
+    damping: Annotated[quantity("N*s/m"), Field(ge=0.0, le=1e9)] | None = None
+
+
+class PadGeometry(_Frozen):
+    """Pad geometry and oil data of thesis eq. 1.1-1.8 (fig. 1.4-1.6)."""
+
+    # Fig. 1.6: W and L "in the order of 0.1 m", d "in the order of 0.01 m"; 5 mm to 1 m
+    # and 0.5 mm to 0.1 m bracket any machine-tool pad.
+    width: Annotated[Length, Field(ge=5e-3, le=1.0)] = 0.1
+    length: Annotated[Length, Field(ge=5e-3, le=1.0)] = 0.1
+    wall: Annotated[Length, Field(ge=5e-4, le=0.1)] = 0.01
+    # Hydrostatic gaps are 5-50 um; 1 um is below the flatness of ground ways, 200 um
+    # leaks more oil than any pump supplies.
+    gap: Annotated[Length, Field(ge=1e-6, le=2e-4)] = 20e-6
+    # 1-500 bar: below 1 bar the film cannot carry a slide; above 500 bar no machine-tool
+    # hydraulic supply.
+    pump_pressure: Annotated[quantity("Pa"), Field(ge=1e5, le=5e7)] = 5e6
+    # R_p = beta P_p: 0 < beta < 1 (beta = 0.5 is the stiffest, eq. 1.6/1.7).
+    pressure_ratio: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.5
+    # Water (1e-3 Pa s) to heavy oil (1 Pa s); ISO VG 32-68 at 40 degC is 0.03-0.06 Pa s.
+    viscosity: Annotated[quantity("Pa*s"), Field(ge=1e-3, le=1.0)] = 0.03
+
+    @model_validator(mode="after")
+    def _shape(self):
+        if 2 * self.wall >= min(self.width, self.length):
+            raise ValueError(
+                f"wall {self.wall:g} m leaves no recess in a {self.width:g} x {self.length:g} m "
+                "pad; expected 2 wall < width and length (eq. 1.1, 1.8)"
+            )
+        if self.wall < 10 * self.gap:
+            raise ValueError(
+                f"gap {self.gap:g} m is not small against the wall {self.wall:g} m; eq. 1.4 "
+                "assumes walls much larger than the gap (§1.2): expected wall >= 10 gap"
+            )
+        return self
+
+    def bearing(self) -> dict:
+        """Eq. 1.1-1.8 for this pad (:func:`slides.physics.hydrostatic.bearing`), SI."""
+        return hs.bearing(
+            self.length,
+            self.width,
+            self.wall,
+            self.gap,
+            self.pump_pressure,
+            self.pressure_ratio,
+            self.viscosity,
+        )
+
+
+class Inertia(_Frozen):
+    """Principal moments of inertia about the centre of mass, axes along x, y, z [kg m^2]."""
+
+    # 1e4 kg m^2 is a 10 t slide with a 1 m radius of gyration.
+    x: Annotated[quantity("kg*m^2"), Field(gt=0.0, le=1e4)]
+    y: Annotated[quantity("kg*m^2"), Field(gt=0.0, le=1e4)]
+    z: Annotated[quantity("kg*m^2"), Field(gt=0.0, le=1e4)]
+
+    def vector(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.z])
+
+
+class Size(_Frozen):
+    """Edge lengths of a uniform box standing in for the slide's inertia [m]."""
+
+    x: Annotated[Length, Field(gt=0.0, le=5.0)] = 0.5
+    y: Annotated[Length, Field(gt=0.0, le=5.0)] = 0.3
+    z: Annotated[Length, Field(gt=0.0, le=5.0)] = 0.5
+
+    def vector(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.z])
+
+
+class Params(AxisParams):
+    # The pads, explicitly; None: the default layout below (two rails, a pad at each end
+    # of each rail acting along y and one along the lateral axis). At most 64 pads.
+    pads: Annotated[tuple[Pad, ...], Field(min_length=1, max_length=64)] | None = None
+    # Default layout (chosen, not from the thesis): distance between the front and rear
+    # pads along the feed, between the two rails, and depth of the guide plane below the
+    # centre of mass. A slide is a few cm to a few m long.
+    pad_spacing: Annotated[Length, Field(ge=0.01, le=5.0)] = 0.4
+    rail_spacing: Annotated[Length, Field(ge=0.01, le=5.0)] = 0.4
+    guide_depth: Annotated[Length, Field(ge=-2.0, le=2.0)] = 0.1
+    # Every pad's geometry and oil (eq. 1.1-1.8): lambda from eq. 1.6, C_oop from eq. 1.7.
+    pad: PadGeometry | None = None
+    # Or lambda directly (None: DEFAULT_PAD_STIFFNESS). 1e6 N/m would let a 100 kg slide
+    # bounce at 30 Hz on four pads, inside the position loop: no longer a guide; 1e11 is
+    # eq. 1.6 for a 0.2 m pad at 200 bar with a 5 um gap.
+    pad_stiffness: Annotated[quantity("N/m"), Field(ge=1e6, le=1e11)] | None = None
+    # Or C_oop directly (used with damping: pads). Eq. 1.7 gives ~3e8 N s/m for a 0.1 m
+    # pad with a 10 um gap; 1e9 bounds it.
+    pad_damping: Annotated[quantity("N*s/m"), Field(ge=0.0, le=1e9)] | None = None
+    # "modal": every rigid-body mode gets damping_ratio; "pads": the pads' C_oop.
+    damping: Literal["modal", "pads"] = "modal"
+    # Up to critical: a mode damped beyond it shows no resonance to fit.
+    damping_ratio: Annotated[float, Field(ge=0.0, le=1.0)] = 0.05
+    # The mass the pads carry; None: the design's masses.slide (m2b: for z, the z slide
+    # with the x axis on it). 1e4 kg bounds a machine-tool slide.
+    mass: Annotated[quantity("kg"), Field(gt=0.0, le=1e4)] | None = None
+    # Principal inertias about the centre of mass; None: a uniform box of ``size``.
+    inertia: Inertia | None = None
+    size: Size = Size()
+    # Where the nut pushes (the screw runs below the slide) and where the tool tip is,
+    # from the centre of mass (chosen: the Hembrug's geometry is not in the thesis).
+    nut: Point = Point(y=-0.1)
+    tool: Point = Point(x=0.3, y=0.25)
+
+    @model_validator(mode="after")
+    def _sources(self):
+        if self.pad is not None and (
+            self.pad_stiffness is not None or self.pad_damping is not None
+        ):
+            raise ValueError(
+                "give the pad geometry (eq. 1.6/1.7) or pad_stiffness / pad_damping, not both"
+            )
+        own = self.pads is not None and all(p.damping is not None for p in self.pads)
+        if self.damping == "pads" and self.pad is None and self.pad_damping is None and not own:
+            raise ValueError(
+                "damping: pads needs the pads' damping: give pad (eq. 1.7), pad_damping or "
+                "every pad's damping (or use damping: modal)"
+            )
+        return self
+
+
+# --- the rigid-body model ------------------------------------------------------------------
+
+
+def _index(direction: str) -> int:
+    return DIRECTIONS.index(direction)
+
+
+def default_pads(p: Params, feed: str) -> tuple[Pad, ...]:
+    """The default layout for an axis feeding along ``feed``: eight pads on two rails.
+
+    Each rail (at +-rail_spacing/2 along the lateral axis, guide_depth below the centre
+    of mass) has a pad at each end (+-pad_spacing/2 along the feed) acting along y and
+    one acting along the lateral axis.
+    """
+    lateral = "z" if feed == "x" else "x"
+    out = []
+    for normal in ("y", lateral):
+        for a in (-p.pad_spacing / 2, p.pad_spacing / 2):
+            for b in (-p.rail_spacing / 2, p.rail_spacing / 2):
+                pos = {"y": -p.guide_depth, feed: a, lateral: b}
+                out.append(Pad(direction=normal, **pos))
+    return tuple(out)
+
+
+def pad_values(p: Params) -> tuple[float, float | None]:
+    """(lambda [N/m], C_oop [N s/m] or None) of a pad without its own values."""
+    if p.pad is not None:
+        b = p.pad.bearing()
+        return float(b["stiffness"]), float(b["damping_out_of_plane"])
+    lam = DEFAULT_PAD_STIFFNESS if p.pad_stiffness is None else p.pad_stiffness
+    return lam, p.pad_damping
+
+
+@dataclass(frozen=True)
+class RigidBodySpec:
+    """The slide's rigid-body modes on its pads, ready to evaluate (SI).
+
+    Attributes
+    ----------
+    feed : str
+        The axis direction (the translation left to the drive).
+    frequencies : tuple of float
+        Undamped modal frequencies [rad/s], ascending (eq. 1.11).
+    shapes : tuple of tuple of float
+        Mass-normalised mode shapes, shape (6, m), coordinates
+        :data:`slides.physics.rigid_body.COORDINATES` (eq. 1.12, 1.13).
+    damping : tuple of tuple of float
+        ``Q^T C Q`` [1/s], shape (m, m).
+    load : tuple of float
+        ``Q^T g_nut``: modal force per newton at the nut along the feed.
+    output : tuple of tuple of float
+        Tool displacement along x, y, z per modal coordinate, shape (3, m).
+    """
+
+    feed: str
+    frequencies: tuple[float, ...]
+    shapes: tuple[tuple[float, ...], ...]
+    damping: tuple[tuple[float, ...], ...]
+    load: tuple[float, ...]
+    output: tuple[tuple[float, ...], ...]
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """Eigenfrequencies [Hz], ascending."""
+        return np.asarray(self.frequencies) / (2 * np.pi)
+
+    def tool_per_nut_force(self, s) -> np.ndarray:
+        """Tool displacement along x, y, z per nut force [m/N], shape ``(len(s), 3)``."""
+        return rb.modal_response(s, self.frequencies, self.damping, self.load, self.output)
+
+
+def rigid_body_spec(p: Params, mech: AxisMechanics, axis_name: str) -> RigidBodySpec:
+    """Mass, stiffness and damping of the slide on its pads and its modes (one axis).
+
+    Parameters
+    ----------
+    p : Params
+        This axis's parameters (``params.for_axis(axis_name)``).
+    mech : AxisMechanics
+        The axis mechanics (``m2b`` when ``p.mass`` is None).
+    axis_name : {"z", "x"}
+        The feed direction.
+
+    Returns
+    -------
+    RigidBodySpec
+    """
+    feed = axis_name
+    m = mech.m2b if p.mass is None else p.mass
+    inertia = p.inertia.vector() if p.inertia is not None else rb.box_inertia(m, p.size.vector())
+    pads = p.pads if p.pads is not None else default_pads(p, feed)
+    lam, coop = pad_values(p)
+    for i, pad in enumerate(pads):
+        if pad.direction == feed:
+            raise EffectError(
+                f"pad {i} acts along {feed}, the feed: hydrostatic pads carry no load in "
+                "their plane (§1.2); the screw holds the feed",
+                field=f"effects.hydrostatics.params.pads.{i}.direction",
+            )
+    pos = [pad.vector() for pad in pads]
+    dirs = [pad.direction for pad in pads]
+    k6 = rb.point_support_matrix(
+        pos, dirs, [lam if q.stiffness is None else q.stiffness for q in pads]
+    )
+    m6 = rb.rigid_body_mass_matrix(m, inertia)
+    keep = [i for i in range(6) if i != _index(feed)]
+    sel = np.ix_(keep, keep)
+    f_hz, q = rb.restrained_modes(m6[sel], k6[sel])
+    if f_hz.size == 0:
+        raise EffectError(
+            "the pads hold none of the slide's out-of-feed motions",
+            field="effects.hydrostatics.params.pads",
+        )
+    w = 2 * np.pi * f_hz
+    if p.damping == "modal":
+        cq = np.diag(2 * p.damping_ratio * w)
+    else:
+        c6 = rb.point_support_matrix(
+            pos, dirs, [coop if q_.damping is None else q_.damping for q_ in pads]
+        )
+        cq = q.T @ c6[sel] @ q
+    load = q.T @ rb.point_jacobian(p.nut.vector(), feed)[keep]
+    out = np.array([rb.point_jacobian(p.tool.vector(), d)[keep] for d in DIRECTIONS]) @ q
+    shapes = np.zeros((6, q.shape[1]))
+    shapes[keep] = q
+
+    def tup(a):
+        return tuple(tuple(float(v) for v in row) for row in np.atleast_2d(a))
+
+    return RigidBodySpec(
+        feed=feed,
+        frequencies=tuple(float(v) for v in w),
+        shapes=tup(shapes),
+        damping=tup(cq),
+        load=tuple(float(v) for v in load),
+        output=tup(out),
+    )
+
+
+# --- the structural plant with the slide's out-of-feed parts ------------------------------
+
+
+@dataclass(frozen=True)
+class SlideAssemblyPlant(DrivePlant):
+    """A :class:`~slides.effects.torsion.DrivePlant` whose slide has out-of-feed dynamics.
+
+    Two optional parts act on substructure B (the slide) of eq. 2.5:
+
+    - ``rigid_body`` (:class:`RigidBodySpec`): the slide's rigid-body modes on its
+      hydrostatic pads, driven by the nut force, seen only at the tool (one-way);
+    - ``cross`` (``slides.effects.cross_coupling.CrossAxisSpec``): the other axis's axial
+      mode, inertially coupled to the slide; it changes Y22B and Y32B and so the motor,
+      slide and tool transfers (two-way).
+
+    ``tool(s)`` is motor torque -> tool position along the feed with both parts;
+    :meth:`tool_directions` gives the tool along x, y and z [m/(N m)].
+    """
+
+    axis_name: str = "z"
+    rigid_body: RigidBodySpec | None = None
+    cross: Any = None
+
+    def substructures(self, s) -> tuple[np.ndarray, ...]:
+        """``Y11A, Y12A, Y21A, Y22A, Y22B, Y32B`` of the drive and the bare slide at ``s``
+        (see :meth:`DrivePlant.substructure_receptances`)."""
+        return self.substructure_receptances(s)
+
+    def _receptances(self, s):
+        shape = s.shape
+        s = s.ravel()
+        y11a, y12a, y21a, y22a, y22b, y32b = self.substructures(s)
+        zero = np.zeros(s.shape, complex)
+        y3o = zero
+        if self.cross is not None:
+            y22b, y32b, y3o = self.cross.substructure_b(
+                s, y22b, y32b, self.spec.slide_and_tool_masses()[1]
+            )
+        y11, y21, y31 = sub.join(y11a, y12a, y21a, y22a, y22b, y32b)
+        nut = y21a / (y22a + y22b)  # interface force per motor torque [N/(N m)], eq. 2.5
+        tool = {d: zero.copy() for d in DIRECTIONS}
+        tool[self.axis_name] = tool[self.axis_name] + y31
+        if self.cross is not None:
+            tool[self.cross.direction] = tool[self.cross.direction] + y3o * nut
+        if self.rigid_body is not None:
+            extra = self.rigid_body.tool_per_nut_force(s) * nut[:, None]
+            for i, d in enumerate(DIRECTIONS):
+                tool[d] = tool[d] + extra[:, i]
+        out = {
+            "motor_angle": y11,
+            "slide_position": y21,
+            "tool_position": tool[self.axis_name],
+            "nut_force": nut,
+        }
+        out.update({f"tool_position_{d}": v for d, v in tool.items()})
+        return {k: v.reshape(shape) for k, v in out.items()}
+
+    def tool_directions(self, s) -> dict[str, np.ndarray]:
+        """Motor torque -> tool position along ``x``, ``y``, ``z`` [m/(N m)]."""
+        r = self.receptances(s)
+        return {d: r[f"tool_position_{d}"].copy() for d in DIRECTIONS}
+
+    def nut_force(self, s) -> np.ndarray:
+        """Motor torque -> force of the nut on the slide [N/(N m)] (the interface force)."""
+        return self.receptances(s)["nut_force"].copy()
+
+    def assembled(self) -> dict:
+        """The axis's matrices (:meth:`DrivePlant.assembled`) with the coupled other mode.
+
+        The other axis's degrees of freedom go in before the tool's (which stays last);
+        the rigid-body modes are one-way and not in them. An uncoupled other mode
+        (``coupling = 0``) is not observable from this axis and is left out.
+        """
+        base = super().assembled()
+        if self.cross is None or self.cross.coupling == 0:
+            return base
+        _, mt = self.spec.slide_and_tool_masses()
+        t = self.spec.tool
+        tool = None
+        if mt > 0:
+            tool = (mt * t.frequency**2, 2 * t.damping_ratio * t.frequency * mt)
+        m, k, c = self.cross.extend(
+            base["mass"],
+            base["stiffness"],
+            base["damping"],
+            nut=self._a["nut"],
+            g=self.spec.g,
+            tool=tool,
+        )
+        return {"mass": m, "stiffness": k, "damping": c, "motor": base["motor"]}
+
+    def modal_frequencies(self) -> np.ndarray:
+        """|pole| / 2 pi of the axis's elastic modes and the rigid-body modes [Hz], ascending."""
+        f = super().modal_frequencies()
+        if self.rigid_body is not None:
+            f = np.sort(np.r_[f, self.rigid_body.frequencies_hz])
+        return f
+
+    def frfs(self, omega) -> dict[str, np.ndarray]:
+        """:func:`~slides.effects.torsion.plant_frfs` plus ``tool_position_<d>`` [m/(N m)]
+        and ``tool_acceleration_<d>`` [(m/s^2)/(N m)] for ``d`` in x, y, z."""
+        out = plant_frfs(self, omega)
+        s = 1j * np.asarray(omega, float)
+        for d, v in self.tool_directions(s).items():
+            out[f"tool_position_{d}"] = v
+            out[f"tool_acceleration_{d}"] = s * s * v
+        return out
+
+
+def with_slide_parts(plant, mech: AxisMechanics, axis_name: str, **parts) -> SlideAssemblyPlant:
+    """``plant`` as a :class:`SlideAssemblyPlant` with ``parts`` (``rigid_body=``, ``cross=``) set."""
+    if isinstance(plant, SlideAssemblyPlant):
+        return replace(plant, **parts)
+    spec = drive_spec(plant, mech)
+    return SlideAssemblyPlant(
+        **two_mass_rationals(spec),
+        extra_modes=tuple(plant.extra_modes),
+        spec=spec,
+        axis_name=axis_name,
+        **parts,
+    )
+
+
+def _call(hook, *args, axis, machine=None):
+    """Call a hook with ``axis=`` and, if it declares it and it is given, ``machine=``."""
+    try:
+        names = inspect.signature(hook).parameters
+    except (TypeError, ValueError):
+        names = {}
+    kw = {}
+    if "axis" in names:
+        kw["axis"] = axis
+    if "machine" in names and machine is not None:
+        kw["machine"] = machine
+    return hook(*args, **kw)
+
+
+def slide_frfs(axis, effects, omega=None, *, axis_name: str = "z", machine=None):
+    """Plant FRFs of ``axis`` with ``effects`` on, the tool along x, y and z included.
+
+    As :func:`slides.effects.torsion.model_frfs` (mechanics hooks, then plant hooks, in
+    slot order, no closed loop), and hooks that declare ``machine`` get ``machine``.
+
+    Parameters
+    ----------
+    axis : slides.model.design.Axis
+        The axis design.
+    effects : iterable of (Effect, params)
+        Effects and their parameters (a params model or a dict with units).
+    omega : array_like, optional
+        Frequencies [rad/s]; default :data:`slides.effects.torsion.OMEGA`.
+    axis_name : {"z", "x"}
+        Which axis ``axis`` is.
+    machine : slides.model.design.Machine, optional
+        The whole design, for effects that read the other axis.
+
+    Returns
+    -------
+    dict
+        Keys of :func:`~slides.effects.torsion.plant_frfs`, and with a
+        :class:`SlideAssemblyPlant` also ``tool_position_<d>`` [m/(N m)] and
+        ``tool_acceleration_<d>`` [(m/s^2)/(N m)], ``d`` in x, y, z.
+    """
+    from slides.model.effects import SLOTS
+    from slides.stages.mechanics import axis_mechanics
+    from slides.stages.plant import plant as two_mass_plant
+
+    chosen = sorted(effects, key=lambda ep: SLOTS.index(ep[0].slot))
+    chosen = [(e, p if not isinstance(p, dict) else e.validate_params(p)) for e, p in chosen]
+    mech = axis_mechanics(axis)
+    for eff, p in chosen:
+        if eff.mechanics:
+            mech = _call(eff.mechanics, axis_name, mech, p, axis=axis, machine=machine)
+    pl = two_mass_plant(mech)
+    for eff, p in chosen:
+        if eff.plant:
+            pl = _call(eff.plant, axis_name, pl, p, mech, axis=axis, machine=machine)
+    omega = OMEGA if omega is None else omega
+    return pl.frfs(omega) if isinstance(pl, SlideAssemblyPlant) else plant_frfs(pl, omega)
+
+
+# --- the effect ----------------------------------------------------------------------------
+
+
+def plant(axis_name, plant, params: Params, mech, axis=None):
+    """Plant hook: ``plant`` with the slide's rigid-body modes at the tool (a :class:`SlideAssemblyPlant`).
+
+    The motor and slide transfers are unchanged (one-way coupling, module docstring).
+    """
+    if not params.applies(axis_name):
+        return plant
+    spec = rigid_body_spec(params.for_axis(axis_name), mech, axis_name)
+    return with_slide_parts(plant, mech, axis_name, rigid_body=spec)
+
+
+def frf(axis, params=None, omega=None, *, axis_name: str = "z") -> dict[str, np.ndarray]:
+    """Plant FRFs of ``axis`` with this effect on, the tool along x, y, z included.
+
+    See :func:`slide_frfs`; ``params`` is a :class:`Params` or a dict with units.
+    """
+    return slide_frfs(axis, [(EFFECT, params or {})], omega, axis_name=axis_name)
+
+
+EFFECT = Effect(
+    name="hydrostatics.rigid_body.v1",
+    slot="hydrostatics",
+    params=Params,
+    source=(
+        "hydrostatic pad stiffness and damping, thesis eq. 1.1-1.8 (§1.2), and the slide as "
+        "a rigid body on its pads, eq. 1.9-1.16 (§1.3: M, K from the Lagrange equations, "
+        "eigenfrequencies eq. 1.11, mode shapes eq. 1.12), driven by the nut force's moment "
+        "(eq. 2.5 interface force), tool moved by rotation x lever arm; one-way (no "
+        "back-reaction on the drive)"
+    ),
+    signature=(
+        "resonances at the tool across the feed (e.g. tool y) or at the tool along the feed, "
+        "absent from the motor-side and linear-encoder FRFs and not moving with the slide "
+        "position: the slide pitching, yawing, rolling or bouncing on its oil films "
+        "(candidates in Appendix A: 304-308 Hz at the tool in y under z excitation, "
+        "371-375 Hz under x excitation, the x 11-14 tool-y/slide ratio at 879 Hz)"
+    ),
+    plant=plant,
+    needs=("masses.slide",),
+)
