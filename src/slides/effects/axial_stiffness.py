@@ -20,8 +20,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from slides.effects.base import Effect
-from slides.effects.sensors import AxisParams
+from slides.effects.base import AxisParams, Effect
 from slides.errors import EffectError
 from slides.model.units import quantity
 from slides.physics import nut_position as nutp

@@ -38,9 +38,8 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from slides.effects.base import Effect, call_hook
+from slides.effects.base import AxisParams, Effect, call_hook
 from slides.effects.hydrostatics import slide_frfs, with_slide_parts
-from slides.effects.sensors import AxisParams
 from slides.errors import EffectError
 from slides.model.units import quantity
 from slides.physics import cross_axis as ca

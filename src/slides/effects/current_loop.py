@@ -21,8 +21,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from slides.effects.base import Effect
-from slides.effects.sensors import AxisParams
+from slides.effects.base import AxisParams, Effect
 from slides.model.units import quantity
 from slides.physics import control_blocks as cb
 from slides.stages.plant import PlantResult

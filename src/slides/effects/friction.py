@@ -16,8 +16,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from slides.effects.base import Effect
-from slides.effects.sensors import AxisParams
+from slides.effects.base import AxisParams, Effect
 from slides.effects.torsion import as_drive_plant, drive_spec, model_frfs
 from slides.model.units import quantity
 

@@ -51,8 +51,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from slides.effects.base import Effect
-from slides.effects.sensors import AxisParams
+from slides.effects.base import AxisParams, Effect
 from slides.effects.torsion import (
     OMEGA,
     DrivePlant,

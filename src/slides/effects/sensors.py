@@ -13,63 +13,15 @@ here, with the first registered effect, until it moves.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Annotated, Any, Literal
+from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
-from pydantic import ValidationError as PydanticValidationError
+from pydantic import Field
 
-from slides.effects.base import Effect
+from slides.effects.base import AxisParams, Effect  # noqa: F401  (re-export)
 from slides.model.units import quantity
 
-AxisName = Literal["z", "x"]
-_SCOPE = ("axes", "z", "x")
-
-
-class AxisParams(BaseModel):
-    """Parameters of an effect, the same for both axes unless overridden per axis.
-
-    ``axes`` lists the axes the effect acts on; ``z`` and ``x`` hold per-axis overrides of
-    any other field (with units), e.g. ``{coupling_stiffness: 20 kN*m/rad,
-    x: {coupling_stiffness: 12 kN*m/rad}}``. :meth:`for_axis` returns the merged,
-    validated parameters of one axis.
-    """
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    axes: tuple[AxisName, ...] = ("z", "x")
-    z: dict[str, Any] = {}
-    x: dict[str, Any] = {}
-
-    @model_validator(mode="after")
-    def _overrides(self):
-        for name in ("z", "x"):
-            over = getattr(self, name)
-            bad = sorted(set(over) & set(_SCOPE))
-            if bad:
-                raise ValueError(f"{name}: a per-axis override cannot set {', '.join(bad)}")
-            if over:
-                try:
-                    self._merged(name)
-                except PydanticValidationError as exc:
-                    err = exc.errors()[0]
-                    loc = ".".join([name, *(str(p) for p in err["loc"])])
-                    msg = err["msg"].removeprefix("Value error, ")
-                    raise ValueError(f"{loc}: {msg}") from None
-        return self
-
-    def _merged(self, name: str):
-        data = self.model_dump(exclude=set(_SCOPE))
-        data.update(getattr(self, name))
-        return type(self).model_validate(data)
-
-    def for_axis(self, name: str):
-        """The parameters of axis ``name`` (overrides applied)."""
-        return self._merged(name) if getattr(self, name) else self
-
-    def applies(self, name: str) -> bool:
-        """True when the effect acts on axis ``name``."""
-        return name in self.axes
+# AxisParams moved to slides.effects.base (shared by every effect); re-exported here
 
 
 class Params(AxisParams):

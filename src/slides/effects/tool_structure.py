@@ -24,8 +24,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from slides.effects.base import Effect
-from slides.effects.sensors import AxisParams
+from slides.effects.base import AxisParams, Effect
 from slides.effects.torsion import ToolSpec, as_drive_plant, drive_spec, model_frfs
 from slides.model.units import quantity
 

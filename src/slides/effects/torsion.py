@@ -26,8 +26,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from slides.effects.base import Effect, call_hook
-from slides.effects.sensors import AxisParams
+from slides.effects.base import AxisParams, Effect, call_hook
 from slides.errors import EffectError
 from slides.model.units import quantity
 from slides.physics import friction as fr
