@@ -98,3 +98,27 @@ def test_pareto_front_is_exact(pts):
                 or (f["cutoff_hz"] == r["cutoff_hz"] and f["z_diameter_mm"] == r["z_diameter_mm"])
                 for f in front
             )
+
+
+def test_record_carries_compliance_peak_for_pareto(baseline):
+    # issue 6 item 6: the sweep's Pareto front can use the compliance peak (thesis
+    # §2.3.2); the record's value is the disturbance stage's peak on its own grid
+    import numpy as np
+
+    from slides.pipeline import evaluate
+    from slides.stages.disturbance import sampled_compliance
+    from slides.sweep.evaluate import evaluate_payload
+
+    _, rec = evaluate_payload(("k", "b", baseline.model_dump(mode="json")))
+    r = evaluate(baseline)
+    w = 2 * np.pi * np.geomspace(1.0, 2000.0, 2000)
+    for ax in ("z", "x"):
+        a = r.axes[ax]
+        dense = np.abs(sampled_compliance(a.blocks, a.mechanics, a.closed_loop.gains, 1j * w)).max()
+        # the record samples 300 points: within 1 % of a 2000-point grid's peak
+        assert rec[f"{ax}_compliance_peak_um_per_n"] == pytest.approx(dense * 1e6, rel=0.01)
+    assert rec["compliance_peak_um_per_n"] == max(
+        rec["z_compliance_peak_um_per_n"], rec["x_compliance_peak_um_per_n"]
+    )
+    ranked = rank([dict(rec, key="k", status="feasible")], objective="compliance_peak_um_per_n")
+    assert len(ranked.pareto) == 1

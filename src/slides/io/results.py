@@ -40,6 +40,9 @@ BASE_COLUMNS = [
     "x_buckling_utilisation",
     "x_critical_speed_utilisation",
     "x_mass_ratio_utilisation",
+    "compliance_peak_um_per_n",
+    "z_compliance_peak_um_per_n",
+    "x_compliance_peak_um_per_n",
 ]
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import time
+
+import numpy as np
 import traceback
 from typing import Any
 
@@ -18,6 +20,21 @@ def _r(x, nd=4):
         return None
     x = float(x)
     return round(x, nd) if math.isfinite(x) else None
+
+
+#: grid of the disturbance compliance recorded per case [rad/s]
+_COMPLIANCE_OMEGA = 2 * math.pi * np.geomspace(1.0, 2000.0, 300)
+
+
+def _compliance_peak(a) -> float | None:
+    """Peak load-side compliance, cutting force -> slide, through the sampled cascade
+    (thesis §2.3.2, fig. 4.19) [um/N]; None without a stable closed loop."""
+    from slides.stages.disturbance import sampled_compliance
+
+    if not a.stable:
+        return None
+    c = sampled_compliance(a.blocks, a.mechanics, a.closed_loop.gains, 1j * _COMPLIANCE_OMEGA)
+    return _r(float(np.max(np.abs(c))) * 1e6, 5)
 
 
 def record(machine: Machine) -> dict[str, Any]:
@@ -49,6 +66,9 @@ def record(machine: Machine) -> dict[str, Any]:
         rec[f"{name}_smooth"] = None if cl is None else cl.smooth
         for c in a.constraints.checks:
             rec[f"{name}_{c.name}_utilisation"] = _r(c.utilisation, 4)
+        rec[f"{name}_compliance_peak_um_per_n"] = _compliance_peak(a)
+    peaks = [rec[f"{n}_compliance_peak_um_per_n"] for n in res.axes]
+    rec["compliance_peak_um_per_n"] = None if None in peaks else max(peaks)
     if not res.stable:
         status = "unstable"
     elif not res.feasible:
