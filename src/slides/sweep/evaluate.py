@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 import time
-
-import numpy as np
 import traceback
 from typing import Any
+
+import numpy as np
 
 from slides.errors import SlidesError
 from slides.model.design import Machine
