@@ -36,6 +36,9 @@ def fail(exc: SlidesError) -> None:
 
 def _register():
     from slides.cli import (  # noqa: F401
+        calibrate,
+        compare,
+        diagnose,
         disturbance,
         export_frf,
         run,

@@ -1,0 +1,57 @@
+"""``slides calibrate DESIGN MANIFEST --fit PARAMS --out NEW.yaml``: fit, write a new design."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+from slides.cli import app, fail
+from slides.cli.compare import NUT_HELP, fit_options
+from slides.errors import SlidesError
+
+
+@app.command()
+def calibrate(
+    design: Path = typer.Argument(..., help="Design YAML file (never modified)."),
+    manifest: Path = typer.Argument(..., help="Measurement manifest (manifest.yaml)."),
+    fit: str = typer.Option(
+        ...,
+        "--fit",
+        help="Parameters, comma separated: slot.field, slot.z.field, axes.x.stiffness.side_plate.",
+    ),
+    out: Path = typer.Option(..., "--out", help="The calibrated design YAML to write."),
+    positions: str | None = typer.Option(
+        None,
+        "--positions",
+        help="Fit on these position labels only (e.g. A,E,I); hold out the rest.",
+    ),
+    force: bool = typer.Option(False, "--force", help="Overwrite OUT if it exists."),
+    as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
+    report: Path | None = typer.Option(None, "--report", help="Write a Markdown report."),
+    nut_direction: int = typer.Option(-1, "--nut-direction", help=NUT_HELP),
+    min_coherence: float = typer.Option(0.2, "--min-coherence", help="Drop FRF points below."),
+):
+    """Fit PARAMS within their bounds and write OUT, a design with the effects switched on."""
+    from slides.compare import calibrate_files
+    from slides.compare.report import calibration_markdown, calibration_text
+
+    try:
+        result, path = calibrate_files(
+            design,
+            manifest,
+            fit,
+            out=out,
+            positions=positions.split(",") if positions else None,
+            options=fit_options(nut_direction, min_coherence),
+            overwrite=force,
+        )
+        if report is not None:
+            report.parent.mkdir(parents=True, exist_ok=True)
+            report.write_text(calibration_markdown(result, out=path))
+            typer.echo(f"wrote {report}", err=True)
+    except SlidesError as exc:
+        fail(exc)
+    typer.echo(f"wrote {path}", err=True)
+    typer.echo(json.dumps(result.to_dict(), indent=2) if as_json else calibration_text(result))

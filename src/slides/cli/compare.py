@@ -1,0 +1,75 @@
+"""``slides compare DESIGN MANIFEST``: the model against measurements, per FRF, band, position."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+from slides.cli import app, fail
+from slides.errors import SlidesError, ValidationError
+
+
+def fit_options(nut_direction: int, min_coherence: float, bands: str | None = None):
+    """:class:`slides.compare.Options` from the shared command-line options."""
+    from slides.compare import Options
+    from slides.compare.metrics import parse_bands
+
+    if nut_direction not in (-1, 1):
+        raise ValidationError("expected -1 or +1", field="--nut-direction")
+    parsed = None
+    if bands:
+        try:
+            parsed = parse_bands(bands)
+        except ValueError as exc:
+            raise ValidationError(str(exc), field="--bands") from None
+    return Options(nut_direction=nut_direction, min_coherence=min_coherence, bands=parsed)
+
+
+NUT_HELP = (
+    "-1: the nut approaches the motor end as the slide position grows (Hembrug z); +1: the "
+    "other way (slides.compare.model_frf)."
+)
+
+
+@app.command()
+def compare(
+    design: Path = typer.Argument(..., help="Design YAML file (its effects are on)."),
+    manifest: Path = typer.Argument(..., help="Measurement manifest (manifest.yaml)."),
+    as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
+    report: Path | None = typer.Option(None, "--report", help="Write a Markdown report."),
+    plots: Path | None = typer.Option(None, "--plots", help="Write PNG plots into this folder."),
+    nut_direction: int = typer.Option(-1, "--nut-direction", help=NUT_HELP),
+    bands: str | None = typer.Option(
+        None, "--bands", help="Bands for the per-band errors, e.g. 10-100,100-1000 [Hz]."
+    ),
+    min_coherence: float = typer.Option(0.2, "--min-coherence", help="Drop FRF points below."),
+):
+    """Compare DESIGN with the measurements of MANIFEST: errors per FRF, band, position, peak."""
+    from slides.compare import compare_files
+    from slides.compare.report import compare_markdown, compare_text
+
+    try:
+        result = compare_files(
+            design, manifest, options=fit_options(nut_direction, min_coherence, bands)
+        )
+        paths = None
+        if plots is not None:
+            from slides.io.compare_plots import write_all
+
+            paths = write_all(result, plots)
+            typer.echo(f"wrote plots into {plots}", err=True)
+        if report is not None:
+            if paths and report.parent.resolve() != Path(plots).resolve():
+                import os
+
+                paths = {
+                    k: [os.path.relpath(p, report.parent) for p in v] for k, v in paths.items()
+                }
+            report.parent.mkdir(parents=True, exist_ok=True)
+            report.write_text(compare_markdown(result, plots=paths))
+            typer.echo(f"wrote {report}", err=True)
+    except SlidesError as exc:
+        fail(exc)
+    typer.echo(json.dumps(result.to_dict(), indent=2) if as_json else compare_text(result))

@@ -1,0 +1,390 @@
+"""Calibration: fit chosen parameters to measurements and write the calibrated design.
+
+Parameter names (``--fit``, comma separated):
+
+* ``<slot>.<field>``: an effect parameter shared by every axis the effect acts on
+  (``torsion.coupling_stiffness``); ``<slot>.<axis>.<field>``: one axis's value
+  (``torsion.z.coupling_stiffness``). The slot's effect is the design's choice, or the
+  slot's only registered effect, which is then switched on (for the axes the data
+  cover, or the named axis). An effect name may stand for the slot
+  (``torsion.coupled_screw.v1.z.coupling_stiffness``). Any float field of the effect's
+  Params with numeric bounds can be fitted, within those bounds; ``nut_position`` is the
+  nut position at slide position 0 (:mod:`.model_frf`).
+* ``axes.<axis>.<path>``: a positive design value (``axes.x.stiffness.side_plate``),
+  between a tenth and ten times the design's value.
+
+The fit is :func:`slides.compare.fitting.fit` over the chosen positions (all by
+default); the others are held out and their errors reported. :func:`write_design` writes
+a design that ``extends`` the input with the effects switched on and the fitted values
+(SI numbers), never over the input and never over an existing file unless told.
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from slides.compare import fitting as ft
+from slides.compare.fitting import Dataset, FreeParameter, ModelSpec, Options
+from slides.compare.metrics import PositionError, position_errors
+from slides.effects import registry
+from slides.effects.base import Effect
+from slides.errors import InputFileError, ValidationError
+from slides.model.design import Machine
+from slides.model.effects import SLOTS
+
+_DESIGN_EXAMPLES = (
+    "stiffness.side_plate",
+    "stiffness.bearings",
+    "stiffness.nut.stiffness",
+    "stiffness.damping_per_nut_stiffness",
+    "masses.slide",
+    "motor.rotor_inertia",
+)
+
+
+def _bounded_fields(effect: Effect) -> dict[str, ft.FieldSpec]:
+    """Every float field of ``effect``'s Params with numeric bounds."""
+    out = {}
+    for name, info in effect.params.model_fields.items():
+        if name in ("axes", "z", "x"):
+            continue
+        base, lo, hi, unit, _ = ft._field_meta(info)
+        if base is float and lo is not None and hi is not None and hi > lo:
+            default = info.default if isinstance(info.default, int | float) else None
+            out[name] = ft.FieldSpec(name, lo, hi, unit, default, name in ft.mf.POSITION_FIELDS)
+    return out
+
+
+def _slot_effect(slot: str, machine: Machine) -> Effect | None:
+    chosen = getattr(machine.effects, slot).name
+    if chosen != "none":
+        return registry.get(slot, chosen)
+    names = [n for n in registry.known(slot)[slot] if n != "none"]
+    return registry.get(slot, names[0]) if len(names) == 1 else None
+
+
+def known_parameters(machine: Machine) -> list[str]:
+    """Parameter names that ``--fit`` accepts (effect fields; design fields by pattern)."""
+    out = []
+    for slot in SLOTS:
+        eff = _slot_effect(slot, machine)
+        if eff is None:
+            continue
+        for name in _bounded_fields(eff):
+            out.append(f"{slot}.{name}")
+            out.append(f"{slot}.<z|x>.{name}")
+    out.append("axes.<z|x>.<design field, e.g. " + ", ".join(_DESIGN_EXAMPLES[:2]) + ">")
+    return out
+
+
+def _unknown(name: str, machine: Machine, why: str = "") -> ValidationError:
+    known = known_parameters(machine)
+    flat = [k.replace("<z|x>.", "") for k in known]
+    close = difflib.get_close_matches(
+        name.replace(".z.", ".").replace(".x.", "."), flat, n=1, cutoff=0.6
+    )
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return ValidationError(
+        f"unknown parameter {name!r}{hint}{': ' + why if why else ''}; known: {', '.join(known)}",
+        field="--fit",
+    )
+
+
+def resolve(
+    names, machine: Machine, data: Dataset, options: Options = Options()
+) -> tuple[ModelSpec, tuple[FreeParameter, ...]]:
+    """The model spec (effects switched on) and free parameters for ``--fit`` names.
+
+    Raises
+    ------
+    ValidationError
+        One line: an unknown name (with the known ones), a parameter for an axis the
+        data do not cover, a name given twice.
+    """
+    spec = ModelSpec.from_machine(machine)
+    free: list[FreeParameter] = []
+    effect_names = {n: s for s in SLOTS for n in registry.known(s)[s] if n != "none"}
+    for raw in names:
+        name = raw.strip()
+        if not name:
+            continue
+        if name.startswith("axes."):
+            p = ft.design_parameter(machine, name)
+            if p.axis not in data.axes:
+                raise ValidationError(
+                    f"{name} acts on axis {p.axis}, but the measurements cover only "
+                    f"{', '.join(data.axes)}",
+                    field="--fit",
+                )
+            free.append(p)
+            continue
+        eff = None
+        rest = ""
+        for ename, slot in effect_names.items():
+            if name.startswith(ename + "."):
+                eff, rest = registry.get(slot, ename), name[len(ename) + 1 :]
+        if eff is None:
+            slot, _, rest = name.partition(".")
+            if slot not in SLOTS:
+                raise _unknown(name, machine)
+            eff = _slot_effect(slot, machine)
+            if eff is None:
+                choices = ", ".join(n for n in registry.known(slot)[slot] if n != "none")
+                raise _unknown(
+                    name, machine, f"slot {slot} has several effects ({choices}): name one"
+                )
+        parts = rest.split(".")
+        axis = None
+        if len(parts) == 2 and parts[0] in ("z", "x"):
+            axis, fld = parts
+        elif len(parts) == 1:
+            fld = parts[0]
+        else:
+            raise _unknown(name, machine)
+        fields = _bounded_fields(eff)
+        if fld not in fields:
+            raise _unknown(name, machine, f"{eff.name} has no bounded field {fld!r}")
+        if axis is not None and axis not in data.axes:
+            raise ValidationError(
+                f"{name} acts on axis {axis}, but the measurements cover only "
+                f"{', '.join(data.axes)}",
+                field="--fit",
+            )
+        if eff.slot in spec.effects and spec.effects[eff.slot][0] != eff.name:
+            raise ValidationError(
+                f"{name}: slot {eff.slot} holds {spec.effects[eff.slot][0]}", field="--fit"
+            )
+        axes = [axis] if axis else list(data.axes)
+        for a in axes:
+            if not spec.acts_on(eff.slot, a):
+                spec = spec.switched_on(eff, a, data.axes)
+        f = fields[fld]
+        scale = "linear" if f.lower < 0 else "log"
+        lo = f.lower if (f.lower > 0 or scale == "linear") else f.upper * ft.FLOOR
+        hi = f.upper
+        if f.position:
+            bounds = [
+                ft.position_bounds(f, machine, a, data.positions(a), options.nut_direction)
+                for a in axes
+            ]
+            lo, hi = max(b[0] for b in bounds), min(b[1] for b in bounds)
+        start = f.default if f.default is not None and lo <= f.default <= hi else None
+        if start is None:
+            start = (
+                0.5 * (lo + hi) if (f.position or scale == "linear") else float(np.sqrt(lo * hi))
+            )
+        key = f"{eff.slot}.{axis}.{fld}" if axis else f"{eff.slot}.{fld}"
+        if any(p.key == key for p in free):
+            raise ValidationError(f"{name} is given twice", field="--fit")
+        free.append(
+            FreeParameter(
+                key, eff.slot, eff.name, fld, axis, lo, hi, f.unit, start, f.position, scale
+            )
+        )
+    if not free:
+        raise ValidationError("no parameter to fit: give --fit NAME[,NAME...]", field="--fit")
+    return spec, tuple(free)
+
+
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """Outcome of :func:`calibrate` (frozen).
+
+    Attributes
+    ----------
+    design, data : str
+        Names of the design and the measurement set.
+    fit : FitResult
+        On the calibration positions.
+    spec : ModelSpec
+        The calibrated model (fitted values set).
+    used, held_out : tuple of str
+        Position labels fitted on and held out.
+    before, after : ErrorSummary
+        Every measurement, design vs calibrated model.
+    before_positions, after_positions : tuple of PositionError
+        Error against slide position, design vs calibrated.
+    """
+
+    design: str
+    data: str
+    fit: ft.FitResult
+    spec: ModelSpec
+    used: tuple[str, ...]
+    held_out: tuple[str, ...]
+    before: ft.ErrorSummary
+    after: ft.ErrorSummary
+    before_positions: tuple[PositionError, ...]
+    after_positions: tuple[PositionError, ...]
+    options: Options = field(default_factory=Options)
+
+    def parameters(self) -> list[dict]:
+        return self.fit.parameters()
+
+    def to_dict(self) -> dict:
+        return {
+            "design": self.design,
+            "data": self.data,
+            "parameters": self.parameters(),
+            "positions_used": list(self.used),
+            "positions_held_out": list(self.held_out),
+            "error_before": self.before.value,
+            "error_after": self.after.value,
+            "unit": self.before.unit,
+            "before": self.before.to_dict(),
+            "after": self.after.to_dict(),
+            "positions": [
+                {
+                    "position": b.label,
+                    "held_out": b.label in self.held_out,
+                    "before": b.to_dict(),
+                    "after": a.to_dict(),
+                }
+                for b, a in zip(self.before_positions, self.after_positions, strict=True)
+            ],
+            "effects": self.spec.effects_section(),
+            "nut_direction": self.options.nut_direction,
+        }
+
+
+def calibrate(
+    machine: Machine,
+    measurements,
+    fit: list[str] | tuple[str, ...] | str,
+    *,
+    positions: list[str] | tuple[str, ...] | None = None,
+    options: Options = Options(),
+    data: Dataset | None = None,
+    scan: bool = True,
+) -> Calibration:
+    """Fit the named parameters to the measurements.
+
+    Parameters
+    ----------
+    machine : Machine
+        The design.
+    measurements : MeasurementSet
+    fit : sequence of str or str
+        Parameter names (module docstring); a string is split at commas.
+    positions : sequence of str, optional
+        Position labels to fit on (the rest are held out); default all.
+    options : Options
+    data : Dataset, optional
+        Already prepared data.
+    scan : bool
+        Coarse scan before the least squares (:func:`~slides.compare.fitting.fit`).
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    ValidationError
+        Unknown parameter or position, a parameter for an axis without data, no data.
+    """
+    data = data or ft.build_dataset(measurements, machine, options)
+    if data.empty:
+        raise ValidationError("no measurement the model can be compared with")
+    names = fit.split(",") if isinstance(fit, str) else list(fit)
+    spec, free = resolve(names, machine, data, options)
+    groups = data.groups()
+    if positions:
+        wanted = [p.strip() for p in positions if p.strip()]
+        bad = [p for p in wanted if p not in groups]
+        if bad:
+            raise ValidationError(
+                f"unknown position {bad[0]!r}; known: {', '.join(groups)}", field="--positions"
+            )
+        keep = {groups[p] for p in wanted}
+        cal = data.select(lambda pos: pos in keep)
+        used = tuple(wanted)
+    else:
+        cal, used = data, tuple(groups)
+    held = tuple(g for g in groups if g not in used)
+    r = ft.fit(ft.Objective(spec, free, cal, options), scan=scan)
+    fitted = spec.with_values(free, r.values)
+    before_ev = ft.Objective(ModelSpec.from_machine(machine), (), data, options).evaluate(())
+    after_ev = ft.Objective(fitted, (), data, options).evaluate(())
+    return Calibration(
+        design=machine.name,
+        data=data.name,
+        fit=r,
+        spec=fitted,
+        used=used,
+        held_out=held,
+        before=before_ev.summary(),
+        after=after_ev.summary(),
+        before_positions=position_errors(before_ev),
+        after_positions=position_errors(after_ev),
+        options=options,
+    )
+
+
+def design_dict(cal: Calibration, *, source: Path, out: Path) -> dict:
+    """The calibrated design file's content: ``extends`` the input, effects and design values."""
+    spec = cal.spec
+    data: dict = {
+        "extends": os.path.relpath(Path(source).resolve(), Path(out).resolve().parent),
+        "name": f"{cal.design}-calibrated",
+        "description": f"{cal.design} calibrated against {cal.data} (slides calibrate)",
+        "effects": spec.effects_section(),
+    }
+    axes: dict = {}
+    for p, v in zip(cal.fit.free, cal.fit.values, strict=True):
+        if p.is_design:
+            node = axes.setdefault(p.axis, {})
+            parts = p.field.split(".")
+            for part in parts[:-1]:
+                node = node.setdefault(part, {})
+            node[parts[-1]] = float(v)
+    if axes:
+        data["axes"] = axes
+    return data
+
+
+def write_design(cal: Calibration, out, *, source, overwrite: bool = False) -> Path:
+    """Write the calibrated design to ``out`` (YAML) and check that it loads.
+
+    Raises
+    ------
+    InputFileError
+        ``out`` is the input design, or exists and ``overwrite`` is False.
+    """
+    import yaml
+
+    from slides.io.yaml_io import load_machine
+
+    out, source = Path(out), Path(source)
+    if out.exists() and out.resolve() == source.resolve():
+        raise InputFileError("refusing to write over the input design", source=str(out))
+    if out.exists() and not overwrite:
+        raise InputFileError("exists; give --force to overwrite it", source=str(out))
+    content = design_dict(cal, source=source, out=out)
+    lines = [
+        f"# Calibrated by `slides calibrate` from {source.name} against {cal.data}.",
+        f"# Fitted on positions {', '.join(cal.used) or '-'}; held out: {', '.join(cal.held_out) or '-'}.",
+    ]
+    for q in cal.parameters():
+        lines.append(
+            f"#   {q['name']} = {q['value']:.6g} +- {q['sigma']:.2g} {q['unit']}"
+            + ("  (at a bound)" if q["at_bound"] else "")
+        )
+    lines.append(
+        f"# Error: {cal.before.value:.3g} -> {cal.after.value:.3g} {cal.before.unit} "
+        f"(every measurement); nut_direction {cal.options.nut_direction:+d}."
+    )
+    text = "\n".join(lines) + "\n" + yaml.safe_dump(content, sort_keys=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    try:
+        load_machine(out)
+    except Exception:
+        out.unlink()
+        raise
+    return out
