@@ -97,20 +97,27 @@ def _effects(machine: Machine):
     return chosen
 
 
+def axis_plant(name: str, axis, chosen, *, machine: Machine | None = None):
+    """Mechanics and plant of one axis with ``chosen`` (effect, params) pairs applied:
+    mechanics hooks, then the plant, then plant hooks (the chain every caller shares)."""
+    mech = axis_mechanics(axis)
+    for eff, params in chosen:
+        if eff.mechanics:
+            mech = call_hook(eff.mechanics, name, mech, params, axis=axis, machine=machine)
+    pl = plant(mech)
+    for eff, params in chosen:
+        if eff.plant:
+            pl = call_hook(eff.plant, name, pl, params, mech, axis=axis, machine=machine)
+    return mech, pl
+
+
 def evaluate(machine: Machine, *, omega=None) -> MachineResult:
     """Run the whole chain for ``machine``; returns a frozen :class:`MachineResult`."""
     chosen = _effects(machine)
     pre = {}
     for name, axis in machine.axes.items():
-        mech = axis_mechanics(axis)
-        for eff, params in chosen:
-            if eff.mechanics:
-                mech = call_hook(eff.mechanics, name, mech, params, axis=axis, machine=machine)
+        mech, pl = axis_plant(name, axis, chosen, machine=machine)
         eig = eigen(axis, mech)
-        pl = plant(mech)
-        for eff, params in chosen:
-            if eff.plant:
-                pl = call_hook(eff.plant, name, pl, params, mech, axis=axis, machine=machine)
         hooks = [partial(eff.loop, name, params=params) for eff, params in chosen if eff.loop]
         blocks = loop_blocks(axis, pl, effects_loop=[lambda b, h=h: h(b) for h in hooks])
         pre[name] = (axis, mech, eig, pl, blocks)

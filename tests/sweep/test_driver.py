@@ -55,9 +55,8 @@ def _stored(db_path):
         return []
 
 
-def _launch(study, results):
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    cmd = [
+def _sweep_cmd(study, results):
+    return [
         sys.executable,
         "-m",
         "slides.cli",
@@ -69,7 +68,17 @@ def _launch(study, results):
         "--workers",
         "1",
     ]
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _launch(study, results):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    return subprocess.Popen(
+        _sweep_cmd(study, results),
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
@@ -89,23 +98,7 @@ def test_interrupt_then_resume(tmp_path, make_study, sig):
     assert 3 <= len(kept) < 16, "the interrupt should land mid-sweep"
     if sig == signal.SIGINT:
         assert proc.returncode == 130 and "resume" in err
-    again = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "slides.cli",
-            "sweep",
-            str(study),
-            "--results",
-            str(results),
-            "--no-progress",
-            "--workers",
-            "1",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    again = subprocess.run(_sweep_cmd(study, results), capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr
     assert f"{16 - len(kept)} evaluated now, {len(kept)} from the store" in again.stdout
     final = _stored(db)

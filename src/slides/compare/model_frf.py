@@ -57,10 +57,10 @@ from slides.effects.base import Effect
 from slides.errors import EffectError, ModelError
 from slides.model.design import Axis, Gains, Machine
 from slides.model.effects import SLOTS
+from slides.pipeline import axis_plant
 from slides.stages.closed_loop import LoopBlocks, loop_blocks, position_loops
-from slides.stages.mechanics import AxisMechanics, axis_mechanics
+from slides.stages.mechanics import AxisMechanics
 from slides.stages.plant import PlantResult
-from slides.stages.plant import plant as two_mass_plant
 
 #: Parameter names read as a position along the screw (moved with the slide).
 POSITION_FIELDS = ("nut_position",)
@@ -367,14 +367,7 @@ def evaluate_axis(
         for e, prm in chosen
         if applies(prm, axis_name)
     )
-    mech = axis_mechanics(axis)
-    for eff, prm in here:
-        if eff.mechanics:
-            mech = _call(eff.mechanics, axis_name, mech, prm, axis=axis, machine=machine)
-    pl = two_mass_plant(mech)
-    for eff, prm in here:
-        if eff.plant:
-            pl = _call(eff.plant, axis_name, pl, prm, mech, axis=axis, machine=machine)
+    mech, pl = axis_plant(axis_name, axis, here, machine=machine)
     hooks = [(eff.loop, prm) for eff, prm in here if eff.loop]
     blocks = loop_blocks(
         axis, pl, effects_loop=[lambda b, h=h, q=q: h(axis_name, b, q) for h, q in hooks]

@@ -529,19 +529,12 @@ def slide_frfs(axis, effects, omega=None, *, axis_name: str = "z", machine=None)
         ``tool_acceleration_<d>`` [(m/s^2)/(N m)], ``d`` in x, y, z.
     """
     from slides.model.effects import SLOTS
-    from slides.stages.mechanics import axis_mechanics
-    from slides.stages.plant import plant as two_mass_plant
 
     chosen = sorted(effects, key=lambda ep: SLOTS.index(ep[0].slot))
     chosen = [(e, p if not isinstance(p, dict) else e.validate_params(p)) for e, p in chosen]
-    mech = axis_mechanics(axis)
-    for eff, p in chosen:
-        if eff.mechanics:
-            mech = _call(eff.mechanics, axis_name, mech, p, axis=axis, machine=machine)
-    pl = two_mass_plant(mech)
-    for eff, p in chosen:
-        if eff.plant:
-            pl = _call(eff.plant, axis_name, pl, p, mech, axis=axis, machine=machine)
+    from slides.pipeline import axis_plant
+
+    _, pl = axis_plant(axis_name, axis, chosen, machine=machine)
     omega = OMEGA if omega is None else omega
     return pl.frfs(omega) if isinstance(pl, SlideAssemblyPlant) else plant_frfs(pl, omega)
 

@@ -357,19 +357,12 @@ def model_frfs(axis, effects, omega=None, *, axis_name: str = "z") -> dict[str, 
         See :func:`plant_frfs`.
     """
     from slides.model.effects import SLOTS
-    from slides.stages.mechanics import axis_mechanics
-    from slides.stages.plant import plant as two_mass_plant
 
     chosen = sorted(effects, key=lambda ep: SLOTS.index(ep[0].slot))
     chosen = [(e, p if not isinstance(p, dict) else e.validate_params(p)) for e, p in chosen]
-    mech = axis_mechanics(axis)
-    for eff, p in chosen:
-        if eff.mechanics:
-            mech = _call(eff.mechanics, axis_name, mech, p, axis=axis)
-    pl = two_mass_plant(mech)
-    for eff, p in chosen:
-        if eff.plant:
-            pl = _call(eff.plant, axis_name, pl, p, mech, axis=axis)
+    from slides.pipeline import axis_plant
+
+    _, pl = axis_plant(axis_name, axis, chosen)
     return plant_frfs(pl, OMEGA if omega is None else omega)
 
 
