@@ -65,15 +65,12 @@ def test_diagnose_json(nut, design_path):
 def test_calibrate_writes_a_better_design_and_never_the_input(nut, design_path, tmp_path):
     before = digest(design_path)
     new = tmp_path / "cal.yaml"
-    r = invoke(
-        "calibrate",
-        design_path,
-        nut.manifest,
-        "--fit",
-        "axial_stiffness.z.nut_position",
-        "--out",
-        new,
-    )
+
+    def calibrate(out, *extra):
+        fit = "axial_stiffness.z.nut_position"
+        return invoke("calibrate", design_path, nut.manifest, "--fit", fit, "--out", out, *extra)
+
+    r = calibrate(new)
     assert r.exit_code == 0, r.output
     assert digest(design_path) == before and new.exists()
     # compare on the new file shows the lower error
@@ -84,28 +81,11 @@ def test_calibrate_writes_a_better_design_and_never_the_input(nut, design_path, 
     assert got < 0.2 * old
     # an existing output is refused without --force, kept byte for byte
     kept = digest(new)
-    r = invoke(
-        "calibrate",
-        design_path,
-        nut.manifest,
-        "--fit",
-        "axial_stiffness.z.nut_position",
-        "--out",
-        new,
-    )
+    r = calibrate(new)
     assert r.exit_code != 0 and "--force" in r.stderr and digest(new) == kept
     assert len(r.stderr.strip().splitlines()) == 1
     # ... and the input file is never the output, even with --force
-    r = invoke(
-        "calibrate",
-        design_path,
-        nut.manifest,
-        "--fit",
-        "axial_stiffness.z.nut_position",
-        "--out",
-        design_path,
-        "--force",
-    )
+    r = calibrate(design_path, "--force")
     assert r.exit_code != 0 and "input design" in r.stderr and digest(design_path) == before
 
 
