@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cmath
 import json
 
 import pytest
@@ -129,7 +130,21 @@ def test_track_json_and_plot(configs, tmp_path):
 def test_track_tune_for_text(configs):
     r = invoke("track", configs / "hembrug100.yaml", "--tune-for", "30Hz")
     assert r.exit_code == 0, r.output
-    assert "tuned for 30Hz" in r.stdout and "roundness" in r.stdout
+    assert "tuned for 30Hz (follow)" in r.stdout and "roundness" in r.stdout
+
+
+def test_track_profile_objective_never_worse_in_profile(configs):
+    # --objective profile minimises |1 - T(j w0)|: its |1 - T| is at most the follow one's
+    runs = {}
+    for obj in ("follow", "profile"):
+        r = invoke(
+            "track", configs / "hembrug100.yaml", "--tune-for", "30Hz", "--objective", obj, "--json"
+        )
+        assert r.exit_code == 0, r.output
+        t = json.loads(r.stdout)[0]
+        t1 = cmath.rect(t["response_magnitude"], cmath.pi * t["response_phase_deg"] / 180)
+        runs[obj] = abs(1.0 - t1)
+    assert runs["profile"] <= runs["follow"] + 1e-9
 
 
 @pytest.mark.parametrize(
@@ -141,6 +156,7 @@ def test_track_tune_for_text(configs):
         ("--speed", "0rpm", ("speed",)),
         ("--clocks", "500Hz", ("clocks", "POSITION/SPEED")),
         ("--tune-for", "-30Hz", ("tune-for",)),
+        ("--objective", "fast", ("objective", "follow or profile")),
     ],
 )
 def test_track_bad_input(configs, option, value, words):

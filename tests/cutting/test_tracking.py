@@ -202,6 +202,64 @@ def test_table_4_3_configuration_2_tracks_better(request, runs, quantity, thesis
     assert e2[quantity] < e1[quantity]
 
 
+@pytest.fixture(scope="module")
+def delay_runs(table_4_2):
+    """{(delay, tuning): (run 1, run 2)} over the position feedback delay and the tunings
+    of tests/benchmarks/table43_sensitivity.py (which prints the whole table)."""
+    from slides.model.design import Machine
+    from slides.pipeline import evaluate
+    from slides.stages.tracking import with_drive
+
+    out = {}
+    for delay in (0.0, 0.5e-3, 1.0e-3, 1.5e-3):
+        for tuning in ("machine", "own-kxp", "follow", "profile"):
+            pair = []
+            for i in (1, 2):
+                m = with_drive(table_4_2[i][0], position_feedback_delay=delay)
+                if tuning == "own-kxp":
+                    data = m.model_dump()
+                    data["tuning"]["shared_kxp"] = False
+                    m = Machine.model_validate(data)
+                axis = evaluate(m).axes["x"]
+                if tuning in ("machine", "own-kxp"):
+                    pair.append(trk.track_axis(axis))
+                else:
+                    pair.append(
+                        trk.track_axis(axis, tune_for=W0, limits=m.tuning, objective=tuning)
+                    )
+            out[delay, tuning] = tuple(pair)
+    return out
+
+
+def test_table_4_3_angle_and_roundness_orders_are_design_properties(delay_runs):
+    # Table 4.3's midpoint-angle and roundness orderings hold for every tuning (cut-off
+    # with the machine's shared kxp or the axis's own, --tune-for with either objective)
+    # and every position feedback delay 0-1.5 ms (the one calibrated constant that sets
+    # the phase at 30 Hz). One exception, a tie: the "profile" objective at 1.5 ms detunes
+    # configuration 1 to a 32 Hz cut-off, and both roundness errors are 0.265 um.
+    assert len(delay_runs) == 16
+    for (delay, tuning), (r1, r2) in delay_runs.items():
+        e1, e2 = _errors(r1), _errors(r2)
+        assert e2["midpoint_angle"] < e1["midpoint_angle"] - 20.0, (delay, tuning)
+        if (delay, tuning) == (1.5e-3, "profile"):
+            assert e2["roundness"] == pytest.approx(e1["roundness"], rel=0.01)
+        else:
+            assert e2["roundness"] < e1["roundness"], (delay, tuning)
+
+
+def test_table_4_3_eccentricity_order_depends_on_the_tuning(delay_runs):
+    # The eccentricity is d |T(j w0)|; both configurations have cut-offs above 30 Hz and
+    # reach |T1| within 0.73-1.05 depending on how they are tuned, so the sign of the
+    # difference of their eccentricity errors is a property of the tuning, not of the
+    # design: both orders occur (at this writing the thesis's in 3 of the 16 cases).
+    agree = [
+        key
+        for key, (r1, r2) in delay_runs.items()
+        if _errors(r2)["eccentricity"] < _errors(r1)["eccentricity"]
+    ]
+    assert 0 < len(agree) < len(delay_runs)
+
+
 @pytest.mark.xfail(
     strict=True,
     reason="Table 4.3's eccentricity 85.82 um (config 1) means |T(j 188)| = 0.86; in this "

@@ -36,6 +36,12 @@ def track(
     tune_for: str | None = typer.Option(
         None, "--tune-for", help="Re-tune for tracking at this frequency (e.g. 30Hz)."
     ),
+    objective: str = typer.Option(
+        "follow",
+        "--objective",
+        help="With --tune-for: follow (|log T|: size and phase) or profile (|1 - T|: the "
+        "part's deviation from the drawing; may detune the loop).",
+    ),
     radius: str = typer.Option("5000um", "--radius", help="Radius R of the circle to cut."),
     eccentricity: str = typer.Option("100um", "--eccentricity", help="Eccentricity d < R."),
     speed: str = typer.Option("188rad/s", "--speed", help="Spindle speed omega."),
@@ -61,6 +67,10 @@ def track(
         w_tune = None if tune_for is None else 2 * math.pi * quantity(tune_for, "Hz", "tune-for")
         if w_tune is not None and not w_tune > 0:
             raise ValidationError(f"must be positive, got {tune_for!r}", field="tune-for")
+        if objective not in ("follow", "profile"):
+            raise ValidationError(
+                f"expected follow or profile, got {objective!r}", field="objective"
+            )
         runs = []
         for path, cl, opt in (
             (design, clock_pair, "clocks"),
@@ -76,7 +86,12 @@ def track(
             label = f"{machine.name} {d.position_clock:g}/{d.speed_clock:g} Hz"
             runs.append(
                 track_axis(
-                    result.axes[axis], label=label, tune_for=w_tune, limits=machine.tuning, **geom
+                    result.axes[axis],
+                    label=label,
+                    tune_for=w_tune,
+                    limits=machine.tuning,
+                    objective=objective,
+                    **geom,
                 )
             )
     except SlidesError as exc:
@@ -84,7 +99,7 @@ def track(
     if as_json:
         typer.echo(json.dumps([r.to_dict() for r in runs], indent=2))
     else:
-        tuned = "default tuning" if tune_for is None else f"tuned for {tune_for}"
+        tuned = "default tuning" if tune_for is None else f"tuned for {tune_for} ({objective})"
         typer.echo(f"eccentric turning, axis {axis}, {tuned} (Table 4.3 quantities)")
         tables = [r.to_dict() for r in runs]
         width = max(12, *(len(r.label) + 2 for r in runs))

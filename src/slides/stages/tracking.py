@@ -299,6 +299,7 @@ def track_axis(
     gains: Gains | None = None,
     tune_for: float | None = None,
     limits: Tuning | None = None,
+    objective: str = "follow",
     **kwargs,
 ) -> TrackingResult:
     """:func:`track` for an evaluated axis (``MachineResult.axes[name]``).
@@ -316,6 +317,8 @@ def track_axis(
     limits : Tuning, optional
         Robustness limits for ``tune_for`` (default: :class:`Tuning` defaults; pass the
         design's ``machine.tuning``).
+    objective : {"follow", "profile"}
+        The ``tune_for`` objective (:data:`OBJECTIVES`).
     **kwargs
         Geometry and grid of :func:`track`.
 
@@ -327,7 +330,9 @@ def track_axis(
     """
     fc = kwargs.pop("cutoff_hz", None)
     if tune_for is not None:
-        tuned = tune_for_tracking(axis.blocks, limits or Tuning(), omega0=tune_for)
+        tuned = tune_for_tracking(
+            axis.blocks, limits or Tuning(), omega0=tune_for, objective=objective
+        )
         gains, fc = tuned.gains, tuned.cutoff_hz
     elif gains is None:
         if axis.closed_loop is None:
@@ -345,11 +350,10 @@ REFINEMENT = ((4, np.log(1.5)), (2, np.log(1.22)), (1, np.log(1.1)), (1, np.log(
 
 @dataclass(frozen=True)
 class TrackingTuning:
-    """Gains that minimise ``|log T(j omega0)|`` within the robustness limits.
+    """Gains that minimise a tracking objective at ``omega0`` within the robustness limits.
 
     ``closed`` is the verified closed loop on the default grid; ``objective`` the
-    achieved ``|log T(j omega0)|`` [-] (:func:`tracking_objective`); ``evaluations``
-    the tuner's count.
+    achieved value [-] (:data:`OBJECTIVES`); ``evaluations`` the tuner's count.
     """
 
     gains: Gains
@@ -361,6 +365,24 @@ class TrackingTuning:
     @property
     def cutoff_hz(self) -> float | None:
         return self.closed.cutoff_hz
+
+
+def profile_objective(response):
+    """``|1 - T|``: the first-harmonic deviation of the turned part from the drawing over ``d`` [-].
+
+    The radial deviation of the contour from the intended one is, to first order,
+    ``Re[c_1 (T1 - 1) e^{j theta}]``: its amplitude is ``d |1 - T1|``, the profile error of
+    the eccentric (its position and size together). Where the lag at ``omega0`` exceeds
+    60 deg this prefers a *smaller* eccentric (``|T1| -> cos arg T1``) to a full one, so
+    the search detunes the loop towards the cut-off floor ``omega0``: right for this one
+    part, wrong for the rest of the machine's work.
+
+    Examples
+    --------
+    >>> round(float(profile_objective(0.858 * np.exp(-1j * np.radians(72.3)))), 3)
+    1.071
+    """
+    return np.abs(1.0 - np.asarray(response))
 
 
 def tracking_objective(response):
@@ -382,20 +404,26 @@ def tracking_objective(response):
     return np.hypot(np.log(np.abs(t)), np.angle(t))
 
 
+#: ``tune_for_tracking(objective=...)``: "follow" (default) keeps the eccentric's size and
+#: phase, "profile" minimises the part's deviation from the drawing at ``omega0``
+OBJECTIVES = {"follow": tracking_objective, "profile": profile_objective}
+
+
 class _TrackingSearch:
     """Speed-loop candidates with their kxp limits and the objective at ``omega0``."""
 
-    def __init__(self, blocks: LoopBlocks, limits: Tuning, omega0: float):
+    def __init__(self, blocks: LoopBlocks, limits: Tuning, omega0: float, objective: str):
         self.b, self.w0 = blocks, float(omega0)
+        self.score = OBJECTIVES[objective]
         self.ev = tn._Evaluator(blocks, limits)
         self.s0 = np.array([1j * self.w0])
         self.pre0 = blocks.precompute(self.s0)
         self.k = self.t = self.kx = self.obj = np.array([])
 
     def objective(self, kvp, tn_, kxp):
-        """``|log T(j omega0)|`` for broadcast arrays of gains (:func:`tracking_objective`)."""
+        """The objective at ``omega0`` for broadcast arrays of gains (:data:`OBJECTIVES`)."""
         v = speed_stage(self.b, self.pre0, self.s0, np.asarray(kvp), np.asarray(tn_))[2]
-        return tracking_objective(position_stage(self.b, self.pre0, v, kxp)[1][..., 0])
+        return self.score(position_stage(self.b, self.pre0, v, kxp)[1][..., 0])
 
     def add(self, kvp, tn_):
         ev = self.ev
@@ -436,9 +464,13 @@ class _TrackingSearch:
 
 
 def tune_for_tracking(
-    blocks: LoopBlocks, limits: Tuning, *, omega0: float = SPINDLE_SPEED
+    blocks: LoopBlocks,
+    limits: Tuning,
+    *,
+    omega0: float = SPINDLE_SPEED,
+    objective: str = "follow",
 ) -> TrackingTuning:
-    """P-PI gains minimising ``|log T(j omega0)|`` under the tuner's robustness limits.
+    """P-PI gains minimising a tracking objective at ``omega0`` under the robustness limits.
 
     Parameters
     ----------
@@ -450,11 +482,16 @@ def tune_for_tracking(
         their own).
     omega0 : float
         The frequency to track [rad/s] (188 rad/s in §4.2).
+    objective : {"follow", "profile"}
+        ``|log T(j omega0)|`` (:func:`tracking_objective`) or ``|1 - T(j omega0)|``
+        (:func:`profile_objective`).
 
     Raises
     ------
     TuningError
         No gains meet the limits, or none passes the dense-grid verification.
+    OperatingPointError
+        ``omega0`` not positive or an unknown ``objective``.
 
     Notes
     -----
@@ -469,7 +506,11 @@ def tune_for_tracking(
     """
     if not (np.isfinite(omega0) and omega0 > 0):
         raise OperatingPointError(f"must be positive, got {omega0:g} rad/s", field="omega0")
-    search = _TrackingSearch(blocks, limits, omega0)
+    if objective not in OBJECTIVES:
+        raise OperatingPointError(
+            f"expected one of {', '.join(OBJECTIVES)}, got {objective!r}", field="objective"
+        )
+    search = _TrackingSearch(blocks, limits, omega0, objective)
     j = tn._inertia(blocks)
     k0, t0 = tn._speed_grid(j, 1.0 / blocks.speed_period)
     search.add(k0, t0)
