@@ -207,6 +207,15 @@ def readme_block(markdown: str) -> str:
 
 
 def with_readme_block(readme: str, markdown: str) -> str:
-    """``readme`` with its table block replaced by the current table."""
-    i, j = readme.index(README_BEGIN), readme.index(README_END) + len(README_END)
+    """``readme`` with its table block replaced by the current table.
+
+    Raises
+    ------
+    ValueError
+        The begin/end markers are missing or out of order.
+    """
+    i, j = readme.find(README_BEGIN), readme.find(README_END)
+    if i < 0 or j < i:
+        raise ValueError(f"expected the markers {README_BEGIN!r} ... {README_END!r}")
+    j += len(README_END)
     return readme[:i] + readme_block(markdown) + readme[j:]

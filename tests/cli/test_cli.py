@@ -154,3 +154,12 @@ def test_table_check_detects_drift(configs, tmp_path):
     p.write_text(p.read_text().replace("z,32,6,500,8000", "z,32,6,500,8001", 1))
     r = invoke("table", "--configs", configs, "--out", out, "--check")
     assert r.exit_code == 1 and "differ" in r.stderr
+
+
+def test_table_readme_without_markers_writes_nothing(configs, tmp_path):
+    readme, out = tmp_path / "README.md", tmp_path / "res"
+    readme.write_text("# a readme without the table block\n")
+    r = invoke("table", "--configs", configs, "--out", out, "--readme", readme)
+    assert r.exit_code == 2 and r.stderr.startswith("error[E100]") and "markers" in r.stderr
+    assert "Traceback" not in r.output
+    assert not out.exists() and readme.read_text() == "# a readme without the table block\n"

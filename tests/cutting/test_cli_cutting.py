@@ -8,7 +8,7 @@ import json
 import pytest
 from typer.testing import CliRunner
 
-from slides.cli import app, disturbance, export_frf, spindle, track  # noqa: F401  (registers them)
+from slides.cli import app, disturbance, export_frf, lobes, spindle, track  # noqa: F401
 
 runner = CliRunner()
 
@@ -187,3 +187,46 @@ def test_export_frf_bad_fmax(configs, tmp_path):
         "export-frf", configs / "hembrug100.yaml", "--out", tmp_path / "x.frf", "--fmax", "5kHz"
     )
     _one_error_line(r, "fmax", "half the speed clock")
+
+
+def test_lobes_design_json_plot_and_frf_file(configs, tmp_path):
+    png, frf = tmp_path / "l.png", tmp_path / "x.frf"
+    r = invoke("lobes", configs / "hembrug100.yaml", "--axis", "x", "--json", "--plot", png)
+    assert r.exit_code == 0, r.output
+    design = json.loads(r.stdout)
+    assert design["point"] == "slide" and len(design["pockets"]) == 5
+    assert all(p["depth_mm"] > design["min_depth_mm"] for p in design["pockets"])
+    assert png.stat().st_size > 10_000
+    assert (
+        invoke("export-frf", configs / "hembrug100.yaml", "--axis", "x", "--out", frf).exit_code
+        == 0
+    )
+    r = invoke("lobes", frf, "--json")
+    assert r.exit_code == 0, r.output
+    # the exported 1 Hz FRF gives the design's absolute limit to its resolution
+    assert json.loads(r.stdout)["min_depth_mm"] == pytest.approx(design["min_depth_mm"], rel=5e-3)
+    r = invoke("lobes", configs / "hembrug100.yaml", "--kc11", "1800N/mm^2", "--feed", "0.05mm")
+    assert r.exit_code == 0 and "stable at every speed" in r.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (("--cutting-stiffness", "-3N/mm^2"), ("cutting-stiffness", "positive")),
+        (("--orientation", "0"), ("orientation", "(0, 1]")),
+        (("--kc11", "2000N/mm^2"), ("feed",)),
+        (("--kc11", "2000N/mm^2", "--feed", "-1mm"), ("feed", "positive")),
+        (("--kc11", "2000N/mm^2", "--feed", "0.1mm", "--mc", "1.2"), ("mc", "[0, 1)")),
+        (("--speeds", "0..100rpm"), ("speeds", "positive")),
+        (("--axis", "y"), ("axis",)),
+    ],
+)
+def test_lobes_bad_input(configs, args, words):
+    _one_error_line(invoke("lobes", configs / "hembrug100.yaml", *args), *words)
+
+
+def test_lobes_unreadable_frf(tmp_path):
+    bad = tmp_path / "bad.frf"
+    bad.write_text("not a number\n")
+    r = invoke("lobes", bad)
+    assert r.exit_code == 2 and r.stderr.startswith("error[E100]") and "bad.frf" in r.stderr

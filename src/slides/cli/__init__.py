@@ -41,6 +41,7 @@ def _register():
         diagnose,
         disturbance,
         export_frf,
+        lobes,
         run,
         schema,
         search,

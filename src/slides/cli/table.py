@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
-from slides.errors import CheckError, SlidesError
+from slides.errors import CheckError, InputFileError, SlidesError
 
 
 @app.command()
@@ -41,11 +41,17 @@ def table(
                 f"(MAE {table41.mean_absolute_error(rows):.1f} Hz)"
             )
             return
+        new_readme = None
+        if readme is not None:  # checked before anything is written
+            try:
+                new_readme = table41.with_readme_block(readme.read_text(), files["table_4_1.md"])
+            except (OSError, ValueError) as exc:
+                raise InputFileError(str(exc).splitlines()[0], source=str(readme)) from None
         out.mkdir(parents=True, exist_ok=True)
         for n, text in files.items():
             (out / n).write_text(text)
-        if readme is not None:
-            readme.write_text(table41.with_readme_block(readme.read_text(), files["table_4_1.md"]))
+        if new_readme is not None:
+            readme.write_text(new_readme)
     except SlidesError as exc:
         fail(exc)
     typer.echo(table41.to_markdown(rows))

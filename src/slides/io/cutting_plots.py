@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slides.io.plots import _plt
+from slides.io.plots import _plt, save_figure
 
 COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple")
 REGION_COLORS = {"suppressed": "0.92", "peak": "#cfe2ff", "plant_following": "#fff2cc"}
@@ -79,10 +79,7 @@ def plot_disturbance(results, path: Path, *, title: str = "") -> Path:
     am.legend(fontsize=7, loc="lower left", ncol=1)
     for ax in (am, ap):
         ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_spindle(smap, path: Path, *, disturbance=None, title: str = "") -> Path:
@@ -146,10 +143,7 @@ def plot_spindle(smap, path: Path, *, disturbance=None, title: str = "") -> Path
         bx.set_ylabel("compliance [dB re 1 m/N]")
         bx.grid(True, which="both", alpha=0.3)
         bx.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_tracking(results, path: Path, *, exaggeration: float | None = None) -> Path:
@@ -213,7 +207,63 @@ def plot_tracking(results, path: Path, *, exaggeration: float | None = None) -> 
     err.set_title(f"tracking error at {first.spindle_speed:g} rad/s (fig. 4.14)", fontsize=9)
     err.grid(alpha=0.3)
     err.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
+
+
+def plot_lobes(result, path: Path, *, title: str = "", max_drawn: int = 40) -> Path:
+    """Stability lobes (depth of cut vs spindle speed, stable region shaded) and, below,
+    the real and imaginary parts of the oriented FRF with the chatter band."""
+    plt = _plt()
+    lb = result.lobes
+    rpm = 30.0 / np.pi
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8.5, 7.6), height_ratios=(3, 2))
+    lo, hi = lb.grid[0], lb.grid[-1]
+    fin = np.isfinite(lb.depth)
+    # the lobes that reach the speed range, the lowest numbers first
+    drawn = 0
+    for row in lb.speed:
+        keep = fin & (row >= lo) & (row <= hi)
+        if keep.any() and drawn < max_drawn:
+            ax.plot(row[keep] * rpm, lb.depth[keep] * 1e3, color="0.6", lw=0.5)
+            drawn += 1
+    env = np.where(np.isfinite(lb.envelope), lb.envelope, np.nan) * 1e3
+    ax.fill_between(lb.grid * rpm, 0, env, color="tab:green", alpha=0.18, lw=0, label="stable")
+    ax.plot(lb.grid * rpm, env, color="tab:green", lw=1.4, label="stability limit")
+    ax.axhline(
+        lb.min_depth * 1e3,
+        color="tab:red",
+        ls="--",
+        lw=0.9,
+        label=f"stable at every speed: {lb.min_depth * 1e3:.3g} mm ({lb.min_depth_hz:.0f} Hz)",
+    )
+    for s, d in lb.pockets(3):
+        ax.plot(s * rpm, d * 1e3, "v", color="tab:blue", ms=6)
+        ax.annotate(
+            f"{s * rpm:.0f} rpm",
+            (s * rpm, d * 1e3),
+            textcoords="offset points",
+            xytext=(4, 4),
+            fontsize=7,
+        )
+    ax.set_xlim(lo * rpm, hi * rpm)
+    top = np.nanmax(env) if np.isfinite(env).any() else lb.min_depth * 1e3
+    ax.set_ylim(0, 1.25 * top)
+    ax.set_xlabel("spindle speed [rpm]")
+    ax.set_ylabel("limiting depth of cut [mm]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(
+        title
+        or f"{result.source} {result.axis} ({result.point}): K = {lb.stiffness * 1e-6:.0f} N/mm^2,"
+        f" mu = {result.orientation:g}"
+    )
+    f = lb.omega / (2 * np.pi)
+    bx.semilogx(f, lb.compliance.real * 1e6, color="tab:blue", lw=1.1, label="Re G")
+    bx.semilogx(f, lb.compliance.imag * 1e6, color="tab:orange", lw=1.0, label="Im G")
+    bx.axvline(lb.min_depth_hz, color="tab:red", ls="--", lw=0.8, label="most critical chatter")
+    bx.axhline(0.0, color="k", lw=0.5)
+    bx.set_xlabel("chatter frequency [Hz]")
+    bx.set_ylabel("oriented compliance [um/N]")
+    bx.grid(True, which="both", alpha=0.3)
+    bx.legend(fontsize=7)
+    return save_figure(fig, path)

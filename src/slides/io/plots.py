@@ -16,6 +16,16 @@ def _plt():
     return plt
 
 
+def save_figure(fig, path) -> Path:
+    """Lay out, write ``fig`` as PNG (110 dpi) and close it; returns the path."""
+    plt = _plt()
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def bode_machine(result, path: Path) -> Path:
     """Closed position loop and closed speed loop of both axes, with the cut-off marked."""
     plt = _plt()

@@ -380,7 +380,7 @@ def profile_objective(response):
     Examples
     --------
     >>> round(float(profile_objective(0.858 * np.exp(-1j * np.radians(72.3)))), 3)
-    1.071
+    1.102
     """
     return np.abs(1.0 - np.asarray(response))
 
