@@ -39,7 +39,7 @@ def test_cutoff_minus_3db_of_first_order():
     wc = 2 * np.pi * 10.0
     t = 1.0 / (1j * W / wc + 1)
     fc, peak = cutoff(t, W)
-    assert fc == pytest.approx(10.0 * np.sqrt(10 ** 0.3 - 1), rel=1e-3)
+    assert fc == pytest.approx(10.0 * np.sqrt(10**0.3 - 1), rel=1e-3)
     assert peak == pytest.approx(0.0, abs=1e-3)
 
 
