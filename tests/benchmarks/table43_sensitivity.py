@@ -19,6 +19,10 @@ Tunings: ``machine`` the design's own tuning (shared kxp with its z axis, best c
 ``own-kxp`` the x axis tuned on its own for the best cut-off, ``follow`` and ``profile``
 the ``--tune-for 30Hz`` objectives (``|log T|`` and ``|1 - T|``).
 
+A second table asks the inverse question: tuned to come as close as possible to the
+thesis's own ``T(j w0)`` (``|log(T / T_thesis)|`` as the ``--tune-for`` objective,
+same limits), how close does each configuration get?
+
 Importing this file does nothing (pytest imports it for ``--doctest-modules``).
 """
 
@@ -116,5 +120,38 @@ def main() -> None:
             line(f"{delay:4.1f}ms {tuning:>8}", *cells)
 
 
+def closest_to_thesis() -> None:
+    import math
+
+    import numpy as np
+
+    from slides.pipeline import evaluate
+    from slides.stages import tracking as trk
+
+    target = {
+        1: 0.8582 * np.exp(-1j * np.radians(72.3)),
+        2: 1.0037 * np.exp(-1j * np.radians(45.0)),
+    }
+    print("\nclosest reachable T(j w0) to the thesis's, within the same limits")
+    for delay in DELAYS_MS:
+        machines = _machines(delay * 1e-3)
+        cells = []
+        for i in (1, 2):
+            m = machines[i]
+            r = trk.track_axis(
+                evaluate(m).axes["x"],
+                tune_for=trk.SPINDLE_SPEED,
+                limits=m.tuning,
+                objective=lambda t, i=i: np.abs(np.log(np.asarray(t) / target[i])),
+            )
+            lag = -math.degrees(math.atan2(r.response.imag, r.response.real))
+            cells.append(
+                f"config {i}: {abs(r.response):.3f} at -{lag:.1f} deg "
+                f"(thesis {abs(target[i]):.3f} at -{-math.degrees(np.angle(target[i])):.1f})"
+            )
+        print(f"{delay:4.1f}ms  " + "  |  ".join(cells))
+
+
 if __name__ == "__main__":
     main()
+    closest_to_thesis()

@@ -299,3 +299,20 @@ def test_objective_does_not_reward_a_dead_loop():
     # and for small errors they agree to first order
     e = 1e-3 * (1 + 1j)
     assert trk.tracking_objective(1 - e) == pytest.approx(abs(e), rel=2e-3)
+
+
+def test_callable_objective_reaches_for_its_target(table_4_2, tuned_runs):
+    # a callable objective (here the distance to Table 4.3's configuration-2 response,
+    # 1.0037 at -45.0 deg) is minimised: it ends no farther from the target than the
+    # default "follow" tuning does
+    m, res = table_4_2[2]
+    target = 1.0037 * np.exp(-1j * np.radians(45.0))
+
+    def dist(t):
+        return np.abs(np.log(np.asarray(t) / target))
+
+    r = trk.track_axis(res.axes["x"], tune_for=W0, limits=m.tuning, objective=dist)
+    assert dist(r.response) <= dist(tuned_runs[2].response) + 1e-9
+    with pytest.raises(OperatingPointError) as exc:
+        trk.tune_for_tracking(res.axes["x"].blocks, m.tuning, objective="fastest")
+    assert exc.value.field == "objective"

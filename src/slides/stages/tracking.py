@@ -299,7 +299,7 @@ def track_axis(
     gains: Gains | None = None,
     tune_for: float | None = None,
     limits: Tuning | None = None,
-    objective: str = "follow",
+    objective="follow",
     **kwargs,
 ) -> TrackingResult:
     """:func:`track` for an evaluated axis (``MachineResult.axes[name]``).
@@ -317,8 +317,8 @@ def track_axis(
     limits : Tuning, optional
         Robustness limits for ``tune_for`` (default: :class:`Tuning` defaults; pass the
         design's ``machine.tuning``).
-    objective : {"follow", "profile"}
-        The ``tune_for`` objective (:data:`OBJECTIVES`).
+    objective : {"follow", "profile"} or callable
+        The ``tune_for`` objective (:func:`tune_for_tracking`).
     **kwargs
         Geometry and grid of :func:`track`.
 
@@ -412,9 +412,9 @@ OBJECTIVES = {"follow": tracking_objective, "profile": profile_objective}
 class _TrackingSearch:
     """Speed-loop candidates with their kxp limits and the objective at ``omega0``."""
 
-    def __init__(self, blocks: LoopBlocks, limits: Tuning, omega0: float, objective: str):
+    def __init__(self, blocks: LoopBlocks, limits: Tuning, omega0: float, objective):
         self.b, self.w0 = blocks, float(omega0)
-        self.score = OBJECTIVES[objective]
+        self.score = objective if callable(objective) else OBJECTIVES[objective]
         self.ev = tn._Evaluator(blocks, limits)
         self.s0 = np.array([1j * self.w0])
         self.pre0 = blocks.precompute(self.s0)
@@ -468,7 +468,7 @@ def tune_for_tracking(
     limits: Tuning,
     *,
     omega0: float = SPINDLE_SPEED,
-    objective: str = "follow",
+    objective="follow",
 ) -> TrackingTuning:
     """P-PI gains minimising a tracking objective at ``omega0`` under the robustness limits.
 
@@ -482,9 +482,10 @@ def tune_for_tracking(
         their own).
     omega0 : float
         The frequency to track [rad/s] (188 rad/s in §4.2).
-    objective : {"follow", "profile"}
-        ``|log T(j omega0)|`` (:func:`tracking_objective`) or ``|1 - T(j omega0)|``
-        (:func:`profile_objective`).
+    objective : {"follow", "profile"} or callable
+        ``|log T(j omega0)|`` (:func:`tracking_objective`), ``|1 - T(j omega0)|``
+        (:func:`profile_objective`), or a vectorised ``f(T) -> score`` to minimise (e.g.
+        the distance to a target response).
 
     Raises
     ------
@@ -506,7 +507,7 @@ def tune_for_tracking(
     """
     if not (np.isfinite(omega0) and omega0 > 0):
         raise OperatingPointError(f"must be positive, got {omega0:g} rad/s", field="omega0")
-    if objective not in OBJECTIVES:
+    if not callable(objective) and objective not in OBJECTIVES:
         raise OperatingPointError(
             f"expected one of {', '.join(OBJECTIVES)}, got {objective!r}", field="objective"
         )
