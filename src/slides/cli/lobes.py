@@ -44,6 +44,7 @@ def lobes(
 ):
     """Limiting depth of cut vs spindle speed from the tool-point FRF, and the stable pockets."""
     from slides.physics.chatter import kienzle_stiffness
+    from slides.physics.cutting import check_positive
     from slides.stages.chatter import axis_lobes, frf_lobes
 
     try:
@@ -63,15 +64,16 @@ def lobes(
             )
         else:
             k = quantity(cutting_stiffness, "N/m^2", "cutting-stiffness")
-            if not k > 0:
-                raise ValidationError(
-                    f"must be positive, got {cutting_stiffness!r}", field="cutting-stiffness"
-                )
+            check_positive(k, "cutting-stiffness", "N/m^2")
         w = speed_range(speeds, points)
         if source.suffix.lower() in FRF_SUFFIXES:
             from slides.io.frf_export import read_frf
 
-            f, g = read_frf(source)
+            try:
+                f, g = read_frf(source)
+            except (OSError, ValueError) as exc:
+                msg = f"cannot read the FRF: {exc}".splitlines()[0]
+                raise InputFileError(msg, field=str(source)) from None
             result = frf_lobes(
                 f, g, stiffness=k, speeds=w, orientation=orientation, source=source.name
             )
@@ -90,8 +92,6 @@ def lobes(
             )
     except SlidesError as exc:
         fail(exc)
-    except (OSError, ValueError) as exc:
-        fail(InputFileError(f"cannot read the FRF: {exc}".splitlines()[0], field=str(source)))
     out = result.to_dict(pockets)
     if as_json:
         typer.echo(json.dumps(out, indent=2))

@@ -53,7 +53,7 @@ def track(
 
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
-    from slides.stages.tracking import check_geometry, track_axis, with_drive
+    from slides.stages.tracking import OBJECTIVES, check_geometry, track_axis, with_drive
 
     try:
         if axis not in ("z", "x"):
@@ -67,9 +67,9 @@ def track(
         w_tune = None if tune_for is None else 2 * math.pi * quantity(tune_for, "Hz", "tune-for")
         if w_tune is not None and not w_tune > 0:
             raise ValidationError(f"must be positive, got {tune_for!r}", field="tune-for")
-        if objective not in ("follow", "profile"):
+        if objective not in OBJECTIVES:
             raise ValidationError(
-                f"expected follow or profile, got {objective!r}", field="objective"
+                f"expected {' or '.join(OBJECTIVES)}, got {objective!r}", field="objective"
             )
         runs = []
         for path, cl, opt in (
