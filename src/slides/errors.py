@@ -3,6 +3,11 @@
 Every error a user can cause is a :class:`SlidesError` with a short, stable
 ``code`` and a one-line message. The CLI prints ``error[CODE]: message`` and
 exits non-zero; the traceback is shown only with ``--verbose``.
+
+Exit codes: 0 success; 1 a ``--check`` found committed results out of date; 2 bad
+input (file, field, value, output path; nothing written or changed); 3 the design was
+evaluated but is infeasible or has no stable tuning (``run``, ``track``); 130
+interrupted.
 """
 
 from __future__ import annotations
@@ -33,6 +38,12 @@ class InputFileError(SlidesError):
     """A file is missing, unreadable or not valid YAML."""
 
     code = "E100"
+
+
+class OutputFileError(SlidesError):
+    """An output path cannot be written (missing folder, read-only, an input, wrong format)."""
+
+    code = "E130"
 
 
 class ValidationError(SlidesError):
@@ -75,6 +86,17 @@ class TuningError(SlidesError):
     """No controller gains satisfy the robustness limits ("no stable tuning")."""
 
     code = "E210"
+
+
+class InfeasibleDesignError(SlidesError):
+    """The design was evaluated, but it is infeasible or has no stable tuning.
+
+    Not a user error: the command prints its full report and then exits with 3, so a
+    script can tell "bad input" (2) from "evaluated, does not work" (3).
+    """
+
+    code = "E220"
+    exit_code = 3
 
 
 class CheckError(SlidesError):
