@@ -7,7 +7,7 @@ Run from the repository root (about a minute)::
 Table 4.3 says configuration 2 (x 32-8, 1000/16000 Hz) tracks the eccentric of §4.2
 better than configuration 1 (x 32-6, 500/8000 Hz) in eccentricity, midpoint angle and
 roundness. To first order the eccentricity is ``d |T(j w0)|`` and the midpoint angle
-``180 deg - arg T(j w0)`` (slides.stages.tracking), so the orderings are statements
+``180 deg - arg T(j w0)`` (slides.analyses.tracking), so the orderings are statements
 about one complex number per configuration, and that number depends on the tuning as
 much as on the design. This script tunes both configurations several ways, with the
 position feedback delay (the one calibrated constant that sets the phase at 30 Hz)
@@ -36,9 +36,9 @@ TUNINGS = ("machine", "own-kxp", "follow", "profile")
 
 
 def _machines(delay):
+    from slides.analyses.tracking import with_drive
     from slides.data import thesis_table
     from slides.io.yaml_io import load_machine
-    from slides.stages.tracking import with_drive
 
     rows = {r["property"]: r for r in thesis_table("table_4_2_configurations")}
     out = {}
@@ -55,9 +55,9 @@ def _machines(delay):
 
 
 def _run(machine, tuning):
+    from slides.analyses import tracking as trk
     from slides.model.design import Machine
     from slides.pipeline import evaluate
-    from slides.stages import tracking as trk
 
     if tuning == "own-kxp":
         data = machine.model_dump()
@@ -125,8 +125,8 @@ def closest_to_thesis() -> None:
 
     import numpy as np
 
+    from slides.analyses import tracking as trk
     from slides.pipeline import evaluate
-    from slides.stages import tracking as trk
 
     target = {
         1: 0.8582 * np.exp(-1j * np.radians(72.3)),

@@ -11,7 +11,7 @@ import pytest
 from slides.compare import fitting as ft
 from slides.compare import metrics as mt
 from slides.compare import modes as md
-from slides.compare.model_frf import evaluate_axis
+from slides.pipeline import axis_model
 
 
 def test_octave_bands_are_iec_61260_nominal():
@@ -99,15 +99,13 @@ def test_seen_modes_respect_the_line_spacing(machine):
     from slides.effects import registry
 
     tool = registry.get("tool_structure", "tool_structure.tool_mode.v1")
-    tiny = evaluate_axis(
+    tiny = axis_model(
         machine,
         "z",
         effects=[(tool, {"mass_fraction": 1e-6, "damping_ratio": 1e-6})],
         position=(0.02, 0.3),
     )
-    big = evaluate_axis(
-        machine, "z", effects=[(tool, {"mass_fraction": 0.08})], position=(0.02, 0.3)
-    )
+    big = axis_model(machine, "z", effects=[(tool, {"mass_fraction": 0.08})], position=(0.02, 0.3))
     near = lambda modes: [m for m in modes if 280 < m.frequency < 340]  # noqa: E731
     assert near(md.model_modes(tiny))
     assert not near(md.seen_modes(tiny, "slide"))

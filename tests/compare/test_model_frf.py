@@ -9,8 +9,8 @@ from slides.compare import model_frf as mf
 from slides.effects import registry
 from slides.errors import EffectError
 from slides.physics import drive
-from slides.pipeline import evaluate
-from slides.stages.mechanics import axis_mechanics
+from slides.pipeline import axis_model, evaluate, params_for_axis
+from slides.plant.mechanics import axis_mechanics
 
 F = np.geomspace(5.0, 3000.0, 120)
 S = 2j * np.pi * F
@@ -19,7 +19,7 @@ POS = (0.02, 0.288)  # thesis Table 3.2, position H
 
 @pytest.fixture(scope="module")
 def z(machine):
-    return mf.evaluate_axis(machine, "z", position=POS)
+    return axis_model(machine, "z", position=POS)
 
 
 def test_derivatives_are_powers_of_s(z):
@@ -66,7 +66,7 @@ def test_position_setpoint_is_the_pipelines_closed_loop(machine):
     # identity: the closed position loop of slides.pipeline.evaluate at the same gains
     # (z at 288 mm with no effects is the pipeline's own design)
     r = evaluate(machine, omega=2 * np.pi * F)
-    z = mf.evaluate_axis(machine, "z", position=POS)
+    z = axis_model(machine, "z", position=POS)
     h = mf.response(z, "position_setpoint", "slide_position", F)
     assert h == pytest.approx(r.axes["z"].closed_loop.position_frf, rel=1e-9)
 
@@ -76,8 +76,8 @@ def test_sensor_delay_reaches_the_encoder_signals_only(machine):
         registry.get("sensors", "sensors.delay.v1"),
         {"speed_delay": 2e-4, "position_delay": 5e-4},
     )
-    z0 = mf.evaluate_axis(machine, "z", position=POS)
-    z1 = mf.evaluate_axis(machine, "z", effects=[delay], position=POS)
+    z0 = axis_model(machine, "z", position=POS)
+    z1 = axis_model(machine, "z", effects=[delay], position=POS)
     for inp, out, tau in [
         ("motor_torque", "motor_speed", 2e-4),
         ("motor_angle", "slide_position", 5e-4 - 2e-4),  # a ratio of two delayed signals
@@ -98,19 +98,19 @@ def test_nut_position_moves_with_the_slide():
     eff = registry.get("axial_stiffness", "axial_stiffness.nut_position.v1")
     p = eff.validate_params({"nut_position": 0.639, "x": {"nut_position": 0.3}})
     # nut_direction -1: the slide coordinate grows towards the motor end
-    assert mf.at_position(p, "z", 0.48).nut_position == pytest.approx(0.159, abs=1e-12)
-    assert mf.at_position(p, "x", 0.1, nut_direction=+1).nut_position == pytest.approx(
+    assert params_for_axis(p, "z", 0.48).nut_position == pytest.approx(0.159, abs=1e-12)
+    assert params_for_axis(p, "x", 0.1, nut_direction=+1).nut_position == pytest.approx(
         0.4, abs=1e-12
     )
     with pytest.raises(EffectError, match="outside"):
-        mf.at_position(p, "z", 0.7)  # 0.639 - 0.7 < 0: no nut there
+        params_for_axis(p, "z", 0.7)  # 0.639 - 0.7 < 0: no nut there
 
 
 def test_torsional_plant_without_tool_spec_moves_the_tool_with_the_slide(machine):
-    # DrivePlant.tool() without a tool spec models a massless tool on a 1 rad/s spring
-    # (slides.effects.torsion); model_frf uses the slide then (has_tool_model)
+    # a structural plant without a tool spec has no tool mode: the tool moves with the
+    # slide (the plant's tool_position is its slide_position)
     tor = (registry.get("torsion", "torsion.coupled_screw.v1"), {"coupling_stiffness": 1.5e4})
-    z = mf.evaluate_axis(machine, "z", effects=[tor], position=POS)
-    assert not mf.has_tool_model(z.plant)
+    z = axis_model(machine, "z", effects=[tor], position=POS)
+    assert not z.plant.has_tool
     tool = mf.response(z, "motor_torque", "tool_acceleration_z", F)
     assert tool == pytest.approx(mf.response(z, "motor_torque", "slide_acceleration", F), rel=1e-12)

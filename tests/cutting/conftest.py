@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from slides.analyses.tracking import with_drive
 from slides.data import thesis_table
 from slides.io.yaml_io import load_machine
 from slides.model.design import Machine
 from slides.pipeline import evaluate
-from slides.stages.tracking import with_drive
 
 
 @pytest.fixture(scope="session")

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from slides.analyses.chatter import axis_lobes, frf_lobes
 from slides.physics import chatter as ch
 from slides.physics.cutting import OperatingPointError
-from slides.stages.chatter import axis_lobes, frf_lobes
 
 RPM = np.pi / 30  # rad/s per rpm
 M, FN, ZETA, K = 10.0, 200.0, 0.03, 2e9  # a 200 Hz tool mode, steel-like cutting stiffness
@@ -164,12 +164,12 @@ def test_bad_input(call, field):
 
 
 def test_design_lobes_follow_the_closed_loop_compliance(evaluated, tmp_path):
-    # a design's lobes are those of its closed-loop compliance (slides.stages.disturbance):
+    # a design's lobes are those of its closed-loop compliance (slides.analyses.disturbance):
     # the absolute limit is -1 / (2 K min Re G) of that FRF, the critical chatter lies in
     # the axial-mode peak region, and the CutPro-style export read back gives the same
     # answer to its 1 Hz resolution
+    from slides.analyses.disturbance import axis_disturbance
     from slides.io.frf_export import linear_grid, read_frf, write_frf
-    from slides.stages.disturbance import axis_disturbance
 
     axis = evaluated["hembrug100"].axes["x"]
     sp = np.linspace(500, 6000, 800) * RPM

@@ -8,13 +8,13 @@ import control
 import numpy as np
 import pytest
 
+from slides.analyses import disturbance as dist
 from slides.effects import torsion as T
-from slides.effects.current_loop import delayed
 from slides.physics import control_blocks as cb
-from slides.stages import disturbance as dist
+from slides.physics import disturbance as thesis
+from slides.pipeline import axis_model
+from slides.stages import closed_loop as cl
 from slides.stages.closed_loop import position_loops
-from slides.stages.mechanics import axis_mechanics
-from slides.stages.plant import plant
 
 from .conftest import with_effects
 
@@ -23,7 +23,7 @@ W = 2 * np.pi * np.geomspace(1.0, 3000.0, 300)
 
 def _frame(axis):
     g, m = axis.closed_loop.gains, axis.mechanics
-    kvp, kvi, kpx = dist.translational_gains(kvp=g.kvp, tn=g.tn, kxp=g.kxp, lead=m.lead)
+    kvp, kvi, kpx = thesis.translational_gains(kvp=g.kvp, tn=g.tn, kxp=g.kxp, lead=m.lead)
     return m, {"m1": m.m1, "m2": m.m2, "k": m.k, "c": m.c, "kvp": kvp, "kvi": kvi, "kxp": kpx}
 
 
@@ -52,7 +52,7 @@ def test_eq_2_11_is_the_continuous_cascade(evaluated, name):
     # interconnection is evaluated in state space, so 1e-8 covers its rounding
     _, p = _frame(evaluated["hembrug100"].axes[name])
     ref = _python_control_cascade(**p)(1j * W)
-    assert dist.thesis_compliance(1j * W, **p) == pytest.approx(ref, rel=1e-8)
+    assert thesis.thesis_compliance(1j * W, **p) == pytest.approx(ref, rel=1e-8)
 
 
 def test_printed_eq_2_16_differs_from_the_cascade(evaluated):
@@ -60,14 +60,14 @@ def test_printed_eq_2_16_differs_from_the_cascade(evaluated):
     # with the printed form must fail here
     m, p = _frame(evaluated["hembrug100"].axes["z"])
     s = 1j * W
-    g = dist.thesis_plant(s, m1=m.m1, m2=m.m2, k=m.k, c=m.c)
+    g = thesis.thesis_plant(s, m1=m.m1, m2=m.m2, k=m.k, c=m.c)
     printed = (p["kvp"] + p["kvi"]) / s * (g["G11"] * s + g["G21"] * p["kxp"])
-    assert np.max(np.abs(printed / dist.thesis_loop(s, **p) - 1)) > 0.5
+    assert np.max(np.abs(printed / thesis.thesis_loop(s, **p) - 1)) > 0.5
 
 
 def test_receptance_determinant_is_one_over_aa():
     # G11 G23 - G13 G21 = 1 / aa (module docstring), an algebraic identity
-    g = dist.thesis_plant(1j * W, m1=1500.0, m2=350.0, k=1.6e8, c=1.5e4)
+    g = thesis.thesis_plant(1j * W, m1=1500.0, m2=350.0, k=1.6e8, c=1.5e4)
     assert g["G11"] * g["G23"] - g["G13"] * g["G21"] == pytest.approx(1 / g["aa"], rel=1e-9)
 
 
@@ -78,8 +78,8 @@ def test_two_input_plant_is_eq_2_13_to_2_15(evaluated, name):
     a = evaluated["hembrug100"].axes[name]
     m, s = a.mechanics, 1j * W
     g = 2 * np.pi / m.lead
-    ref = dist.thesis_plant(s, m1=m.m1, m2=m.m2, k=m.k, c=m.c)
-    cols = dist.plant_columns(a.blocks.plant, m, s)
+    ref = thesis.thesis_plant(s, m1=m.m1, m2=m.m2, k=m.k, c=m.c)
+    cols = cl.plant_columns(a.blocks.plant, s)
     assert cols["phi_T"] == pytest.approx(g * g * ref["G11"], rel=1e-10)
     assert cols["x_T"] == pytest.approx(g * ref["G21"], rel=1e-10)
     assert cols["phi_F"] == pytest.approx(g * ref["G13"], rel=1e-10)
@@ -94,12 +94,9 @@ def test_structural_plant_columns_equal_the_two_mass_ones(baseline, evaluated):
         baseline,
         tool_structure={"name": "tool_structure.tool_mode.v1", "params": {"mass_fraction": 0.0}},
     )
-    ax = axis_mechanics(m.axis("z"))
-    from slides.effects import tool_structure as TS
-
-    pl = TS.plant("z", plant(ax), TS.Params(mass_fraction=0.0), ax)
-    ref = dist.plant_columns(evaluated["hembrug100"].axes["z"].blocks.plant, ax, 1j * W)
-    cols = dist.plant_columns(pl, ax, 1j * W)
+    pl = axis_model(m, "z").plant
+    ref = cl.plant_columns(evaluated["hembrug100"].axes["z"].blocks.plant, 1j * W)
+    cols = cl.plant_columns(pl, 1j * W)
     for key in ref:
         assert cols[key] == pytest.approx(ref[key], rel=1e-9), key
 
@@ -108,23 +105,25 @@ def test_reciprocity_with_the_torsional_screw(baseline):
     # Maxwell-Betti: force at the slide -> motor angle equals torque -> slide position.
     # The two come from different solvers (the direct matrix solve here, the plant's
     # rigid-body-separated receptances there): 1e-7 covers rounding at (3 kHz / 1 Hz)^2
-    ax = baseline.axis("z")
-    mech = axis_mechanics(ax)
-    pl = T.plant("z", plant(mech), T.Params(), mech, axis=ax)
-    cols = dist.plant_columns(pl, mech, 1j * W)
+    pl = axis_model(baseline, "z", effects=[(T.EFFECT, T.Params())]).plant
+    cols = cl.plant_columns(pl, 1j * W)
     assert cols["phi_F"] == pytest.approx(cols["x_T"], rel=1e-7)
     # and the torsional screw is really in there (its modes change T -> phi)
-    two_mass = dist.plant_columns(plant(mech), mech, 1j * W)
+    two_mass = cl.plant_columns(axis_model(baseline, "z").plant, 1j * W)
     assert np.max(np.abs(cols["phi_T"] / two_mass["phi_T"] - 1)) > 0.1
 
 
 def test_torque_dead_time_acts_on_the_torque_input_only(evaluated):
+    # the current-loop dead time is a loop block: what reaches the slide from the torque
+    # setpoint (actuator x torque column) is delayed, the force columns are not touched
     a = evaluated["hembrug100"].axes["z"]
     tau, s = 125e-6, 1j * W
-    pl = delayed(a.blocks.plant, tau)
-    cols = dist.plant_columns(pl, a.mechanics, s)
-    ref = dist.plant_columns(a.blocks.plant, a.mechanics, s)
-    assert cols["x_T"] == pytest.approx(ref["x_T"] * np.exp(-s * tau), rel=1e-12)
+    b = replace(a.blocks, current_dead_time=tau)
+    cols = cl.plant_columns(b.plant, s)
+    ref = cl.plant_columns(a.blocks.plant, s)
+    assert b.actuator(s) * cols["x_T"] == pytest.approx(
+        a.blocks.actuator(s) * ref["x_T"] * np.exp(-s * tau), rel=1e-12
+    )
     assert cols["phi_F"] == pytest.approx(ref["phi_F"], rel=1e-12)
     assert cols["x_F"] == pytest.approx(ref["x_F"], rel=1e-12)
 
@@ -136,8 +135,8 @@ def test_characteristic_is_the_closed_loops(evaluated, name, dsc):
     # slides.stages.closed_loop (the loops are closed exactly as there)
     a = evaluated["hembrug100"].axes[name]
     b, g, s = replace(a.blocks, dsc=dsc), a.closed_loop.gains, 1j * W
-    k_phi, k_x = dist.loop_operators(b, g, s)
-    cols = dist.plant_columns(b.plant, a.mechanics, s)
+    k_phi, k_x = cl.loop_operators(b, g, s)
+    cols = cl.plant_columns(b.plant, s)
     lv, _, lp, _ = position_loops(b, b.precompute(s), s, g.kvp, g.tn, g.kxp)
     assert 1 + k_phi * cols["phi_T"] + k_x * cols["x_T"] == pytest.approx(
         (1 + lv) * (1 + lp), rel=1e-10
@@ -152,7 +151,7 @@ def test_sampled_tends_to_the_continuous_model(evaluated, dsc):
     a = evaluated["hembrug100"].axes["z"]
     m, p = _frame(a)
     s = 1j * W
-    ref = dist.thesis_compliance(s, **p)
+    ref = thesis.thesis_compliance(s, **p)
     err = []
     for t in (1e-6, 1e-7):
         b = replace(
@@ -164,7 +163,7 @@ def test_sampled_tends_to_the_continuous_model(evaluated, dsc):
             current_bandwidth=1.0 / t,
             dsc=dsc,
         )
-        err.append(np.max(np.abs(dist.sampled_compliance(b, m, a.closed_loop.gains, s) / ref - 1)))
+        err.append(np.max(np.abs(cl.sampled_compliance(b, a.closed_loop.gains, s) / ref - 1)))
     assert err[1] < 1e-3
     assert 8 < err[0] / err[1] < 12
 
@@ -178,9 +177,9 @@ def test_low_frequency_asymptote(evaluated, model):
     m, p = _frame(a)
     w = np.array([2 * np.pi * 0.02])
     if model == "sampled":
-        c = dist.sampled_compliance(a.blocks, m, a.closed_loop.gains, 1j * w)
+        c = cl.sampled_compliance(a.blocks, a.closed_loop.gains, 1j * w)
     else:
-        c = dist.thesis_compliance(1j * w, **p)
+        c = thesis.thesis_compliance(1j * w, **p)
     ref = (1 + p["kvi"] / m.k) * w / (p["kvi"] * p["kxp"])
     assert np.abs(c) == pytest.approx(ref, rel=0.01)
 
@@ -247,7 +246,7 @@ def test_fig_4_19_low_frequency_mechanism(fig_4_19):
     a, b = fig_4_19
     g = b.gains.model_copy(update={"kxp": 0.8 * a.gains.kxp})
     w = np.array([2 * np.pi * a.continuous_summary.reference_hz])
-    worse = dist.sampled_compliance(b.blocks, b.mechanics, g, 1j * w)
+    worse = cl.sampled_compliance(b.blocks, g, 1j * w)
     assert np.abs(worse[0]) > np.abs(a.at(w)[0])
 
 
@@ -274,7 +273,7 @@ def test_discrete_blocks_used_are_those_of_the_loop(evaluated):
     # K_phi contains exactly the actuator, the discrete PI and the speed sensor of the blocks
     a = evaluated["hembrug100"].axes["x"]
     b, g, s = a.blocks, a.closed_loop.gains, 1j * W
-    k_phi, _ = dist.loop_operators(b, g, s)
+    k_phi, _ = cl.loop_operators(b, g, s)
     ref = b.actuator(s) * cb.discrete_pi(s, g.kvp, g.tn, b.speed_period) * b.speed_sensor(s)
     assert k_phi == pytest.approx(ref, rel=1e-14)
 

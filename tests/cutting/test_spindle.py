@@ -8,11 +8,11 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
+from slides.analyses import disturbance as dist
+from slides.analyses import spindle as sp
 from slides.errors import ValidationError
 from slides.physics import cutting
 from slides.physics.cutting import OperatingPointError
-from slides.stages import disturbance as dist
-from slides.stages import spindle as sp
 
 
 @given(d=st.floats(0.01, 1.0), n=st.integers(1, 12))

@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from slides.analyses import disturbance as dist
+from slides.analyses.tool import check_tool, tool_amplification
 from slides.effects import tool_structure as TS
 from slides.io.frf_export import linear_grid, read_frf, write_frf
-from slides.pipeline import evaluate
-from slides.stages import disturbance as dist
-from slides.stages.mechanics import axis_mechanics
-from slides.stages.plant import plant
-from slides.stages.tool import check_tool, tool_amplification
+from slides.pipeline import axis_model, evaluate
+from slides.stages import closed_loop as cl
 
 from .conftest import with_effects
 
@@ -38,9 +37,7 @@ def test_without_a_tool_model_the_amplification_is_one(evaluated):
 def test_amplification_is_the_base_excitation_of_the_tool_mode(baseline):
     # identity: the tool follows the slide through H = (w^2 + 2 zeta w s)/(s^2 + ...)
     # (tool_structure effect docstring); 1e-9: join vs direct evaluation
-    ax = baseline.axis("z")
-    mech = axis_mechanics(ax)
-    pl = TS.plant("z", plant(mech), TS.Params(**TOOL), mech)
+    pl = axis_model(baseline, "z", effects=[(TS.EFFECT, TS.Params(**TOOL))]).plant
     s, w0, z0 = 1j * W, 2 * np.pi * TOOL["frequency"], TOOL["damping_ratio"]
     h = (w0**2 + 2 * z0 * w0 * s) / (s**2 + 2 * z0 * w0 * s + w0**2)
     assert tool_amplification(pl, W) == pytest.approx(h, rel=1e-9)
@@ -51,9 +48,8 @@ def test_amplification_is_the_base_excitation_of_the_tool_mode(baseline):
 def test_tool_point_compliance_is_a_three_mass_chain(baseline):
     # independent assembly: rotor m1 - (k, c) - slide body - (k_t, c_t) - tool mass, force
     # at the tool; identity, 1e-9 (two direct solves of the same 3-DOF system)
-    ax = baseline.axis("z")
-    mech = axis_mechanics(ax)
-    pl = TS.plant("z", plant(mech), TS.Params(**TOOL), mech)
+    model = axis_model(baseline, "z", effects=[(TS.EFFECT, TS.Params(**TOOL))])
+    pl, mech = model.plant, model.mechanics
     mu, wt, zt = TOOL["mass_fraction"], 2 * np.pi * TOOL["frequency"], TOOL["damping_ratio"]
     mt, ms = mu * mech.m2b, mech.m2a + (1 - mu) * mech.m2b
     kt, ct = mt * wt**2, 2 * zt * wt * mt
@@ -65,7 +61,7 @@ def test_tool_point_compliance_is_a_three_mass_chain(baseline):
         m[None] * (s**2)[:, None, None] + c[None] * s[:, None, None] + k[None],
         np.broadcast_to(np.array([0.0, 0.0, 1.0])[:, None], (s.size, 3, 1)),
     )[..., 0]
-    cols = dist.plant_columns(pl, mech, s, point="tool")
+    cols = cl.plant_columns(pl, s, point="tool")
     g = 2 * np.pi / mech.lead
     assert cols["y_F"] == pytest.approx(x[:, 2], rel=1e-9)
     assert cols["x_F"] == pytest.approx(x[:, 1], rel=1e-9)
@@ -118,11 +114,10 @@ def test_linear_grid_rejects_bad_bounds():
 def test_massless_tool_mode_still_amplifies_but_takes_no_force(baseline):
     # tool_structure effect: a massless tool follows the slide through H but has no
     # degree of freedom, so a force "at the tool" is the slide's
-    ax = baseline.axis("x")
-    mech = axis_mechanics(ax)
-    pl = TS.plant("x", plant(mech), TS.Params(mass_fraction=0.0, frequency=80.0), mech)
+    effect = (TS.EFFECT, TS.Params(mass_fraction=0.0, frequency=80.0))
+    pl = axis_model(baseline, "x", effects=[effect]).plant
     amp = tool_amplification(pl, [2 * np.pi * 60.0])[0]
     r, two_zeta = 60.0 / 80.0, 2 * 0.03  # default damping ratio 0.03
     assert abs(amp) == pytest.approx(abs(1 + 1j * two_zeta * r) / abs(1 - r**2 + 1j * two_zeta * r))
-    cols = dist.plant_columns(pl, mech, 1j * W, point="tool")
+    cols = cl.plant_columns(pl, 1j * W, point="tool")
     assert cols["y_F"] == pytest.approx(cols["x_F"], rel=1e-14)

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
+from slides.analyses import tracking as trk
 from slides.physics import circle as circ
 from slides.physics.cutting import OperatingPointError
-from slides.stages import tracking as trk
 from slides.verify.timesim import _Cascade
 
 R, D, W0 = trk.RADIUS, trk.ECCENTRICITY, trk.SPINDLE_SPEED
@@ -206,9 +206,9 @@ def test_table_4_3_configuration_2_tracks_better(request, runs, quantity, thesis
 def delay_runs(table_4_2):
     """{(delay, tuning): (run 1, run 2)} over the position feedback delay and the tunings
     of tests/benchmarks/table43_sensitivity.py (which prints the whole table)."""
+    from slides.analyses.tracking import with_drive
     from slides.model.design import Machine
     from slides.pipeline import evaluate
-    from slides.stages.tracking import with_drive
 
     out = {}
     for delay in (0.0, 0.5e-3, 1.0e-3, 1.5e-3):

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from scipy.optimize import least_squares
 
 from slides.effects import axial_stiffness as A
+from slides.effects.base import AxisContext
 from slides.errors import EffectError
 from slides.physics import drive
 from slides.physics import nut_position as nutp
@@ -27,7 +28,7 @@ def test_default_position_is_the_design(axes):
     # identity: with no nut position the span is the design's effective length
     for name in ("z", "x"):
         ax, mech, _ = axes[name]
-        m2 = A.mechanics(name, mech, A.Params(), axis=ax)
+        m2 = A.mechanics(AxisContext(name, ax), mech, A.Params())
         assert m2.k == pytest.approx(mech.k, rel=1e-12)
         assert m2.k_screw == pytest.approx(mech.k_screw, rel=1e-12)
         assert m2.c == mech.c  # nut damping ~ nut stiffness, unchanged
@@ -39,14 +40,14 @@ def test_default_position_is_the_design(axes):
 @example(a=0.05, da=0.3)
 def test_nut_towards_the_fixed_bearing_stiffens(axes, a, da):
     ax, mech, _ = axes["z"]
-    far = A.mechanics("z", mech, A.Params(nut_position=min(a + da, 0.72)), axis=ax)
-    near = A.mechanics("z", mech, A.Params(nut_position=a), axis=ax)
+    far = A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=min(a + da, 0.72)))
+    near = A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=a))
     assert near.k >= far.k
     assert eigen(ax, near).locked_rotor_frequency >= eigen(ax, far).locked_rotor_frequency
     # the same nut positions measured from a thrust bearing at the far end: the other way
-    far_f = A.mechanics("z", mech, A.Params(nut_position=a, fixed_end="far_end"), axis=ax)
+    far_f = A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=a, fixed_end="far_end"))
     near_f = A.mechanics(
-        "z", mech, A.Params(nut_position=min(a + da, 0.719), fixed_end="far_end"), axis=ax
+        AxisContext("z", ax), mech, A.Params(nut_position=min(a + da, 0.719), fixed_end="far_end")
     )
     assert near_f.k >= far_f.k
 
@@ -55,7 +56,7 @@ def test_fixed_fixed_spans_in_parallel(axes):
     ax, mech, _ = axes["z"]
     ea = mech.k_screw * ax.screw.effective_length
     p = A.Params(nut_position=0.18, supports="fixed-fixed")
-    m2 = A.mechanics("z", mech, p, axis=ax)
+    m2 = A.mechanics(AxisContext("z", ax), mech, p)
     assert m2.k_screw == pytest.approx(ea / 0.18 + ea / 0.54, rel=1e-12)
     # symmetric about mid-screw, softest there (4 EA / L)
     k = [nutp.screw_stiffness_at_nut(ea, a, 0.72, "fixed-fixed") for a in (0.2, 0.36, 0.52)]
@@ -81,7 +82,7 @@ def test_appendix_a_trend_with_one_parameter(axes):
         return np.array(
             [
                 structural_resonance(
-                    A.mechanics("z", mech, A.Params(nut_position=s0 + sign * zi), axis=ax)
+                    A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=s0 + sign * zi))
                 )
                 for zi in z
             ]
@@ -97,9 +98,9 @@ def test_appendix_a_trend_with_one_parameter(axes):
 def test_nut_outside_the_screw_is_an_error(axes):
     ax, mech, _ = axes["z"]
     with pytest.raises(EffectError, match="no screw between"):
-        A.mechanics("z", mech, A.Params(nut_position=0.8), axis=ax)
+        A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=0.8))
     with pytest.raises(EffectError, match="screw_length"):
-        A.mechanics("z", mech, A.Params(nut_position=0.3))
+        A.mechanics(AxisContext("z"), mech, A.Params(nut_position=0.3))
 
 
 def test_yaml_switches_it_on(design_yaml, baseline_result):

@@ -8,11 +8,12 @@ import pytest
 from slides.effects import cross_coupling as X
 from slides.effects import registry
 from slides.effects import tool_structure as TS
-from slides.effects.hydrostatics import SlideAssemblyPlant
 from slides.errors import EffectError
 from slides.physics import drive
-from slides.pipeline import evaluate
-from slides.stages.mechanics import axis_mechanics
+from slides.pipeline import evaluate, other_axis_params, plant_frfs
+from slides.plant.mechanics import axis_mechanics
+
+from .conftest import hooked
 
 W = 2 * np.pi * np.geomspace(5.0, 3000.0, 300)
 OTHER = {"z": "x", "x": "z"}
@@ -21,13 +22,13 @@ OTHER = {"z": "x", "x": "z"}
 @pytest.fixture(scope="module")
 def other(baseline):
     """{axis: the other axis's mode values} from the baseline design."""
-    return {n: X.other_axis_params(baseline, n) for n in ("z", "x")}
+    return {n: other_axis_params(baseline, n) for n in ("z", "x")}
 
 
-def coupled(axes, other, name, base=None, **params):
-    ax, mech, p0 = axes[name]
+def coupled(axes, other, name, base=(), **params):
+    """The plant with the structure hooks ``base`` and then this effect."""
     p = X.Params(**{**other[name], **params})
-    return X.plant(name, p0 if base is None else base, p, mech, axis=ax)
+    return hooked(axes, name, *base, (X, p))
 
 
 def test_other_mode_from_the_other_axis_design(baseline, other):
@@ -46,19 +47,19 @@ def test_other_mode_from_the_other_axis_design(baseline, other):
 def test_zero_coupling_is_the_uncoupled_axis(axes, other, name):
     # identity: kappa = 0 leaves substructure B, hence eq. 2.5, untouched
     ax, mech, p0 = axes[name]
-    base = TS.plant(name, p0, TS.Params(), mech, axis=ax)
-    pl = coupled(axes, other, name, base=base, coupling=0.0)
+    base = hooked(axes, name, (TS, TS.Params()))
+    pl = coupled(axes, other, name, base=[(TS, TS.Params())], coupling=0.0)
     ref, got = base.frfs(W), pl.frfs(W)
     for key in ref:
         assert got[key] == pytest.approx(ref[key], rel=1e-12), key
     assert np.all(got[f"tool_position_{OTHER[name]}"] == 0)
     assert pl.modal_frequencies() == pytest.approx(base.modal_frequencies(), rel=1e-12)
-    # and on the bare two-mass plant (the DrivePlant route equals the rationals to rounding)
+    # and on the bare two-mass plant (the structural route equals the rationals to rounding)
     bare = coupled(axes, other, name, coupling=0.0)
     s = 1j * W
     assert bare.angle(s) == pytest.approx(p0.angle(s), rel=1e-9)
     assert bare.slide(s) == pytest.approx(p0.slide(s), rel=1e-9)
-    assert bare.tool(s) == pytest.approx(p0.angle(s) * p0.slide(s), rel=1e-9)
+    assert bare.response(s)["tool_position"] == pytest.approx(p0.angle(s) * p0.slide(s), rel=1e-9)
 
 
 @pytest.mark.parametrize("name", ["z", "x"])
@@ -72,14 +73,15 @@ def test_tool_shows_the_other_axis_mode(axes, other, name):
     f_o, zeta = o["other_frequency"], o["other_damping_ratio"]
     f = np.linspace(0.7 * f_o, 1.3 * f_o, 6001)
     s = 2j * np.pi * f
-    tool = pl.tool_directions(s)[OTHER[name]]
+    tool = pl.response(s)[f"tool_position_{OTHER[name]}"]
     ratio = np.abs(tool / (pl.angle(s) * pl.slide(s)))
     assert f[np.argmax(ratio)] == pytest.approx(f_o / np.sqrt(1 - 2 * zeta**2), rel=2e-4)
     # per motor torque the peak sits in the other mode's half-power band f_o (1 +- zeta)
     acc = np.abs(s**2 * tool)
     assert abs(f[np.argmax(acc)] / f_o - 1) < zeta
     # linear in kappa (the slide's own response changes only to order kappa^2)
-    double = coupled(axes, other, name, coupling=2 * kappa).tool_directions(s)[OTHER[name]]
+    double = coupled(axes, other, name, coupling=2 * kappa).response(s)
+    double = double[f"tool_position_{OTHER[name]}"]
     assert np.max(np.abs(double / tool)) == pytest.approx(2.0, rel=0.05)
 
 
@@ -95,7 +97,7 @@ def test_slide_sees_an_absorber_antiresonance(axes, other, rotor, eq):
         f_o = drive.locked_rotor_frequency(k, o["other_mass"])
     else:
         f_o = drive.structural_resonance_frequency(k, o["other_rotary_mass"], o["other_mass"])
-    assert pl.cross.frequency_hz == pytest.approx(f_o, rel=1e-12)
+    assert pl.spec.cross.frequency_hz == pytest.approx(f_o, rel=1e-12)
     _, _, p0 = axes["z"]
     f = np.linspace(0.9 * f_o, 1.1 * f_o, 4001)
     s = 2j * np.pi * f
@@ -109,9 +111,7 @@ def test_matrices_agree_with_the_substructured_receptances(axes, other, rotor):
     # two derivations: q eliminated in substructure B (eq. 2.5) vs the assembled matrices
     # with q (and the other rotor) as degrees of freedom, tool mode last; 1e-8: a
     # direct solve of a 20-odd DOF system against the floating-mode receptances
-    ax, mech, p0 = axes["z"]
-    base = TS.plant("z", p0, TS.Params(), mech, axis=ax)
-    pl = coupled(axes, other, "z", base=base, coupling=0.2, rotor=rotor)
+    pl = coupled(axes, other, "z", base=[(TS, TS.Params())], coupling=0.2, rotor=rotor)
     a = pl.assembled()
     n, g = a["mass"].shape[0], pl.spec.g
     s = 1j * W[W > 2 * np.pi * 20]
@@ -123,35 +123,33 @@ def test_matrices_agree_with_the_substructured_receptances(axes, other, rotor):
     nut = pl.spec.substructure_a()["nut"]
     assert x[:, a["motor"]] == pytest.approx(pl.angle(s), rel=1e-8)
     assert x[:, nut] / g == pytest.approx(pl.angle(s) * pl.slide(s), rel=1e-8)
-    assert x[:, n - 1] / g == pytest.approx(pl.tool(s), rel=1e-8)
+    assert x[:, n - 1] / g == pytest.approx(pl.response(s)["tool_position"], rel=1e-8)
 
 
 def test_needs_the_other_axis(axes, baseline, other):
-    ax, mech, p0 = axes["z"]
     with pytest.raises(EffectError, match="other_axis_params"):
-        X.plant("z", p0, X.Params(coupling=0.1), mech, axis=ax)
-    # with the machine (a pipeline that passes it, or frf(machine=)) they are derived
-    pl = X.plant("z", p0, X.Params(coupling=0.1), mech, axis=ax, machine=baseline)
-    assert pl.cross == coupled(axes, other, "z", coupling=0.1).cross
-    frfs = X.frf(ax, {"coupling": 0.1}, W, axis_name="z", machine=baseline)
+        hooked(axes, "z", (X, X.Params(coupling=0.1)))
+    # with the other axis's mechanics in the context (the pipeline passes them) they
+    # are derived
+    pl = hooked(axes, "z", (X, X.Params(coupling=0.1)), machine=baseline)
+    assert pl.spec.cross == coupled(axes, other, "z", coupling=0.1).spec.cross
+    frfs = plant_frfs(baseline, "z", effects=[(X.EFFECT, {"coupling": 0.1})], omega=W)
     assert np.max(np.abs(frfs["tool_acceleration_x"])) > 0
     # stacking: the lower slide carries the upper one, so its mass is the larger
     with pytest.raises(EffectError, match="must be larger"):
-        X.plant("z", p0, X.Params(**{**other["z"], "other_mass": 400.0}), mech, axis=ax)
+        hooked(axes, "z", (X, X.Params(**{**other["z"], "other_mass": 400.0})))
 
 
 def test_composes_with_the_rigid_body_modes(axes, other):
     from slides.effects import hydrostatics as H
 
-    ax, mech, p0 = axes["x"]
-    both = coupled(axes, other, "x", base=H.plant("x", p0, H.Params(), mech, axis=ax))
-    assert isinstance(both, SlideAssemblyPlant)
-    assert both.rigid_body is not None and both.cross is not None
+    both = coupled(axes, other, "x", base=[(H, H.Params())])
+    assert both.spec.rigid_body is not None and both.spec.cross is not None
 
 
 def test_registered():
     eff = registry.get("cross_coupling", "cross_coupling.other_axis.v1")
-    assert eff is X.EFFECT and eff.source and eff.signature and eff.needs and eff.plant
+    assert eff is X.EFFECT and eff.source and eff.signature and eff.needs and eff.structure
     eff.validate_params({})
 
 
@@ -178,6 +176,8 @@ def test_yaml_switches_it_on(design_yaml, baseline_result, other):
     r = evaluate(m)
     assert r.stable
     for name, a in r.axes.items():
-        assert a.plant.cross.frequency_hz == pytest.approx(other[name]["other_frequency"], rel=1e-4)
+        assert a.plant.spec.cross.frequency_hz == pytest.approx(
+            other[name]["other_frequency"], rel=1e-4
+        )
         # a 1-2 % anti-resonance/resonance pair near 108 or 184 Hz, above the ~50 Hz loop
         assert a.cutoff_hz == pytest.approx(baseline_result.axes[name].cutoff_hz, abs=2.0)

@@ -7,6 +7,8 @@ nothing here compares with a thesis value: the checks are a hand calculation of 
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -15,7 +17,9 @@ from slides.effects import registry
 from slides.effects import tool_structure as TS
 from slides.effects import torsion as T
 from slides.errors import EffectError
-from slides.pipeline import evaluate
+from slides.pipeline import evaluate, plant_frfs
+
+from .conftest import hooked
 
 W = 2 * np.pi * np.geomspace(10.0, 3000.0, 300)
 
@@ -86,14 +90,15 @@ def test_pitch_mode_at_the_tool_closed_form(axes):
     p = two_pad_params(
         "z", a, lam, j=(j, 4.0, 5.0), nut={"y": -h}, tool={"y": ht, "z": zt}, damping_ratio=zeta
     )
-    pl = H.plant("z", p0, p, mech, axis=ax)
+    pl = hooked(axes, "z", (H, p))
     s = 1j * W
     x2 = p0.angle(s) * p0.slide(s)
     f_nut = mech.m2b * s**2 * x2
-    assert pl.nut_force(s) == pytest.approx(f_nut, rel=1e-9)
+    assert pl.response(s)["nut_force"] == pytest.approx(f_nut, rel=1e-9)
     w = np.sqrt(2 * lam * a**2 / j)
     theta = -h * f_nut / (j * (s**2 + 2 * zeta * w * s + w**2))
-    tool = pl.tool_directions(s)
+    r = pl.response(s)
+    tool = {d: r[f"tool_position_{d}"] for d in "xyz"}
     assert tool["y"] == pytest.approx(-zt * theta, rel=1e-9)
     assert tool["z"] - x2 == pytest.approx(ht * theta, rel=1e-9)
     assert np.all(tool["x"] == 0)
@@ -102,18 +107,18 @@ def test_pitch_mode_at_the_tool_closed_form(axes):
 @pytest.mark.parametrize("name", ["z", "x"])
 def test_motor_and_slide_unchanged_modes_at_the_tool(axes, name):
     # the signature: resonances at the tool, none at the motor or the linear encoder
-    # (one-way coupling; the DrivePlant route equals the two-mass rationals to rounding)
+    # (one-way coupling; the structural route equals the two-mass rationals to rounding)
     ax, mech, p0 = axes[name]
-    pl = H.plant(name, p0, H.Params(), mech, axis=ax)
+    pl = hooked(axes, name, (H, H.Params()))
     s = 1j * W
     assert pl.angle(s) == pytest.approx(p0.angle(s), rel=1e-9)
     assert pl.slide(s) == pytest.approx(p0.slide(s), rel=1e-9)
     # the nut force's pitching mode shows at the tool along the feed (tool height x
     # rotation): the tool/slide ratio peaks at a rigid-body frequency
-    f_modes = pl.rigid_body.frequencies_hz
+    f_modes = pl.spec.rigid_body.frequencies_hz
     f = np.geomspace(300.0, 2000.0, 4001)
     sf = 2j * np.pi * f
-    ratio = np.abs(pl.tool(sf) / (pl.angle(sf) * pl.slide(sf)))
+    ratio = np.abs(pl.response(sf)["tool_position"] / (pl.angle(sf) * pl.slide(sf)))
     f_peak = f[np.argmax(ratio)]
     assert np.min(np.abs(f_modes - f_peak) / f_modes) < 0.01  # zeta = 0.05: peak within 1 %
     assert ratio.max() > 1.5
@@ -125,24 +130,26 @@ def test_nut_on_the_centre_of_mass_excites_no_rigid_body_mode(axes):
     # the nut force through the centre of mass has no moment: the tool moves with the
     # slide along the feed and not at all across it (identity)
     ax, mech, p0 = axes["x"]
-    pl = H.plant("x", p0, H.Params(nut={}), mech, axis=ax)
+    pl = hooked(axes, "x", (H, H.Params(nut={})))
     s = 1j * W
-    tool = pl.tool_directions(s)
+    r = pl.response(s)
+    tool = {d: r[f"tool_position_{d}"] for d in "xyz"}
     assert tool["x"] == pytest.approx(p0.angle(s) * p0.slide(s), rel=1e-9)
     assert np.max(np.abs(tool["y"])) == 0 and np.max(np.abs(tool["z"])) == 0
 
 
 def test_composes_with_torsion_and_the_tool_mode(axes):
-    ax, mech, p0 = axes["z"]
-    base = TS.plant("z", T.plant("z", p0, T.Params(), mech, axis=ax), TS.Params(), mech, axis=ax)
-    pl = H.plant("z", base, H.Params(), mech, axis=ax)
-    assert pl.spec == base.spec
+    base = hooked(axes, "z", (T, T.Params()), (TS, TS.Params()))
+    pl = hooked(axes, "z", (T, T.Params()), (TS, TS.Params()), (H, H.Params()))
+    assert replace(pl.spec, rigid_body=None) == base.spec
     s = 1j * W
     assert pl.angle(s) == pytest.approx(base.angle(s), rel=1e-9)
     assert pl.slide(s) == pytest.approx(base.slide(s), rel=1e-9)
     # along the feed the tool is the tool mode's plus the rigid-body part
-    extra = pl.rigid_body.tool_per_nut_force(s)[:, 2] * pl.nut_force(s)
-    assert pl.tool(s) == pytest.approx(base.tool(s) + extra, rel=1e-9)
+    extra = pl.spec.rigid_body.tool_per_nut_force(s)[:, 2] * pl.response(s)["nut_force"]
+    assert pl.response(s)["tool_position"] == pytest.approx(
+        base.response(s)["tool_position"] + extra, rel=1e-9
+    )
 
 
 def test_bad_pads_are_refused(axes):
@@ -157,7 +164,7 @@ def test_bad_pads_are_refused(axes):
 
 def test_registered():
     eff = registry.get("hydrostatics", "hydrostatics.rigid_body.v1")
-    assert eff is H.EFFECT and eff.source and eff.signature and eff.needs and eff.plant
+    assert eff is H.EFFECT and eff.source and eff.signature and eff.needs and eff.structure
     eff.validate_params({})
 
 
@@ -176,11 +183,11 @@ def test_yaml_switches_it_on(design_yaml, baseline_result):
     )
     r = evaluate(m)
     assert r.stable
-    assert all(isinstance(a.plant, H.SlideAssemblyPlant) for a in r.axes.values())
+    assert all(a.plant.spec.rigid_body is not None for a in r.axes.values())
     # motor and slide unchanged: the loop and its cut-off are the baseline's
     for name, a in r.axes.items():
         assert a.cutoff_hz == pytest.approx(baseline_result.axes[name].cutoff_hz, abs=0.5)
-    frfs = H.frf(m.axis("z"), m.effects.hydrostatics.params, W, axis_name="z")
+    frfs = plant_frfs(m, "z", omega=W)
     assert {"tool_acceleration_x", "tool_acceleration_y", "tool_acceleration_z"} <= set(frfs)
     # the tool 150 mm ahead of the z slide's centre of mass: its pitch shows in y
     assert np.max(np.abs(frfs["tool_acceleration_y"])) > 0

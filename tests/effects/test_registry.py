@@ -25,7 +25,7 @@ def test_every_effect_is_registered_with_its_docs():
     for slot, name in names.items():
         eff = registry.get(slot, name)
         assert eff.source and eff.signature and eff.needs
-        assert eff.mechanics or eff.plant or eff.loop
+        assert eff.mechanics or eff.structure or eff.loop
         eff.validate_params({})  # every parameter has a default
 
 
@@ -37,15 +37,15 @@ def test_unknown_effect_lists_the_known_ones(design_yaml):
 @pytest.mark.parametrize(
     "module",
     [
-        "slides.stages.plant",
-        "slides.stages.mechanics",
+        "slides.plant.structural",
+        "slides.plant.mechanics",
         "slides.effects.torsion",
         "slides.effects.axial_stiffness",
     ],
 )
 def test_any_import_order_loads_the_registry(module):
-    # the design model validates its default effects while being defined, i.e. in the
-    # middle of importing slides.stages; the registry must cope with that first import
+    # whichever module is imported first, the registry is complete (no import cycle
+    # leaves it half loaded)
     code = (
         f"import {module}\n"
         "from slides.effects import registry\n"

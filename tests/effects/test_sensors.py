@@ -6,9 +6,16 @@ import numpy as np
 import pytest
 
 from slides.effects import sensors as SE
+from slides.effects.base import AxisContext
 from slides.errors import EffectError
-from slides.pipeline import evaluate
-from slides.stages.closed_loop import loop_blocks
+from slides.pipeline import axis_model, evaluate, params_for_axis
+from slides.plant.loop import loop_blocks
+
+
+def apply(name, blocks, params):
+    """The loop hook on axis ``name`` as the pipeline runs it (None: not on that axis)."""
+    p = params_for_axis(params, name)
+    return None if p is None else SE.loop(AxisContext(name), blocks, p)
 
 
 @pytest.fixture
@@ -20,26 +27,26 @@ def test_old_params_still_work(blocks):
     # the v1 parameters as they were: both axes get both delays
     p = SE.EFFECT.validate_params({"position_delay": "0.5 ms", "speed_delay": "125 us"})
     for name, b in blocks.items():
-        out = SE.loop(name, b, params=p)
+        out = apply(name, b, p)
         assert out.position_feedback_delay == pytest.approx(b.position_feedback_delay + 5e-4)
         assert out.speed_feedback_delay == pytest.approx(b.speed_feedback_delay + 1.25e-4)
 
 
 def test_zero_delays_are_the_identity(blocks):
     for name, b in blocks.items():
-        assert SE.loop(name, b, params=SE.Params()) == b
+        assert apply(name, b, SE.Params()) == b
 
 
 def test_per_axis_overrides_and_scope(blocks):
     p = SE.EFFECT.validate_params({"position_delay": "1 ms", "x": {"position_delay": "2 ms"}})
-    assert SE.loop("z", blocks["z"], params=p).position_feedback_delay == pytest.approx(
+    assert apply("z", blocks["z"], p).position_feedback_delay == pytest.approx(
         blocks["z"].position_feedback_delay + 1e-3
     )
-    assert SE.loop("x", blocks["x"], params=p).position_feedback_delay == pytest.approx(
+    assert apply("x", blocks["x"], p).position_feedback_delay == pytest.approx(
         blocks["x"].position_feedback_delay + 2e-3
     )
     only_x = SE.EFFECT.validate_params({"position_delay": "1 ms", "axes": ["x"]})
-    assert SE.loop("z", blocks["z"], params=only_x) is blocks["z"]
+    assert apply("z", blocks["z"], only_x) is None  # the pipeline skips the hook on z
 
 
 @pytest.mark.parametrize(
@@ -56,10 +63,11 @@ def test_bad_overrides_name_the_field(raw, match):
         SE.EFFECT.validate_params(raw)
 
 
-def test_delay_frf():
+def test_delay_frf(baseline):
     w = 2 * np.pi * np.array([10.0, 100.0])
-    r = SE.frf({"position_delay": "1 ms"}, w)
-    assert r["position_feedback"] == pytest.approx(np.exp(-1j * w * 1e-3), rel=1e-12)
+    m = axis_model(baseline, "z", effects=[(SE.EFFECT, {"position_delay": "1 ms"})])
+    r = np.exp(-1j * w * m.sensor_delay("position"))
+    assert r == pytest.approx(np.exp(-1j * w * 1e-3), rel=1e-12)
 
 
 def test_all_effects_at_once(design_yaml):

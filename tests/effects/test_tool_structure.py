@@ -7,16 +7,26 @@ import pytest
 
 from slides.effects import tool_structure as TS
 from slides.effects import torsion as T
+from slides.physics import drive
 from slides.physics import substructure as sub
-from slides.pipeline import evaluate
-from slides.stages.plant import substructured
+from slides.pipeline import evaluate, plant_frfs
+
+from .conftest import hooked
 
 W = 2 * np.pi * np.geomspace(1.0, 3000.0, 200)
 
 
 def tool_plant(axes, name, **params):
-    ax, mech, p0 = axes[name]
-    return TS.plant(name, p0, TS.Params(**params), mech, axis=ax)
+    return hooked(axes, name, (TS, TS.Params(**params)))
+
+
+def substructured(mech, y22b, y32b, omega):
+    """Eq. 2.5 with the analytic substructure A of eq. 2.8/2.9: force on the shaft -> tool."""
+    s = 1j * np.asarray(omega, float)
+    n21, n22, den = drive.substructure_a(mech.m1, mech.m2a, mech.k, mech.c)
+    y21a = np.polyval(n21, s) / np.polyval(den, s)
+    y22a = np.polyval(n22, s) / np.polyval(den, s)
+    return y32b / (y22a + y22b) * y21a
 
 
 @pytest.mark.parametrize("name", ["z", "x"])
@@ -33,11 +43,13 @@ def test_massless_tool_is_the_rigid_slide(axes, name):
     # sqrt(k_t/m_t)): it follows the slide through the base-excitation transfer H
     w0, z0 = 2 * np.pi * 305.0, 0.03
     h = (w0**2 + 2 * z0 * w0 * s) / (s**2 + 2 * z0 * w0 * s + w0**2)
-    assert pl.tool(s) == pytest.approx(h * p0.angle(s) * p0.slide(s), rel=1e-10)
+    assert pl.response(s)["tool_position"] == pytest.approx(
+        h * p0.angle(s) * p0.slide(s), rel=1e-10
+    )
 
 
 def test_matches_the_thesis_substructuring_function(axes):
-    # slides.stages.plant.substructured is eq. 2.5 with eq. 2.8/2.9 (force on the shaft in);
+    # substructured() is eq. 2.5 with eq. 2.8/2.9 (force on the shaft in);
     # fed the same substructure B it must give the effect's tool FRF (per torque, * 2pi/l)
     ax, mech, _ = axes["z"]
     mu, f, zeta = 0.05, 305.0, 0.03
@@ -46,7 +58,7 @@ def test_matches_the_thesis_substructuring_function(axes):
         1j * W, (1 - mu) * mech.m2b, mu * mech.m2b, 2 * np.pi * f, zeta
     )
     ref = substructured(mech, y22b, y32b, W) * (2 * np.pi / mech.lead)
-    assert pl.tool(1j * W) == pytest.approx(ref, rel=1e-8)
+    assert pl.response(1j * W)["tool_position"] == pytest.approx(ref, rel=1e-8)
 
 
 def test_tool_mode_seen_at_the_tool_not_at_the_motor(axes):
@@ -55,20 +67,21 @@ def test_tool_mode_seen_at_the_tool_not_at_the_motor(axes):
     pl = tool_plant(axes, "z", mass_fraction=0.05, frequency=305.0, damping_ratio=0.03)
     f = np.linspace(250.0, 360.0, 441)
     s = 2j * np.pi * f
-    ratio = np.abs(pl.tool(s) / (pl.angle(s) * pl.slide(s)))  # tool / slide
+    ratio = np.abs(pl.response(s)["tool_position"] / (pl.angle(s) * pl.slide(s)))  # tool / slide
     assert f[np.argmax(ratio)] == pytest.approx(305.0, rel=0.02)
     assert ratio.max() > 10  # 1 / (2 zeta) = 16.7 for a held slide
     motor = np.abs(pl.angle(s) / p0.angle(s))
     assert np.all(np.abs(20 * np.log10(motor)) < 1.5)  # < 1.5 dB on the motor side
     # low frequency: the tool follows the slide (§3.3.1: amplification -> 1.0)
     s0 = 2j * np.pi * 5.0
-    assert abs(pl.tool(s0) / (pl.angle(s0) * pl.slide(s0))) == pytest.approx(1.0, abs=1e-3)
+    assert abs(pl.response(s0)["tool_position"] / (pl.angle(s0) * pl.slide(s0))) == pytest.approx(
+        1.0, abs=1e-3
+    )
 
 
 def test_composes_with_torsion(axes):
-    ax, mech, p0 = axes["z"]
-    pt = T.plant("z", p0, T.Params(coupling_stiffness=1.65e4), mech, axis=ax)
-    both = TS.plant("z", pt, TS.Params(), mech, axis=ax)
+    pt = hooked(axes, "z", (T, T.Params(coupling_stiffness=1.65e4)))
+    both = hooked(axes, "z", (T, T.Params(coupling_stiffness=1.65e4)), (TS, TS.Params()))
     assert both.spec.torsion == pt.spec.torsion and both.spec.tool is not None
     f = T.torsional_frequencies(both, above=400.0)
     assert f[0] == pytest.approx(T.torsional_frequencies(pt)[0], rel=2e-3)
@@ -87,8 +100,8 @@ def test_yaml_switches_it_on(design_yaml, baseline_result):
     )
     r = evaluate(m)
     assert r.stable
-    assert hasattr(r.axes["z"].plant, "tool") and not hasattr(r.axes["x"].plant, "tool")
+    assert r.axes["z"].plant.has_tool and not r.axes["x"].plant.has_tool
     # the tool mode sits well above the ~50 Hz loop: the cut-off moves by < 5 Hz
     assert r.axes["z"].cutoff_hz == pytest.approx(baseline_result.axes["z"].cutoff_hz, abs=5)
-    frfs = TS.frf(m.axis("z"), m.effects.tool_structure.params, W)
+    frfs = plant_frfs(m, "z", omega=W)
     assert {"tool_position", "tool_acceleration"} <= set(frfs)

@@ -8,10 +8,15 @@ import numpy as np
 import pytest
 from scipy.linalg import eigh
 
+from slides.compare.torsion_fit import fit_coupling_stiffness
 from slides.effects import torsion as T
+from slides.effects.base import AxisContext
 from slides.errors import EffectError
 from slides.physics import torsion as tp
-from slides.pipeline import evaluate
+from slides.pipeline import evaluate, plant_frfs
+from slides.plant.structural import Plant
+
+from .conftest import hooked
 
 G, RHO, D = 80e9, 7850.0, 0.032  # steel and the 32 mm screws, thesis §2.1.3 / Table 2.3
 IP = float(tp.polar_moment(D))
@@ -21,8 +26,7 @@ TABLE_3_3 = {"z": (912.0, 1867.0), "x": (889.0, 2239.0)}
 
 
 def torsion_plant(axes, name, **params):
-    ax, mech, p0 = axes[name]
-    return T.plant(name, p0, T.Params(**params), mech, axis=ax)
+    return hooked(axes, name, (T, T.Params(**params)))
 
 
 # --- physics ---------------------------------------------------------------------------------
@@ -62,7 +66,7 @@ def test_fe_drive_matches_continuous_solution(axes, name):
     errors = []
     for n in (16, 32):
         t_n = replace(t, elements=n)
-        free = T.as_drive_plant(pl, replace(pl.spec, k=1e-6, c=0.0, torsion=t_n))
+        free = Plant(replace(pl.spec, k=1e-6, c=0.0, torsion=t_n))
         errors.append(T.torsional_frequencies(free, above=300.0)[:2] / exact - 1)
     assert np.all(np.abs(errors[0]) < 3e-4)
     assert np.all(np.abs(errors[1]) < 0.3 * np.abs(errors[0]))
@@ -79,13 +83,15 @@ def test_rigid_coupling_and_screw_is_the_two_mass_plant(axes, name):
     ax, mech, p0 = axes[name]
     pl = torsion_plant(axes, name, coupling_stiffness=1e8)
     t = replace(pl.spec.torsion, coupling_stiffness=1e16, torsional_rigidity=1e16)
-    pl = T.as_drive_plant(pl, replace(pl.spec, torsion=t))
+    pl = Plant(replace(pl.spec, torsion=t))
     w = 2 * np.pi * np.geomspace(1.0, 300.0, 50)
     s = np.r_[1j * w, 2 * np.pi * 1e-3 * np.exp(1j * np.linspace(0, np.pi / 2, 8))]
     assert pl.angle(s) == pytest.approx(p0.angle(s), rel=1e-9)
     assert pl.slide(s) == pytest.approx(p0.slide(s), rel=1e-9)
     # and the low-frequency Rationals other code reads are the two-mass ones
-    assert pl.torque_to_angle.den == pytest.approx(p0.torque_to_angle.den, rel=1e-12)
+    assert pl.two_mass.torque_to_angle.den == pytest.approx(
+        p0.two_mass.torque_to_angle.den, rel=1e-12
+    )
 
 
 # --- the effect on the Hembrug axes ----------------------------------------------------------
@@ -97,7 +103,7 @@ def test_motor_frf_has_axial_and_torsional_modes(axes, name):
     # the axial two-mass behaviour is kept: same structural resonance (eq. 1.33) within
     # the 0.5 % the slightly lighter motor side moves it
     f_axial = pl.modal_frequencies()[0]
-    p0_poles = np.abs(p0.torque_to_angle.poles())
+    p0_poles = np.abs(p0.two_mass.torque_to_angle.poles())
     assert f_axial == pytest.approx(p0_poles.max() / (2 * np.pi), rel=5e-3)
     # a lightly damped resonance in the motor FRF at each torsional mode
     f = np.linspace(0.9, 1.1, 801) * f_t[0]
@@ -110,7 +116,7 @@ def test_motor_frf_has_axial_and_torsional_modes(axes, name):
 
 
 @pytest.mark.parametrize("name", ["z", "x"])
-def test_table_3_3_with_one_parameter(axes, name):
+def test_table_3_3_with_one_parameter(axes, baseline, name):
     """Issue 5: fit the coupling stiffness to the first mode; the second is predicted.
 
     Thesis Table 3.3: z 912 / 1867 Hz, x 889 / 2239 Hz. The consistent model (the whole
@@ -123,7 +129,7 @@ def test_table_3_3_with_one_parameter(axes, name):
     """
     ax, mech, p0 = axes[name]
     f1, f2 = TABLE_3_3[name]
-    kc = T.fit_coupling_stiffness(ax, f1, axis_name=name)
+    kc = fit_coupling_stiffness(baseline, name, f1)
     pl = torsion_plant(axes, name, coupling_stiffness=kc)
     f = T.torsional_frequencies(pl)
     assert f[0] == pytest.approx(f1, rel=1e-6)
@@ -151,35 +157,37 @@ def test_both_modes_fit_with_screw_side_inertia(axes, name, kc, j_b):
     # both modes; the printed 4 digits of the parameters hold the modes to 0.1 %
     pl = torsion_plant(axes, name, coupling_stiffness=kc, screw_side_inertia=j_b)
     assert T.torsional_frequencies(pl)[:2] == pytest.approx(TABLE_3_3[name], rel=1e-3)
-    assert pl.torque_to_angle.den == pytest.approx(axes[name][2].torque_to_angle.den, rel=1e-12)
+    assert pl.two_mass.torque_to_angle.den == pytest.approx(
+        axes[name][2].two_mass.torque_to_angle.den, rel=1e-12
+    )
 
 
 def test_nut_position_comes_from_the_axial_effect(axes):
     from slides.effects import axial_stiffness as A
 
     ax, mech, p0 = axes["z"]
-    m2 = A.mechanics("z", mech, A.Params(nut_position=0.2), axis=ax)
-    pl = T.plant("z", p0, T.Params(), m2, axis=ax)
+    m2 = A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=0.2))
+    pl = hooked(axes, "z", (T, T.Params()), mech=m2)
     assert pl.spec.torsion.nut_position == 0.2
     with pytest.raises(EffectError, match="differs"):
-        T.plant("z", p0, T.Params(nut_position=0.3), m2, axis=ax)
+        hooked(axes, "z", (T, T.Params(nut_position=0.3)), mech=m2)
 
 
 def test_without_the_axis_the_screw_length_is_required(axes):
-    ax, mech, p0 = axes["z"]
     with pytest.raises(EffectError, match="screw length"):
-        T.plant("z", p0, T.Params(), mech)
+        hooked(axes, "z", (T, T.Params()), design=False)
     # given in params, the screw's polar moment follows from the design's screw inertia
-    pl = T.plant("z", p0, T.Params(screw_length=0.72), mech)
-    ref = T.plant("z", p0, T.Params(), mech, axis=ax)
+    pl = hooked(axes, "z", (T, T.Params(screw_length=0.72)), design=False)
+    ref = hooked(axes, "z", (T, T.Params()))
     assert pl.spec.torsion.torsional_rigidity == pytest.approx(G * IP, rel=1e-12)
     assert T.torsional_frequencies(pl) == pytest.approx(T.torsional_frequencies(ref), rel=1e-12)
 
 
 def test_frf_api(baseline):
-    ax = baseline.axis("x")
     w = 2 * np.pi * np.geomspace(10.0, 3000.0, 50)
-    r = T.frf(ax, {"coupling_stiffness": "12 kN*m/rad"}, w, axis_name="x")
+    r = plant_frfs(
+        baseline, "x", effects=[(T.EFFECT, {"coupling_stiffness": "12 kN*m/rad"})], omega=w
+    )
     assert set(r) >= {"motor_angle", "motor_speed", "slide_position", "slide_acceleration"}
     assert r["motor_speed"] == pytest.approx(1j * w * r["motor_angle"], rel=1e-12)
     assert r["slide_acceleration"] == pytest.approx(-(w**2) * r["slide_position"], rel=1e-12)
@@ -205,7 +213,7 @@ def test_yaml_switches_it_on(design_yaml):
     r = evaluate(m)
     assert r.stable
     assert ("torsion", "torsion.coupled_screw.v1") in [(s, n) for s, n, _ in r.effects]
-    assert isinstance(r.axes["z"].plant, T.DrivePlant)
+    assert r.axes["z"].plant.spec.torsion is not None
     # reported cut-offs (Table 4.1 baseline without torsion: z 50, x 40 Hz): ~46 / ~42 Hz
     assert 35 < r.axes["z"].cutoff_hz < 55
     assert 35 < r.axes["x"].cutoff_hz < 50

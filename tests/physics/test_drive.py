@@ -68,8 +68,7 @@ def test_equivalent_mass_eq_1_31():
 def test_substructuring_rigid_slide_is_two_mass_plant(thesis_table_2_3):
     # §2.2.4: eq. 2.5 with Y22B = Y32B = 1/(m2b s^2) equals the two-mass force -> slide
     # transfer (an identity, so a tight tolerance)
-    from slides.stages.mechanics import AxisMechanics
-    from slides.stages.plant import substructured
+    from slides.plant.mechanics import AxisMechanics
 
     t = thesis_table_2_3
     m = AxisMechanics(
@@ -92,7 +91,12 @@ def test_substructuring_rigid_slide_is_two_mass_plant(thesis_table_2_3):
     def rigid(s):
         return 1.0 / (m.m2b * s**2)
 
-    y31 = substructured(m, rigid, rigid, w)
+    # eq. 2.5, Y31 = Y32B (Y22A + Y22B)^-1 Y21A, with substructure A of eq. 2.8/2.9
+    s = 1j * w
+    n21, n22, den = drive.substructure_a(m.m1, m.m2a, m.k, m.c)
+    y21a = np.polyval(n21, s) / np.polyval(den, s)
+    y22a = np.polyval(n22, s) / np.polyval(den, s)
+    y31 = rigid(s) / (y22a + rigid(s)) * y21a
     num, den = drive.force_to_shaft_position(m.m1, m.m2, m.k, m.c)
     x1 = Rational(num, den).frf(w)
     n37, d37 = drive.shaft_to_slide_position(m.m2, m.k, m.c)

@@ -110,8 +110,8 @@ def test_tuner_near_brute_force_optimum(baseline_result):
     # objective (40 kvp x 20 Tn x 60 kxp): it must reach 98 % of the dense optimum
     blocks = baseline_result.axes["z"].blocks
     lim = Tuning()
-    ev = tn._Evaluator(blocks, lim)
-    j = tn._inertia(blocks)
+    ev = tn.Evaluator(blocks, lim)
+    j = tn.rigid_inertia(blocks)
     kvp = 2 * np.pi * np.geomspace(15, 2000, 40) * j
     tnn = np.geomspace(0.3e-3, 30e-3, 20)
     kk, tt = [a.ravel() for a in np.meshgrid(kvp, tnn, indexing="ij")]

@@ -6,8 +6,8 @@ from hypothesis import strategies as st
 
 from slides.io.yaml_io import machine_from_data
 from slides.pipeline import evaluate
+from slides.plant.mechanics import axis_mechanics
 from slides.stages.eigen import eigen
-from slides.stages.mechanics import axis_mechanics
 
 
 @pytest.mark.parametrize(

@@ -106,7 +106,7 @@ def test_record_carries_compliance_peak_for_pareto(baseline):
     import numpy as np
 
     from slides.pipeline import evaluate
-    from slides.stages.disturbance import sampled_compliance
+    from slides.stages.closed_loop import sampled_compliance
     from slides.sweep.evaluate import evaluate_payload
 
     _, rec = evaluate_payload(("k", "b", baseline.model_dump(mode="json")))
@@ -114,7 +114,7 @@ def test_record_carries_compliance_peak_for_pareto(baseline):
     w = 2 * np.pi * np.geomspace(1.0, 2000.0, 2000)
     for ax in ("z", "x"):
         a = r.axes[ax]
-        dense = np.abs(sampled_compliance(a.blocks, a.mechanics, a.closed_loop.gains, 1j * w)).max()
+        dense = np.abs(sampled_compliance(a.blocks, a.closed_loop.gains, 1j * w)).max()
         # the record samples 300 points: within 1 % of a 2000-point grid's peak
         assert rec[f"{ax}_compliance_peak_um_per_n"] == pytest.approx(dense * 1e6, rel=0.01)
     assert rec["compliance_peak_um_per_n"] == max(

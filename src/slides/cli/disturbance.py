@@ -34,10 +34,10 @@ def disturbance(
     ),
 ):
     """Dynamic compliance cutting force -> slide (thesis §2.3.2 eq. 2.11, sampled cascade)."""
+    from slides.analyses.disturbance import machine_disturbance
+    from slides.analyses.tool import check_tool
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
-    from slides.stages.disturbance import machine_disturbance
-    from slides.stages.tool import check_tool
 
     try:
         if axis not in ("z", "x", "both"):

@@ -30,10 +30,10 @@ def export_frf(
     """Closed-loop dynamic compliance [m/N] of an axis as frequency / real / imaginary columns."""
     import numpy as np
 
+    from slides.analyses.disturbance import axis_disturbance
     from slides.io.frf_export import linear_grid, write_frf
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
-    from slides.stages.disturbance import axis_disturbance
 
     try:
         if axis not in ("z", "x"):

@@ -43,9 +43,9 @@ def lobes(
     plot: Path | None = typer.Option(None, "--plot", help="Write the lobe diagram (PNG)."),
 ):
     """Limiting depth of cut vs spindle speed from the tool-point FRF, and the stable pockets."""
+    from slides.analyses.chatter import axis_lobes, frf_lobes
     from slides.physics.chatter import kienzle_stiffness
     from slides.physics.cutting import check_positive
-    from slides.stages.chatter import axis_lobes, frf_lobes
 
     try:
         if axis not in ("z", "x"):

@@ -104,10 +104,10 @@ def spindle(
     plot: Path | None = typer.Option(None, "--plot", help="Write the map (PNG)."),
 ):
     """Slide error vs spindle speed for an interrupted cut (thesis eq. 3.3/3.4) and speed windows."""
+    from slides.analyses.disturbance import axis_disturbance
+    from slides.analyses.spindle import spindle_advice
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
-    from slides.stages.disturbance import axis_disturbance
-    from slides.stages.spindle import spindle_advice
 
     try:
         if axis not in ("z", "x"):

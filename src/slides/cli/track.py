@@ -51,9 +51,9 @@ def track(
     """Eccentric turning through the closed position loop: circle fit as in Table 4.3."""
     import math
 
+    from slides.analyses.tracking import OBJECTIVES, check_geometry, track_axis, with_drive
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
-    from slides.stages.tracking import OBJECTIVES, check_geometry, track_axis, with_drive
 
     try:
         if axis not in ("z", "x"):

@@ -24,7 +24,7 @@ from slides.compare.calibrate import Calibration, write_design
 from slides.compare.diagnose import DiagnoseOptions, Diagnosis
 from slides.compare.fitting import Options, build_dataset
 from slides.compare.metrics import CompareResult, compare
-from slides.compare.model_frf import evaluate_axis, response
+from slides.compare.model_frf import response
 
 __all__ = [
     "Calibration",
@@ -37,7 +37,6 @@ __all__ = [
     "compare",
     "compare_files",
     "diagnose_files",
-    "evaluate_axis",
     "load",
     "response",
     "write_design",

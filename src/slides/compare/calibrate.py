@@ -36,6 +36,7 @@ from slides.effects.base import Effect
 from slides.errors import InputFileError, ValidationError
 from slides.model.design import Machine
 from slides.model.effects import SLOTS
+from slides.pipeline import POSITION_FIELDS
 
 _DESIGN_EXAMPLES = (
     "stiffness.side_plate",
@@ -56,7 +57,7 @@ def _bounded_fields(effect: Effect) -> dict[str, ft.FieldSpec]:
         base, lo, hi, unit, _ = ft._field_meta(info)
         if base is float and lo is not None and hi is not None and hi > lo:
             default = info.default if isinstance(info.default, int | float) else None
-            out[name] = ft.FieldSpec(name, lo, hi, unit, default, name in ft.mf.POSITION_FIELDS)
+            out[name] = ft.FieldSpec(name, lo, hi, unit, default, name in POSITION_FIELDS)
     return out
 
 

@@ -53,6 +53,7 @@ from typing import Annotated, Any, Union
 import numpy as np
 from pydantic.fields import FieldInfo
 
+from slides import pipeline as pl
 from slides.compare import model_frf as mf
 from slides.compare import modes as md
 from slides.effects import registry
@@ -72,7 +73,7 @@ NOT_FITTED: dict[tuple[str, str], str] = {}
 #: ``fit`` attribute with the same meaning; the generic rule covers every other effect).
 FIT_DEFAULTS: dict[str, tuple[str, ...]] = {
     # the other axis's mode (frequency, damping, masses) comes from the design
-    # (machine=, slides.effects.cross_coupling.other_axis_params): only the coupling
+    # (the pipeline passes its mechanics; slides.pipeline.other_axis_params): only the coupling
     "cross_coupling.other_axis.v1": ("coupling",),
     # pad layout, slide inertia and lever arms are geometry; the pads' stiffness sets the
     # rigid-body frequencies and the modal damping their peaks
@@ -109,7 +110,7 @@ class Options:
         Frequency bands [Hz] of the per-band errors; None: octave bands.
     """
 
-    nut_direction: int = mf.NUT_DIRECTION
+    nut_direction: int = pl.NUT_DIRECTION
     min_coherence: float = 0.2
     peak_resolution: float = 3.9
     fast_points: int = 100
@@ -482,7 +483,7 @@ def fit_fields(effect: Effect) -> tuple[FieldSpec, ...]:
         if chosen is None and _stand_in(effect, name):
             continue
         default = info.default if isinstance(info.default, int | float) else None
-        out.append(FieldSpec(name, lo, hi, unit, default, name in mf.POSITION_FIELDS))
+        out.append(FieldSpec(name, lo, hi, unit, default, name in pl.POSITION_FIELDS))
     # fields that exclude each other (e.g. bandwidth / time_constant): keep the first
     keep: list[FieldSpec] = []
     for f in out:
@@ -652,7 +653,7 @@ class ModelSpec:
             return False
         name, params = self.effects[slot]
         eff = registry.get(slot, name)
-        return mf.applies(eff.validate_params(params), axis)
+        return pl.params_for_axis(eff.validate_params(params), axis) is not None
 
     def switched_on(self, effect: Effect, axis: str | None, axes) -> ModelSpec:
         """This spec with ``effect`` on for ``axis`` (None: for ``axes``)."""
@@ -699,7 +700,7 @@ class ModelSpec:
             machine = Machine.model_validate(data)
         return ModelSpec(machine, eff)
 
-    def effect_set(self) -> mf.EffectSet:
+    def effect_set(self) -> pl.EffectSet:
         out = []
         for slot in SLOTS:
             if slot in self.effects:
@@ -907,11 +908,11 @@ class Objective:
         axis, x, z = setting
         return (axis, x if axis == "x" else z)
 
-    def models(self, values) -> dict[tuple, mf.AxisModel]:
+    def models(self, values) -> dict[tuple, pl.AxisModel]:
         """The evaluated axis model at every setting of the data (keyed by setting)."""
         spec = self.spec.with_values(self.free, values) if self.free else self.spec
         effects = None
-        built: dict[tuple, mf.AxisModel] = {}
+        built: dict[tuple, pl.AxisModel] = {}
         out = {}
         for s in self.data.settings:
             key = self.model_key(s)
@@ -921,7 +922,7 @@ class Objective:
                 else:
                     if effects is None:
                         effects = spec.effect_set()
-                    built[key] = mf.evaluate_axis(
+                    built[key] = pl.axis_model(
                         spec.machine,
                         s[0],
                         effects=effects,

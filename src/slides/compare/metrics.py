@@ -327,7 +327,7 @@ def picked_peaks(
     data: Dataset, ev: Evaluation, objective: ft.Objective
 ) -> tuple[md.ModeMatch, ...]:
     """Peaks picked from the measured acceleration/speed FRFs, matched with the model."""
-    from slides.compare.model_frf import evaluate_axis
+    from slides.pipeline import axis_model
 
     out = []
     cache: dict = {}
@@ -348,7 +348,7 @@ def picked_peaks(
         for fp, amp in md.pick_peaks(f, np.exp(item.log_h), fmin=f.min() * 1.05):
             s = item.setting
             if s not in cache:
-                cache[s] = evaluate_axis(
+                cache[s] = axis_model(
                     objective.spec.machine,
                     s[0],
                     effects=objective.spec.effect_set(),

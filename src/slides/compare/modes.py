@@ -10,7 +10,7 @@ both flanks (:func:`seen_modes`; a pole cancelled by a nearby zero, or too narro
 small for the line spacing, does not show).
 
 A peak seen at the tool in another direction than the feed is matched with the modes the
-model shows at the tool in that direction when the plant models it (``tool_directions``
+model shows at the tool in that direction when the plant models it (``tool_position_<d>``
 of the hydrostatics / cross_coupling effects), else with those it shows along the feed
 (a mode's frequency is a property of the structure, not of the direction it is seen in).
 
@@ -25,7 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slides.compare.model_frf import AxisModel
+from slides.compare.model_frf import per_torque
+from slides.pipeline import AxisModel
 
 #: A model pole is seen at a point when its FRF peak stands this far above its flanks [dB].
 PROMINENCE_DB = 0.5
@@ -53,32 +54,15 @@ class ModelMode:
     damping: float
 
 
-def plant_poles(plant) -> np.ndarray:
-    """Poles of a plant [rad/s] (complex), from its structure if it has one.
-
-    A :class:`~slides.effects.torsion.DrivePlant` (or anything with ``poles()``) gives its
-    own; a two-mass :class:`~slides.stages.plant.PlantResult` the poles of its rationals;
-    modal extension terms (eq. 1.36) add theirs.
-    """
-    if hasattr(plant, "poles"):
-        p = np.asarray(plant.poles(), complex)
-    else:
-        p = np.r_[plant.torque_to_angle.poles(), plant.torque_to_slide.poles()]
-    extra = []
-    for _, xi, w in getattr(plant, "extra_modes", ()):
-        extra.extend(np.roots([1.0, 2 * xi * w, w * w]))
-    return np.r_[p, np.asarray(extra, complex)]
-
-
 def model_modes(
     model: AxisModel, *, fmin: float = 1.0, fmax: float = 2.0e4
 ) -> tuple[ModelMode, ...]:
     """Resonant modes of one axis model between ``fmin`` and ``fmax`` [Hz], ascending."""
     key = ("modes", fmin, fmax)
-    cache = model._cache.get(key)
+    cache = model.cache.get(key)
     if cache is not None:
         return cache
-    p = plant_poles(model.plant)
+    p = np.asarray(model.plant.poles(), complex)
     p = p[(p.imag > 0) & np.isfinite(p)]
     w = np.abs(p)
     zeta = -p.real / np.where(w > 0, w, 1.0)
@@ -95,7 +79,7 @@ def model_modes(
         if not dedup or abs(m.frequency / dedup[-1].frequency - 1) > 1e-9:
             dedup.append(m)
     out = tuple(dedup)
-    model._cache[key] = out
+    model.cache[key] = out
     return out
 
 
@@ -103,17 +87,15 @@ def point_response(model: AxisModel, point: str, frequency, direction: str | Non
     """Per motor torque: motor speed (``"motor"``), slide or tool acceleration at ``frequency``.
 
     ``direction`` picks the tool's direction when the plant models more than the feed
-    (``tool_directions``, hydrostatics / cross_coupling effects) and moves the tool
+    (``tool_position_<d>``, hydrostatics / cross_coupling effects) and moves the tool
     there; otherwise the tool along the feed.
     """
     s = 2j * np.pi * np.asarray(frequency, float)
     if point == "tool" and direction not in (None, model.name):
-        dirs = getattr(model.plant, "tool_directions", None)
-        if dirs is not None:
-            r = np.asarray(dirs(s)[direction])
-            if np.any(r != 0):
-                return s * s * r
-    t = model.per_torque(s)
+        r = model.plant.response(s)[f"tool_position_{direction}"]
+        if np.any(r != 0):
+            return s * s * r
+    t = per_torque(model, s)
     if point == "motor":
         return s * t["motor"]
     return s * s * t["tool" if point == "tool" else "slide"]
@@ -140,11 +122,11 @@ def seen_modes(
     mass) does not show in a spectrum.
     """
     key = ("seen", point, direction, resolution, fmax)
-    if key in model._cache:
-        return model._cache[key]
+    if key in model.cache:
+        return model.cache[key]
     modes = model_modes(model, fmax=fmax)
     if not modes:
-        model._cache[key] = ()
+        model.cache[key] = ()
         return ()
     f = np.array([m.frequency for m in modes])
     d = np.clip(
@@ -158,7 +140,7 @@ def seen_modes(
     mid = np.sqrt(np.mean(mag[2 * n :].reshape(n, -1) ** 2, axis=1))
     ratio = 20 * np.log10(mid / np.maximum(lo, hi))
     out = tuple(m for m, r in zip(modes, ratio, strict=True) if r >= PROMINENCE_DB)
-    model._cache[key] = out
+    model.cache[key] = out
     return out
 
 

@@ -14,28 +14,19 @@ one parameter, the span at z = 0).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import replace
 from typing import Annotated, Literal
 
-import numpy as np
 from pydantic import Field
 
-from slides.effects.base import AxisParams, Effect
+from slides.effects.base import AxisContext, AxisParams, Effect
 from slides.errors import EffectError
 from slides.model.units import quantity
 from slides.physics import nut_position as nutp
 from slides.physics import screw
-from slides.stages.mechanics import AxisMechanics
+from slides.plant.mechanics import AxisMechanics
 
 Supports = Literal["fixed-free", "fixed-supported", "fixed-fixed", "supported-supported"]
-
-
-@dataclass(frozen=True)
-class NutMechanics(AxisMechanics):
-    """Axis mechanics with the nut position that set ``k_screw`` [m] (read by the torsion effect)."""
-
-    nut_position: float = 0.0
-    screw_span: float = 0.0
 
 
 class Params(AxisParams):
@@ -45,8 +36,8 @@ class Params(AxisParams):
     nut_position: Annotated[quantity("m"), Field(ge=0.0, le=20.0)] | None = None
     # The end whose bearing takes the thrust: the nut moving away from it softens the axis.
     fixed_end: Literal["motor_end", "far_end"] = "motor_end"
-    # Design values, read from the axis when the pipeline passes it; give them here
-    # otherwise. 20 m bounds any machine-tool screw.
+    # Design values, read from the axis design; given here they override it (and stand
+    # in for it when a hook runs without a design). 20 m bounds any machine-tool screw.
     supports: Supports | None = None
     screw_length: Annotated[quantity("m"), Field(gt=0.0, le=20.0)] | None = None
     effective_length: Annotated[quantity("m"), Field(gt=0.0, le=20.0)] | None = None
@@ -62,8 +53,7 @@ def _design(p: Params, axis):
     missing = [k for k, v in out.items() if v is None]
     if missing:
         raise EffectError(
-            f"needs {', '.join(missing)}: give them in params (the pipeline does not pass the "
-            "axis design to effect hooks)",
+            f"needs {', '.join(missing)}: give them in params or the axis design",
             field=f"effects.axial_stiffness.params.{missing[0]}",
         )
     return out["screw_length"], out["effective_length"], out["supports"]
@@ -76,16 +66,14 @@ def default_nut_position(screw_length, effective_length, supports, fixed_end) ->
     return effective_length if fixed_end == "motor_end" else screw_length - effective_length
 
 
-def mechanics(axis_name, mech: AxisMechanics, params: Params, axis=None) -> AxisMechanics:
-    """Mechanics hook: ``mech`` with k_screw and k from the nut position (a :class:`NutMechanics`).
+def mechanics(ctx: AxisContext, mech: AxisMechanics, params: Params) -> AxisMechanics:
+    """Mechanics hook: ``mech`` with k_screw and k from the nut position (and that position).
 
-    ``axis`` is the axis design (screw length, effective length, supports); without it
-    they come from ``params``.
+    The screw's length, effective length and supports come from ``ctx.axis`` unless
+    ``params`` gives them.
     """
-    if not params.applies(axis_name):
-        return mech
-    p = params.for_axis(axis_name)
-    length, l_eff, supports = _design(p, axis)
+    p = params
+    length, l_eff, supports = _design(p, ctx.axis)
     a = p.nut_position
     if a is None:
         a = default_nut_position(length, l_eff, supports, p.fixed_end)
@@ -100,16 +88,7 @@ def mechanics(axis_name, mech: AxisMechanics, params: Params, axis=None) -> Axis
     ea = mech.k_screw * l_eff  # E A of the design's screw
     k_screw = float(nutp.screw_stiffness_at_nut(ea, a, length, supports, p.fixed_end))
     k = float(screw.series_stiffness(mech.k_side_plate, mech.k_bearings, k_screw, mech.k_nut))
-    base = {f.name: getattr(mech, f.name) for f in fields(AxisMechanics)}
-    base.update(k_screw=k_screw, k=k)
-    return NutMechanics(**base, nut_position=float(a), screw_span=span)
-
-
-def frf(axis, params=None, omega=None, *, axis_name: str = "z") -> dict[str, np.ndarray]:
-    """Plant FRFs of ``axis`` with this effect on (see :func:`slides.effects.torsion.model_frfs`)."""
-    from slides.effects.torsion import model_frfs
-
-    return model_frfs(axis, [(EFFECT, params or {})], omega, axis_name=axis_name)
+    return replace(mech, k_screw=k_screw, k=k, nut_position=float(a), screw_span=span)
 
 
 EFFECT = Effect(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -15,6 +14,34 @@ from slides.errors import EffectError
 
 class NoParams(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+@dataclass(frozen=True)
+class AxisContext:
+    """What a hook knows besides the thing it edits: which axis, its design, the machine.
+
+    Attributes
+    ----------
+    name : {"z", "x"}
+        The axis the hook acts on.
+    axis : slides.model.design.Axis or None
+        Its design (None when a hook is run on bare mechanics, e.g. in a test).
+    machine : slides.model.design.Machine or None
+        The whole design.
+    mechanics : dict
+        ``{axis name: AxisMechanics}`` of the axes after the mechanics hooks (empty while
+        the mechanics hooks themselves run); the other axis's is how an effect reads it.
+    """
+
+    name: str
+    axis: Any = None
+    machine: Any = None
+    mechanics: dict = field(default_factory=dict)
+
+    @property
+    def other(self) -> str:
+        """The other axis's name."""
+        return "x" if self.name == "z" else "z"
 
 
 @dataclass(frozen=True)
@@ -33,11 +60,13 @@ class Effect:
         Where the equations come from.
     signature : str
         The residual it explains when it is missing (used by diagnosis).
-    mechanics, plant, loop : callable or None
-        Hooks: ``mechanics(axis_name, mech, params, *, axis) -> mech``;
-        ``plant(axis_name, plant, params, mech, *, axis) -> plant``;
-        ``loop(axis_name, blocks, params) -> blocks``. ``axis`` (the axis design) and
-        ``machine`` are passed only to hooks that declare them (see :func:`call_hook`).
+    mechanics, structure, loop : callable or None
+        Hooks, all ``hook(ctx, thing, params) -> thing`` with ``ctx`` an
+        :class:`AxisContext` and ``params`` this axis's parameters (per-axis overrides
+        merged; the pipeline calls a hook only for the axes the effect acts on):
+        ``mechanics`` edits the :class:`~slides.plant.mechanics.AxisMechanics`,
+        ``structure`` the :class:`~slides.plant.spec.DriveSpec`, ``loop`` the
+        :class:`~slides.plant.loop.LoopBlocks`.
     needs : tuple of str
         Design fields the effect reads.
     """
@@ -48,7 +77,7 @@ class Effect:
     source: str = ""
     signature: str = ""
     mechanics: Callable | None = None
-    plant: Callable | None = None
+    structure: Callable | None = None
     loop: Callable | None = None
     needs: tuple[str, ...] = field(default_factory=tuple)
 
@@ -61,18 +90,6 @@ class Effect:
             raise EffectError(
                 f"{err['msg']}", field=f"effects.{self.slot}.params.{loc}".rstrip(".")
             ) from None
-
-
-def call_hook(hook, *args, axis, **context):
-    """Call an effect hook, passing ``axis=`` and each ``context`` keyword (e.g. the
-    ``machine``) only if the hook declares it, so effects written against the shorter
-    signature keep working."""
-    try:
-        params = inspect.signature(hook).parameters
-    except (TypeError, ValueError):
-        params = {}
-    kwargs = {k: v for k, v in {"axis": axis, **context}.items() if k in params}
-    return hook(*args, **kwargs)
 
 
 AxisName = Literal["z", "x"]

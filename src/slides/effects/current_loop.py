@@ -7,24 +7,22 @@ through the loop blocks. ``dead_time`` adds the current controller's computation
 PWM delay ``e^{-s T_d}`` on the current setpoint (not in the thesis; of the order of one
 or two current-controller periods).
 
-The dead time acts in series with the actuator; since :class:`LoopBlocks` has no slot
-for it, the loop's copy of the plant (``blocks.plant``, not the stage's result) is
-wrapped so that ``angle(s)`` carries ``e^{-s T_d}``. Actuator and plant multiply in every
-loop transfer, so this is exact.
+The dead time is the loop blocks' ``current_dead_time``: it acts in series with the
+current loop (:meth:`slides.plant.loop.LoopBlocks.current_loop`), on the torque input
+only.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from slides.effects.base import AxisParams, Effect
+from slides.effects.base import AxisContext, AxisParams, Effect
 from slides.model.units import quantity
-from slides.physics import control_blocks as cb
-from slides.stages.plant import PlantResult
+from slides.plant.loop import LoopBlocks
 
 
 class Params(AxisParams):
@@ -54,78 +52,15 @@ class Params(AxisParams):
         return design_bandwidth if self.bandwidth is None else self.bandwidth
 
 
-@dataclass(frozen=True)
-class DelayedPlant(PlantResult):
-    """The loop's view of ``inner`` with a dead time on the torque: ``angle(s) e^{-s T}``."""
-
-    inner: PlantResult | None = None
-    delay: float = 0.0
-
-    def angle(self, s):
-        s = np.asarray(s, complex)
-        return self.inner.angle(s) * cb.delay(s, self.delay)
-
-    def slide(self, s):
-        return self.inner.slide(s)
-
-    def resonances(self) -> np.ndarray:
-        return self.inner.resonances()
-
-    def __getattr__(self, name):  # anything else (tool, spec, frfs ...) from the inner plant
-        if name.startswith("__") or name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
-
-
-def delayed(plant: PlantResult, delay: float) -> PlantResult:
-    """``plant`` with a dead time ``delay`` [s] on its torque input (``plant`` if 0)."""
-    if delay <= 0:
-        return plant
-    if isinstance(plant, DelayedPlant):
-        return replace(plant, delay=plant.delay + delay)
-    keep = {
-        k: getattr(plant, k)
-        for k in (
-            "force_to_shaft",
-            "shaft_to_slide",
-            "torque_to_angle",
-            "angle_to_slide",
-            "torque_to_slide",
-            "extra_modes",
-        )
-    }
-    return DelayedPlant(**keep, inner=plant, delay=delay)
-
-
-def loop(axis_name, blocks, params: Params):
+def loop(ctx: AxisContext, blocks: LoopBlocks, params: Params) -> LoopBlocks:
     """Loop hook: the current-loop model, bandwidth and damping, and the dead time."""
-    if not params.applies(axis_name):
-        return blocks
-    p = params.for_axis(axis_name)
     return replace(
         blocks,
-        current_model=p.model,
-        current_bandwidth=p.resolved_bandwidth(blocks.current_bandwidth),
-        current_damping=p.damping,
-        plant=delayed(blocks.plant, p.dead_time),
+        current_model=params.model,
+        current_bandwidth=params.resolved_bandwidth(blocks.current_bandwidth),
+        current_damping=params.damping,
+        current_dead_time=blocks.current_dead_time + params.dead_time,
     )
-
-
-def frf(params=None, omega=None, *, axis_name: str = "z", design_bandwidth: float = 1000.0):
-    """Current setpoint -> actual current (closed current loop with dead time) on ``omega``.
-
-    Returns ``{"current_loop": ...}`` [-] (the quantity pair ``current_setpoint`` ->
-    ``motor_current`` of :mod:`slides.model.measurements`); ``design_bandwidth`` [Hz]
-    stands in for the design's when the params give none.
-    """
-    p = EFFECT.validate_params(params or {}) if not isinstance(params, Params) else params
-    s = 1j * np.asarray(omega, float)
-    if not p.applies(axis_name):
-        return {"current_loop": cb.first_order_lag(s, design_bandwidth)}
-    p = p.for_axis(axis_name)
-    bw = p.resolved_bandwidth(design_bandwidth)
-    lag = cb.pt2(s, bw, p.damping) if p.model == "pt2" else cb.first_order_lag(s, bw)
-    return {"current_loop": lag * cb.delay(s, p.dead_time)}
 
 
 EFFECT = Effect(

@@ -2,8 +2,8 @@
 
 Source: thesis §1.7.1, fig. 1.18: "b1 and b2 are viscous friction acting on the moving
 elements (usually neglected, set to zero)". The two-mass transfers with b1, b2 are
-:func:`slides.physics.friction.two_mass_viscous`; with a torsional screw or a tool mode
-on, b1 acts on the motor rotor and b2 on the slide body of the structural plant. Both
+:func:`slides.physics.drive.two_mass_polynomials`; with a torsional screw or a tool
+mode on, b1 acts on the motor rotor and b2 on the slide body of the structural plant. Both
 are translational equivalents [N s/m], as in fig. 1.18: a rotary viscous torque
 coefficient b_rot [N m s/rad] is b1 = b_rot (2 pi / l)^2.
 """
@@ -13,12 +13,11 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Annotated
 
-import numpy as np
 from pydantic import Field
 
-from slides.effects.base import AxisParams, Effect
-from slides.effects.torsion import as_drive_plant, drive_spec, model_frfs
+from slides.effects.base import AxisContext, AxisParams, Effect
 from slides.model.units import quantity
+from slides.plant.spec import DriveSpec
 
 
 class Params(AxisParams):
@@ -30,17 +29,9 @@ class Params(AxisParams):
     b2: Annotated[quantity("N*s/m"), Field(ge=0.0, le=1e6)] = 0.0
 
 
-def plant(axis_name, plant, params: Params, mech, axis=None):
-    """Plant hook: ``plant`` with b1 on the motor side and b2 on the slide (a ``DrivePlant``)."""
-    if not params.applies(axis_name):
-        return plant
-    p = params.for_axis(axis_name)
-    return as_drive_plant(plant, replace(drive_spec(plant, mech), b1=p.b1, b2=p.b2))
-
-
-def frf(axis, params=None, omega=None, *, axis_name: str = "z") -> dict[str, np.ndarray]:
-    """Plant FRFs of ``axis`` with this effect on (see :func:`slides.effects.torsion.model_frfs`)."""
-    return model_frfs(axis, [(EFFECT, params or {})], omega, axis_name=axis_name)
+def structure(ctx: AxisContext, spec: DriveSpec, params: Params) -> DriveSpec:
+    """Structure hook: ``spec`` with b1 on the motor side and b2 on the slide."""
+    return replace(spec, b1=params.b1, b2=params.b2)
 
 
 EFFECT = Effect(
@@ -53,6 +44,6 @@ EFFECT = Effect(
         "frequency instead of rising as 1/f (the two-mass rigid body), and extra damping "
         "of the axial resonance"
     ),
-    plant=plant,
+    structure=structure,
     needs=("masses", "stiffness", "screw.lead", "motor"),
 )

@@ -36,38 +36,26 @@ modal`` (default) therefore gives every mode the ratio ``damping_ratio`` (a fit
 parameter); ``damping: pads`` uses the pads' C_oop as a (non-proportional) damping
 matrix.
 
-This module also holds :class:`SlideAssemblyPlant`, the structural plant with the
-slide's out-of-feed parts (these rigid-body modes, and the other axis's axial mode of
-``cross_coupling.other_axis.v1``); like :class:`~slides.effects.torsion.DrivePlant`, it
-belongs in :mod:`slides.stages.plant`.
+The hook sets the drive spec's :class:`~slides.plant.spec.RigidBodySpec`; the plant
+(:class:`slides.plant.structural.Plant`) adds the modes' tool motion to its
+``tool_position_<d>`` outputs.
 """
 
 from __future__ import annotations
 
-import inspect
-from dataclasses import dataclass, replace
-from typing import Annotated, Any, Literal
+from dataclasses import replace
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from slides.effects.base import AxisParams, Effect
-from slides.effects.torsion import (
-    OMEGA,
-    DrivePlant,
-    drive_spec,
-    plant_frfs,
-    two_mass_rationals,
-)
+from slides.effects.base import AxisContext, AxisParams, Effect
 from slides.errors import EffectError
 from slides.model.units import quantity
 from slides.physics import hydrostatic as hs
 from slides.physics import rigid_body as rb
-from slides.physics import substructure as sub
-from slides.stages.mechanics import AxisMechanics
-
-#: Machine directions, in the order of every 3-vector here.
-DIRECTIONS = ("x", "y", "z")
+from slides.plant.mechanics import AxisMechanics
+from slides.plant.spec import DIRECTIONS, DriveSpec, RigidBodySpec
 
 #: Pad stiffness [N/m] when neither ``pad`` nor ``pad_stiffness`` is given: eq. 1.6 for a
 #: pad of fig. 1.6's typical size (W = L = 0.1 m, d = 0.01 m) at 50 bar, beta = 0.5 and a
@@ -259,53 +247,15 @@ def pad_values(p: Params) -> tuple[float, float | None]:
     return lam, p.pad_damping
 
 
-@dataclass(frozen=True)
-class RigidBodySpec:
-    """The slide's rigid-body modes on its pads, ready to evaluate (SI).
-
-    Attributes
-    ----------
-    feed : str
-        The axis direction (the translation left to the drive).
-    frequencies : tuple of float
-        Undamped modal frequencies [rad/s], ascending (eq. 1.11).
-    shapes : tuple of tuple of float
-        Mass-normalised mode shapes, shape (6, m), coordinates
-        :data:`slides.physics.rigid_body.COORDINATES` (eq. 1.12, 1.13).
-    damping : tuple of tuple of float
-        ``Q^T C Q`` [1/s], shape (m, m).
-    load : tuple of float
-        ``Q^T g_nut``: modal force per newton at the nut along the feed.
-    output : tuple of tuple of float
-        Tool displacement along x, y, z per modal coordinate, shape (3, m).
-    """
-
-    feed: str
-    frequencies: tuple[float, ...]
-    shapes: tuple[tuple[float, ...], ...]
-    damping: tuple[tuple[float, ...], ...]
-    load: tuple[float, ...]
-    output: tuple[tuple[float, ...], ...]
-
-    @property
-    def frequencies_hz(self) -> np.ndarray:
-        """Eigenfrequencies [Hz], ascending."""
-        return np.asarray(self.frequencies) / (2 * np.pi)
-
-    def tool_per_nut_force(self, s) -> np.ndarray:
-        """Tool displacement along x, y, z per nut force [m/N], shape ``(len(s), 3)``."""
-        return rb.modal_response(s, self.frequencies, self.damping, self.load, self.output)
-
-
-def rigid_body_spec(p: Params, mech: AxisMechanics, axis_name: str) -> RigidBodySpec:
+def rigid_body_spec(p: Params, mech: AxisMechanics | DriveSpec, axis_name: str) -> RigidBodySpec:
     """Mass, stiffness and damping of the slide on its pads and its modes (one axis).
 
     Parameters
     ----------
     p : Params
         This axis's parameters (``params.for_axis(axis_name)``).
-    mech : AxisMechanics
-        The axis mechanics (``m2b`` when ``p.mass`` is None).
+    mech : AxisMechanics or DriveSpec
+        The axis mechanics or drive spec (``m2b`` when ``p.mass`` is None).
     axis_name : {"z", "x"}
         The feed direction.
 
@@ -365,200 +315,15 @@ def rigid_body_spec(p: Params, mech: AxisMechanics, axis_name: str) -> RigidBody
     )
 
 
-# --- the structural plant with the slide's out-of-feed parts ------------------------------
-
-
-@dataclass(frozen=True)
-class SlideAssemblyPlant(DrivePlant):
-    """A :class:`~slides.effects.torsion.DrivePlant` whose slide has out-of-feed dynamics.
-
-    Two optional parts act on substructure B (the slide) of eq. 2.5:
-
-    - ``rigid_body`` (:class:`RigidBodySpec`): the slide's rigid-body modes on its
-      hydrostatic pads, driven by the nut force, seen only at the tool (one-way);
-    - ``cross`` (``slides.effects.cross_coupling.CrossAxisSpec``): the other axis's axial
-      mode, inertially coupled to the slide; it changes Y22B and Y32B and so the motor,
-      slide and tool transfers (two-way).
-
-    ``tool(s)`` is motor torque -> tool position along the feed with both parts;
-    :meth:`tool_directions` gives the tool along x, y and z [m/(N m)].
-    """
-
-    axis_name: str = "z"
-    rigid_body: RigidBodySpec | None = None
-    cross: Any = None
-
-    def substructures(self, s) -> tuple[np.ndarray, ...]:
-        """``Y11A, Y12A, Y21A, Y22A, Y22B, Y32B`` of the drive and the bare slide at ``s``
-        (see :meth:`DrivePlant.substructure_receptances`)."""
-        return self.substructure_receptances(s)
-
-    def _receptances(self, s):
-        shape = s.shape
-        s = s.ravel()
-        y11a, y12a, y21a, y22a, y22b, y32b = self.substructures(s)
-        zero = np.zeros(s.shape, complex)
-        y3o = zero
-        if self.cross is not None:
-            y22b, y32b, y3o = self.cross.substructure_b(
-                s, y22b, y32b, self.spec.slide_and_tool_masses()[1]
-            )
-        y11, y21, y31 = sub.join(y11a, y12a, y21a, y22a, y22b, y32b)
-        nut = y21a / (y22a + y22b)  # interface force per motor torque [N/(N m)], eq. 2.5
-        tool = {d: zero.copy() for d in DIRECTIONS}
-        tool[self.axis_name] = tool[self.axis_name] + y31
-        if self.cross is not None:
-            tool[self.cross.direction] = tool[self.cross.direction] + y3o * nut
-        if self.rigid_body is not None:
-            extra = self.rigid_body.tool_per_nut_force(s) * nut[:, None]
-            for i, d in enumerate(DIRECTIONS):
-                tool[d] = tool[d] + extra[:, i]
-        out = {
-            "motor_angle": y11,
-            "slide_position": y21,
-            "tool_position": tool[self.axis_name],
-            "nut_force": nut,
-        }
-        out.update({f"tool_position_{d}": v for d, v in tool.items()})
-        return {k: v.reshape(shape) for k, v in out.items()}
-
-    def tool_directions(self, s) -> dict[str, np.ndarray]:
-        """Motor torque -> tool position along ``x``, ``y``, ``z`` [m/(N m)]."""
-        r = self.receptances(s)
-        return {d: r[f"tool_position_{d}"].copy() for d in DIRECTIONS}
-
-    def nut_force(self, s) -> np.ndarray:
-        """Motor torque -> force of the nut on the slide [N/(N m)] (the interface force)."""
-        return self.receptances(s)["nut_force"].copy()
-
-    def assembled(self) -> dict:
-        """The axis's matrices (:meth:`DrivePlant.assembled`) with the coupled other mode.
-
-        The other axis's degrees of freedom go in before the tool's (which stays last);
-        the rigid-body modes are one-way and not in them. An uncoupled other mode
-        (``coupling = 0``) is not observable from this axis and is left out.
-        """
-        base = super().assembled()
-        if self.cross is None or self.cross.coupling == 0:
-            return base
-        _, mt = self.spec.slide_and_tool_masses()
-        t = self.spec.tool
-        tool = None
-        if mt > 0:
-            tool = (mt * t.frequency**2, 2 * t.damping_ratio * t.frequency * mt)
-        m, k, c = self.cross.extend(
-            base["mass"],
-            base["stiffness"],
-            base["damping"],
-            nut=self._a["nut"],
-            g=self.spec.g,
-            tool=tool,
-        )
-        return {"mass": m, "stiffness": k, "damping": c, "motor": base["motor"]}
-
-    def modal_frequencies(self) -> np.ndarray:
-        """|pole| / 2 pi of the axis's elastic modes and the rigid-body modes [Hz], ascending."""
-        f = super().modal_frequencies()
-        if self.rigid_body is not None:
-            f = np.sort(np.r_[f, self.rigid_body.frequencies_hz])
-        return f
-
-    def frfs(self, omega) -> dict[str, np.ndarray]:
-        """:func:`~slides.effects.torsion.plant_frfs` plus ``tool_position_<d>`` [m/(N m)]
-        and ``tool_acceleration_<d>`` [(m/s^2)/(N m)] for ``d`` in x, y, z."""
-        out = plant_frfs(self, omega)
-        s = 1j * np.asarray(omega, float)
-        for d, v in self.tool_directions(s).items():
-            out[f"tool_position_{d}"] = v
-            out[f"tool_acceleration_{d}"] = s * s * v
-        return out
-
-
-def with_slide_parts(plant, mech: AxisMechanics, axis_name: str, **parts) -> SlideAssemblyPlant:
-    """``plant`` as a :class:`SlideAssemblyPlant` with ``parts`` (``rigid_body=``, ``cross=``) set."""
-    if isinstance(plant, SlideAssemblyPlant):
-        return replace(plant, **parts)
-    spec = drive_spec(plant, mech)
-    return SlideAssemblyPlant(
-        **two_mass_rationals(spec),
-        extra_modes=tuple(plant.extra_modes),
-        spec=spec,
-        axis_name=axis_name,
-        **parts,
-    )
-
-
-def _call(hook, *args, axis, machine=None):
-    """Call a hook with ``axis=`` and, if it declares it and it is given, ``machine=``."""
-    try:
-        names = inspect.signature(hook).parameters
-    except (TypeError, ValueError):
-        names = {}
-    kw = {}
-    if "axis" in names:
-        kw["axis"] = axis
-    if "machine" in names and machine is not None:
-        kw["machine"] = machine
-    return hook(*args, **kw)
-
-
-def slide_frfs(axis, effects, omega=None, *, axis_name: str = "z", machine=None):
-    """Plant FRFs of ``axis`` with ``effects`` on, the tool along x, y and z included.
-
-    As :func:`slides.effects.torsion.model_frfs` (mechanics hooks, then plant hooks, in
-    slot order, no closed loop), and hooks that declare ``machine`` get ``machine``.
-
-    Parameters
-    ----------
-    axis : slides.model.design.Axis
-        The axis design.
-    effects : iterable of (Effect, params)
-        Effects and their parameters (a params model or a dict with units).
-    omega : array_like, optional
-        Frequencies [rad/s]; default :data:`slides.effects.torsion.OMEGA`.
-    axis_name : {"z", "x"}
-        Which axis ``axis`` is.
-    machine : slides.model.design.Machine, optional
-        The whole design, for effects that read the other axis.
-
-    Returns
-    -------
-    dict
-        Keys of :func:`~slides.effects.torsion.plant_frfs`, and with a
-        :class:`SlideAssemblyPlant` also ``tool_position_<d>`` [m/(N m)] and
-        ``tool_acceleration_<d>`` [(m/s^2)/(N m)], ``d`` in x, y, z.
-    """
-    from slides.model.effects import SLOTS
-
-    chosen = sorted(effects, key=lambda ep: SLOTS.index(ep[0].slot))
-    chosen = [(e, p if not isinstance(p, dict) else e.validate_params(p)) for e, p in chosen]
-    from slides.pipeline import axis_plant
-
-    _, pl = axis_plant(axis_name, axis, chosen, machine=machine)
-    omega = OMEGA if omega is None else omega
-    return pl.frfs(omega) if isinstance(pl, SlideAssemblyPlant) else plant_frfs(pl, omega)
-
-
 # --- the effect ----------------------------------------------------------------------------
 
 
-def plant(axis_name, plant, params: Params, mech, axis=None):
-    """Plant hook: ``plant`` with the slide's rigid-body modes at the tool (a :class:`SlideAssemblyPlant`).
+def structure(ctx: AxisContext, spec: DriveSpec, params: Params) -> DriveSpec:
+    """Structure hook: ``spec`` with the slide's rigid-body modes (seen at the tool only).
 
     The motor and slide transfers are unchanged (one-way coupling, module docstring).
     """
-    if not params.applies(axis_name):
-        return plant
-    spec = rigid_body_spec(params.for_axis(axis_name), mech, axis_name)
-    return with_slide_parts(plant, mech, axis_name, rigid_body=spec)
-
-
-def frf(axis, params=None, omega=None, *, axis_name: str = "z") -> dict[str, np.ndarray]:
-    """Plant FRFs of ``axis`` with this effect on, the tool along x, y, z included.
-
-    See :func:`slide_frfs`; ``params`` is a :class:`Params` or a dict with units.
-    """
-    return slide_frfs(axis, [(EFFECT, params or {})], omega, axis_name=axis_name)
+    return replace(spec, rigid_body=rigid_body_spec(params, spec, ctx.name))
 
 
 EFFECT = Effect(
@@ -579,6 +344,6 @@ EFFECT = Effect(
         "(candidates in Appendix A: 304-308 Hz at the tool in y under z excitation, "
         "371-375 Hz under x excitation, the x 11-14 tool-y/slide ratio at 879 Hz)"
     ),
-    plant=plant,
+    structure=structure,
     needs=("masses.slide",),
 )

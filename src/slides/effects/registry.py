@@ -1,17 +1,30 @@
-"""All effect registrations, explicitly, in one place.
+"""All effect registrations, explicitly, in one place, and the check of a design's choices.
 
 Outside packages add effects through the ``slides.effects`` entry-point group: each
-entry point names a callable returning an :class:`~slides.effects.base.Effect`.
+entry point names a callable returning an :class:`~slides.effects.base.Effect`; they
+load at the first lookup.
 """
 
 from __future__ import annotations
 
+from pydantic import BaseModel
+
+from slides.effects import (
+    axial_stiffness,
+    cross_coupling,
+    current_loop,
+    friction,
+    hydrostatics,
+    sensors,
+    tool_structure,
+    torsion,
+)
 from slides.effects.base import Effect
 from slides.errors import EffectError
-from slides.model.effects import SLOTS
+from slides.model.effects import SLOTS, EffectsSpec
 
 _REGISTRY: dict[str, dict[str, Effect]] = {slot: {} for slot in SLOTS}
-_LOADED = False
+_ENTRY_POINTS_LOADED = False
 
 
 def register(effect: Effect) -> Effect:
@@ -21,43 +34,26 @@ def register(effect: Effect) -> Effect:
     return effect
 
 
-def _load() -> None:
-    global _LOADED
-    if _LOADED:
-        return
-    _LOADED = True
-    for slot in SLOTS:
-        register(Effect(name="none", slot=slot, source="no effect (null choice)"))
-    from slides.effects import sensors
+for _slot in SLOTS:
+    register(Effect(name="none", slot=_slot, source="no effect (null choice)"))
+for _module in (
+    sensors,
+    torsion,
+    axial_stiffness,
+    tool_structure,
+    friction,
+    current_loop,
+    hydrostatics,
+    cross_coupling,
+):
+    register(_module.EFFECT)
 
-    register(sensors.EFFECT)
-    try:
-        from slides.effects import (
-            axial_stiffness,
-            cross_coupling,
-            current_loop,
-            friction,
-            hydrostatics,
-            tool_structure,
-            torsion,
-        )
-    except ImportError as exc:
-        # The design model validates its default (all-"none") effects while its class is
-        # being defined; when that happens halfway through an import of slides.stages
-        # (which these effects build on), they cannot load yet. The null choices, all
-        # that validation needs, are registered; the rest loads at the next lookup (a
-        # genuine import error surfaces there).
-        if "partially initialized" not in str(exc):
-            raise
-        _LOADED = False
+
+def _load_entry_points() -> None:
+    global _ENTRY_POINTS_LOADED
+    if _ENTRY_POINTS_LOADED:
         return
-    register(torsion.EFFECT)
-    register(axial_stiffness.EFFECT)
-    register(tool_structure.EFFECT)
-    register(friction.EFFECT)
-    register(current_loop.EFFECT)
-    register(hydrostatics.EFFECT)
-    register(cross_coupling.EFFECT)
+    _ENTRY_POINTS_LOADED = True
     from importlib.metadata import entry_points
 
     for ep in entry_points(group="slides.effects"):
@@ -65,19 +61,36 @@ def _load() -> None:
 
 
 def get(slot: str, name: str) -> Effect:
-    _load()
+    _load_entry_points()
     if slot not in _REGISTRY:
         raise EffectError(f"unknown slot {slot!r}; known: {', '.join(SLOTS)}")
     try:
         return _REGISTRY[slot][name]
     except KeyError:
-        known = ", ".join(sorted(_REGISTRY[slot]))
+        known_ = ", ".join(sorted(_REGISTRY[slot]))
         raise EffectError(
-            f"unknown effect {name!r}; known for this slot: {known}", field=f"effects.{slot}.name"
+            f"unknown effect {name!r}; known for this slot: {known_}", field=f"effects.{slot}.name"
         ) from None
 
 
 def known(slot: str | None = None) -> dict[str, list[str]]:
-    _load()
+    _load_entry_points()
     slots = [slot] if slot else list(SLOTS)
     return {s: sorted(_REGISTRY[s]) for s in slots}
+
+
+def check(effects: EffectsSpec) -> tuple[tuple[Effect, BaseModel], ...]:
+    """Every slot's effect and its validated parameters, in slot order.
+
+    Raises
+    ------
+    EffectError
+        An unknown name (field ``effects.<slot>.name``, the known names listed) or
+        parameters that do not fit the effect (``effects.<slot>.params.<field>``).
+    """
+    out = []
+    for slot in SLOTS:
+        choice = getattr(effects, slot)
+        eff = get(slot, choice.name)
+        out.append((eff, eff.validate_params(choice.params)))
+    return tuple(out)

@@ -3,11 +3,6 @@
 Source: a measurement chain (encoder interface, filtering, bus) adds a pure delay
 e^{-sT} to the fed-back signal; thesis §2.3.1 ("with a sensor delay the feedback
 loop is closed") gives the structure but no value.
-
-This module also holds :class:`AxisParams`, the per-axis parameter convention every
-effect's params model shares (top-level values for both axes, ``z:``/``x:`` overrides,
-``axes:`` to act on one axis only). It belongs in :mod:`slides.effects.base`; it lives
-here, with the first registered effect, until it moves.
 """
 
 from __future__ import annotations
@@ -15,13 +10,11 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Annotated
 
-import numpy as np
 from pydantic import Field
 
-from slides.effects.base import AxisParams, Effect  # noqa: F401  (re-export)
+from slides.effects.base import AxisContext, AxisParams, Effect
 from slides.model.units import quantity
-
-# AxisParams moved to slides.effects.base (shared by every effect); re-exported here
+from slides.plant.loop import LoopBlocks
 
 
 class Params(AxisParams):
@@ -31,31 +24,13 @@ class Params(AxisParams):
     speed_delay: Annotated[quantity("s"), Field(ge=0, le=0.05)] = 0.0
 
 
-def loop(axis_name, blocks, params: Params):
-    if not params.applies(axis_name):
-        return blocks
-    p = params.for_axis(axis_name)
+def loop(ctx: AxisContext, blocks: LoopBlocks, params: Params) -> LoopBlocks:
+    """Loop hook: the measurement delays added to the feedback paths."""
     return replace(
         blocks,
-        position_feedback_delay=blocks.position_feedback_delay + p.position_delay,
-        speed_feedback_delay=blocks.speed_feedback_delay + p.speed_delay,
+        position_feedback_delay=blocks.position_feedback_delay + params.position_delay,
+        speed_feedback_delay=blocks.speed_feedback_delay + params.speed_delay,
     )
-
-
-def frf(params=None, omega=None, *, axis_name: str = "z") -> dict[str, np.ndarray]:
-    """The extra feedback delays of this effect on ``omega`` [rad/s] (no closed loop).
-
-    Returns ``{"position_feedback": e^{-j w T_p}, "speed_feedback": e^{-j w T_v}}`` [-].
-    """
-    p = EFFECT.validate_params(params or {}) if not isinstance(params, Params) else params
-    s = 1j * np.asarray(omega, float)
-    if not p.applies(axis_name):
-        return {"position_feedback": np.ones_like(s), "speed_feedback": np.ones_like(s)}
-    p = p.for_axis(axis_name)
-    return {
-        "position_feedback": np.exp(-s * p.position_delay),
-        "speed_feedback": np.exp(-s * p.speed_delay),
-    }
 
 
 EFFECT = Effect(

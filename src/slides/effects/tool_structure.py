@@ -11,9 +11,9 @@ Evidence: the ~305 Hz cover-plate bending mode seen only at the tool (§2.1.2, �
 Appendix A series 7), and tool/slide amplitude ratios of 1.25-1.51 at the z axial mode
 (§3.1).
 
-The plant gains ``tool(s)``, motor torque -> tool position [m/(N m)] (the tool in the
-axis direction); the slide and motor transfers change only through the tool mass
-hanging on the slide.
+The hook sets the drive spec's :class:`~slides.plant.spec.ToolSpec`: the plant's
+``tool_position`` (the tool in the axis direction) then has the mode; the slide and
+motor transfers change only through the tool mass hanging on the slide.
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from slides.effects.base import AxisParams, Effect
-from slides.effects.torsion import ToolSpec, as_drive_plant, drive_spec, model_frfs
+from slides.effects.base import AxisContext, AxisParams, Effect
 from slides.model.units import quantity
+from slides.plant.spec import DriveSpec, ToolSpec
 
 
 class Params(AxisParams):
@@ -41,18 +41,10 @@ class Params(AxisParams):
     damping_ratio: Annotated[float, Field(ge=0.0, le=0.3)] = 0.03
 
 
-def plant(axis_name, plant, params: Params, mech, axis=None):
-    """Plant hook: ``plant`` with the tool mode on the slide (a ``DrivePlant`` with ``tool``)."""
-    if not params.applies(axis_name):
-        return plant
-    p = params.for_axis(axis_name)
-    tool = ToolSpec(p.mass_fraction, 2 * np.pi * p.frequency, p.damping_ratio)
-    return as_drive_plant(plant, replace(drive_spec(plant, mech), tool=tool))
-
-
-def frf(axis, params=None, omega=None, *, axis_name: str = "z") -> dict[str, np.ndarray]:
-    """Plant FRFs of ``axis`` with this effect on, including ``tool_position``."""
-    return model_frfs(axis, [(EFFECT, params or {})], omega, axis_name=axis_name)
+def structure(ctx: AxisContext, spec: DriveSpec, params: Params) -> DriveSpec:
+    """Structure hook: ``spec`` with the tool mode on the slide."""
+    tool = ToolSpec(params.mass_fraction, 2 * np.pi * params.frequency, params.damping_ratio)
+    return replace(spec, tool=tool)
 
 
 EFFECT = Effect(
@@ -68,6 +60,6 @@ EFFECT = Effect(
         "~305 Hz cover-plate bending, Appendix A series 7), and tool/slide amplitude ratios "
         "above 1 growing towards the axial mode (§3.1, §3.3.1)"
     ),
-    plant=plant,
+    structure=structure,
     needs=("masses.slide", "masses.nut"),
 )

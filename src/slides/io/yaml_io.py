@@ -8,6 +8,7 @@ from typing import Any
 import yaml
 from pydantic import ValidationError as PydanticValidationError
 
+from slides.effects import registry
 from slides.errors import InputFileError, SlidesError, ValidationError
 from slides.model.design import Machine
 
@@ -90,8 +91,11 @@ def pydantic_line(exc: PydanticValidationError) -> tuple[str, str]:
 
 
 def machine_from_data(data: dict, *, source: str = "<design>") -> Machine:
+    """Validate a design: the schema, then its effect names and parameters."""
     try:
-        return Machine.model_validate(data)
+        machine = Machine.model_validate(data)
+        registry.check(machine.effects)
+        return machine
     except PydanticValidationError as exc:
         field, msg = pydantic_line(exc)
         raise ValidationError(msg, source=source, field=field) from None

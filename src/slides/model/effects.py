@@ -1,8 +1,9 @@
 """The ``effects`` section of a design: one named slot per place an effect can act.
 
 Every slot holds an explicit choice; the null choice is the string ``none``, so a
-validated design never holds ``None``. Names are versioned (``sensors.delay.v1``)
-and checked against the registry in :mod:`slides.effects`.
+validated design never holds ``None``. A choice is data: a name and a dict of
+parameters. Names are versioned (``sensors.delay.v1``); they and their parameters are
+checked where a design is loaded or evaluated (:func:`slides.effects.registry.check`).
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ class EffectChoice(BaseModel):
 
 
 class EffectsSpec(BaseModel):
-    """Effect choices per slot; unknown slots and unknown effect names are errors."""
+    """Effect choices per slot; an unknown slot is an error here, an unknown name at loading."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -54,15 +55,6 @@ class EffectsSpec(BaseModel):
     current_loop: EffectChoice = EffectChoice()
     hydrostatics: EffectChoice = EffectChoice()
     cross_coupling: EffectChoice = EffectChoice()
-
-    @model_validator(mode="after")
-    def _known(self) -> EffectsSpec:
-        from slides.effects import registry  # lazy: effects import the model
-
-        for slot in SLOTS:
-            choice: EffectChoice = getattr(self, slot)
-            registry.get(slot, choice.name).validate_params(choice.params)
-        return self
 
     def active(self) -> dict[str, EffectChoice]:
         return {s: getattr(self, s) for s in SLOTS if getattr(self, s).name != "none"}

@@ -50,13 +50,67 @@ def mass_ratio(m2, m1):
     return np.asarray(m2) / m1
 
 
+def two_mass_polynomials(m1, m2, k, c, b1=0.0, b2=0.0):
+    """The two-mass drive of fig. 1.18 as polynomials: force on the shaft -> x1 and x2 [m/N].
+
+    Parameters
+    ----------
+    m1 : float
+        Equivalent rotary mass (eq. 1.31) [kg].
+    m2 : float
+        Translating mass [kg] (the nut alone for substructure A, eq. 2.8/2.9).
+    k : float
+        Axial chain stiffness [N/m].
+    c : float
+        Nut damping [N s/m].
+    b1, b2 : float, optional
+        Viscous friction on the rotary side (motor and screw bearings, seals, as a
+        translational equivalent ``b_rot (2 pi / l)^2``) and on the slide (guides) [N s/m]
+        (§1.7.1: "usually neglected, set to zero").
+
+    Returns
+    -------
+    num_x1, num_x2, den : ndarray
+        Coefficients in s, highest power first: ``x1 / F = num_x1 / den`` (eq. 1.32) and
+        ``x2 / F = num_x2 / den`` (eq. 1.32 times eq. 1.37).
+
+    Notes
+    -----
+    Fig. 1.18 with the friction forces ``b1 x1'`` and ``b2 x2'``:
+    ``(m1 s^2 + (b1 + c) s + k) x1 - (c s + k) x2 = F`` and
+    ``-(c s + k) x1 + (m2 s^2 + (b2 + c) s + k) x2 = 0``, so ``den`` is the determinant
+    ``s [m1 m2 s^3 + (c (m1 + m2) + m1 b2 + m2 b1) s^2 + (k (m1 + m2) + b1 b2 + c (b1 + b2)) s
+    + k (b1 + b2)]``, ``num_x1 = m2 s^2 + (c + b2) s + k`` and ``num_x2 = c s + k``. The
+    terms are ordered so that with ``b1 = b2 = 0`` the coefficients are eq. 1.32's
+    exactly (the friction terms add zeros).
+
+    Examples
+    --------
+    >>> n1, n2, d = two_mass_polynomials(1500.0, 350.0, 1.6e8, 1.5e4)
+    >>> [float(x) for x in d / d[0]][-2:]  # the double integrator of eq. 1.32
+    [0.0, 0.0]
+    """
+    num_x1 = np.array([m2, c + b2, k], dtype=float)
+    num_x2 = np.array([c, k], dtype=float)
+    den = np.array(
+        [
+            m1 * m2,
+            c * (m1 + m2) + m1 * b2 + m2 * b1,
+            k * (m1 + m2) + b1 * b2 + c * (b1 + b2),
+            k * (b1 + b2),
+            0.0,
+        ]
+    )
+    return num_x1, num_x2, den
+
+
 def force_to_shaft_position(m1, m2, k, c):
     """Numerator and denominator of eq. 1.32 (force on the shaft -> shaft position) [m/N].
 
-    Returns polynomial coefficients in s, highest power first.
+    Returns polynomial coefficients in s, highest power first
+    (:func:`two_mass_polynomials` without friction).
     """
-    num = np.array([m2, c, k], dtype=float)
-    den = np.array([m1 * m2, c * (m1 + m2), k * (m1 + m2), 0.0, 0.0])
+    num, _, den = two_mass_polynomials(m1, m2, k, c)
     return num, den
 
 
@@ -70,10 +124,9 @@ def substructure_a(m1, m2a, k, c):
 
     Returns ``(num21, num22, den)`` of eq. 2.8 (force on the shaft -> nut position;
     the thesis calls it "motor shaft position", which it is not) and eq. 2.9 (force
-    on the nut -> nut position).
+    on the nut -> nut position): the two-mass drive with the nut alone as its second mass.
     """
-    den = np.array([m1 * m2a, c * (m1 + m2a), k * (m1 + m2a), 0.0, 0.0])
-    num21 = np.array([c, k], dtype=float)
+    _, num21, den = two_mass_polynomials(m1, m2a, k, c)
     num22 = np.array([m1, c, k], dtype=float)
     return num21, num22, den
 

@@ -1,1 +1,1 @@
-"""Layer 2: stages. A validated model in, a frozen result out; pure functions."""
+"""The chain's stages: eigen, closed loop, tuning, constraints. A model in, a frozen result out."""

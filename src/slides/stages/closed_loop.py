@@ -22,102 +22,13 @@ so the tuner evaluates a whole grid of candidates in one call.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from slides.model.design import Axis, Gains
+from slides.model.design import Gains
 from slides.physics import control_blocks as cb
-from slides.stages.plant import PlantResult
-
-
-@dataclass(frozen=True)
-class LoopBlocks:
-    """What the loop needs besides the gains, for one axis (SI)."""
-
-    plant: PlantResult
-    lead: float
-    speed_period: float
-    position_period: float
-    dsc: bool
-    current_model: str
-    current_bandwidth: float
-    current_damping: float
-    lowpass: tuple[float, float] | None
-    notches: tuple[tuple[float, float, float], ...]
-    position_feedback_delay: float
-    speed_feedback_delay: float
-    extra: dict = field(default_factory=dict)
-
-    @property
-    def g(self) -> float:
-        """Translation to rotation, 2 pi / l [rad/m]."""
-        return 2 * np.pi / self.lead
-
-    # --- pieces that do not depend on the gains -------------------------------------
-    def actuator(self, s):
-        """Torque setpoint -> motor torque: delay, hold, filters, current loop."""
-        tv = self.speed_period
-        out = cb.delay(s, tv) * cb.zoh(s, tv)
-        if self.lowpass is not None:
-            out = out * cb.pt2(s, *self.lowpass)
-        for f, bw, depth in self.notches:
-            out = out * cb.notch(s, f, bw, depth)
-        if self.current_model == "pt2":
-            out = out * cb.pt2(s, self.current_bandwidth, self.current_damping)
-        else:
-            out = out * cb.first_order_lag(s, self.current_bandwidth)
-        return out
-
-    def angle(self, s):
-        """Torque -> motor angle [rad/(N m)], with every effect on the plant."""
-        return self.plant.angle(s)
-
-    def speed_sensor(self, s):
-        """Motor angle -> measured speed: backward difference at Tv, encoder delay."""
-        return cb.backward_difference(s, self.speed_period) * cb.delay(s, self.speed_feedback_delay)
-
-    def slide(self, s):
-        """Motor angle -> slide position [m/rad]."""
-        return self.plant.slide(s)
-
-    def precompute(self, s):
-        """Gain-independent factors on ``s``: (plant_v, slide_per_angle, fb, setpoint)."""
-        a = self.actuator(s) * self.angle(s)
-        tp = self.position_period
-        # the P output (or the NC setpoint) is held for Tp and re-sampled every Tv
-        hold_p = cb.delay(s, tp) * cb.sampled_hold(s, tp, self.speed_period)
-        return {
-            "ap": a,  # torque setpoint -> angle
-            "apm": a * self.speed_sensor(s),  # torque setpoint -> measured speed
-            "slide": self.slide(s) * self.g,  # angle -> slide, per (rad/m)
-            "fb": cb.delay(s, self.position_feedback_delay),
-            # no DSC: the P controller's own delay and hold; DSC: the NC setpoint's.
-            "hold_p": hold_p,
-        }
-
-
-def loop_blocks(axis: Axis, plant: PlantResult, *, effects_loop=()) -> LoopBlocks:
-    d = axis.drive
-    blocks = LoopBlocks(
-        plant=plant,
-        lead=axis.screw.lead,
-        speed_period=1.0 / d.speed_clock,
-        position_period=1.0 / d.position_clock,
-        dsc=d.dsc,
-        current_model=d.current_loop.model,
-        current_bandwidth=d.current_loop.bandwidth,
-        current_damping=d.current_loop.damping,
-        lowpass=None
-        if d.filters.lowpass is None
-        else (d.filters.lowpass.frequency, d.filters.lowpass.damping),
-        notches=tuple((n.frequency, n.bandwidth, n.depth_db) for n in d.filters.notches),
-        position_feedback_delay=d.position_feedback_delay,
-        speed_feedback_delay=d.speed_feedback_delay,
-    )
-    for hook in effects_loop:
-        blocks = hook(blocks)
-    return blocks
+from slides.plant.loop import LoopBlocks
 
 
 # --- loops, broadcasting over gains -----------------------------------------------------
@@ -140,13 +51,9 @@ def speed_stage(blocks: LoopBlocks, pre, s, kvp, tn):
 
 def position_stage(blocks: LoopBlocks, pre, v, kxp):
     """Open and closed position loop ``(L_p, T_p)`` from the speed stage's ``V``."""
-    fwd = np.asarray(kxp)[..., None] * v
-    if not blocks.dsc:
-        fwd = fwd * pre["hold_p"]
+    fwd = blocks.hold_in_loop(np.asarray(kxp)[..., None] * v, pre)
     lp = fwd * pre["fb"]
-    tp = fwd / (1.0 + lp)
-    if blocks.dsc:
-        tp = tp * pre["hold_p"]
+    tp = blocks.hold_on_setpoint(fwd / (1.0 + lp), pre)
     return lp, tp
 
 
@@ -388,3 +295,92 @@ def closed_loop(blocks: LoopBlocks, gains: Gains, *, omega=None, verified=None) 
         peak_db=float(peak),
         smooth=bool(smooth),
     )
+
+
+# --- the force input: a force at the slide or the tool against the loop -------------------
+def plant_columns(plant, s, *, point: str = "slide") -> dict:
+    """The two-input plant at ``s``: motor torque and a force at ``point`` in.
+
+    Parameters
+    ----------
+    plant : slides.plant.structural.Plant
+        The loop's plant (``blocks.plant``).
+    s : array_like
+        Complex frequency [rad/s].
+    point : {"slide", "tool"}
+        Where the force acts and the output is read. ``"tool"`` without a tool degree of
+        freedom (no tool model, or one of zero modal mass) is the slide.
+
+    Returns
+    -------
+    dict
+        ``phi_T`` [rad/(N m)], ``x_T`` [m/(N m)], ``y_T`` [m/(N m)] (response at the load
+        point), ``phi_F`` [rad/N], ``x_F`` [m/N], ``y_F`` [m/N].
+    """
+    if point not in ("slide", "tool"):
+        raise ValueError(f"point must be 'slide' or 'tool', got {point!r}")
+    s = np.asarray(s, complex)
+    phi_t = plant.angle(s)
+    x_t = phi_t * plant.slide(s)
+    at_tool = point == "tool" and plant.has_tool_dof
+    f = plant.response(s, "tool_force" if at_tool else "slide_force")
+    y_t = plant.response(s)["tool_position"] if at_tool else x_t
+    y_f = f["tool_position"] if at_tool else f["slide_position"]
+    return {
+        "phi_T": phi_t,
+        "x_T": x_t,
+        "y_T": y_t,
+        "phi_F": f["motor_angle"],
+        "x_F": f["slide_position"],
+        "y_F": y_f,
+    }
+
+
+def loop_operators(blocks: LoopBlocks, gains: Gains, s) -> tuple[np.ndarray, np.ndarray]:
+    """Feedback from motor angle and slide position to motor torque, ``T = -(K_phi phi + K_x x2)``.
+
+    Parameters
+    ----------
+    blocks : LoopBlocks
+        Clocks, delays, filters and current loop of the axis.
+    gains : Gains
+        ``kxp`` [1/s], ``kvp`` [N m s/rad], ``tn`` [s].
+    s : array_like
+        Complex frequency [rad/s].
+
+    Returns
+    -------
+    k_phi : ndarray
+        ``A C_v S`` [N m/rad]: actuator, discrete PI, speed sensor.
+    k_x : ndarray
+        ``A C_v g kxp H_p fb`` [N m/m]: the position controller with its hold (no DSC;
+        with DSC the hold sits on the setpoint, outside the loop) and the encoder delay.
+    """
+    s = np.asarray(s, complex)
+    pre = blocks.precompute(s)
+    acv = blocks.actuator(s) * cb.discrete_pi(s, gains.kvp, gains.tn, blocks.speed_period)
+    k_phi = acv * blocks.speed_sensor(s)
+    k_x = blocks.hold_in_loop(acv * blocks.g * gains.kxp * pre["fb"], pre)
+    return k_phi, k_x
+
+
+def sampled_compliance(blocks: LoopBlocks, gains: Gains, s, *, point: str = "slide"):
+    """Force at ``point`` -> displacement at ``point`` through the sampled cascade [m/N].
+
+    With the setpoint zero the torque is ``T = -(K_phi phi + K_x x2)``
+    (:func:`loop_operators`), so for the response ``y`` at the load point
+    ``y / F = y_F - y_T (K_phi phi_F + K_x x_F) / (1 + K_phi phi_T + K_x x_T)``, and
+    ``1 + K_phi phi_T + K_x x_T = (1 + L_v)(1 + L_p)`` with the open loops above. For
+    continuous blocks this is thesis eq. 2.11 (:mod:`slides.physics.disturbance`). ``s``
+    must avoid 0 and the multiples of the clock frequencies (the discrete integrator and
+    the holds are singular there).
+    """
+    p = plant_columns(blocks.plant, s, point=point)
+    k_phi, k_x = loop_operators(blocks, gains, s)
+    one_l = 1.0 + k_phi * p["phi_T"] + k_x * p["x_T"]
+    return p["y_F"] - p["y_T"] * (k_phi * p["phi_F"] + k_x * p["x_F"]) / one_l
+
+
+def open_loop_compliance(blocks: LoopBlocks, s, *, point: str = "slide"):
+    """The plant's own compliance at ``point`` (motor torque zero, free rotor) [m/N]."""
+    return plant_columns(blocks.plant, s, point=point)["y_F"]

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from slides.model.design import Axis
 from slides.physics import screw as sc
-from slides.stages.mechanics import AxisMechanics
+from slides.plant.mechanics import AxisMechanics
 
 G = 9.80665
 #: utilisation above 1 by less than this is float noise, not a violation

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from slides.model.design import Axis
 from slides.physics import drive, screw
-from slides.stages.mechanics import AxisMechanics
+from slides.plant.mechanics import AxisMechanics
 
 
 @dataclass(frozen=True)

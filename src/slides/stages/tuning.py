@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from slides.model.design import Gains, Tuning
+from slides.plant.loop import LoopBlocks
 from slides.stages.closed_loop import (
-    LoopBlocks,
     closed_loop,
     cutoff,
     margins,
@@ -70,14 +70,16 @@ def _grid(blocks: LoopBlocks, n: int = 80):
     return 2 * np.pi * np.geomspace(0.1, 0.5 * fv, n)
 
 
-def _inertia(blocks: LoopBlocks) -> float:
-    # T -> phi at low frequency is 1 / (J s^2): read J off the plant at a low frequency
+def rigid_inertia(blocks: LoopBlocks) -> float:
+    """The rotary inertia J the loop sees [kg m^2], from T -> phi = 1 / (J s^2) at 0.05 Hz."""
     s = 1j * 2 * np.pi * 0.05
     # the real part: viscous friction adds an imaginary (damping) term at low frequency
     return float(np.real(1.0 / (blocks.plant.angle(s) * s**2)))
 
 
-class _Evaluator:
+class Evaluator:
+    """Margins, cut-offs and kxp limits of candidate gains on the search grid (single precision)."""
+
     def __init__(self, blocks: LoopBlocks, limits: Tuning):
         self.b = blocks
         self.lim = limits
@@ -165,7 +167,8 @@ class _Evaluator:
         return k[rows, j], score[rows, j], k, score
 
 
-def _speed_grid(j, fv, n_fc=14, n_tn=7):
+def speed_grid(j, fv, n_fc=14, n_tn=7):
+    """Speed-loop candidates (kvp, Tn) for inertia ``j`` [kg m^2] and speed clock ``fv`` [Hz]."""
     fc = np.geomspace(15.0, min(0.25 * fv, 3000.0), n_fc)
     kvp = 2 * np.pi * fc * j
     tn = np.geomspace(0.3e-3, 30e-3, n_tn)
@@ -173,14 +176,15 @@ def _speed_grid(j, fv, n_fc=14, n_tn=7):
     return kk.ravel(), tt.ravel()
 
 
-def _local_grid(kvp, tn, step_k, step_t, n=5):
+def local_grid(kvp, tn, step_k, step_t, n=5):
+    """An ``n`` x ``n`` log grid around (kvp, Tn), +-``step_k`` / +-``step_t`` in log."""
     fk = np.exp(np.linspace(-step_k, step_k, n))
     ft = np.exp(np.linspace(-step_t, step_t, n))
     kk, tt = np.meshgrid(kvp * fk, tn * ft, indexing="ij")
     return kk.ravel(), tt.ravel()
 
 
-def _why_none(ev: _Evaluator, kvp, tn, ok_v, pm_v, gm_v) -> str:
+def _why_none(ev: Evaluator, kvp, tn, ok_v, pm_v, gm_v) -> str:
     lim = ev.lim
     if not ok_v.any():
         return (
@@ -218,10 +222,10 @@ class _Search:
         evaluator=None,
         scan: bool = True,
     ):
-        self.ev = evaluator or _Evaluator(blocks, limits)
+        self.ev = evaluator or Evaluator(blocks, limits)
         self.blocks, self.mode, self.kxp = blocks, mode, kxp
-        j = _inertia(blocks)
-        self.kvp0, self.tn0 = _speed_grid(j, 1.0 / blocks.speed_period)
+        j = rigid_inertia(blocks)
+        self.kvp0, self.tn0 = speed_grid(j, 1.0 / blocks.speed_period)
         self.ok_v, self.pm_v, self.gm_v = self.ev.speed_ok(self.kvp0, self.tn0)
         empty = np.array([])
         self.k = self.t = self.kx = self.fc = self.lim = empty
@@ -300,7 +304,7 @@ class _Search:
             picks = [i for i in np.argsort(-self.fc)[:top] if np.isfinite(self.fc[i])]
             if not picks:
                 break
-            grids = [_local_grid(self.k[i], self.t[i], step, step, n=3) for i in picks]
+            grids = [local_grid(self.k[i], self.t[i], step, step, n=3) for i in picks]
             self._add(
                 np.concatenate([g[0] for g in grids]),
                 np.concatenate([g[1] for g in grids]),
@@ -341,7 +345,7 @@ class _Search:
                     break
                 g = Gains(kxp=kx, kvp=k, tn=t)
                 cl = closed_loop(self.blocks, g, verified=(sv, sp))
-                if _within(cl, ev.lim):
+                if within_limits(cl, ev.lim):
                     return AxisTuning(
                         g, cl.cutoff_hz, float(self.lim[i]), "tuned", ev.n, (sv, sp), cl
                     )
@@ -358,7 +362,7 @@ class _Search:
 BACKOFF = (1.0, 0.98, 0.96, 0.94)
 
 
-def _within(cl, lim: Tuning) -> bool:
+def within_limits(cl, lim: Tuning) -> bool:
     """Every robustness limit holds on the dense grid (and a cut-off exists)."""
     return (
         cl.cutoff_hz is not None

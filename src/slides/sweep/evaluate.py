@@ -29,11 +29,11 @@ _COMPLIANCE_OMEGA = 2 * math.pi * np.geomspace(1.0, 2000.0, 300)
 def _compliance_peak(a) -> float | None:
     """Peak load-side compliance, cutting force -> slide, through the sampled cascade
     (thesis §2.3.2, fig. 4.19) [um/N]; None without a stable closed loop."""
-    from slides.stages.disturbance import sampled_compliance
+    from slides.stages.closed_loop import sampled_compliance
 
     if not a.stable:
         return None
-    c = sampled_compliance(a.blocks, a.mechanics, a.closed_loop.gains, 1j * _COMPLIANCE_OMEGA)
+    c = sampled_compliance(a.blocks, a.closed_loop.gains, 1j * _COMPLIANCE_OMEGA)
     return _r(float(np.max(np.abs(c))) * 1e6, 5)
 
 

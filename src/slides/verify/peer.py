@@ -12,7 +12,7 @@ that ``P``, as ``z^-1 = e^{-sT}`` is replaced by ``N / D``:
 * discrete PI ``kvp (1 + T / (Tn (1 - e^{-sT}))) = kvp (1 + T D / (Tn (D - N)))``.
 
 The plant is rebuilt from the two-mass parameters (thesis eq. 1.32, 1.37), not
-taken from :mod:`slides.stages.plant`. The elementary blocks are written as
+taken from :mod:`slides.plant.structural`. The elementary blocks are written as
 ``control.tf`` and turned into state space before they are connected with
 ``series`` and ``feedback``: multiplying transfer-function polynomials of order
 ~30 whose coefficients span ``Tv**k`` loses every digit, state-space
@@ -28,8 +28,9 @@ import numpy as np
 from scipy.linalg import matrix_balance
 
 from slides.model.design import Gains
-from slides.stages.closed_loop import LoopBlocks, cutoff, default_omega
-from slides.stages.mechanics import AxisMechanics
+from slides.plant.loop import LoopBlocks
+from slides.plant.mechanics import AxisMechanics
+from slides.stages.closed_loop import cutoff, default_omega
 
 #: Padé order of every dead time (odd: see ``_Sampled``); tests/verify/test_peer.py
 #: justifies the choice.
@@ -146,9 +147,7 @@ def peer_closed_loop(
     """
     if blocks.lowpass is not None or blocks.notches:
         raise ValueError("the python-control peer is for the filter-free loop")
-    from slides.stages.plant import PlantResult
-
-    if type(blocks.plant) is not PlantResult or blocks.plant.extra_modes:
+    if not blocks.plant.is_two_mass or blocks.current_dead_time:
         raise ValueError("the python-control peer models the two-mass plant only")
     omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
     m1, m2, k, c = mechanics.m1, mechanics.m2, mechanics.k, mechanics.c

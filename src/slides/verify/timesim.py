@@ -50,8 +50,8 @@ import numpy as np
 from scipy.signal import cont2discrete
 
 from slides.model.design import Gains
-from slides.stages.closed_loop import LoopBlocks
-from slides.stages.mechanics import AxisMechanics
+from slides.plant.loop import LoopBlocks
+from slides.plant.mechanics import AxisMechanics
 
 
 @dataclass(frozen=True)
@@ -191,11 +191,9 @@ class _Cascade:
     def __init__(self, mech: AxisMechanics, blocks: LoopBlocks, gains: Gains):
         if blocks.lowpass is not None or blocks.notches:
             raise ValueError("the time-domain simulation models no current-setpoint filters")
-        from slides.stages.plant import PlantResult
-
-        # an effect that changes the structure (torsion, tool, friction, actuator delay)
-        # returns another plant type: refuse it rather than simulate the wrong plant
-        if type(blocks.plant) is not PlantResult or blocks.plant.extra_modes:
+        # an effect that changes the structure (torsion, tool, friction) or adds a
+        # current-loop dead time: refuse it rather than simulate the wrong plant
+        if not blocks.plant.is_two_mass or blocks.current_dead_time:
             raise ValueError("the time-domain simulation models the two-mass plant only")
         tv, tp = blocks.speed_period, blocks.position_period
         self.tv, self.tp = tv, tp

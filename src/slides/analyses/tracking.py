@@ -43,10 +43,10 @@ from slides.errors import TuningError
 from slides.model.design import Gains, Machine, Tuning
 from slides.physics import circle as circ
 from slides.physics.cutting import OperatingPointError
+from slides.plant.loop import LoopBlocks
 from slides.stages import tuning as tn
 from slides.stages.closed_loop import (
     ClosedLoopResult,
-    LoopBlocks,
     closed_loop,
     position_loops,
     position_stage,
@@ -415,7 +415,7 @@ class _TrackingSearch:
     def __init__(self, blocks: LoopBlocks, limits: Tuning, omega0: float, objective):
         self.b, self.w0 = blocks, float(omega0)
         self.score = objective if callable(objective) else OBJECTIVES[objective]
-        self.ev = tn._Evaluator(blocks, limits)
+        self.ev = tn.Evaluator(blocks, limits)
         self.s0 = np.array([1j * self.w0])
         self.pre0 = blocks.precompute(self.s0)
         self.k = self.t = self.kx = self.obj = np.array([])
@@ -459,7 +459,7 @@ class _TrackingSearch:
             picks = [i for i in np.argsort(self.obj)[:top] if np.isfinite(self.obj[i])]
             if not picks:
                 return
-            grids = [tn._local_grid(self.k[i], self.t[i], step, step, n=3) for i in picks]
+            grids = [tn.local_grid(self.k[i], self.t[i], step, step, n=3) for i in picks]
             self.add(np.concatenate([g[0] for g in grids]), np.concatenate([g[1] for g in grids]))
 
 
@@ -512,8 +512,8 @@ def tune_for_tracking(
             f"expected one of {', '.join(OBJECTIVES)}, got {objective!r}", field="objective"
         )
     search = _TrackingSearch(blocks, limits, omega0, objective)
-    j = tn._inertia(blocks)
-    k0, t0 = tn._speed_grid(j, 1.0 / blocks.speed_period)
+    j = tn.rigid_inertia(blocks)
+    k0, t0 = tn.speed_grid(j, 1.0 / blocks.speed_period)
     search.add(k0, t0)
     search.refine()
     if not np.isfinite(search.obj).any():
@@ -527,7 +527,7 @@ def tune_for_tracking(
             if not (sv and sp):
                 break
             cl = closed_loop(blocks, g, verified=(sv, sp))
-            if tn._within(cl, limits):
+            if tn.within_limits(cl, limits):
                 obj = float(search.objective(g.kvp, g.tn, g.kxp)[()])
                 return TrackingTuning(g, float(omega0), obj, cl, search.ev.n)
     raise TuningError(

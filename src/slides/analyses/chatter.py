@@ -1,7 +1,7 @@
 """Turning stability lobes of a design's tool point (thesis eq. 1.43, Tlusty's criterion).
 
 The compliance at the tool is the closed-loop dynamic compliance of
-:mod:`slides.stages.disturbance` (force at the tool, displacement there, with the
+:mod:`slides.analyses.disturbance` (force at the tool, displacement there, with the
 axis's gains and every effect that is on; without a tool model it is the slide's),
 taken in the direction of one axis. In plunge or facing cuts with the chip thickness
 along that axis the oriented FRF is that compliance itself; for a chip-thickness
@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slides.analyses.disturbance import axis_disturbance
 from slides.physics import chatter as ch
 from slides.physics.cutting import OperatingPointError
-from slides.stages.disturbance import axis_disturbance
 
 #: frequency grid for the design's FRF: log-spaced, 1 Hz to just below half the speed clock
 FRF_POINTS = 8000

@@ -4,7 +4,7 @@ An interrupted cut with ``N`` interruptions per revolution, contact fraction ``d
 force ``F0`` excites the axis with the harmonics ``A_n`` of eq. 3.3/3.4
 (:func:`slides.physics.cutting.pulse_train_coefficients`) at ``n N Omega / (2 pi)``. In
 steady state each harmonic displaces the slide by ``|C(j n N Omega)| |A_n|``, ``C`` the
-dynamic compliance (:mod:`slides.stages.disturbance`).
+dynamic compliance (:mod:`slides.analyses.disturbance`).
 
 Slide error at a spindle speed
 ------------------------------
@@ -44,6 +44,7 @@ import numpy as np
 
 from slides.physics import cutting
 from slides.physics.cutting import OperatingPointError
+from slides.physics.disturbance import thesis_compliance, translational_gains
 
 #: cap on the number of harmonics kept when they are counted up to f_max
 MAX_HARMONICS = 2000
@@ -304,7 +305,7 @@ def spindle_advice(
     Parameters
     ----------
     disturbance : DisturbanceResult
-        From :func:`slides.stages.disturbance.axis_disturbance`.
+        From :func:`slides.analyses.disturbance.axis_disturbance`.
     spindle_speeds : array_like
         Spindle speeds [rad/s].
     interruptions, force, contact : int, float, float
@@ -317,17 +318,15 @@ def spindle_advice(
     **kwargs
         ``harmonics``, ``threshold``, ``factor``, ``significance``, ``f_max``.
     """
-    from slides.stages import disturbance as dist
-
     d = disturbance
     if continuous:
-        kvp, kvi, kpx = dist.translational_gains(
+        kvp, kvi, kpx = translational_gains(
             kvp=d.gains.kvp, tn=d.gains.tn, kxp=d.gains.kxp, lead=d.mechanics.lead
         )
         m = d.mechanics
 
         def comp(w):
-            return dist.thesis_compliance(
+            return thesis_compliance(
                 1j * w, m1=m.m1, m2=m.m2, k=m.k, c=m.c, kvp=kvp, kvi=kvi, kxp=kpx
             )
 

@@ -1,7 +1,8 @@
-"""Mechanics stage: the lumped two-mass parameters of one axis from its design."""
+"""Mechanics of one axis: the lumped two-mass parameters from its design (SI)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from slides.model.design import Axis
@@ -15,6 +16,8 @@ class AxisMechanics:
     ``m1`` is the equivalent rotary mass (eq. 1.31), ``m2 = m2a + m2b`` the
     translating mass (eq. 2.7), ``k`` the series chain of side plate, bearings,
     screw EA/L and nut, ``c`` the nut damping (ch. 4 assumptions 3, 4).
+    ``nut_position`` [m] (from the screw's driven end) and ``screw_span`` [m] are set
+    by an effect that made ``k_screw`` depend on where the nut is; None otherwise.
     """
 
     lead: float
@@ -30,9 +33,12 @@ class AxisMechanics:
     k_nut: float
     k: float
     c: float
+    nut_position: float | None = None
+    screw_span: float | None = None
 
     @property
     def inertia(self) -> float:
+        """Rotor + coupling + screw inertia [kg m^2]."""
         return self.inertia_rotor + self.inertia_coupling + self.inertia_screw
 
     @property
@@ -40,11 +46,9 @@ class AxisMechanics:
         return self.m2a + self.m2b
 
     @property
-    def transmission(self) -> float:
-        """Rotation to translation, l / (2 pi) [m/rad]."""
-        import math
-
-        return self.lead / (2 * math.pi)
+    def g(self) -> float:
+        """Rotation per translation, 2 pi / lead [rad/m]."""
+        return 2 * math.pi / self.lead
 
 
 def axis_mechanics(axis: Axis) -> AxisMechanics:

@@ -7,10 +7,10 @@ about 1.4 at the axial resonance, with 40-50 Hz an acceptable bound for the x ax
 and less than 5 % at 100 Hz. Within the closed-loop bandwidth the loop makes the
 *slide* follow the setpoint; where the ratio departs from 1 there, the tool does not.
 
-With a tool model on the plant (``tool_structure.tool_mode.v1``: a plant with a
-``tool(s)`` transfer, motor torque -> tool position), the amplification is
-``A(s) = tool(s) / (angle(s) slide(s))``, tool per slide displacement when the motor
-drives the axis. Without one, ``A = 1`` (the model has no structure between slide and
+With a tool model on the plant (``tool_structure.tool_mode.v1``: the drive spec's tool
+mode, :attr:`slides.plant.spec.DriveSpec.has_tool`), the amplification is
+``A(s) = tool_position / slide_position`` per motor torque, tool per slide displacement
+when the motor drives the axis. Without one, ``A = 1`` (the model has no structure between slide and
 tool) and the check says so.
 
 Warning: when ``max | |A(j w)| - 1 |`` over ``0 < f <= cut-off`` exceeds the tolerance
@@ -21,35 +21,31 @@ no longer represents the tool.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from slides.stages.disturbance import _structural, has_tool
-
-if TYPE_CHECKING:
-    from slides.pipeline import AxisResult
+from slides.pipeline import AxisResult
+from slides.plant.structural import Plant
 
 #: allowed | |A| - 1 | below the cut-off [-]
 TOLERANCE = 0.10
 
 
-def tool_amplification(plant, omega) -> np.ndarray:
+def tool_amplification(plant: Plant, omega) -> np.ndarray:
     """Tool / slide displacement under motor drive on ``omega`` [rad/s] [-] (1 without a tool model).
 
     Parameters
     ----------
-    plant : PlantResult
-        The axis's plant (``blocks.plant`` or ``AxisResult.plant``).
+    plant : Plant
+        The axis's plant (``AxisResult.plant``).
     omega : array_like
         Frequencies [rad/s], positive.
     """
     omega = np.asarray(omega, float)
-    if not has_tool(plant):
+    if not plant.has_tool:
         return np.ones(omega.shape, complex)
-    inner = _structural(plant)
-    s = 1j * omega
-    return inner.tool(s) / (inner.angle(s) * inner.slide(s))
+    r = plant.response(1j * omega)
+    return r["tool_position"] / r["slide_position"]
 
 
 @dataclass(frozen=True)
@@ -133,7 +129,7 @@ def check_tool(axis: AxisResult, *, omega=None, tolerance: float = TOLERANCE) ->
     if omega is None:
         omega = 2 * np.pi * np.geomspace(1.0, 0.499 / axis.blocks.speed_period, 800)
     omega = np.asarray(omega, float)
-    amp = tool_amplification(axis.blocks.plant, omega)
+    amp = tool_amplification(axis.plant, omega)
     fc = axis.cutoff_hz
     below = omega <= 2 * np.pi * fc if fc else np.zeros(omega.shape, bool)
     mag = np.abs(amp[below])
@@ -141,7 +137,7 @@ def check_tool(axis: AxisResult, *, omega=None, tolerance: float = TOLERANCE) ->
     dev_db = float(np.max(np.abs(20 * np.log10(mag)))) if mag.size else 0.0
     return ToolCheck(
         axis=axis.name,
-        has_model=has_tool(axis.blocks.plant),
+        has_model=axis.plant.has_tool,
         omega=omega,
         amplification=amp,
         cutoff_hz=fc,

@@ -1,0 +1,128 @@
+"""The gain-independent blocks of one axis's P-PI cascade (thesis §2.3.1, fig. 2.16).
+
+* actuator: one speed cycle of computation delay ``e^{-s Tv}`` and a zero-order hold,
+  the current-setpoint filters (PT2 low-pass, notches), the closed current loop (first
+  order, eq. 2.4, or PT2) and its dead time (:meth:`LoopBlocks.current_loop`);
+* the plant: motor torque -> motor angle, motor angle -> slide
+  (:class:`slides.plant.structural.Plant`);
+* the speed sensor: the Euler backward difference of the sampled angle
+  ``(1 - e^{-s Tv}) / Tv`` and the encoder's delay;
+* the position loop's hold: without DSC the P controller runs at ``Tp`` with one cycle
+  of delay and a hold (inside the loop); with DSC it is closed in the drive at ``Tv``
+  and the NC's setpoint arrives one position cycle late and held (outside the loop);
+* the linear encoder's delay ``position_feedback_delay``.
+
+The gains and the loops built from these are :mod:`slides.stages.closed_loop`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from slides.model.design import Axis
+from slides.physics import control_blocks as cb
+from slides.plant.structural import Plant
+
+
+@dataclass(frozen=True)
+class LoopBlocks:
+    """What the loop needs besides the gains, for one axis (SI).
+
+    ``current_dead_time`` [s] is the current controller's computation and PWM delay on
+    the current setpoint (0: none).
+    """
+
+    plant: Plant
+    speed_period: float
+    position_period: float
+    dsc: bool
+    current_model: str
+    current_bandwidth: float
+    current_damping: float
+    lowpass: tuple[float, float] | None
+    notches: tuple[tuple[float, float, float], ...]
+    position_feedback_delay: float
+    speed_feedback_delay: float
+    current_dead_time: float = 0.0
+
+    @property
+    def g(self) -> float:
+        """Translation to rotation, 2 pi / l [rad/m] (the plant's)."""
+        return self.plant.g
+
+    # --- pieces that do not depend on the gains -------------------------------------
+    def current_loop(self, s):
+        """Current setpoint -> actual current: the closed current loop and its dead time [-]."""
+        if self.current_model == "pt2":
+            lag = cb.pt2(s, self.current_bandwidth, self.current_damping)
+        else:
+            lag = cb.first_order_lag(s, self.current_bandwidth)
+        if self.current_dead_time > 0:
+            lag = lag * cb.delay(s, self.current_dead_time)
+        return lag
+
+    def actuator(self, s):
+        """Torque setpoint -> motor torque: delay, hold, filters, current loop."""
+        tv = self.speed_period
+        out = cb.delay(s, tv) * cb.zoh(s, tv)
+        if self.lowpass is not None:
+            out = out * cb.pt2(s, *self.lowpass)
+        for f, bw, depth in self.notches:
+            out = out * cb.notch(s, f, bw, depth)
+        return out * self.current_loop(s)
+
+    def angle(self, s):
+        """Torque -> motor angle [rad/(N m)], with every effect on the plant."""
+        return self.plant.angle(s)
+
+    def speed_sensor(self, s):
+        """Motor angle -> measured speed: backward difference at Tv, encoder delay."""
+        return cb.backward_difference(s, self.speed_period) * cb.delay(s, self.speed_feedback_delay)
+
+    def slide(self, s):
+        """Motor angle -> slide position [m/rad]."""
+        return self.plant.slide(s)
+
+    def precompute(self, s):
+        """Gain-independent factors on ``s``: (plant_v, slide_per_angle, fb, setpoint)."""
+        a = self.actuator(s) * self.angle(s)
+        tp = self.position_period
+        # the P output (or the NC setpoint) is held for Tp and re-sampled every Tv
+        hold_p = cb.delay(s, tp) * cb.sampled_hold(s, tp, self.speed_period)
+        return {
+            "ap": a,  # torque setpoint -> angle
+            "apm": a * self.speed_sensor(s),  # torque setpoint -> measured speed
+            "slide": self.slide(s) * self.g,  # angle -> slide, per (rad/m)
+            "fb": cb.delay(s, self.position_feedback_delay),
+            # no DSC: the P controller's own delay and hold; DSC: the NC setpoint's.
+            "hold_p": hold_p,
+        }
+
+    # --- where the position loop's hold sits -----------------------------------------
+    def hold_in_loop(self, x, pre):
+        """``x`` (a path through the P controller) with its hold when it is in the loop (no DSC)."""
+        return x if self.dsc else x * pre["hold_p"]
+
+    def hold_on_setpoint(self, x, pre):
+        """``x`` (a closed position loop) with the NC setpoint's hold when DSC is on."""
+        return x * pre["hold_p"] if self.dsc else x
+
+
+def loop_blocks(axis: Axis, plant: Plant) -> LoopBlocks:
+    """The design's loop blocks of ``axis`` around ``plant`` (before any effect)."""
+    d = axis.drive
+    return LoopBlocks(
+        plant=plant,
+        speed_period=1.0 / d.speed_clock,
+        position_period=1.0 / d.position_clock,
+        dsc=d.dsc,
+        current_model=d.current_loop.model,
+        current_bandwidth=d.current_loop.bandwidth,
+        current_damping=d.current_loop.damping,
+        lowpass=None
+        if d.filters.lowpass is None
+        else (d.filters.lowpass.frequency, d.filters.lowpass.damping),
+        notches=tuple((n.frequency, n.bandwidth, n.depth_db) for n in d.filters.notches),
+        position_feedback_delay=d.position_feedback_delay,
+        speed_feedback_delay=d.speed_feedback_delay,
+    )

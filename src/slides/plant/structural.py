@@ -1,0 +1,378 @@
+"""The structural plant of one axis: one multi-input, multi-output frequency response.
+
+Inputs (:data:`INPUTS`): the motor torque [N m], a force at the slide [N] and a force at
+the tool [N]. Outputs (:data:`OUTPUTS`): the motor angle [rad] and speed [rad/s], the
+slide position [m], the tool position along the feed [m] and along x, y, z, and the
+force of the nut on the slide [N] (the interface force of eq. 2.5), each per unit input.
+
+Conventions: motor torque T [N m], motor angle phi [rad], slide position x2 [m]. The
+two-mass model of §1.7 works on the translational equivalent: force F = T 2 pi / l on
+the shaft, shaft position x1 = phi l / (2 pi).
+
+How the spec is evaluated:
+
+* the bare two-mass drive (:attr:`DriveSpec.is_two_mass`) with the exact rationals of
+  eq. 1.32 / 1.37 (:attr:`Plant.two_mass`); the force on the slide by reciprocity
+  (Maxwell-Betti: force -> motor angle equals torque -> slide position) and the
+  blocked-shaft slide compliance ``1 / (m2 s^2 + c s + k)``;
+* any other spec by dynamic substructuring for the motor torque: substructure A (motor,
+  coupling and screw shaft or a rigid rotor, nut) from its matrices with the rigid-body
+  mode separated (:func:`slides.physics.structure.floating_receptances`), substructure B
+  (slide, tool mode, slide friction, the other axis's mode) analytic, joined by eq. 2.5
+  (:func:`slides.physics.substructure.join`); the slide's rigid-body modes are driven by
+  the interface force and seen at the tool only (one-way). Forces at the slide or the
+  tool are solved from the assembled mass, damping and stiffness matrices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from slides.physics import drive
+from slides.physics import structure as st
+from slides.physics import substructure as sub
+from slides.physics.lti import Rational
+from slides.plant.spec import DIRECTIONS, DriveSpec
+
+INPUTS = ("motor_torque", "slide_force", "tool_force")
+OUTPUTS = (
+    "motor_angle",
+    "motor_speed",
+    "slide_position",
+    "tool_position",
+    *(f"tool_position_{d}" for d in DIRECTIONS),
+    "nut_force",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class TwoMass:
+    """The two-mass transfers of a spec as exact rationals (``.tf()``: python-control).
+
+    Attributes
+    ----------
+    force_to_shaft : Rational
+        Eq. 1.32 (with b1, b2), F -> x1 [m/N].
+    shaft_to_slide : Rational
+        Eq. 1.37, x1 -> x2 [-].
+    torque_to_angle : Rational
+        T -> phi [rad/(N m)], eq. 1.32 scaled by (2 pi / l)^2.
+    angle_to_slide : Rational
+        phi -> x2 [m/rad] = l/(2 pi) * eq. 1.37.
+    torque_to_slide : Rational
+        T -> x2 [m/(N m)].
+    """
+
+    force_to_shaft: Rational
+    shaft_to_slide: Rational
+    torque_to_angle: Rational
+    angle_to_slide: Rational
+    torque_to_slide: Rational
+
+
+def two_mass(spec: DriveSpec) -> TwoMass:
+    """The two-mass rationals of ``spec`` (eq. 1.32 / 1.37 with b1, b2).
+
+    Exact for a two-mass spec; for a structural one, its low-frequency two-mass model
+    (same masses, chain and friction, no torsion, tool or slide parts).
+    """
+    g = spec.g
+    n1, n2, den = drive.two_mass_polynomials(spec.m1, spec.m2, spec.k, spec.c, spec.b1, spec.b2)
+    f2x1 = Rational(n1, den)
+    x1x2 = Rational(n2, n1)
+    return TwoMass(
+        force_to_shaft=f2x1,
+        shaft_to_slide=x1x2,
+        torque_to_angle=f2x1 * (g * g),  # T -> F is *g, x1 -> phi is *g
+        angle_to_slide=x1x2 * (1.0 / g),
+        torque_to_slide=Rational(n2 * g, den),
+    )
+
+
+def _key(s: np.ndarray) -> tuple:
+    return (s.shape, s.tobytes())
+
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """The structural plant of one axis built from ``spec`` (module docstring).
+
+    :meth:`response` is the frequency-response interface; :meth:`angle` and
+    :meth:`slide` are the two motor-torque transfers the cascade multiplies.
+    """
+
+    spec: DriveSpec
+    _cache: dict = field(default_factory=dict, init=False, repr=False)
+
+    # --- what the spec holds --------------------------------------------------------------
+    @property
+    def g(self) -> float:
+        """Rotation per translation, 2 pi / lead [rad/m]."""
+        return self.spec.g
+
+    @property
+    def is_two_mass(self) -> bool:
+        return self.spec.is_two_mass
+
+    @property
+    def has_tool(self) -> bool:
+        """The tool is modelled apart from the slide (:attr:`DriveSpec.has_tool`)."""
+        return self.spec.has_tool
+
+    @property
+    def has_tool_dof(self) -> bool:
+        return self.spec.has_tool_dof
+
+    @cached_property
+    def two_mass(self) -> TwoMass:
+        """The two-mass rationals of the spec (:func:`two_mass`)."""
+        return two_mass(self.spec)
+
+    @cached_property
+    def _substructure_a(self) -> dict:
+        return self.spec.substructure_a()
+
+    # --- the motor-torque transfers of the loop ---------------------------------------------
+    def angle(self, s):
+        """Motor torque -> motor angle at complex ``s`` [rad/(N m)]."""
+        s = np.asarray(s, dtype=complex)
+        if self.is_two_mass:
+            return self.two_mass.torque_to_angle(s)
+        return self._torque(s)["motor_angle"].copy()
+
+    def slide(self, s):
+        """Motor angle -> slide position at complex ``s`` [m/rad]."""
+        if self.is_two_mass:
+            return self.two_mass.angle_to_slide(s)
+        r = self._torque(np.asarray(s, complex))
+        return r["slide_position"] / r["motor_angle"]
+
+    # --- the frequency-response interface ---------------------------------------------------
+    def response(self, s, input: str = "motor_torque") -> dict[str, np.ndarray]:
+        """Every output per unit ``input`` at complex ``s`` (:data:`INPUTS`, :data:`OUTPUTS`).
+
+        A force input gives ``motor_angle``, ``motor_speed``, ``slide_position`` and
+        ``tool_position`` (the tool along the feed). ``tool_force`` without a tool degree
+        of freedom (:attr:`has_tool_dof`) acts on the slide.
+        """
+        s = np.asarray(s, complex)
+        if input == "motor_torque":
+            if self.is_two_mass:
+                r = self._two_mass_torque(s)
+            else:
+                r = {k: v.copy() for k, v in self._torque(s).items()}
+        elif input in ("slide_force", "tool_force"):
+            at = "tool" if input == "tool_force" and self.has_tool_dof else "slide"
+            r = self._two_mass_force(s) if self.is_two_mass else self._matrix_force(s, at)
+        else:
+            raise ValueError(f"input must be one of {', '.join(INPUTS)}, got {input!r}")
+        r["motor_speed"] = s * r["motor_angle"]
+        return r
+
+    def frfs(self, omega, input: str = "motor_torque") -> dict[str, np.ndarray]:
+        """:meth:`response` on ``omega`` [rad/s] in the measurement vocabulary.
+
+        Adds ``slide_acceleration``, ``tool_acceleration`` and (motor torque in)
+        ``tool_acceleration_<d>``, ``s^2`` times the positions; keys as
+        :data:`slides.model.measurements.QUANTITIES`.
+        """
+        s = 1j * np.asarray(omega, float)
+        r = self.response(s, input)
+        out = {k: v for k, v in r.items() if k != "nut_force"}
+        for k in [k for k in out if k.startswith(("slide_position", "tool_position"))]:
+            out[k.replace("position", "acceleration")] = s * s * r[k]
+        return out
+
+    # --- two-mass evaluation ----------------------------------------------------------------
+    def _two_mass_torque(self, s):
+        angle = self.angle(s)
+        slide = angle * self.slide(s)
+        zero = np.zeros(s.shape, complex)
+        out = {"motor_angle": angle, "slide_position": slide, "tool_position": slide}
+        out.update(
+            {f"tool_position_{d}": slide if d == self.spec.feed else zero for d in DIRECTIONS}
+        )
+        out["nut_force"] = self.spec.m2b * s * s * slide
+        return out
+
+    def _two_mass_force(self, s):
+        spec = self.spec
+        a2s = self.slide(s)
+        phi_f = self.angle(s) * a2s  # reciprocity: = torque -> slide position
+        ys = 1.0 / (spec.m2 * s * s + spec.c * s + spec.k)  # the blocked-shaft slide
+        x_f = ys + a2s * phi_f
+        return {"motor_angle": phi_f, "slide_position": x_f, "tool_position": x_f}
+
+    # --- structural evaluation: substructuring (torque in) ----------------------------------
+    def substructure_receptances(self, s) -> tuple[np.ndarray, ...]:
+        """``Y11A, Y12A, Y21A, Y22A, Y22B, Y32B`` at ``s`` (flattened).
+
+        Substructure A: motor, coupling, screw and nut (unit torque on the motor, unit
+        force on the nut); B: the slide with its tool mode and friction b2, without the
+        other axis's mode. Without a tool mode the tool moves with the slide,
+        ``Y32B = Y22B``.
+        """
+        s = np.asarray(s, complex).ravel()
+        a, spec = self._substructure_a, self.spec
+        n = a["mass"].shape[0]
+        loads = np.zeros((n, 2))
+        loads[a["motor"], 0] = 1.0  # unit torque on the motor
+        loads[a["nut"], 1] = 1.0 / spec.g  # unit force on the nut, angle-equivalent
+        x = st.floating_receptances(
+            s,
+            a["mass"],
+            a["stiffness"],
+            a["damping_relative"],
+            a["damping_absolute"],
+            loads,
+            outputs=(a["motor"], a["nut"]),
+        )
+        ms, mt = spec.slide_and_tool_masses()
+        t = spec.tool
+        if t is None:
+            y22b = sub.tool_mode_receptances(s, ms, 0.0, 1.0, 0.0, spec.b2)[0]
+            y32b = y22b
+        else:
+            y22b, y32b = sub.tool_mode_receptances(s, ms, mt, t.frequency, t.damping_ratio, spec.b2)
+        return x[:, 0, 0], x[:, 0, 1], x[:, 1, 0] / spec.g, x[:, 1, 1] / spec.g, y22b, y32b
+
+    def _torque(self, s) -> dict[str, np.ndarray]:
+        key = _key(s)
+        hit = self._cache.get("torque")
+        if hit is not None and hit[0] == key:  # the loop asks for angle and slide at one s
+            return hit[1]
+        out = self._receptances(s)
+        self._cache["torque"] = (key, out)
+        return out
+
+    def _receptances(self, s):
+        spec = self.spec
+        shape = s.shape
+        s = s.ravel()
+        y11a, y12a, y21a, y22a, y22b, y32b = self.substructure_receptances(s)
+        zero = np.zeros(s.shape, complex)
+        y3o = zero
+        if spec.cross is not None:
+            y22b, y32b, y3o = spec.cross.substructure_b(
+                s, y22b, y32b, spec.slide_and_tool_masses()[1]
+            )
+        y11, y21, y31 = sub.join(y11a, y12a, y21a, y22a, y22b, y32b)
+        nut = y21a / (y22a + y22b)  # interface force per motor torque [N/(N m)], eq. 2.5
+        tool = {d: zero.copy() for d in DIRECTIONS}
+        tool[spec.feed] = tool[spec.feed] + y31
+        if spec.cross is not None:
+            tool[spec.cross.direction] = tool[spec.cross.direction] + y3o * nut
+        if spec.rigid_body is not None:
+            extra = spec.rigid_body.tool_per_nut_force(s) * nut[:, None]
+            for i, d in enumerate(DIRECTIONS):
+                tool[d] = tool[d] + extra[:, i]
+        out = {
+            "motor_angle": y11,
+            "slide_position": y21,
+            "tool_position": tool[spec.feed],
+            "nut_force": nut,
+        }
+        out.update({f"tool_position_{d}": v for d, v in tool.items()})
+        return {k: v.reshape(shape) for k, v in out.items()}
+
+    # --- structural evaluation: the assembled matrices (poles, force in) --------------------
+    def assembled(self) -> dict:
+        """Matrices of the whole axis for poles, zeros and force inputs.
+
+        Substructure A, the slide mass, the other axis's mode (its degrees of freedom
+        before the tool's) and the tool DOF last; angle-equivalent coordinates. The
+        rigid-body modes are one-way and not in them; an uncoupled other mode
+        (``coupling = 0``) is not observable from this axis and is left out.
+        """
+        a, spec = self._substructure_a, self.spec
+        r2 = 1.0 / spec.g**2
+        ms, mt = spec.slide_and_tool_masses()
+        n = a["mass"].shape[0] + (1 if mt > 0 else 0)
+        m, k, c = (np.zeros((n, n)) for _ in range(3))
+        na = a["mass"].shape[0]
+        m[:na, :na] = a["mass"]
+        k[:na, :na] = a["stiffness"]
+        c[:na, :na] = a["damping_relative"] + a["damping_absolute"]
+        b = a["nut"]
+        m[b, b] += ms * r2
+        c[b, b] += spec.b2 * r2
+        tool = None
+        if mt > 0:
+            t = spec.tool
+            pair = np.array([[1.0, -1.0], [-1.0, 1.0]])
+            idx = np.ix_([b, n - 1], [b, n - 1])
+            m[n - 1, n - 1] = mt * r2
+            k[idx] += mt * t.frequency**2 * r2 * pair
+            c[idx] += 2 * t.damping_ratio * t.frequency * mt * r2 * pair
+            tool = (mt * t.frequency**2, 2 * t.damping_ratio * t.frequency * mt)
+        if spec.cross is not None and spec.cross.coupling != 0:
+            m, k, c = spec.cross.extend(m, k, c, nut=b, g=spec.g, tool=tool)
+        return {"mass": m, "stiffness": k, "damping": c, "motor": a["motor"], "nut": b}
+
+    def _matrix_force(self, s, at: str) -> dict[str, np.ndarray]:
+        """Force column at the slide (the nut DOF) or the tool DOF, by a direct solve.
+
+        Coordinates are angle-equivalent (``q = g x`` for a translating DOF), so a force
+        ``F`` there is the generalised force ``F / g`` and the displacement ``q / g``.
+        """
+        g = self.spec.g
+        a = self.assembled()
+        nut = a["nut"]
+        n = a["mass"].shape[0]
+        tool = n - 1 if self.has_tool_dof else nut
+        ss = s.ravel()
+        z = (
+            a["mass"][None] * (ss * ss)[:, None, None]
+            + a["damping"][None] * ss[:, None, None]
+            + a["stiffness"][None]
+        )
+        rhs = np.zeros((ss.size, n, 1), complex)
+        rhs[:, tool if at == "tool" else nut, 0] = 1.0 / g
+        x = np.linalg.solve(z, rhs)[..., 0]
+        return {
+            "motor_angle": x[:, a["motor"]].reshape(s.shape),
+            "slide_position": (x[:, nut] / g).reshape(s.shape),
+            "tool_position": (x[:, tool] / g).reshape(s.shape),
+        }
+
+    # --- poles and modes ----------------------------------------------------------------
+    def poles(self) -> np.ndarray:
+        """Poles of the axis [rad/s] (complex; the rigid-body pole pair at 0 included)."""
+        if self.is_two_mass:
+            return self.two_mass.torque_to_angle.poles()
+        a = self.assembled()
+        return st.state_space_poles(a["mass"], a["damping"], a["stiffness"])
+
+    def resonances(self) -> np.ndarray:
+        """|pole| and |zero| frequencies [rad/s] where a Nyquist contour needs more points."""
+        if "resonances" in self._cache:
+            return self._cache["resonances"]
+        if self.is_two_mass:
+            t2a = self.two_mass.torque_to_angle
+            w = np.abs(np.r_[t2a.poles(), t2a.zeros()])
+            out = np.unique(w[w > 0])
+        else:
+            a = self.assembled()
+            keep = np.arange(a["mass"].shape[0]) != a["motor"]
+            held = np.ix_(keep, keep)
+            roots = np.r_[
+                self.poles(),
+                # zeros of T -> phi: the axis with the motor held
+                st.state_space_poles(a["mass"][held], a["damping"][held], a["stiffness"][held]),
+            ]
+            w = np.abs(roots)
+            out = np.unique(w[np.isfinite(w) & (w > 1e-6 * max(w.max(), 1.0))])
+        self._cache["resonances"] = out
+        return out
+
+    def modal_frequencies(self) -> np.ndarray:
+        """|pole| / 2 pi of the elastic modes and the slide's rigid-body modes [Hz], ascending."""
+        p = self.poles()
+        w = np.abs(p[p.imag > 0])
+        f = np.sort(w[w > 1e-6 * max(w.max(initial=0.0), 1.0)]) / (2 * np.pi)
+        if self.spec.rigid_body is not None:
+            f = np.sort(np.r_[f, self.spec.rigid_body.frequencies_hz])
+        return f
