@@ -1,12 +1,54 @@
-"""physics/ and stages/ import nothing from IO, CLI, YAML or plotting (STYLE.md)."""
+"""The package's layers (STYLE.md, issue 11): what may import what.
+
+* physics/ and stages/ import nothing from IO, CLI, YAML or plotting;
+* the import graph of ``src/slides``, function-local imports included, has no cycle;
+* no module imports from a layer above its own (:data:`LAYERS`, bottom to top), except
+  the few edges in :data:`EXCEPTIONS`, each with its reason;
+* no module uses another module's private name (``from slides.x import _y``, ``x._y``).
+"""
 
 import ast
 from pathlib import Path
 
 import pytest
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "slides"
+SRC = Path(__file__).resolve().parents[1] / "src"
 FORBIDDEN = ("slides.io", "slides.cli", "yaml", "typer", "matplotlib", "slides.sweep")
+
+#: Bottom to top; a module may import from its own layer or below. The chain's stages
+#: sit below the pipeline (it runs them), the analyses above it (they work on an
+#: evaluated axis).
+LAYERS = (
+    ("slides", "slides.errors", "slides.files", "slides.fingerprint", "slides.data"),
+    ("slides.physics",),
+    ("slides.model",),
+    ("slides.plant",),
+    ("slides.effects",),
+    ("slides.stages",),
+    ("slides.pipeline",),
+    ("slides.analyses",),
+    ("slides.compare", "slides.sweep", "slides.verify", "slides.table41"),
+    ("slides.io",),
+    ("slides.cli",),
+)
+
+#: Upward imports still allowed, ``(importer, imported): reason``. Every one is the
+#: file-level twin of a command (paths in, files out) living beside the in-memory
+#: library it orchestrates; they move up into slides.io in the second phase of issue 11.
+EXCEPTIONS = {
+    (
+        "slides.compare",
+        "slides.io.measurements",
+    ): "compare_files/diagnose_files/calibrate_files read the manifest",
+    ("slides.compare", "slides.io.yaml_io"): "the *_files twins read the design file",
+    ("slides.compare.calibrate", "slides.io.yaml_io"): "write_design re-loads the written design",
+    ("slides.sweep.run", "slides.io.plots"): "run_study (twin of slides sweep) writes the plots",
+    ("slides.sweep.run", "slides.io.results"): "run_study writes the rankings",
+    ("slides.sweep.run", "slides.io.yaml_io"): "run_study reads the design files",
+    ("slides.sweep.study", "slides.io.yaml_io"): "study files are read with the design reader",
+    ("slides.sweep.search", "slides.io.yaml_io"): "generated designs are validated as files are",
+    ("slides.table41", "slides.io.yaml_io"): "Table 4.1 reads the shipped configs",
+}
 
 
 def imports(path: Path):
@@ -22,7 +64,7 @@ def imports(path: Path):
 @pytest.mark.parametrize("layer", ["physics", "stages"])
 def test_layer_imports(layer):
     bad = []
-    for p in sorted((SRC / layer).rglob("*.py")):
+    for p in sorted((SRC / "slides" / layer).rglob("*.py")):
         for mod in imports(p):
             if any(mod == f or mod.startswith(f + ".") for f in FORBIDDEN):
                 bad.append(f"{p.name}: {mod}")
@@ -30,5 +72,168 @@ def test_layer_imports(layer):
 
 
 def test_physics_imports_no_stages():
-    for p in sorted((SRC / "physics").rglob("*.py")):
+    for p in sorted((SRC / "slides" / "physics").rglob("*.py")):
         assert not [m for m in imports(p) if m.startswith("slides.stages")], p
+
+
+# --- the import graph (the logic of /work/shared/tools/import_cycles.py) ----------------
+def modules() -> dict[str, Path]:
+    out = {}
+    for p in (SRC / "slides").rglob("*.py"):
+        rel = p.relative_to(SRC).with_suffix("")
+        out[".".join(rel.parts[:-1] if rel.name == "__init__" else rel.parts)] = p
+    return out
+
+
+MODULES = modules()
+
+
+def resolve(cur: str, node) -> set[str]:
+    """The package modules one import statement of module ``cur`` names."""
+    if isinstance(node, ast.Import):
+        names = [a.name for a in node.names]
+    else:
+        base = node.module or ""
+        if node.level:
+            parts = cur.split(".")
+            parts = parts if MODULES[cur].name == "__init__.py" else parts[:-1]
+            parts = parts[: len(parts) - (node.level - 1)]
+            base = ".".join(parts + ([base] if base else []))
+        names = [base] + [f"{base}.{a.name}" for a in node.names]
+    found = set()
+    for n in names:
+        while n and n not in MODULES:
+            n = n.rpartition(".")[0]
+        if n and n != cur:
+            found.add(n)
+    return found
+
+
+def graph() -> dict[str, set[str]]:
+    """Module -> the package modules it imports, function-local imports included.
+
+    A package's ``__init__`` importing its own submodules (and a submodule importing its
+    package) is not a layering edge.
+    """
+    out = {m: set() for m in MODULES}
+    for m, p in MODULES.items():
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.Import | ast.ImportFrom):
+                if getattr(node, "module", None) == "__future__":
+                    continue
+                out[m] |= resolve(m, node)
+    init = {m for m, p in MODULES.items() if p.name == "__init__.py"}
+    for m in out:
+        out[m] = {
+            d
+            for d in out[m]
+            if not (m in init and d.startswith(m + "."))
+            and not (d in init and m.startswith(d + "."))
+        }
+    return out
+
+
+def cycles(g: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan, iterative)."""
+    index, low, on, stack, out, counter = {}, {}, set(), [], [], [0]
+    for root in g:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(g[root])))]
+        index[root] = low[root] = counter[0]
+        counter[0] += 1
+        stack.append(root)
+        on.add(root)
+        while work:
+            v, it = work[-1]
+            w = next(it, None)
+            if w is not None:
+                if w not in index:
+                    index[w] = low[w] = counter[0]
+                    counter[0] += 1
+                    stack.append(w)
+                    on.add(w)
+                    work.append((w, iter(sorted(g[w]))))
+                elif w in on:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                comp = []
+                while True:
+                    w = stack.pop()
+                    on.discard(w)
+                    comp.append(w)
+                    if w == v:
+                        break
+                if len(comp) > 1:
+                    out.append(sorted(comp))
+    return out
+
+
+def layer(module: str) -> int | None:
+    """The layer of ``module``: its longest prefix in :data:`LAYERS` (None if it has none)."""
+    best = None  # (layer, length of the matching prefix)
+    for i, names in enumerate(LAYERS):
+        for n in names:
+            prefix = module == n or (n != "slides" and module.startswith(n + "."))
+            if prefix and (best is None or len(n) > best[1]):
+                best = (i, len(n))
+    return None if best is None else best[0]
+
+
+def test_cycle_finder_finds_a_cycle():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_no_import_cycles():
+    found = cycles(graph())
+    assert not found, "; ".join(" -> ".join(c) for c in found)
+
+
+def test_every_module_has_a_layer():
+    unplaced = sorted(m for m in MODULES if layer(m) is None)
+    assert not unplaced, f"add them to LAYERS: {unplaced}"
+
+
+def test_no_import_goes_up_the_layers():
+    up = {(m, d) for m, deps in graph().items() for d in deps if layer(d) > layer(m)}
+    bad = sorted(up - set(EXCEPTIONS))
+    assert not bad, [f"{m} (layer {layer(m)}) imports {d} (layer {layer(d)})" for m, d in bad]
+    stale = sorted(set(EXCEPTIONS) - up)
+    assert not stale, f"exceptions no longer needed, remove them: {stale}"
+
+
+def test_no_private_names_across_modules():
+    bad = []
+    for m, p in sorted(MODULES.items()):
+        tree = ast.parse(p.read_text())
+        aliases = {}  # local name -> package module it stands for
+        for node in ast.walk(tree):
+            if (
+                isinstance(node, ast.ImportFrom)
+                and node.module
+                and node.module.startswith("slides")
+            ):
+                for a in node.names:
+                    if a.name.startswith("_") and not a.name.startswith("__"):
+                        bad.append(f"{m}: from {node.module} import {a.name}")
+                    if f"{node.module}.{a.name}" in MODULES:
+                        aliases[a.asname or a.name] = f"{node.module}.{a.name}"
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name.startswith("slides"):
+                        aliases[a.asname or a.name.partition(".")[0]] = a.name
+        for node in ast.walk(tree):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in aliases
+                and aliases[node.value.id] != m
+                and node.attr.startswith("_")
+                and not node.attr.startswith("__")
+            ):
+                bad.append(f"{m}:{node.lineno}: {node.value.id}.{node.attr}")
+    assert not bad, bad

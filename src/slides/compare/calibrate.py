@@ -54,7 +54,7 @@ def _bounded_fields(effect: Effect) -> dict[str, ft.FieldSpec]:
     for name, info in effect.params.model_fields.items():
         if name in ("axes", "z", "x"):
             continue
-        base, lo, hi, unit, _ = ft._field_meta(info)
+        base, lo, hi, unit, _ = ft.field_meta(info)
         if base is float and lo is not None and hi is not None and hi > lo:
             default = info.default if isinstance(info.default, int | float) else None
             out[name] = ft.FieldSpec(name, lo, hi, unit, default, name in POSITION_FIELDS)

@@ -412,7 +412,7 @@ def build_dataset(measurements, machine: Machine, options: Options = Options()) 
 # --------------------------------------------------------------------------- parameters
 
 
-def _field_meta(info: FieldInfo):
+def field_meta(info: FieldInfo):
     """(base type, lower, upper, unit, optional) of a pydantic field."""
     meta = list(info.metadata)
     ann = info.annotation
@@ -477,7 +477,7 @@ def fit_fields(effect: Effect) -> tuple[FieldSpec, ...]:
             continue
         if chosen is not None and name not in chosen:
             continue
-        base, lo, hi, unit, _ = _field_meta(info)
+        base, lo, hi, unit, _ = field_meta(info)
         if base is not float or lo is None or hi is None or not hi > lo:
             continue
         if chosen is None and _stand_in(effect, name):

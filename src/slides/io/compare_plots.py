@@ -15,14 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from slides.io.plots import pyplot
 
 
 def _safe(name: str) -> str:
@@ -31,7 +24,7 @@ def _safe(name: str) -> str:
 
 def overlay(f_err, path, *, title: str | None = None) -> Path:
     """Bode plot of the measured FRF and the model (a :class:`~slides.compare.metrics.FrfError`)."""
-    plt = _plt()
+    plt = pyplot()
     fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     f = f_err.frequency
     am.semilogx(f, 20 * np.log10(np.abs(f_err.measured)), color="k", lw=1.0, label="measured")
@@ -55,7 +48,7 @@ def residual(
     f_err, path, *, magnitude_limit_db: float = 2.0, phase_limit_deg: float = 20.0
 ) -> Path:
     """Residual Bode plot: model / measured in dB and deg, failing bands shaded."""
-    plt = _plt()
+    plt = pyplot()
     fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     f = f_err.frequency
     e = np.log(f_err.model / f_err.measured)
@@ -81,7 +74,7 @@ def residual(
 
 def peaks(matches, path) -> Path:
     """Measured peaks (dots) and their model partners (crosses) against slide position."""
-    plt = _plt()
+    plt = pyplot()
     rows = [m for m in matches if m.x_position is not None]
     axes = sorted({m.axis for m in rows}, key="zx".index) or ["z"]
     fig, subs = plt.subplots(1, len(axes), figsize=(5 * len(axes), 4.5), squeeze=False)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slides.io.plots import _plt, save_figure
+from slides.io.plots import pyplot, save_figure
 
 COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple")
 REGION_COLORS = {"suppressed": "0.92", "peak": "#cfe2ff", "plant_following": "#fff2cc"}
@@ -22,7 +22,7 @@ def plot_disturbance(results, path: Path, *, title: str = "") -> Path:
     Sampled cascade solid, thesis eq. 2.11 dashed, open-loop plant dotted (fig. 2.19);
     the regions of the first result shaded, peaks marked.
     """
-    plt = _plt()
+    plt = pyplot()
     fig, (am, ap) = plt.subplots(2, 1, figsize=(8.5, 7), sharex=True, height_ratios=(2, 1))
     first = results[0][1]
     sm = first.sampled_summary
@@ -85,7 +85,7 @@ def plot_disturbance(results, path: Path, *, title: str = "") -> Path:
 def plot_spindle(smap, path: Path, *, disturbance=None, title: str = "") -> Path:
     """Slide error vs spindle speed with the threshold and the recommended windows; below,
     the compliance with the avoided band and the harmonics of the best and worst speeds."""
-    plt = _plt()
+    plt = pyplot()
     rows = 2 if disturbance is not None else 1
     fig, axes = plt.subplots(rows, 1, figsize=(8.5, 3.6 * rows + 0.6), squeeze=False)
     ax = axes[0, 0]
@@ -153,7 +153,7 @@ def plot_tracking(results, path: Path, *, exaggeration: float | None = None) -> 
     The polar radius is ``R + k (r(theta) - R)``: the eccentricity and the error are
     magnified ``k`` times (default: the eccentricity becomes a quarter of the radius).
     """
-    plt = _plt()
+    plt = pyplot()
     first = results[0]
     r0, e0 = first.radius, max(first.eccentricity, 1e-12)
     k = exaggeration or 0.25 * r0 / e0
@@ -213,7 +213,7 @@ def plot_tracking(results, path: Path, *, exaggeration: float | None = None) -> 
 def plot_lobes(result, path: Path, *, title: str = "", max_drawn: int = 40) -> Path:
     """Stability lobes (depth of cut vs spindle speed, stable region shaded) and, below,
     the real and imaginary parts of the oriented FRF with the chatter band."""
-    plt = _plt()
+    plt = pyplot()
     lb = result.lobes
     rpm = 30.0 / np.pi
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(8.5, 7.6), height_ratios=(3, 2))

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 
 
-def _plt():
+def pyplot():
+    """``matplotlib.pyplot`` on the non-interactive Agg backend (imported on first use)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -18,7 +19,7 @@ def _plt():
 
 def save_figure(fig, path) -> Path:
     """Lay out, write ``fig`` as PNG (110 dpi) and close it; returns the path."""
-    plt = _plt()
+    plt = pyplot()
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)
@@ -28,7 +29,7 @@ def save_figure(fig, path) -> Path:
 
 def bode_machine(result, path: Path) -> Path:
     """Closed position loop and closed speed loop of both axes, with the cut-off marked."""
-    plt = _plt()
+    plt = pyplot()
     fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
     colors = {"z": "tab:blue", "x": "tab:red"}
     for name, a in result.axes.items():
@@ -80,7 +81,7 @@ def pareto_plot(ranking, path: Path, *, title: str) -> Path:
     """Feasible designs (grey), Pareto front (line) and infeasible designs (x)."""
     from slides.sweep.ranking import objective_value
 
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.8))
     obj = ranking.objective
 

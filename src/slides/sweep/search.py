@@ -22,7 +22,7 @@ from slides.errors import StudyError
 from slides.model.units import registry
 from slides.sweep.cases import design_key
 from slides.sweep.evaluate import evaluate_payload
-from slides.sweep.study import Study, _unit_of, apply, field_paths, load_study, range_values
+from slides.sweep.study import Study, apply, field_paths, load_study, range_values, unit_of
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,7 @@ def dimensions(study: Study, *, continuous: bool = False) -> list[Dimension]:
     for i, v in enumerate(study.variables):
         if v.range is not None:
             a, b, unit, _ = range_values(
-                v.range, _unit_of(paths[v.fields[0]]), f"variables.{i}.range"
+                v.range, unit_of(paths[v.fields[0]]), f"variables.{i}.range"
             )
             dims.append(Dimension(v.label, "continuous", min(a, b), max(a, b), unit=unit))
             continue

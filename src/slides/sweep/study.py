@@ -146,7 +146,8 @@ def field_paths(model=Machine, prefix="") -> dict[str, Any]:
     return out
 
 
-def _unit_of(info) -> str | None:
+def unit_of(info) -> str | None:
+    """The unit a design field is written in (its :class:`~slides.model.units.UnitTag`), or None."""
     for m in info.metadata:
         if isinstance(m, UnitTag):
             return m.unit
@@ -288,7 +289,7 @@ def load_study(path: str | Path, data: dict | None = None) -> tuple[Study, dict]
             except StudyError as exc:
                 raise StudyError(exc.message, source=str(p), field=f"variables.{i}.field") from None
         if v.range is not None:
-            unit = _unit_of(paths[v.fields[0]])
+            unit = unit_of(paths[v.fields[0]])
             try:
                 range_values(v.range, unit, f"variables.{i}.range")
             except StudyError as exc:
@@ -310,7 +311,7 @@ def _assignments(study: Study, path: str) -> tuple[list[list[Any]], list[str]]:
         if v.values is not None:
             per_var.append(list(v.values))
         else:
-            unit = _unit_of(paths[v.fields[0]])
+            unit = unit_of(paths[v.fields[0]])
             _, _, u, vals = range_values(v.range, unit, f"variables.{i}.range")
             per_var.append([_with_unit(x, u) for x in vals])
     return per_var, [v.label for v in study.variables]
@@ -336,7 +337,7 @@ def _qmc(study: Study) -> list[list[Any]]:
                 vals.append(v.values[min(int(row[i] * len(v.values)), len(v.values) - 1)])
             else:
                 a, b, unit, _ = range_values(
-                    v.range, _unit_of(paths[v.fields[0]]), f"variables.{i}.range"
+                    v.range, unit_of(paths[v.fields[0]]), f"variables.{i}.range"
                 )
                 vals.append(_with_unit(a + row[i] * (b - a), unit))
         rows.append(vals)
