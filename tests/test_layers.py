@@ -206,6 +206,21 @@ def test_no_import_goes_up_the_layers():
     assert not stale, f"exceptions no longer needed, remove them: {stale}"
 
 
+def test_effects_import_no_other_effect():
+    # each effect edits the plant spec, the mechanics or the loop blocks; the registry is
+    # the one place that lists them
+    shared = {"slides.effects", "slides.effects.base", "slides.effects.registry"}
+    g = graph()
+    bad = [
+        f"{m} imports {d}"
+        for m in MODULES
+        if m.startswith("slides.effects.") and m not in shared
+        for d in g[m]
+        if d.startswith("slides.effects") and d != "slides.effects.base"
+    ]
+    assert not bad, bad
+
+
 def test_no_private_names_across_modules():
     bad = []
     for m, p in sorted(MODULES.items()):

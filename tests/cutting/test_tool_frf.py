@@ -121,3 +121,14 @@ def test_massless_tool_mode_still_amplifies_but_takes_no_force(baseline):
     assert abs(amp) == pytest.approx(abs(1 + 1j * two_zeta * r) / abs(1 - r**2 + 1j * two_zeta * r))
     cols = cl.plant_columns(pl, 1j * W, point="tool")
     assert cols["y_F"] == pytest.approx(cols["x_F"], rel=1e-14)
+
+
+def test_slide_point_reads_the_slide_with_a_tool_mode(baseline):
+    # issue 11: with a tool degree of freedom, a force at the slide is read at the slide
+    # (the force column's slide displacement), not at the tool
+    pl = axis_model(baseline, "z", effects=[(TS.EFFECT, TS.Params(**TOOL))]).plant
+    cols = cl.plant_columns(pl, 1j * W, point="slide")
+    assert np.array_equal(cols["y_F"], cols["x_F"])
+    assert np.array_equal(cols["y_T"], cols["x_T"])
+    tool = cl.plant_columns(pl, 1j * W, point="tool")
+    assert np.max(np.abs(tool["y_F"] / cols["y_F"] - 1)) > 0.1  # the tool mode is there

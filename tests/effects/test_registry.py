@@ -52,3 +52,36 @@ def test_any_import_order_loads_the_registry(module):
         "assert 'torsion.coupled_screw.v1' in registry.known()['torsion']\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+
+
+def test_choices_are_data_checked_at_load(baseline):
+    # issue 11: the design model holds effect choices as data (no registry lookup in a
+    # validator); the registry checks them where a design is loaded or evaluated, with
+    # the one-line field of the slot
+    from slides.errors import EffectError
+    from slides.model.effects import EffectsSpec
+    from slides.pipeline import evaluate
+
+    spec = EffectsSpec(torsion="torsion.magic.v9")
+    assert spec.torsion.name == "torsion.magic.v9"
+    with pytest.raises(EffectError) as info:
+        registry.check(spec)
+    assert info.value.field == "effects.torsion.name"
+    bad = EffectsSpec(sensors={"name": "sensors.delay.v1", "params": {"position_delay": "1 m"}})
+    with pytest.raises(EffectError) as info:
+        registry.check(bad)
+    assert info.value.field == "effects.sensors.params.position_delay"
+    # an evaluated design is checked as well (a sweep case becomes a recorded failure)
+    machine = baseline.model_copy(update={"effects": spec})
+    with pytest.raises(EffectError, match="known for this slot"):
+        evaluate(machine)
+
+
+def test_a_sweep_case_with_a_bad_effect_is_a_recorded_failure(baseline):
+    from slides.sweep.evaluate import evaluate_payload
+
+    data = baseline.model_dump(mode="json")
+    data["effects"]["friction"] = {"name": "friction.viscous.v1", "params": {"b3": 1.0}}
+    _, rec = evaluate_payload(("k", "bad-friction", data))
+    assert rec["status"] == "failed"
+    assert "effects.friction.params.b3" in rec["reason"]

@@ -106,7 +106,7 @@ def translational_gains(*, kvp, tn, kxp, lead) -> tuple[float, float, float]:
     >>> (kvp, kvi, kpx)
     (1.0, 100.0, 90.0)
     """
-    g = 2 * np.pi / lead
+    g = drive.rotation_per_translation(lead)
     k_vp = g * g * kvp
     return float(k_vp), float(k_vp / tn), float(kxp)
 

@@ -5,6 +5,17 @@ from __future__ import annotations
 import numpy as np
 
 
+def rotation_per_translation(lead):
+    """The screw's transmission, g = 2 pi / l [rad/m]: motor angle per slide travel.
+
+    Examples
+    --------
+    >>> round(float(rotation_per_translation(0.006)), 2)
+    1047.2
+    """
+    return 2 * np.pi / np.asarray(lead)
+
+
 def equivalent_rotary_mass(inertia, lead):
     """Rotary inertia as an equivalent translating mass, m1 = I (2 pi / l)^2 [kg] (eq. 1.31).
 
@@ -20,7 +31,7 @@ def equivalent_rotary_mass(inertia, lead):
     >>> round(float(equivalent_rotary_mass(1.3678e-3, 0.006)))
     1500
     """
-    return inertia * (2 * np.pi / np.asarray(lead)) ** 2
+    return inertia * rotation_per_translation(lead) ** 2
 
 
 def locked_rotor_frequency(k, m2):

@@ -1,6 +1,6 @@
 """A small rational transfer function: exact polynomials, fast vectorised evaluation.
 
-Each plant transfer in slides is a :class:`Rational`; ``.frf(omega)`` evaluates it on
+The two-mass plant's transfers are :class:`Rational` objects; ``.frf(omega)`` evaluates one on
 a frequency grid with numpy (no python-control overhead) and ``.tf()`` returns the
 same transfer as a ``control.TransferFunction``.
 """

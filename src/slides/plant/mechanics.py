@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from slides.model.design import Axis
@@ -48,7 +47,7 @@ class AxisMechanics:
     @property
     def g(self) -> float:
         """Rotation per translation, 2 pi / lead [rad/m]."""
-        return 2 * math.pi / self.lead
+        return float(drive.rotation_per_translation(self.lead))
 
 
 def axis_mechanics(axis: Axis) -> AxisMechanics:

@@ -8,7 +8,6 @@ viscous friction, the slide's rigid-body modes, the other axis's axial mode), an
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -235,7 +234,7 @@ class DriveSpec:
     @property
     def g(self) -> float:
         """Rotation per translation, 2 pi / lead [rad/m]."""
-        return 2 * math.pi / self.lead
+        return float(drive.rotation_per_translation(self.lead))
 
     @property
     def m2(self) -> float:

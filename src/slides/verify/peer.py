@@ -151,7 +151,7 @@ def peer_closed_loop(
         raise ValueError("the python-control peer models the two-mass plant only")
     omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
     m1, m2, k, c = mechanics.m1, mechanics.m2, mechanics.k, mechanics.c
-    g = 2 * np.pi / mechanics.lead
+    g = mechanics.g
     v = _Sampled(blocks.speed_period, pade_order)
     p = _Sampled(blocks.position_period, pade_order)
 

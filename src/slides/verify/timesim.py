@@ -50,6 +50,7 @@ import numpy as np
 from scipy.signal import cont2discrete
 
 from slides.model.design import Gains
+from slides.physics import drive
 from slides.plant.loop import LoopBlocks
 from slides.plant.mechanics import AxisMechanics
 
@@ -143,7 +144,7 @@ def two_mass_state_space(
     >>> round(float(np.abs(np.linalg.eigvals(A[:4, :4])).max() / (2 * np.pi)), 1)
     119.5
     """
-    g = 2 * np.pi / lead
+    g = drive.rotation_per_translation(lead)
     w = 2 * np.pi * current_bandwidth
     if current_model not in ("first_order", "pt2"):
         raise ValueError(f"current_model {current_model!r}; expected 'first_order' or 'pt2'")
@@ -218,7 +219,7 @@ class _Cascade:
         self.bd = bd[:, 0].copy()
         self.c_phi, self.c_x2 = C[0].copy(), C[1].copy()
         self.nc = nc = A.shape[0]
-        self.g = 2 * np.pi / mech.lead
+        self.g = mech.g
         self.dsc = blocks.dsc
         self.kxp, self.kvp, self.tn = gains.kxp, gains.kvp, gains.tn
         self.PHI, self.INT, self.U, self.APPLY, self.NEXT = nc, nc + 1, nc + 2, nc + 3, nc + 4
