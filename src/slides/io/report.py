@@ -89,7 +89,7 @@ def machine_dict(r: MachineResult) -> dict:
         "plant_modes_hz": {
             name: [_f(x, 2) for x in a.plant.modal_frequencies()]
             for name, a in r.axes.items()
-            if callable(getattr(a.plant, "modal_frequencies", None))
+            if not a.plant.is_two_mass
         },
         "effects": [{"slot": s, "name": n, "source": src} for s, n, src in r.effects],
     }
@@ -112,9 +112,8 @@ def machine_text(r: MachineResult) -> str:
             f"{e.structural_resonance_frequency:7.1f} Hz   eq. 2.2 torsion "
             f"{e.torsional_eq_2_2_hz[0]:.0f}/{e.torsional_eq_2_2_hz[1]:.0f} Hz (as printed)",
         ]
-        modes = getattr(a.plant, "modal_frequencies", None)
-        if callable(modes):
-            f = [x for x in modes() if x < 5000]
+        if not a.plant.is_two_mass:  # the structural plant of the effects
+            f = [x for x in a.plant.modal_frequencies() if x < 5000]
             lines.append(
                 "  plant modes with effects (< 5 kHz): " + ", ".join(f"{x:.0f}" for x in f) + " Hz"
             )

@@ -14,6 +14,9 @@ Signal chain (thesis §2.3.1, fig. 2.16; Sinumerik 840D sl):
 * the linear encoder's actual value reaches the position controller after
   ``position_feedback_delay``.
 
+The gain-independent blocks are :class:`slides.plant.loop.LoopBlocks`; a force at the
+slide or the tool enters the same cascade in :func:`sampled_compliance`.
+
 Delays are exact (``e^{-sT}``); the sampled loop is treated quasi-continuously
 (aliases neglected), which the multirate time-domain simulation in
 :mod:`slides.verify.timesim` checks. Every function broadcasts over gain arrays,
