@@ -55,15 +55,54 @@ def test_friction_bounds_the_low_frequency_speed(axes):
     assert abs(s * p0.angle(s)) > 100 * g * g / (b1 + b2)
 
 
+def _eigenvalue_error_bound(a: np.ndarray, target: complex) -> tuple[complex, float]:
+    """The eigenvalue of ``a`` nearest ``target`` and LAPACK's error bound for it.
+
+    LAPACK Users' Guide, 3rd ed., section 4.8 ("Error bounds for the nonsymmetric
+    eigenproblem"): an eigenvalue computed by the backward-stable QR algorithm (dgeev,
+    behind ``np.linalg.eigvals``) is within ``eps * ||A_b||_1 / s`` of the exact one, where
+    ``A_b`` is the balanced matrix dgeev works on and ``s = |y^H x|`` (unit left and right
+    eigenvectors) is the eigenvalue's reciprocal condition number. Which bits below that
+    bound come out depends on the LAPACK/BLAS build, so nothing tighter may be asserted.
+    """
+    import scipy.linalg as sl
+
+    ab, _ = sl.matrix_balance(a, permute=True, scale=True)
+    w, vl, vr = sl.eig(ab, left=True, right=True)
+    i = int(np.argmin(np.abs(w - target)))
+    s = abs(vl[:, i].conj() @ vr[:, i]) / (np.linalg.norm(vl[:, i]) * np.linalg.norm(vr[:, i]))
+    return w[i], np.finfo(float).eps * np.linalg.norm(ab, 1) / s
+
+
 def test_composes_with_torsion(axes):
     ax, mech, p0 = axes["z"]
     pt = T.plant("z", p0, T.Params(), mech, axis=ax)
-    both = F.plant("z", pt, F.Params(b1=1e3), mech, axis=ax)
-    assert both.spec.torsion == pt.spec.torsion and both.spec.b1 == 1e3
-    # b1 damps the rigid-body mode: a real pole at -b1 / (m1 + m2)
-    p = both.poles()
+    b1 = 1e3
+    both = F.plant("z", pt, F.Params(b1=b1), mech, axis=ax)
+    assert both.spec.torsion == pt.spec.torsion and both.spec.b1 == b1
+    # b1 damps the rigid-body mode: a real pole near -b1 / (m1 + m2), the first-order
+    # value; the two-mass closed form with b1 shows how far the exact root lies from it
     m12 = mech.m1 + mech.m2
-    assert np.min(np.abs(p + 1e3 / m12)) < 1e-6 * 1e3 / m12
+    target = -b1 / m12
+    _, _, den = fr.two_mass_viscous(mech.m1, mech.m2, mech.k, mech.c, b1, 0.0)
+    roots = np.roots(den)
+    model = abs(roots[np.argmin(np.abs(roots - target))] - target)
+    assert model < 1e-6 * abs(target)  # the first-order value is good to 1e-6 here
+    # the pole comes from eigvals of the state-space matrix of a stiff FE chain
+    # (|A| ~ 3e10 against a pole of 0.54 rad/s): its accuracy is LAPACK's error bound
+    # (about 1e-5 rad/s, 2e-5 relative), not a relative 1e-6 (numpy 2.4 / scipy 1.17
+    # gave 4.4e-6 relative). A pole at 0 (b1 ignored) is 0.54 rad/s away: still caught.
+    a = both.assembled()
+    mass, damping, stiffness = a["mass"], a["damping"], a["stiffness"]
+    n = mass.shape[0]
+    ss = np.zeros((2 * n, 2 * n))
+    ss[:n, n:] = np.eye(n)
+    ss[n:, :n] = -np.linalg.solve(mass, stiffness)
+    ss[n:, n:] = -np.linalg.solve(mass, damping)
+    _, numerics = _eigenvalue_error_bound(ss, target)
+    assert numerics < 1e-3 * abs(target)  # the bound itself is far below the pole
+    p = both.poles()
+    assert np.min(np.abs(p - target)) <= model + numerics
 
 
 def test_yaml_switches_it_on(design_yaml):
