@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 
 import pytest
 from typer.testing import CliRunner
@@ -54,7 +55,10 @@ def test_compare_peaks_text(design_path, configs):
 def test_diagnose_json(nut, design_path):
     r = invoke("diagnose", design_path, nut.manifest, "--json", "--only", "axial_stiffness,sensors")
     assert r.exit_code == 0, r.output
-    out = json.loads(r.stdout)
+    out = json.loads(r.stdout)  # stdout is pure JSON: the progress lines go to stderr
+    # issue 10 item 13: progress per round and candidate on stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.startswith("diagnose: round 1: ")]
+    assert any(ln.endswith("(z) 1/2") for ln in lines) and any("accepted" in ln for ln in lines)
     best = out["candidates"][0]
     assert best["effect"] == "axial_stiffness.nut_position.v1" and best["accepted"]
     assert {"error_before", "error_after", "parameters_added", "delta_bic", "band"} <= set(best)
@@ -86,7 +90,74 @@ def test_calibrate_writes_a_better_design_and_never_the_input(nut, design_path, 
     assert len(r.stderr.strip().splitlines()) == 1
     # ... and the input file is never the output, even with --force
     r = calibrate(design_path, "--force")
-    assert r.exit_code != 0 and "input design" in r.stderr and digest(design_path) == before
+    assert r.exit_code == 2 and "is an input" in r.stderr and digest(design_path) == before
+    # issue 10 item 1: a write that fails (here the rename into place) leaves the existing
+    # output as it was, and no temporary file behind; progress went to stderr, not stdout
+    import slides.files
+
+    def refuse(*a, **k):
+        raise OSError(30, "Read-only file system")
+
+    real = slides.files.os.replace
+    slides.files.os.replace = refuse
+    try:
+        r = calibrate(new, "--force", "--json")
+    finally:
+        slides.files.os.replace = real
+    assert r.exit_code == 2 and "cannot write" in r.stderr and digest(new) == kept
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["cal.yaml"]
+    assert "calibrate: least squares" in r.stderr and "calibrate:" not in r.stdout
+
+
+def test_calibrate_never_writes_an_input(nut, design_path, tmp_path):
+    """Issue 10 item 1: --out onto the base the design extends, a hard link or a symlink
+    to the design, or the manifest: refused before any fitting, every file unchanged
+    (the old code compared resolved paths only, and deleted the base after a failed
+    write)."""
+    from slides.io.yaml_io import dump_machine, load_machine
+
+    base = tmp_path / "base.yaml"
+    base.write_text(dump_machine(load_machine(design_path)))
+    a = tmp_path / "a.yaml"
+    a.write_text("extends: base.yaml\nname: a\n")
+    os.link(a, tmp_path / "hard.yaml")
+    os.symlink(a, tmp_path / "soft.yaml")
+    files = {q: digest(q) for q in (base, a, nut.manifest)}
+    fit = "axial_stiffness.z.nut_position"
+    for out in (base, tmp_path / "hard.yaml", tmp_path / "soft.yaml", nut.manifest):
+        r = invoke("calibrate", a, nut.manifest, "--fit", fit, "--out", out, "--force")
+        assert r.exit_code == 2, (out, r.output)
+        line = r.stderr.strip()
+        assert "\n" not in line and line.startswith("error[E130]") and "is an input" in line
+        assert "calibrate:" not in r.stderr  # refused before the fit started
+        assert {q: digest(q) for q in files} == files
+    # --report onto the --out, or into a missing folder: refused before work too
+    r = invoke(
+        "calibrate",
+        a,
+        nut.manifest,
+        "--fit",
+        fit,
+        "--out",
+        tmp_path / "c.yaml",
+        "--report",
+        tmp_path / "c.yaml",
+    )
+    assert r.exit_code == 2 and "--report" in r.stderr and not (tmp_path / "c.yaml").exists()
+    r = invoke(
+        "calibrate",
+        a,
+        nut.manifest,
+        "--fit",
+        fit,
+        "--out",
+        tmp_path / "c.yaml",
+        "--report",
+        tmp_path / "no" / "r.md",
+    )
+    assert r.exit_code == 2 and "does not exist" in r.stderr and not (tmp_path / "c.yaml").exists()
+    r = invoke("calibrate", a, nut.manifest, "--fit", fit, "--out", tmp_path / "c.txt")
+    assert r.exit_code == 2 and ".yaml" in r.stderr
 
 
 @pytest.mark.parametrize(
@@ -131,3 +202,28 @@ def test_bad_options(nut, design_path):
     assert r.exit_code != 0 and "band" in r.stderr
     r = invoke("diagnose", design_path, nut.manifest, "--only", "warp_drive")
     assert r.exit_code != 0 and "unknown effect or slot" in r.stderr
+
+
+def test_output_paths_checked_before_work(nut, design_path, tmp_path):
+    """Issue 10 item 9: compare --plots onto a file, a report in a missing folder or
+    without .md: one line, exit 2, nothing written, before the comparison."""
+    f = tmp_path / "plots"
+    f.write_text("not a folder")
+    r = invoke("compare", design_path, nut.manifest, "--plots", f, "--json")
+    assert r.exit_code == 2 and "expected a folder" in r.stderr and r.stdout == ""
+    assert f.read_text() == "not a folder"
+    for cmd in ("compare", "diagnose"):
+        for rep, words in ((tmp_path / "no" / "r.md", "does not exist"), (tmp_path / "r", ".md")):
+            r = invoke(cmd, design_path, nut.manifest, "--report", rep)
+            assert r.exit_code == 2 and words in r.stderr and r.stdout == "", (cmd, rep)
+            assert len(r.stderr.strip().splitlines()) == 1
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["plots"]
+
+
+def test_diagnose_no_progress(nut, design_path):
+    r = invoke(
+        "diagnose", design_path, nut.manifest, "--json", "--only", "sensors", "--no-progress"
+    )
+    assert r.exit_code == 0, r.output
+    json.loads(r.stdout)
+    assert "diagnose:" not in r.stderr

@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import PROGRESS_HELP, progress_printer
 from slides.cli.compare import NUT_HELP, fit_options
 from slides.errors import SlidesError
 
@@ -21,7 +22,9 @@ def calibrate(
         "--fit",
         help="Parameters, comma separated: slot.field, slot.z.field, axes.x.stiffness.side_plate.",
     ),
-    out: Path = typer.Option(..., "--out", help="The calibrated design YAML to write."),
+    out: Path = typer.Option(
+        ..., "--out", help="The calibrated design to write (.yaml; never an input file)."
+    ),
     positions: str | None = typer.Option(
         None,
         "--positions",
@@ -29,15 +32,20 @@ def calibrate(
     ),
     force: bool = typer.Option(False, "--force", help="Overwrite OUT if it exists."),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
-    report: Path | None = typer.Option(None, "--report", help="Write a Markdown report."),
+    report: Path | None = typer.Option(None, "--report", help="Write a Markdown report (.md)."),
     nut_direction: int = typer.Option(-1, "--nut-direction", help=NUT_HELP),
     min_coherence: float = typer.Option(0.2, "--min-coherence", help="Drop FRF points below."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help=PROGRESS_HELP),
 ):
     """Fit PARAMS within their bounds and write OUT, a design with the effects switched on."""
-    from slides.compare import calibrate_files
+    from slides.compare import calibrate_files, input_files
     from slides.compare.report import calibration_markdown, calibration_text
+    from slides.files import atomic_write
+    from slides.io.outputs import check_report
 
     try:
+        if report is not None:  # --out is checked by calibrate_files, also before work
+            check_report(report, inputs=[*input_files(design, manifest), out])
         result, path = calibrate_files(
             design,
             manifest,
@@ -46,12 +54,12 @@ def calibrate(
             positions=positions.split(",") if positions else None,
             options=fit_options(nut_direction, min_coherence),
             overwrite=force,
+            progress=progress_printer(progress),
         )
+        typer.echo(f"wrote {path}", err=True)
         if report is not None:
-            report.parent.mkdir(parents=True, exist_ok=True)
-            report.write_text(calibration_markdown(result, out=path))
+            atomic_write(report, calibration_markdown(result, out=path))
             typer.echo(f"wrote {report}", err=True)
     except SlidesError as exc:
         fail(exc)
-    typer.echo(f"wrote {path}", err=True)
     typer.echo(json.dumps(result.to_dict(), indent=2) if as_json else calibration_text(result))

@@ -33,13 +33,25 @@ NUT_HELP = (
 )
 
 
+def _frf_ids(manifest: Path) -> list[str]:
+    """The FRF ids of a manifest (best effort: the loader reports a bad manifest)."""
+    from slides.io.measurements import load_manifest
+
+    try:
+        return [f.id for f in load_manifest(manifest).frfs]
+    except SlidesError:
+        return []
+
+
 @app.command()
 def compare(
     design: Path = typer.Argument(..., help="Design YAML file (its effects are on)."),
     manifest: Path = typer.Argument(..., help="Measurement manifest (manifest.yaml)."),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
-    report: Path | None = typer.Option(None, "--report", help="Write a Markdown report."),
-    plots: Path | None = typer.Option(None, "--plots", help="Write PNG plots into this folder."),
+    report: Path | None = typer.Option(None, "--report", help="Write a Markdown report (.md)."),
+    plots: Path | None = typer.Option(
+        None, "--plots", help="Write PNG plots into this folder (created if missing)."
+    ),
     nut_direction: int = typer.Option(-1, "--nut-direction", help=NUT_HELP),
     bands: str | None = typer.Option(
         None, "--bands", help="Bands for the per-band errors, e.g. 10-100,100-1000 [Hz]."
@@ -47,10 +59,21 @@ def compare(
     min_coherence: float = typer.Option(0.2, "--min-coherence", help="Drop FRF points below."),
 ):
     """Compare DESIGN with the measurements of MANIFEST: errors per FRF, band, position, peak."""
-    from slides.compare import compare_files
+    import os
+
+    from slides.compare import compare_files, input_files
     from slides.compare.report import compare_markdown, compare_text
+    from slides.files import atomic_write
+    from slides.io.outputs import check_folder, check_report
 
     try:
+        inputs = input_files(design, manifest)
+        if plots is not None:
+            from slides.io.compare_plots import file_names
+
+            check_folder(plots, what="--plots", names=file_names(_frf_ids(manifest)), inputs=inputs)
+        if report is not None:
+            check_report(report, inputs=inputs)
         result = compare_files(
             design, manifest, options=fit_options(nut_direction, min_coherence, bands)
         )
@@ -62,13 +85,10 @@ def compare(
             typer.echo(f"wrote plots into {plots}", err=True)
         if report is not None:
             if paths and report.parent.resolve() != Path(plots).resolve():
-                import os
-
                 paths = {
                     k: [os.path.relpath(p, report.parent) for p in v] for k, v in paths.items()
                 }
-            report.parent.mkdir(parents=True, exist_ok=True)
-            report.write_text(compare_markdown(result, plots=paths))
+            atomic_write(report, compare_markdown(result, plots=paths))
             typer.echo(f"wrote {report}", err=True)
     except SlidesError as exc:
         fail(exc)

@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import PROGRESS_HELP, progress_printer
 from slides.cli.compare import NUT_HELP, fit_options
 from slides.errors import SlidesError
 
@@ -18,29 +19,34 @@ def diagnose(
     manifest: Path = typer.Argument(..., help="Measurement manifest (manifest.yaml)."),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
     report: Path | None = typer.Option(
-        None, "--report", help="Write a Markdown report (runs the held-out validation)."
+        None, "--report", help="Write a Markdown report (.md; runs the held-out validation)."
     ),
     only: str | None = typer.Option(
         None, "--only", help="Consider only these slots or effect names (comma separated)."
     ),
     nut_direction: int = typer.Option(-1, "--nut-direction", help=NUT_HELP),
     min_coherence: float = typer.Option(0.2, "--min-coherence", help="Drop FRF points below."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help=PROGRESS_HELP),
 ):
     """Try every library effect not yet on, fit it, rank by BIC, switch the best on, repeat."""
-    from slides.compare import diagnose_files
+    from slides.compare import diagnose_files, input_files
     from slides.compare.report import diagnosis_markdown, diagnosis_text
+    from slides.files import atomic_write
+    from slides.io.outputs import check_report
 
     try:
+        if report is not None:
+            check_report(report, inputs=input_files(design, manifest))
         result = diagnose_files(
             design,
             manifest,
             fit_options=fit_options(nut_direction, min_coherence),
             validate_positions=report is not None,
             only=only.split(",") if only else None,
+            progress=progress_printer(progress),
         )
         if report is not None:
-            report.parent.mkdir(parents=True, exist_ok=True)
-            report.write_text(diagnosis_markdown(result))
+            atomic_write(report, diagnosis_markdown(result))
             typer.echo(f"wrote {report}", err=True)
     except SlidesError as exc:
         fail(exc)

@@ -30,10 +30,14 @@ def disturbance(
     point: str = typer.Option("slide", "--point", help="slide, or tool (with a tool model)."),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
     plot: Path | None = typer.Option(
-        None, "--plot", help="Write the compliance (PNG); with both axes, one file per axis."
+        None,
+        "--plot",
+        help="Write the compliance (.png, .pdf or .svg); with both axes one file per axis, "
+        "NAME-z and NAME-x.",
     ),
 ):
     """Dynamic compliance cutting force -> slide (thesis §2.3.2 eq. 2.11, sampled cascade)."""
+    from slides.io.outputs import check_plot, design_inputs
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
     from slides.stages.disturbance import machine_disturbance
@@ -45,6 +49,13 @@ def disturbance(
         if point not in ("slide", "tool"):
             raise ValidationError(f"expected slide or tool, got {point!r}", field="point")
         names = ("z", "x") if axis == "both" else (axis,)
+        targets = {}
+        if plot is not None:
+            inputs = design_inputs(design) + ([] if compare is None else design_inputs(compare))
+            check_plot(plot, inputs=inputs)  # the extension, before the per-axis names
+            for n in names:
+                t = plot if len(names) == 1 else plot.with_name(f"{plot.stem}-{n}{plot.suffix}")
+                targets[n] = check_plot(t, inputs=inputs)
         runs = []
         for path in [design] + ([compare] if compare is not None else []):
             machine = load_machine(path)
@@ -52,32 +63,31 @@ def disturbance(
             dist = machine_disturbance(result, point=point)
             tools = {n: check_tool(result.axes[n]) for n in names}
             runs.append((machine.name, dist, tools))
+        if as_json:
+            out = {
+                name: {n: {**dist[n].to_dict(), "tool": tools[n].to_dict()} for n in names}
+                for name, dist, tools in runs
+            }
+            typer.echo(json.dumps(out, indent=2))
+        else:
+            typer.echo("dynamic compliance (dB re 1 m/N; Table 4.4: -140 dB = 0.1 um/N)")
+            for name, dist, tools in runs:
+                typer.echo(name)
+                for n in names:
+                    d = dist[n]
+                    g = d.gains
+                    typer.echo(
+                        f"  {n} ({d.point}): kxp {g.kxp:.1f} 1/s, kvp {g.kvp:.3f} N m s/rad, "
+                        f"Tn {g.tn * 1e3:.2f} ms; axial mode {d.resonance_hz:.1f} Hz"
+                    )
+                    typer.echo(_line("sampled", d.sampled_summary))
+                    typer.echo(_line("eq. 2.11", d.continuous_summary))
+                    typer.echo(f"    {tools[n].note}")
+        if plot is not None:
+            from slides.io.cutting_plots import plot_disturbance
+
+            for n in names:
+                plot_disturbance([(name, dist[n]) for name, dist, _ in runs], targets[n])
+                typer.echo(f"wrote {targets[n]}", err=True)
     except SlidesError as exc:
         fail(exc)
-    if as_json:
-        out = {
-            name: {n: {**dist[n].to_dict(), "tool": tools[n].to_dict()} for n in names}
-            for name, dist, tools in runs
-        }
-        typer.echo(json.dumps(out, indent=2))
-    else:
-        typer.echo("dynamic compliance (dB re 1 m/N; Table 4.4: -140 dB = 0.1 um/N)")
-        for name, dist, tools in runs:
-            typer.echo(name)
-            for n in names:
-                d = dist[n]
-                g = d.gains
-                typer.echo(
-                    f"  {n} ({d.point}): kxp {g.kxp:.1f} 1/s, kvp {g.kvp:.3f} N m s/rad, "
-                    f"Tn {g.tn * 1e3:.2f} ms; axial mode {d.resonance_hz:.1f} Hz"
-                )
-                typer.echo(_line("sampled", d.sampled_summary))
-                typer.echo(_line("eq. 2.11", d.continuous_summary))
-                typer.echo(f"    {tools[n].note}")
-    if plot is not None:
-        from slides.io.cutting_plots import plot_disturbance
-
-        for n in names:
-            target = plot if len(names) == 1 else plot.with_name(f"{plot.stem}-{n}{plot.suffix}")
-            plot_disturbance([(name, dist[n]) for name, dist, _ in runs], target)
-            typer.echo(f"wrote {target}", err=True)

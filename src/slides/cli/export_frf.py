@@ -15,7 +15,9 @@ from slides.errors import SlidesError, ValidationError
 @app.command("export-frf")
 def export_frf(
     design: Path = typer.Argument(..., help="Design YAML file."),
-    out: Path = typer.Option(..., "--out", help="Output: .frf/.txt (tab-separated) or .csv."),
+    out: Path = typer.Option(
+        ..., "--out", help="Output: .frf or .txt (tab-separated) or .csv; nothing else."
+    ),
     axis: str = typer.Option("z", "--axis", help="z or x."),
     point: str = typer.Option(
         "tool", "--point", help="tool (the slide when the design has no tool model) or slide."
@@ -30,12 +32,15 @@ def export_frf(
     """Closed-loop dynamic compliance [m/N] of an axis as frequency / real / imaginary columns."""
     import numpy as np
 
-    from slides.io.frf_export import linear_grid, write_frf
+    from slides.files import check_output
+    from slides.io.frf_export import SUFFIXES, linear_grid, write_frf
+    from slides.io.outputs import design_inputs
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
     from slides.stages.disturbance import axis_disturbance
 
     try:
+        check_output(out, what="--out", inputs=design_inputs(design), suffixes=SUFFIXES)
         if axis not in ("z", "x"):
             raise ValidationError(f"expected z or x, got {axis!r}", field="axis")
         if point not in ("slide", "tool"):

@@ -40,14 +40,20 @@ def lobes(
     points: int = typer.Option(2000, "--points", help="Speeds in the range."),
     pockets: int = typer.Option(5, "--pockets", help="Stability pockets to list."),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the lobe diagram (PNG)."),
+    plot: Path | None = typer.Option(
+        None, "--plot", help="Write the lobe diagram (.png, .pdf or .svg)."
+    ),
 ):
     """Limiting depth of cut vs spindle speed from the tool-point FRF, and the stable pockets."""
+    from slides.io.outputs import check_plot, design_inputs
     from slides.physics.chatter import kienzle_stiffness
     from slides.physics.cutting import check_positive
     from slides.stages.chatter import axis_lobes, frf_lobes
 
     try:
+        if plot is not None:
+            is_frf = source.suffix.lower() in FRF_SUFFIXES
+            check_plot(plot, inputs=[source] if is_frf else design_inputs(source))
         if axis not in ("z", "x"):
             raise ValidationError(f"expected z or x, got {axis!r}", field="axis")
         if point not in ("slide", "tool"):
@@ -111,5 +117,8 @@ def lobes(
     if plot is not None:
         from slides.io.cutting_plots import plot_lobes
 
-        plot_lobes(result, plot)
+        try:
+            plot_lobes(result, plot)
+        except SlidesError as exc:
+            fail(exc)
         typer.echo(f"wrote {plot}", err=True)

@@ -15,23 +15,35 @@ from slides.errors import SlidesError
 def run(
     design: Path = typer.Argument(..., help="Design YAML file."),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write Bode plots of both axes (PNG)."),
+    plot: Path | None = typer.Option(
+        None, "--plot", help="Write Bode plots of both axes (.png, .pdf or .svg)."
+    ),
 ):
-    """Evaluate DESIGN: eigenfrequencies, plant, closed loop (auto-tuned), constraints."""
+    """Evaluate DESIGN: eigenfrequencies, plant, closed loop (auto-tuned), constraints.
+
+    Exit codes: 0 feasible; 2 bad input (nothing written); 3 evaluated but infeasible or
+    without a stable tuning (the full report is printed first).
+    """
+    from slides.cli._common import infeasible
+    from slides.io.outputs import check_plot, design_inputs
     from slides.io.report import machine_dict, machine_text
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
 
     try:
+        if plot is not None:
+            check_plot(plot, inputs=design_inputs(design))
         result = evaluate(load_machine(design))
+        if as_json:
+            typer.echo(json.dumps(machine_dict(result), indent=2))
+        else:
+            typer.echo(machine_text(result))
+        if plot is not None:
+            from slides.io.plots import bode_machine
+
+            bode_machine(result, plot)
+            typer.echo(f"wrote {plot}", err=True)
+        if not result.feasible:
+            raise infeasible(design, result.problems())
     except SlidesError as exc:
         fail(exc)
-    if as_json:
-        typer.echo(json.dumps(machine_dict(result), indent=2))
-    else:
-        typer.echo(machine_text(result))
-    if plot is not None:
-        from slides.io.plots import bode_machine
-
-        bode_machine(result, plot)
-        typer.echo(f"wrote {plot}", err=True)

@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import PROGRESS_HELP
 from slides.errors import SlidesError
 
 
@@ -18,10 +19,16 @@ def search(
         False, "--continuous", help="Search numeric value lists as continuous ranges."
     ),
     workers: int = typer.Option(0, "--workers", "-j", help="Local processes (0 = one per core)."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help=PROGRESS_HELP),
 ):
-    """Maximise the machine cut-off under the constraints; compare with the best grid case."""
+    """Maximise the machine cut-off under the constraints; compare with the best grid case.
+
+    Writes results/<study>/search.md (search-continuous.md with --continuous).
+    """
     import os
 
+    from slides.files import atomic_write
+    from slides.io.outputs import check_folder
     from slides.sweep.ranking import rank
     from slides.sweep.run import STORE
     from slides.sweep.search import report_markdown
@@ -29,29 +36,34 @@ def search(
     from slides.sweep.store import open_existing
     from slides.sweep.study import load_study
 
+    name = "search-continuous.md" if continuous else "search.md"
     try:
         st, _ = load_study(study)
+        folder = check_folder(results / st.name, what="--results", names=[name], inputs=[study])
         grid_best = None
         store = results / st.name / STORE
         if store.exists():
             _, recs = open_existing(store)
             grid_best = rank(recs).best
 
-        def progress(gen, evals, best):
+        def say(gen, evals, best):
             typer.echo(
-                f"generation {gen:3d}: {evals:5d} evaluations, best "
+                f"search: generation {gen:3d}: {evals:5d} evaluations, best "
                 f"{'-' if best is None else f'{best:.1f} Hz'}",
                 err=True,
             )
 
         n = workers or max(1, min(os.cpu_count() or 1, 8))
         res = run_search(
-            study, continuous=continuous, workers=n, grid_best=grid_best, progress=progress
+            study,
+            continuous=continuous,
+            workers=n,
+            grid_best=grid_best,
+            progress=say if progress else None,
         )
+        text = report_markdown(res)
+        folder.mkdir(parents=True, exist_ok=True)
+        atomic_write(folder / name, text)
     except SlidesError as exc:
         fail(exc)
-    text = report_markdown(res)
-    folder = results / res.study
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / ("search-continuous.md" if continuous else "search.md")).write_text(text)
     typer.echo(text)

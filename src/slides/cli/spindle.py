@@ -101,15 +101,18 @@ def spindle(
         help="Use the thesis's continuous eq. 2.11 instead of the sampled loop.",
     ),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the map (PNG)."),
+    plot: Path | None = typer.Option(None, "--plot", help="Write the map (.png, .pdf or .svg)."),
 ):
     """Slide error vs spindle speed for an interrupted cut (thesis eq. 3.3/3.4) and speed windows."""
+    from slides.io.outputs import check_plot, design_inputs
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
     from slides.stages.disturbance import axis_disturbance
     from slides.stages.spindle import spindle_advice
 
     try:
+        if plot is not None:
+            check_plot(plot, inputs=design_inputs(design))
         if axis not in ("z", "x"):
             raise ValidationError(f"expected z or x, got {axis!r}", field="axis")
         f0 = quantity(force, "N", "force")
@@ -155,5 +158,8 @@ def spindle(
     if plot is not None:
         from slides.io.cutting_plots import plot_spindle
 
-        plot_spindle(smap, plot, disturbance=dist, title=f"{machine.name}, axis {axis}")
+        try:
+            plot_spindle(smap, plot, disturbance=dist, title=f"{machine.name}, axis {axis}")
+        except SlidesError as exc:
+            fail(exc)
         typer.echo(f"wrote {plot}", err=True)

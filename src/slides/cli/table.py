@@ -9,6 +9,8 @@ import typer
 from slides.cli import app, fail
 from slides.errors import CheckError, InputFileError, SlidesError
 
+FILES = ("table_4_1.csv", "table_4_1.md")
+
 
 @app.command()
 def table(
@@ -21,8 +23,20 @@ def table(
 ):
     """Regenerate the thesis's Table 4.1 from the model, with its error against the thesis."""
     from slides import table41
+    from slides.files import atomic_write, check_output, read_text
+    from slides.io.outputs import check_folder
 
     try:
+        readme_text = None
+        if not check:  # every output checked before the (long) computation
+            check_folder(out, what="--out", names=FILES)
+            if readme is not None:
+                readme_text = read_text(readme)
+                try:
+                    table41.with_readme_block(readme_text, "title\n\n")  # markers present?
+                except ValueError as exc:
+                    raise InputFileError(str(exc).splitlines()[0], source=str(readme)) from None
+                check_output(readme, what="--readme")
         rows = table41.compute(configs)
         files = {"table_4_1.csv": table41.to_csv(rows), "table_4_1.md": table41.to_markdown(rows)}
         if check:
@@ -41,17 +55,11 @@ def table(
                 f"(MAE {table41.mean_absolute_error(rows):.1f} Hz)"
             )
             return
-        new_readme = None
-        if readme is not None:  # checked before anything is written
-            try:
-                new_readme = table41.with_readme_block(readme.read_text(), files["table_4_1.md"])
-            except (OSError, ValueError) as exc:
-                raise InputFileError(str(exc).splitlines()[0], source=str(readme)) from None
         out.mkdir(parents=True, exist_ok=True)
         for n, text in files.items():
-            (out / n).write_text(text)
-        if new_readme is not None:
-            readme.write_text(new_readme)
+            atomic_write(out / n, text)
+        if readme_text is not None:
+            atomic_write(readme, table41.with_readme_block(readme_text, files["table_4_1.md"]))
     except SlidesError as exc:
         fail(exc)
     typer.echo(table41.to_markdown(rows))

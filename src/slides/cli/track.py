@@ -46,16 +46,29 @@ def track(
     eccentricity: str = typer.Option("100um", "--eccentricity", help="Eccentricity d < R."),
     speed: str = typer.Option("188rad/s", "--speed", help="Spindle speed omega."),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
-    plot: Path | None = typer.Option(None, "--plot", help="Polar contour and roundness (PNG)."),
+    plot: Path | None = typer.Option(
+        None, "--plot", help="Polar contour and roundness (.png, .pdf or .svg)."
+    ),
 ):
-    """Eccentric turning through the closed position loop: circle fit as in Table 4.3."""
+    """Eccentric turning through the closed position loop: circle fit as in Table 4.3.
+
+    Exit codes: 0 every design feasible; 2 bad input (nothing written); 3 a design was
+    evaluated but is infeasible or has no stable tuning (the report is printed first
+    when there is one).
+    """
     import math
 
+    from slides.cli._common import infeasible
+    from slides.errors import TuningError
+    from slides.io.outputs import check_plot, design_inputs
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
     from slides.stages.tracking import OBJECTIVES, check_geometry, track_axis, with_drive
 
     try:
+        if plot is not None:
+            inputs = design_inputs(design) + ([] if compare is None else design_inputs(compare))
+            check_plot(plot, inputs=inputs)
         if axis not in ("z", "x"):
             raise ValidationError(f"expected z or x, got {axis!r}", field="axis")
         geom = {
@@ -71,7 +84,7 @@ def track(
             raise ValidationError(
                 f"expected {' or '.join(OBJECTIVES)}, got {objective!r}", field="objective"
             )
-        runs = []
+        runs, problems = [], []
         for path, cl, opt in (
             (design, clock_pair, "clocks"),
             (compare, compare_clocks, "compare-clocks"),
@@ -84,16 +97,21 @@ def track(
             result = evaluate(machine)
             d = machine.axis(axis).drive
             label = f"{machine.name} {d.position_clock:g}/{d.speed_clock:g} Hz"
-            runs.append(
-                track_axis(
-                    result.axes[axis],
-                    label=label,
-                    tune_for=w_tune,
-                    limits=machine.tuning,
-                    objective=objective,
-                    **geom,
+            try:
+                runs.append(
+                    track_axis(
+                        result.axes[axis],
+                        label=label,
+                        tune_for=w_tune,
+                        limits=machine.tuning,
+                        objective=objective,
+                        **geom,
+                    )
                 )
-            )
+            except TuningError as exc:  # evaluated, but nothing to track with: exit 3
+                raise infeasible(path, [f"{axis}: {exc.message}"]) from None
+            if not result.feasible:
+                problems.append((path, result.problems()))
     except SlidesError as exc:
         fail(exc)
     if as_json:
@@ -117,5 +135,11 @@ def track(
     if plot is not None:
         from slides.io.cutting_plots import plot_tracking
 
-        plot_tracking(runs, plot)
+        try:
+            plot_tracking(runs, plot)
+        except SlidesError as exc:
+            fail(exc)
         typer.echo(f"wrote {plot}", err=True)
+    if problems:
+        path, why = problems[0]
+        fail(infeasible(path, why))

@@ -38,6 +38,7 @@ __all__ = [
     "compare_files",
     "diagnose_files",
     "evaluate_axis",
+    "input_files",
     "load",
     "response",
     "write_design",
@@ -66,8 +67,9 @@ def diagnose_files(
     fit_options: Options = Options(),
     validate_positions: bool = False,
     only=None,
+    progress=None,
 ) -> Diagnosis:
-    """:func:`diagnose` of a design file against a manifest."""
+    """:func:`diagnose` of a design file against a manifest (``progress(line)``: see there)."""
     from slides.compare.diagnose import diagnose
 
     machine, data = load(design, manifest)
@@ -78,6 +80,7 @@ def diagnose_files(
         fit_options=fit_options,
         validate_positions=validate_positions,
         only=only,
+        progress=progress,
     )
 
 
@@ -90,21 +93,27 @@ def calibrate_files(
     positions=None,
     options: Options = Options(),
     overwrite: bool = False,
+    progress=None,
 ) -> tuple[Calibration, Path]:
     """:func:`calibrate` a design file against a manifest and write ``out``.
 
-    The output is checked before any fitting: never the input file, never an existing
-    file unless ``overwrite``.
+    ``out`` is checked before any fitting (:func:`slides.compare.calibrate.check_out`):
+    never an input -- the design, a file of its ``extends`` chain, the manifest or a file
+    it lists, compared by inode so hard links and symlinks are caught -- and never an
+    existing file unless ``overwrite``. ``progress(line)`` receives progress lines.
     """
-    from slides.errors import InputFileError
+    from slides.compare.calibrate import calibrate, check_out
 
-    out, design = Path(out), Path(design)
-    if out.exists() and out.resolve() == design.resolve():
-        raise InputFileError("refusing to write over the input design", source=str(out))
-    if out.exists() and not overwrite:
-        raise InputFileError("exists; give --force to overwrite it", source=str(out))
-    from slides.compare.calibrate import calibrate
-
+    inputs = input_files(design, manifest)
+    check_out(out, inputs=inputs, overwrite=overwrite)
     machine, data = load(design, manifest)
-    cal = calibrate(machine, data, fit, positions=positions, options=options)
-    return cal, write_design(cal, out, source=design, overwrite=overwrite)
+    cal = calibrate(machine, data, fit, positions=positions, options=options, progress=progress)
+    return cal, write_design(cal, out, source=design, overwrite=overwrite, inputs=inputs)
+
+
+def input_files(design, manifest) -> list[Path]:
+    """Every file ``compare``, ``diagnose`` and ``calibrate`` read: the design with its
+    ``extends`` chain, the manifest and the files it lists (for output checks)."""
+    from slides.io.outputs import design_inputs, manifest_inputs
+
+    return [*design_inputs(design), *manifest_inputs(manifest)]

@@ -16,7 +16,10 @@ Parameter names (``--fit``, comma separated):
 The fit is :func:`slides.compare.fitting.fit` over the chosen positions (all by
 default); the others are held out and their errors reported. :func:`write_design` writes
 a design that ``extends`` the input with the effects switched on and the fitted values
-(SI numbers), never over the input and never over an existing file unless told.
+(SI numbers), never over any input (the design, a file of its ``extends`` chain, the
+manifest or a file it lists; compared by inode) and never over an existing file unless
+told; it is loaded back before it is written, then written to a temporary file beside
+the output and renamed into place, so a failure leaves every existing file as it was.
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from slides.compare.fitting import Dataset, FreeParameter, ModelSpec, Options
 from slides.compare.metrics import PositionError, position_errors
 from slides.effects import registry
 from slides.effects.base import Effect
-from slides.errors import InputFileError, ValidationError
+from slides.errors import ModelError, SlidesError, ValidationError
 from slides.model.design import Machine
 from slides.model.effects import SLOTS
 
@@ -261,6 +264,7 @@ def calibrate(
     options: Options = Options(),
     data: Dataset | None = None,
     scan: bool = True,
+    progress=None,
 ) -> Calibration:
     """Fit the named parameters to the measurements.
 
@@ -278,6 +282,9 @@ def calibrate(
         Already prepared data.
     scan : bool
         Coarse scan before the least squares (:func:`~slides.compare.fitting.fit`).
+    progress : callable, optional
+        ``progress(line)`` receives lines ``calibrate: ...`` as the fit goes on (the
+        CLI prints them on stderr; nothing is printed here).
 
     Returns
     -------
@@ -307,7 +314,16 @@ def calibrate(
     else:
         cal, used = data, tuple(groups)
     held = tuple(g for g in groups if g not in used)
-    r = ft.fit(ft.Objective(spec, free, cal, options), scan=scan)
+    say = None if progress is None else (lambda line: progress(f"calibrate: {line}"))
+    if say is not None:
+        say(
+            f"fitting {len(free)} parameter(s) on "
+            f"{len(cal.frfs) + len(cal.peaks) + len(cal.modes)} measurement(s) at "
+            f"{', '.join(used) or '-'}"
+        )
+    r = ft.fit(ft.Objective(spec, free, cal, options), scan=scan, progress=say)
+    if say is not None:
+        say("evaluating every position (held out included)")
     fitted = spec.with_values(free, r.values)
     before_ev = ft.Objective(ModelSpec.from_machine(machine), (), data, options).evaluate(())
     after_ev = ft.Objective(fitted, (), data, options).evaluate(())
@@ -348,23 +364,49 @@ def design_dict(cal: Calibration, *, source: Path, out: Path) -> dict:
     return data
 
 
-def write_design(cal: Calibration, out, *, source, overwrite: bool = False) -> Path:
-    """Write the calibrated design to ``out`` (YAML) and check that it loads.
+def check_out(out, *, inputs=(), overwrite: bool = False) -> Path:
+    """Check the calibrated design's path before any work (:func:`slides.files.check_output`).
+
+    ``inputs``: every file the calibration reads (:func:`slides.io.outputs.design_inputs`
+    and :func:`~slides.io.outputs.manifest_inputs`); a ``.yaml`` or ``.yml`` name.
+    """
+    from slides.files import check_output
+    from slides.io.outputs import DESIGN_SUFFIXES
+
+    return check_output(
+        out, what="--out", inputs=inputs, suffixes=DESIGN_SUFFIXES, overwrite=overwrite
+    )
+
+
+def write_design(cal: Calibration, out, *, source, overwrite: bool = False, inputs=()) -> Path:
+    """Write the calibrated design to ``out`` (YAML) atomically, after checking it loads.
+
+    Parameters
+    ----------
+    cal : Calibration
+    out : path-like
+        The new design file (``.yaml`` / ``.yml``).
+    source : path-like
+        The input design (``out`` extends it).
+    overwrite : bool
+        Replace an existing ``out``.
+    inputs : iterable of path-like
+        Further files the calibration read (the manifest and its data); ``source`` and
+        its ``extends`` chain are always added.
 
     Raises
     ------
-    InputFileError
-        ``out`` is the input design, or exists and ``overwrite`` is False.
+    OutputFileError
+        ``out`` is an input, exists and ``overwrite`` is False, or cannot be written.
     """
     import yaml
 
-    from slides.io.yaml_io import load_machine
+    from slides.files import atomic_write
+    from slides.io.outputs import design_inputs
+    from slides.io.yaml_io import machine_from_data, resolve_extends
 
-    out, source = Path(out), Path(source)
-    if out.exists() and out.resolve() == source.resolve():
-        raise InputFileError("refusing to write over the input design", source=str(out))
-    if out.exists() and not overwrite:
-        raise InputFileError("exists; give --force to overwrite it", source=str(out))
+    source = Path(source)
+    out = check_out(out, inputs=[*design_inputs(source), *inputs], overwrite=overwrite)
     content = design_dict(cal, source=source, out=out)
     lines = [
         f"# Calibrated by `slides calibrate` from {source.name} against {cal.data}.",
@@ -380,11 +422,12 @@ def write_design(cal: Calibration, out, *, source, overwrite: bool = False) -> P
         f"(every measurement); nut_direction {cal.options.nut_direction:+d}."
     )
     text = "\n".join(lines) + "\n" + yaml.safe_dump(content, sort_keys=False)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text)
-    try:
-        load_machine(out)
-    except Exception:
-        out.unlink()
-        raise
+    try:  # loaded back (its extends resolved from where it will be) before it is written
+        machine_from_data(resolve_extends(out, yaml.safe_load(text)), source=str(out))
+    except SlidesError as exc:
+        raise ModelError(
+            f"the calibrated design does not load ({exc.message}); nothing written",
+            source=str(out),
+        ) from None
+    atomic_write(out, text)
     return out

@@ -765,6 +765,7 @@ def diagnose(
     validate_positions: bool = False,
     data: Dataset | None = None,
     only=None,
+    progress=None,
 ) -> Diagnosis:
     """Rank the library effects by how well they explain the misfit (module docstring).
 
@@ -784,6 +785,10 @@ def diagnose(
         Already prepared data.
     only : iterable of str, optional
         Consider only these slots or effect names (default every registered effect).
+    progress : callable, optional
+        ``progress(line)`` before each candidate's fit and after each round, e.g.
+        ``diagnose: round 1: torsion.coupled_screw.v1 (z) 3/9`` (the CLI prints the
+        lines on stderr; nothing is printed here).
 
     Returns
     -------
@@ -833,7 +838,9 @@ def diagnose(
             ft.Objective(spec.with_values(free, values), (), thin, fit_options).evaluate(()).chi2
         )
         tried = []
-        for eff, axis in units:
+        for i_unit, (eff, axis) in enumerate(units, 1):
+            if progress is not None:
+                progress(f"diagnose: round {rnd}: {eff.name} ({axis}) {i_unit}/{len(units)}")
             spec1, kept, kept_values, new = _unit_parameters(
                 spec, free, values, eff, axis, machine, data, fit_options
             )
@@ -941,6 +948,11 @@ def diagnose(
                 chosen = (c, spec1, kept, kv, r)
         rounds.append(tuple(cands))
         last_round = evs
+        if progress is not None:
+            progress(
+                f"diagnose: round {rnd}: "
+                + ("nothing accepted" if chosen is None else f"accepted {chosen[0].label}")
+            )
         if chosen is None:
             break
         c, spec1, kept, kv, r = chosen
@@ -967,7 +979,9 @@ def diagnose(
     unexplained = _unexplained(current, last_round, options)
     validation: list[HeldOut] = []
     if validate_positions:
-        for label, sp, fr, vals in steps:
+        for i_step, (label, sp, fr, vals) in enumerate(steps, 1):
+            if progress is not None:
+                progress(f"diagnose: held-out validation {i_step}/{len(steps)}: + {label}")
             validation.extend(
                 validate(sp, fr, vals, data, fit_options, label=f"+ {label}", base=base_spec)
             )

@@ -1146,6 +1146,7 @@ def fit(
     max_nfev: int | None = None,
     also: dict | None = None,
     reference: float | None = None,
+    progress=None,
 ) -> FitResult:
     """Least squares over log-parameters within bounds, started from a coarse scan.
 
@@ -1173,6 +1174,9 @@ def fit(
         Least-squares runs from the best scan points.
     max_nfev : int, optional
         Evaluations per least-squares run (default 25 (k + 1)).
+    progress : callable, optional
+        ``progress(line)`` after the scan and before each least-squares run (the CLI
+        prints the lines on stderr; nothing is printed here).
 
     Returns
     -------
@@ -1246,6 +1250,8 @@ def fit(
                 break
         if hopeless:
             budget = 5 * (k + 1)
+        if progress is not None:
+            progress(f"scan: {len(pts)} points, best chi2 {costs[order[0]]:.4g}")
     eps = 1e-9 * (hi - lo)
 
     def run(obj, u_start, n_max):
@@ -1261,11 +1267,15 @@ def fit(
         )
 
     best = None
-    for u in candidates:
+    for j, u in enumerate(candidates, 1):
+        if progress is not None:
+            progress(f"least squares {j}/{len(candidates)} on thinned data")
         r = run(fast, u, budget)
         nfev += r.nfev * (k + 1)
         if best is None or r.cost < best.cost:
             best = r
+    if progress is not None:
+        progress("least squares on the full data")
     final = run(objective, best.x, max(10 * (k + 1), budget // 2))
     nfev += final.nfev * (k + 1)
     values = objective.values(final.x)

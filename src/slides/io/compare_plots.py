@@ -5,7 +5,8 @@
   failing bands shaded (limits of :class:`slides.compare.fitting.Options`);
 * :func:`peaks`: measured peak frequencies against the excited slide's position, with
   their model partners;
-* :func:`write_all`: all of them for a :class:`~slides.compare.metrics.CompareResult`.
+* :func:`write_all`: all of them for a :class:`~slides.compare.metrics.CompareResult`
+  (:func:`file_names`: which files, to check them before the work).
 """
 
 from __future__ import annotations
@@ -15,14 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from slides.io.plots import _plt, save_figure
 
 
 def _safe(name: str) -> str:
@@ -44,11 +38,7 @@ def overlay(f_err, path, *, title: str | None = None) -> Path:
     ap.set_xlabel("frequency [Hz]")
     am.legend(fontsize=8)
     am.set_title(title or f"{f_err.id}: {f_err.input} -> {f_err.output}")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def residual(
@@ -72,11 +62,7 @@ def residual(
     ap.set_xlabel("frequency [Hz]")
     n = len(f_err.failing_bands)
     am.set_title(f"{f_err.id}: model / measured ({n} failing band{'s' if n != 1 else ''} shaded)")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def peaks(matches, path) -> Path:
@@ -108,29 +94,32 @@ def peaks(matches, path) -> Path:
         ax.set_ylabel("frequency [Hz]")
         ax.set_title(f"{name} axis excited")
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
+
+
+def file_names(frf_ids, *, peaks: bool = True) -> list[str]:
+    """The files :func:`write_all` writes for these FRF ids (to check them before work)."""
+    out = [f"{_safe(i)}_{kind}.png" for i in frf_ids for kind in ("overlay", "residual")]
+    return out + (["peaks.png"] if peaks else [])
 
 
 def write_all(result, folder) -> dict[str, list[Path]]:
     """Overlay and residual plots of every FRF, and the peaks plot, into ``folder``.
 
-    Returns ``{frf id or "peaks": [paths]}``.
+    The folder is created if missing (the command checked it first with
+    :func:`slides.io.outputs.check_folder`). Returns ``{frf id or "peaks": [paths]}``.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out: dict[str, list[Path]] = {}
     opts = result.options
     for f in result.frfs:
-        base = _safe(f.id)
+        overlay_name, residual_name = file_names([f.id], peaks=False)
         out[f.id] = [
-            overlay(f, folder / f"{base}_overlay.png"),
+            overlay(f, folder / overlay_name),
             residual(
                 f,
-                folder / f"{base}_residual.png",
+                folder / residual_name,
                 magnitude_limit_db=opts.magnitude_limit_db,
                 phase_limit_deg=opts.phase_limit_deg,
             ),

@@ -11,18 +11,24 @@ Formats, chosen by the file suffix:
 * ``.csv``: a header line ``frequency_hz,real_m_per_n,imag_m_per_n`` and the same columns.
 
 Numbers are written with 10 significant digits (``%.10g``), enough that a round trip
-reproduces the compliance to 1e-10 relative.
+reproduces the compliance to 1e-10 relative. Any other suffix is refused
+(:data:`SUFFIXES`; ``slides export-frf`` checks it before any work), and the file is
+written atomically (:func:`slides.files.atomic_write`).
 """
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 
-from slides.errors import InputFileError, ValidationError
+from slides.errors import OutputFileError, ValidationError
+from slides.files import atomic_write
 
 TEXT_SUFFIXES = (".frf", ".txt")
+#: Every suffix :func:`write_frf` writes (the format follows it).
+SUFFIXES = (*TEXT_SUFFIXES, ".csv")
 CSV_HEADER = "frequency_hz,real_m_per_n,imag_m_per_n"
 
 
@@ -66,18 +72,21 @@ def write_frf(path, frequency_hz, compliance, *, fmt: str | None = None) -> Path
     h = np.asarray(compliance, complex).ravel()
     if f.shape != h.shape:
         raise ValueError("frequency_hz and compliance must have the same length")
+    if fmt is None and p.suffix.lower() not in SUFFIXES:
+        got = repr(p.suffix) if p.suffix else "no extension"
+        raise OutputFileError(
+            f"expected a file name ending in {' or '.join(SUFFIXES)}, got {got}", source=str(p)
+        )
     kind = fmt or ("csv" if p.suffix.lower() == ".csv" else "frf")
     if kind not in ("frf", "csv"):
         raise ValidationError(f"unknown format {kind!r}; expected 'frf' or 'csv'", field="fmt")
     data = np.column_stack([f, h.real, h.imag])
-    try:
-        if kind == "csv":
-            np.savetxt(p, data, fmt="%.10g", delimiter=",", header=CSV_HEADER, comments="")
-        else:
-            np.savetxt(p, data, fmt="%.10g", delimiter="\t")
-    except OSError as exc:
-        raise InputFileError(f"cannot write file ({exc.strerror})", source=str(p)) from None
-    return p
+    buf = io.StringIO()
+    if kind == "csv":
+        np.savetxt(buf, data, fmt="%.10g", delimiter=",", header=CSV_HEADER, comments="")
+    else:
+        np.savetxt(buf, data, fmt="%.10g", delimiter="\t")
+    return atomic_write(p, buf.getvalue())
 
 
 def read_frf(path) -> tuple[np.ndarray, np.ndarray]:

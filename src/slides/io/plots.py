@@ -1,4 +1,10 @@
-"""Plots (matplotlib, Agg): Bode plots of the closed loops, Pareto fronts."""
+"""Plots (matplotlib, Agg): Bode plots of the closed loops, Pareto fronts.
+
+Every plot is written by :func:`save_figure`: the format follows the extension
+(:data:`slides.io.outputs.PLOT_SUFFIXES`: ``.png``, ``.pdf``, ``.svg``) and the file is
+written atomically (:func:`slides.files.atomic_open`), so a failed write leaves an
+existing file intact.
+"""
 
 from __future__ import annotations
 
@@ -16,13 +22,33 @@ def _plt():
     return plt
 
 
-def save_figure(fig, path) -> Path:
-    """Lay out, write ``fig`` as PNG (110 dpi) and close it; returns the path."""
+def save_figure(fig, path, *, dpi: int = 110) -> Path:
+    """Lay out, write ``fig`` atomically and close it; returns the path.
+
+    The format is the extension's (``.png``, ``.pdf``, ``.svg``; 110 dpi for PNG). A
+    name without a supported extension is an :class:`~slides.errors.OutputFileError`
+    (commands check it before any work with :func:`slides.io.outputs.check_plot`).
+    """
+    from slides.errors import OutputFileError
+    from slides.files import atomic_open
+    from slides.io.outputs import PLOT_SUFFIXES
+
     plt = _plt()
-    fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        suffix = path.suffix.lower()
+        if suffix not in PLOT_SUFFIXES:
+            raise OutputFileError(
+                f"expected a file name ending in {' or '.join(PLOT_SUFFIXES)}", source=str(path)
+            )
+        fig.tight_layout()
+        try:
+            with atomic_open(path, "wb") as f:
+                fig.savefig(f, format=suffix[1:], dpi=dpi)
+        except OSError as exc:
+            raise OutputFileError(f"cannot write ({exc.strerror})", source=str(path)) from None
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -70,10 +96,7 @@ def bode_machine(result, path: Path) -> Path:
     am.legend(fontsize=8, loc="lower left")
     for ax in (am, ap):
         ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def pareto_plot(ranking, path: Path, *, title: str) -> Path:
@@ -127,7 +150,4 @@ def pareto_plot(ranking, path: Path, *, title: str) -> Path:
     ax.legend(fontsize=8, loc="lower right")
     if not ranking.feasible:
         ax.text(0.5, 0.5, "no feasible design", transform=ax.transAxes, ha="center", fontsize=14)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

@@ -154,15 +154,14 @@ def ranking_markdown(r: Ranking, *, title: str, top: int = 30) -> str:
 
 
 def write_ranking(folder: Path, r: Ranking, *, title: str) -> list[Path]:
+    """Write ``ranking.csv`` and ``ranking.md`` into ``folder``, each atomically."""
+    from slides.files import atomic_write
+
     folder.mkdir(parents=True, exist_ok=True)
-    files = []
-    for name, text in (
-        ("ranking.csv", ranking_csv(r)),
-        ("ranking.md", ranking_markdown(r, title=title)),
-    ):
-        p = folder / name
-        tmp = p.with_suffix(p.suffix + ".tmp")
-        tmp.write_text(text)
-        tmp.replace(p)
-        files.append(p)
-    return files
+    return [
+        atomic_write(folder / name, text)
+        for name, text in (
+            ("ranking.csv", ranking_csv(r)),
+            ("ranking.md", ranking_markdown(r, title=title)),
+        )
+    ]

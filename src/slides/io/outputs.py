@@ -1,0 +1,136 @@
+"""What a command reads and may write, for :func:`slides.files.check_output`.
+
+Every command checks its output paths **before** it starts work (README, "Errors, exit
+codes and output files"). To refuse an output that is one of its inputs -- compared by
+inode, so a hard link or a symlink is caught -- it needs the list of files it reads:
+
+* :func:`design_inputs`: a design file and every file of its ``extends`` chain;
+* :func:`manifest_inputs`: a measurement manifest, every data file it lists and the
+  design (with its chain) of its ``machine`` field;
+* :func:`check_plot`, :func:`check_report`, :func:`check_folder`: the checks of the
+  common output kinds, with the formats their writers support.
+
+Reading here is best effort: a file that cannot be read or parsed ends its chain (the
+command's own loader reports it properly, as one line).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from pathlib import Path
+
+from slides.errors import OutputFileError, SlidesError
+from slides.files import check_output, same_file
+
+#: Formats matplotlib writes for every plot (chosen by the extension).
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+#: Markdown reports.
+REPORT_SUFFIXES = (".md",)
+#: Design files.
+DESIGN_SUFFIXES = (".yaml", ".yml")
+
+
+def _yaml_mapping(path: Path) -> dict | None:
+    import yaml
+
+    from slides.files import read_text
+
+    try:
+        data = yaml.safe_load(read_text(path))
+    except (SlidesError, yaml.YAMLError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def design_inputs(path: str | Path) -> list[Path]:
+    """``path`` and every file it ``extends`` (relative to the extending file), in order.
+
+    Examples
+    --------
+    >>> [p.name for p in design_inputs("configs/hembrug100-z40-8-x32-8.yaml")]
+    ['hembrug100-z40-8-x32-8.yaml', 'hembrug100.yaml']
+    """
+    out = [Path(path)]
+    seen = {Path(path).resolve()}
+    p = Path(path)
+    while True:
+        data = _yaml_mapping(p)
+        parent = None if data is None else data.get("extends")
+        if not isinstance(parent, str):
+            return out
+        p = (p.parent / parent).resolve()
+        if p in seen:
+            return out
+        seen.add(p)
+        out.append(p)
+
+
+def manifest_inputs(path: str | Path) -> list[Path]:
+    """A manifest, the data files it lists and its ``machine`` design (with its chain)."""
+    out = [Path(path)]
+    data = _yaml_mapping(Path(path))
+    if data is None:
+        return out
+    base = Path(path).parent
+    for group in ("frfs", "peak_tables", "mode_tables"):
+        entries = data.get(group)
+        for entry in entries if isinstance(entries, list) else ():
+            if isinstance(entry, dict) and isinstance(entry.get("file"), str):
+                out.append(Path(os.path.normpath(base / entry["file"])))
+    if isinstance(data.get("machine"), str):
+        out += design_inputs(Path(os.path.normpath(base / data["machine"])))
+    return out
+
+
+def check_plot(path: str | Path, *, what: str = "--plot", inputs: Iterable = ()) -> Path:
+    """:func:`~slides.files.check_output` for a plot (``.png``, ``.pdf`` or ``.svg``)."""
+    return check_output(path, what=what, inputs=inputs, suffixes=PLOT_SUFFIXES)
+
+
+def check_report(path: str | Path, *, what: str = "--report", inputs: Iterable = ()) -> Path:
+    """:func:`~slides.files.check_output` for a Markdown report (``.md``)."""
+    return check_output(path, what=what, inputs=inputs, suffixes=REPORT_SUFFIXES)
+
+
+def check_folder(
+    folder: str | Path,
+    *,
+    what: str,
+    names: Iterable[str] = (),
+    inputs: Iterable = (),
+    suffixes: Iterable[str] | None = None,
+) -> Path:
+    """Check a folder the command writes files ``names`` into, before any work.
+
+    The folder either exists (a folder, writable) or will be created: then the nearest
+    existing folder above it must be writable and nothing on the way may be a file. Each
+    file that already exists in it is checked with :func:`~slides.files.check_output`
+    (not an input, not a folder, writable).
+
+    Raises
+    ------
+    OutputFileError
+        One line naming the option, the path and what was expected.
+    """
+    f = Path(folder)
+    inputs = list(inputs)
+    for q in inputs:
+        if Path(q).exists() and same_file(f, q):
+            raise OutputFileError("is an input of this command", source=str(f), field=what)
+    if f.exists():
+        if not f.is_dir():
+            raise OutputFileError("is a file, expected a folder", source=str(f), field=what)
+        if not os.access(f, os.W_OK | os.X_OK):
+            raise OutputFileError("folder is not writable", source=str(f), field=what)
+        for n in names:
+            check_output(f / n, what=what, inputs=inputs, suffixes=suffixes)
+        return f
+    up = f.parent if str(f.parent) else Path(".")
+    while not up.exists():
+        up = up.parent
+    if not up.is_dir():
+        raise OutputFileError(f"{up} is a file, expected a folder", source=str(f), field=what)
+    if not os.access(up, os.W_OK | os.X_OK):
+        raise OutputFileError(f"folder {up} is not writable", source=str(f), field=what)
+    return f
