@@ -52,9 +52,8 @@ def track(
 ):
     """Eccentric turning through the closed position loop: circle fit as in Table 4.3.
 
-    Exit codes: 0 every design feasible; 2 bad input (nothing written); 3 a design was
-    evaluated but is infeasible or has no stable tuning (the report is printed first
-    when there is one).
+    Exit codes: 0 feasible; 2 bad input (nothing written); 3 evaluated but infeasible or
+    without a stable tuning (the report is printed first when there is one).
     """
     import math
 

@@ -93,7 +93,10 @@ def bode_machine(result, path: Path) -> Path:
     ap.set_ylabel("phase [deg]")
     ap.set_xlabel("frequency [Hz]")
     am.set_title(f"{result.machine.name}: closed loops (cut-off: -3 dB or -180 deg)")
-    am.legend(fontsize=8, loc="lower left")
+    if am.get_legend_handles_labels()[0]:
+        am.legend(fontsize=8, loc="lower left")
+    else:
+        am.text(0.5, 0.5, "no closed loop (no stable tuning)", transform=am.transAxes, ha="center")
     for ax in (am, ap):
         ax.grid(True, which="both", alpha=0.3)
     return save_figure(fig, path)
