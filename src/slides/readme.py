@@ -214,14 +214,17 @@ def refresh(readme: str, blocks: dict[str, str]) -> str:
     return _BLOCK.sub(lambda m: blocks.get(m.group("name"), m.group(0)), readme)
 
 
-def stale(path: str | Path) -> list[str]:
-    """Names of the README's example blocks that differ from what the code prints now."""
+def stale(path: str | Path, *, root: str | Path | None = None) -> list[str]:
+    """Names of the README's example blocks that differ from what the code prints now.
+
+    The commands run in ``root`` (default the README's folder).
+    """
     from slides.files import read_text
 
     text = read_text(path)
     refresh(text, {})  # unknown names raise
     found = names_in(text)
-    new = examples(Path(path).resolve().parent, names=found)
+    new = examples(root or Path(path).resolve().parent, names=found)
     current = {m.group("name"): m.group(0) for m in _BLOCK.finditer(text)}
     return [n for n in found if current[n] != new[n]]
 

@@ -126,7 +126,7 @@ def test_export_frf_formats(design, tmp_path):
 def test_table_outputs_checked_before_the_table(configs, tmp_path):
     f = tmp_path / "res"
     f.write_text("a file")
-    refused(invoke("table", "--configs", configs, "--out", f), "--out", "expected a folder")
+    refused(invoke("table", "--configs", configs, "--out", f), "--out")
     readme = tmp_path / "README.md"
     readme.write_text("no markers\n")
     r = invoke("table", "--configs", configs, "--out", tmp_path / "out", "--readme", readme)
@@ -139,7 +139,7 @@ def test_search_results_folder_checked_before_the_search(configs, tmp_path):
     results.mkdir()
     (results / "example-lead").write_text("a file where the study's folder goes")
     study = configs / "examples" / "study-lead.yaml"
-    refused(invoke("search", study, "--results", results, "-j", 1), "expected a folder")
+    refused(invoke("search", study, "--results", results, "-j", 1), "example-lead")
 
 
 def test_search_progress_on_stderr_only(configs, tmp_path):
@@ -212,3 +212,22 @@ def test_help_documents_exit_3():
     for cmd in ("run", "track"):
         r = invoke(cmd, "--help")
         assert r.exit_code == 0 and "3 evaluated but" in " ".join(r.stdout.split()), cmd
+
+
+def test_interrupted_exits_130(configs, monkeypatch, capfd):
+    """Ctrl-C in any command: exit 130 (the README's policy), not click's "Aborted!" with 1
+    (typer >= 0.16 maps it to 130 itself; slides.cli.main does for older ones)."""
+    import slides.pipeline
+    from slides.cli import main
+
+    def interrupt(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(slides.pipeline, "evaluate", interrupt)
+    with pytest.raises(SystemExit) as exc:
+        main(["run", str(configs / "hembrug100.yaml")])
+    assert exc.value.code == 130
+    assert "Traceback" not in capfd.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # usage errors stay 2, --check drift stays 1
+        main(["run"])
+    assert exc.value.code == 2

@@ -56,8 +56,24 @@ _register()
 
 
 def main(argv: list[str] | None = None) -> None:
+    """The ``slides`` entry point: exit codes 0, 1, 2, 3 as the errors say; 130 when
+    interrupted (Ctrl-C) in any command, not click's "Aborted!" with 1."""
     try:
-        app(args=argv, standalone_mode=True)
+        code = app(args=argv, standalone_mode=False)
     except SlidesError as exc:  # raised outside a command's own handler
         typer.echo(f"error[{exc.code}]: {exc.line()}", err=True)
         sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        sys.exit(130)
+    except Exception as exc:
+        # click's exceptions (typer may vendor click, so matched by behaviour): Abort is
+        # how click reports Ctrl-C; a usage error shows its message and exits 2
+        if type(exc).__name__ == "Abort":
+            typer.echo("interrupted", err=True)
+            sys.exit(130)
+        if hasattr(exc, "show") and isinstance(getattr(exc, "exit_code", None), int):
+            exc.show()
+            sys.exit(exc.exit_code)
+        raise
+    sys.exit(code if isinstance(code, int) else 0)
