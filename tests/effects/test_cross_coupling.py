@@ -121,9 +121,16 @@ def test_matrices_agree_with_the_substructured_receptances(axes, other, rotor):
     rhs[:, a["motor"], 0] = 1.0
     x = np.linalg.solve(z, rhs)[..., 0]
     nut = pl.spec.substructure_a()["nut"]
-    assert x[:, a["motor"]] == pytest.approx(pl.angle(s), rel=1e-8)
-    assert x[:, nut] / g == pytest.approx(pl.angle(s) * pl.slide(s), rel=1e-8)
-    assert x[:, n - 1] / g == pytest.approx(pl.tool(s), rel=1e-8)
+    # the direct solve is only as accurate as LAPACK's bound for a backward-stable LU,
+    # ||dx|| <~ cond(Z) eps ||x|| (LAPACK Users' Guide section 4.4); with the free rotor
+    # cond(Z) eps reaches 2e-7 here, so a flat 1e-8 would pass or fail with the build
+    solve = np.linalg.cond(z) * np.finfo(float).eps * np.linalg.norm(x, axis=1)
+    for got, want, scale in (
+        (x[:, a["motor"]], pl.angle(s), 1.0),
+        (x[:, nut] / g, pl.angle(s) * pl.slide(s), 1 / g),
+        (x[:, n - 1] / g, pl.tool(s), 1 / g),
+    ):
+        assert np.all(np.abs(got - want) <= 1e-8 * np.abs(want) + solve * scale)
 
 
 def test_needs_the_other_axis(axes, baseline, other):
