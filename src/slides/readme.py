@@ -59,6 +59,9 @@ class Example:
         Commands run first, not shown (e.g. the sweep a search compares with).
     keep : int or None
         Keep only the first ``keep`` lines of the output (then ``...``).
+    outputs : tuple of str
+        Arguments of ``shown`` that are files the command writes: written into the
+        temporary folder instead.
     """
 
     name: str
@@ -66,6 +69,7 @@ class Example:
     hidden: tuple[str, ...] = ()
     before: tuple[tuple[str, ...], ...] = ()
     keep: int | None = None
+    outputs: tuple[str, ...] = ()
 
 
 RESULTS = "{results}"  # replaced by the temporary results folder
@@ -113,6 +117,23 @@ EXAMPLES: tuple[Example, ...] = (
         ("spindle", "configs/hembrug100.yaml", "--interruptions", "4", "--force", "15N"),
     ),
     Example("lobes", ("lobes", "configs/hembrug100.yaml", "--axis", "x")),
+    Example(
+        "calibrate",
+        (
+            "calibrate",
+            "configs/hembrug100-measured.yaml",
+            "configs/measurements/hembrug100/manifest.yaml",
+            "--fit",
+            "axial_stiffness.z.nut_position,axes.x.stiffness.side_plate",
+            "--positions",
+            "A,E,I",
+            "--out",
+            "cal.yaml",
+        ),
+        hidden=("--no-progress",),
+        keep=5,
+        outputs=("cal.yaml",),
+    ),
 )
 
 
@@ -142,6 +163,8 @@ def example_text(ex: Example, *, root: str | Path, results: str | Path) -> str:
         for a in args:
             if a == RESULTS:
                 out.append(str(results))
+            elif a in ex.outputs:
+                out.append(str(Path(results).parent / a))
             elif "*" in a:  # as a shell expands it (sorted, C locale)
                 out += sorted(str(p) for p in Path().glob(a))
             else:
