@@ -112,6 +112,33 @@ def compute(configs_dir: str | Path = "configs", *, transform=None) -> list[Row]
     return rows
 
 
+OUTPUTS = ("table_4_1.csv", "table_4_1.md")
+
+
+def check_outputs(out: str | Path, *, readme: str | Path | None = None) -> None:
+    """Check, before any work, that ``out/table_4_1.{csv,md}`` (and ``readme``) can be
+    written: one :class:`~slides.errors.OutputFileError` line otherwise (a read-only
+    folder included), nothing written."""
+    import os
+
+    from slides.errors import OutputFileError
+    from slides.files import check_output
+
+    o = Path(out)
+    q = o
+    while not q.exists() and q != q.parent:  # the folder is made if it is missing
+        q = q.parent
+    if not q.is_dir():
+        raise OutputFileError(f"{q} is not a folder", source=str(o), field="--out")
+    if not os.access(q, os.W_OK | os.X_OK):
+        raise OutputFileError(f"folder {q} is read-only", source=str(o), field="--out")
+    if o.is_dir():
+        for name in OUTPUTS:
+            check_output(o / name, what="--out")
+    if readme is not None and Path(readme).exists():
+        check_output(readme, what="--readme")
+
+
 def mean_absolute_error(rows: list[Row]) -> float:
     errs = [abs(r.error_hz) for r in rows if r.error_hz is not None]
     return sum(errs) / len(errs) if errs else float("nan")

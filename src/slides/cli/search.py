@@ -22,20 +22,22 @@ def search(
     """Maximise the machine cut-off under the constraints; compare with the best grid case."""
     import os
 
+    from slides.files import atomic_write
     from slides.sweep.ranking import rank
-    from slides.sweep.run import STORE
+    from slides.sweep.run import STORE, check_search_output
     from slides.sweep.search import report_markdown
     from slides.sweep.search import search as run_search
-    from slides.sweep.store import open_existing
+    from slides.sweep.store import read_store
     from slides.sweep.study import load_study
 
     try:
         st, _ = load_study(study)
+        folder = results / st.name
+        out = check_search_output(folder, continuous=continuous)  # before any work
         grid_best = None
-        store = results / st.name / STORE
-        if store.exists():
-            _, recs = open_existing(store)
-            grid_best = rank(recs).best
+        store = folder / STORE
+        if store.exists():  # read only: a read-only or running store is fine
+            grid_best = rank(read_store(store).records).best
 
         def progress(gen, evals, best):
             typer.echo(
@@ -48,10 +50,9 @@ def search(
         res = run_search(
             study, continuous=continuous, workers=n, grid_best=grid_best, progress=progress
         )
+        text = report_markdown(res)
+        folder.mkdir(parents=True, exist_ok=True)
+        atomic_write(out, text)
     except SlidesError as exc:
         fail(exc)
-    text = report_markdown(res)
-    folder = results / res.study
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / ("search-continuous.md" if continuous else "search.md")).write_text(text)
     typer.echo(text)

@@ -35,6 +35,9 @@ def sweep(
     fresh: bool = typer.Option(
         False, "--fresh", help="Set existing stores aside (renamed, never deleted) and start over."
     ),
+    connect_timeout: float = typer.Option(
+        5.0, "--connect-timeout", min=0.1, help="Seconds to wait for --scheduler to answer."
+    ),
 ):
     """Evaluate every design (resuming from each study's store) and rank by machine cut-off."""
     from slides.sweep.run import sweep_paths
@@ -50,6 +53,7 @@ def sweep(
             dask_workers=dask_workers,
             scheduler=scheduler,
             progress=progress,
+            connect_timeout=connect_timeout,
         )
     except SlidesError as exc:
         fail(exc)
@@ -92,12 +96,19 @@ def sweep(
 
 
 @app.command()
-def show(folder: Path = typer.Argument(..., help="A study folder results/<study> (or its store).")):
-    """Summarise a finished or partial study from its case store."""
+def show(
+    folder: Path = typer.Argument(..., help="A study folder results/<study> (or its store)."),
+    objective: str | None = typer.Option(
+        None,
+        "--objective",
+        help="Pareto's second objective (default: the study's own), FIELD or FIELD:max.",
+    ),
+):
+    """Summarise a finished or partial study from its case store (reads only)."""
     from slides.sweep.run import show as show_study
 
     try:
-        name, r, n = show_study(folder)
+        name, r, n = show_study(folder, objective=objective)
     except SlidesError as exc:
         fail(exc)
     typer.echo(

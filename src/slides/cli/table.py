@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
-from slides.errors import CheckError, InputFileError, SlidesError
+from slides.errors import CheckError, InputFileError, OutputFileError, SlidesError
 
 
 @app.command()
@@ -21,15 +21,16 @@ def table(
 ):
     """Regenerate the thesis's Table 4.1 from the model, with its error against the thesis."""
     from slides import table41
+    from slides.files import atomic_write, read_text
 
     try:
+        if not check:  # output paths are checked before the 40 cells are computed
+            table41.check_outputs(out, readme=readme)
         rows = table41.compute(configs)
         files = {"table_4_1.csv": table41.to_csv(rows), "table_4_1.md": table41.to_markdown(rows)}
         if check:
             stale = [
-                n
-                for n, text in files.items()
-                if not (out / n).exists() or (out / n).read_text() != text
+                n for n, text in files.items() if not (out / n).exists() or _read(out / n) != text
             ]
             if stale:
                 raise CheckError(
@@ -44,14 +45,28 @@ def table(
         new_readme = None
         if readme is not None:  # checked before anything is written
             try:
-                new_readme = table41.with_readme_block(readme.read_text(), files["table_4_1.md"])
-            except (OSError, ValueError) as exc:
+                new_readme = table41.with_readme_block(read_text(readme), files["table_4_1.md"])
+            except ValueError as exc:
                 raise InputFileError(str(exc).splitlines()[0], source=str(readme)) from None
-        out.mkdir(parents=True, exist_ok=True)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputFileError(
+                f"cannot make the folder ({exc.strerror})", source=str(out), field="--out"
+            ) from None
         for n, text in files.items():
-            (out / n).write_text(text)
+            atomic_write(out / n, text)
         if new_readme is not None:
-            readme.write_text(new_readme)
+            atomic_write(readme, new_readme)
     except SlidesError as exc:
         fail(exc)
     typer.echo(table41.to_markdown(rows))
+
+
+def _read(path: Path) -> str | None:
+    from slides.files import read_text
+
+    try:
+        return read_text(path)
+    except InputFileError:
+        return None  # unreadable counts as differing

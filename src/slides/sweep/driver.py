@@ -2,13 +2,22 @@
 
 All three go through one ``submit batches -> as they complete -> store`` loop, so a
 case is recorded the moment its batch returns and results do not depend on the
-engine. Ctrl-C stops submitting, cancels what is queued and leaves every finished
-case in the store.
+engine. Ctrl-C or SIGTERM stops submitting, cancels what is queued, stops the workers
+and leaves every finished case in the store (exit 130 or 143).
+
+Workers never outlive the sweep: a pool worker asks the kernel for SIGKILL when its
+parent dies (Linux ``prctl(PR_SET_PDEATHSIG)``) and also watches its parent's pid (any
+POSIX system), so a ``kill -9`` of ``slides sweep`` leaves no process computing. Dask's
+local workers exit with their parent by themselves (distributed's parent-alive pipe).
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
 import sys
+import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -22,6 +31,63 @@ from slides.sweep.store import CaseStore
 class Interrupted(SlidesError):
     code = "E130"
     exit_code = 130
+
+
+class SchedulerError(SlidesError):
+    """The Dask scheduler given by ``--scheduler`` cannot be reached."""
+
+    code = "E140"
+
+
+#: seconds between a pool worker's checks that its parent is alive (the portable fallback)
+PARENT_POLL = 0.5
+_PR_SET_PDEATHSIG = 1
+
+
+def _watch_parent(parent: int) -> None:
+    while True:
+        time.sleep(PARENT_POLL)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def worker_init(parent: int) -> None:
+    """Pool worker initializer: die with the sweep process ``parent``.
+
+    SIGTERM gets its default action back (a forked worker inherits the sweep's
+    handler), the kernel is asked to SIGKILL the worker when its parent dies (Linux),
+    and a daemon thread exits the worker when its parent pid changes (any POSIX
+    system, and the race of a parent that died before ``prctl``).
+    """
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL))
+    if os.getppid() != parent:
+        os._exit(1)
+    threading.Thread(
+        target=_watch_parent, args=(parent,), daemon=True, name="slides-parent-watch"
+    ).start()
+
+
+def check_scheduler(address: str, *, timeout: float = 5.0) -> None:
+    """Connect to the Dask scheduler at ``address`` once, within ``timeout`` seconds;
+    :class:`SchedulerError` (one line) when it is malformed or unreachable."""
+    from dask.distributed import Client
+
+    try:
+        client = Client(address, timeout=timeout)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise SchedulerError(
+            f"cannot reach the Dask scheduler within {timeout:g} s ({why}); "
+            "expected a running scheduler at tcp://HOST:PORT",
+            field="--scheduler",
+            source=address,
+        ) from None
+    client.close()
 
 
 @dataclass(frozen=True)
@@ -49,7 +115,7 @@ class _Serial:
 
         return _Done(fn(arg))
 
-    def shutdown(self, cancel=False):
+    def shutdown(self, cancel=False, futures=()):
         pass
 
 
@@ -57,13 +123,32 @@ class _Pool:
     def __init__(self, workers: int):
         import multiprocessing as mp
 
-        self.ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork"))
+        self.ex = ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=mp.get_context("fork"),
+            initializer=worker_init,
+            initargs=(os.getpid(),),
+        )
 
     def submit(self, fn, arg):
         return self.ex.submit(fn, arg)
 
-    def shutdown(self, cancel=False):
-        self.ex.shutdown(wait=not cancel, cancel_futures=cancel)
+    def shutdown(self, cancel=False, futures=()):
+        if not cancel:
+            self.ex.shutdown(wait=True)
+            return
+        # interrupted: drop what is queued and stop the workers now (a batch in a worker
+        # would otherwise run to its end after the sweep has said it stopped)
+        procs = list((getattr(self.ex, "_processes", None) or {}).values())
+        self.ex.shutdown(wait=False, cancel_futures=True)
+        if hasattr(self.ex, "terminate_workers"):  # Python >= 3.14
+            self.ex.terminate_workers()
+        for proc in procs:
+            with contextlib.suppress(OSError, ValueError):
+                proc.terminate()
+        for proc in procs:
+            with contextlib.suppress(OSError, ValueError, AssertionError):
+                proc.join(timeout=5)
 
 
 class _Dask:
@@ -72,7 +157,7 @@ class _Dask:
 
         if scheduler:
             self.cluster = None
-            self.client = Client(scheduler, timeout=30)
+            self.client = Client(scheduler, timeout=30)  # reachable: check_scheduler ran
         else:
             self.cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
@@ -82,10 +167,47 @@ class _Dask:
     def submit(self, fn, arg):
         return self.client.submit(fn, arg, pure=False)
 
-    def shutdown(self, cancel=False):
+    def shutdown(self, cancel=False, futures=()):
+        if cancel and futures:
+            with contextlib.suppress(Exception):
+                self.client.cancel(list(futures))
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+
+class _Terminate:
+    """SIGTERM raises KeyboardInterrupt in the main thread, so a ``kill`` (or a job
+    scheduler's stop) takes the same path as Ctrl-C; remembers which signal came."""
+
+    def __init__(self):
+        self.signum = int(signal.SIGINT)
+        self._saved: dict | None = None
+
+    @property
+    def what(self) -> str:
+        return "terminated (SIGTERM)" if self.signum == signal.SIGTERM else "interrupted"
+
+    def _handle(self, signum, frame):
+        self.signum = signum
+        raise KeyboardInterrupt
+
+    def install(self) -> None:
+        if threading.current_thread() is threading.main_thread():
+            self._saved = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)}
+            signal.signal(signal.SIGTERM, self._handle)
+
+    def ignore(self) -> None:
+        if self._saved is not None:
+            for s in self._saved:
+                signal.signal(s, signal.SIG_IGN)
+
+    def restore(self) -> None:
+        if self._saved is not None:
+            for s, handler in self._saved.items():
+                if handler is not None:
+                    signal.signal(s, handler)
+            self._saved = None
 
 
 def _engine(workers: int, dask_workers: int | None, scheduler: str | None):
@@ -153,10 +275,14 @@ def run_cases(
             dynamic_ncols=True,
             mininterval=0.5,
         )
-    engine = _engine(workers, dask_workers, scheduler) if payloads else _Serial()
     evaluated = 0
+    inflight: list = []
+    stop = _Terminate()
+    engine = _Serial()
     try:
-        inflight = []
+        stop.install()  # SIGTERM is handled like Ctrl-C (before any worker is started)
+        if payloads:
+            engine = _engine(workers, dask_workers, scheduler)
         queue = iter(batches)
         limit = max(2, 2 * max(workers, dask_workers or 1))
         while True:
@@ -183,15 +309,21 @@ def run_cases(
                     evaluated += 1
                     if bar is not None:
                         bar.update(1)
+        engine.shutdown()
     except KeyboardInterrupt:
-        engine.shutdown(cancel=True)
+        stop.ignore()  # a second signal must not cut the clean-up short
+        engine.shutdown(cancel=True, futures=inflight)
         if bar is not None:
             bar.close()
-        raise Interrupted(
-            f"interrupted: {len(store)} cases are in the store; run the same command again to resume",
+        exc = Interrupted(
+            f"{stop.what}: {len(store)} cases are in the store; run the same command again "
+            "to resume",
             source=str(store.path),
-        ) from None
-    engine.shutdown()
+        )
+        exc.exit_code = 128 + stop.signum
+        raise exc from None
+    finally:
+        stop.restore()
     if bar is not None:
         bar.close()
     return RunStats(

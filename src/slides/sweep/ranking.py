@@ -11,6 +11,61 @@ from dataclasses import dataclass
 
 DEFAULT_OBJECTIVE = "screw_diameter_sum_mm"
 
+#: per-axis numeric fields of a case record (``z_...`` and ``x_...``)
+_AXIS_FIELDS = (
+    "diameter_mm",
+    "lead_mm",
+    "cutoff_hz",
+    "locked_rotor_hz",
+    "mass_ratio",
+    "kxp_per_s",
+    "kvp",
+    "tn_ms",
+    "buckling_utilisation",
+    "critical_speed_utilisation",
+    "mass_ratio_utilisation",
+    "compliance_peak_um_per_n",
+)
+
+#: every Pareto objective a ranking knows: the numeric, deterministic fields of a case
+#: record (``slides.sweep.evaluate.record``) and the diameter sum (the default)
+OBJECTIVES = (
+    DEFAULT_OBJECTIVE,
+    "compliance_peak_um_per_n",
+    "cutoff_hz",
+    "kxp_per_s",
+    "position_clock_hz",
+    "speed_clock_hz",
+    *(f"{a}_{f}" for a in ("z", "x") for f in _AXIS_FIELDS),
+)
+
+SENSES = ("min", "max")
+
+
+def check_objective(objective: str) -> str:
+    """``objective`` if a ranking knows it, else ValueError naming the known ones.
+
+    >>> check_objective("compliance_peak_um_per_n")
+    'compliance_peak_um_per_n'
+    """
+    if objective not in OBJECTIVES:
+        raise ValueError(
+            f"unknown Pareto objective {objective!r}; expected one of {', '.join(OBJECTIVES)}"
+        )
+    return objective
+
+
+def parse_objective(text: str) -> tuple[str, str]:
+    """``"FIELD"`` or ``"FIELD:min|max"`` -> (field, sense); ValueError otherwise.
+
+    >>> parse_objective("z_mass_ratio:max")
+    ('z_mass_ratio', 'max')
+    """
+    field, colon, sense = text.strip().partition(":")
+    if colon and sense not in SENSES:
+        raise ValueError(f"unknown sense {sense!r} in {text!r}; expected FIELD:min or FIELD:max")
+    return check_objective(field), sense or "min"
+
 
 @dataclass(frozen=True)
 class Ranking:

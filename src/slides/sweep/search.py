@@ -133,8 +133,14 @@ def search(
     pool = None
     if workers > 1:
         import multiprocessing as mp
+        import os
 
-        pool = mp.get_context("fork").Pool(workers)
+        from slides.sweep.driver import worker_init
+
+        # workers exit with the search (kill -9 included), as the sweep's do
+        pool = mp.get_context("fork").Pool(
+            workers, initializer=worker_init, initargs=(os.getpid(),)
+        )
 
     def designs(xs):
         out = []

@@ -1,19 +1,39 @@
 """SQLite case store: one row per case keyed by the design hash, committed as it finishes.
 
-WAL journal, one transaction per case: a Ctrl-C or ``kill -9`` loses no finished
-case, and ``INSERT OR IGNORE`` on the primary key means no case appears twice. A file
-that is not a slides store (corrupt, foreign, another study) is refused, never
-overwritten.
+WAL journal from the very first page, one transaction per case: a Ctrl-C or ``kill -9``
+loses no finished case, and ``INSERT OR IGNORE`` on the primary key means no case
+appears twice. A file that is not a slides store (corrupt, foreign, another study) is
+refused, never overwritten.
+
+Four situations are told apart, each with its own one-line error:
+
+* the store cannot be **written** (read-only file or folder): :class:`OutputFileError`,
+  nothing changed; reading it (``slides show``, ``slides search``) still works, through
+  SQLite's read-only (``mode=ro``) or, when SQLite cannot make its ``-shm`` index in a
+  read-only folder, ``immutable=1`` URI, or a private copy when the ``-wal`` holds cases;
+* the store is **corrupt or foreign** (not a slides store): :class:`StoreError`;
+* another ``slides sweep`` is **writing** it (:func:`store_lock`): :class:`StoreBusyError`;
+* the main file is **empty but its ``-wal`` holds committed cases** (the main file was
+  truncated or lost after a ``kill -9``): SQLite itself would delete such a WAL, so the
+  store is rebuilt from the WAL in a private folder and put in place; the old ``-wal``
+  and ``-shm`` are renamed aside, never deleted.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import shutil
 import sqlite3
+import tempfile
 import time
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
+from urllib.parse import quote
 
-from slides.errors import StoreError
+from slides.errors import OutputFileError, StoreError
 
 FORMAT = "slides-case-store"
 
@@ -22,83 +42,152 @@ class StaleStoreError(StoreError):
     code = "E121"
 
 
+class StoreBusyError(StoreError):
+    """Another ``slides sweep`` holds the store's lock."""
+
+    code = "E122"
+
+
 VERSION = 1
 
+#: the SQLite side files of a store in WAL mode
+SIDECARS = ("-wal", "-shm")
 
+_CORRUPT = "not a slides case store (corrupt or foreign file)"
+
+
+def _side(p: Path, ext: str) -> Path:
+    return p.with_name(p.name + ext)
+
+
+def _nonempty(p: Path) -> bool:
+    try:
+        return p.stat().st_size > 0
+    except OSError:
+        return False
+
+
+def _uri(p: Path, **params: str) -> str:
+    """A ``file:`` URI for SQLite (the path percent-encoded, so ``?`` or ``#`` in a
+    folder name cannot be read as URI parameters)."""
+    query = "&".join(f"{k}={v}" for k, v in params.items())
+    return f"file:{quote(str(p.resolve()))}" + (f"?{query}" if query else "")
+
+
+def _writable(p: Path) -> str | None:
+    """Why ``p`` (a store file, existing or not) cannot be written, or None."""
+    parent = p.parent if str(p.parent) else Path(".")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        return f"folder {parent} is read-only"
+    for q in (p, *(_side(p, e) for e in SIDECARS)):
+        if q.exists() and not os.access(q, os.W_OK):
+            return f"{q.name} is read-only"
+    return None
+
+
+def _access_error(exc: sqlite3.Error) -> bool:
+    """True when SQLite failed for want of write access, not because of the content."""
+    name = getattr(exc, "sqlite_errorname", "") or ""
+    if name:
+        return name.startswith(("SQLITE_READONLY", "SQLITE_CANTOPEN", "SQLITE_PERM"))
+    text = str(exc).lower()
+    return "readonly" in text or "unable to open" in text
+
+
+def _read_only(p: Path, why: str) -> OutputFileError:
+    return OutputFileError(
+        f"cannot write the case store: {why}; it was not changed (slides show reads it)",
+        source=str(p),
+    )
+
+
+# --- the store -----------------------------------------------------------------------------
 class CaseStore:
+    """A study's case store, open for writing (see the module docstring)."""
+
     def __init__(self, path: str | Path, study: str, model: str | None = None):
         from slides.fingerprint import model_fingerprint
 
-        self.path = Path(path)
+        self.path = p = Path(path)
         self.study = study
         self.model = model or model_fingerprint()
-        existed = self.path.exists() and self.path.stat().st_size > 0
+        why = _writable(p)
+        if why:
+            raise _read_only(p, why)
+        if p.exists() and p.stat().st_size == 0:
+            _recover_in_place(p)  # an empty main file beside a WAL: never a new store
         try:
-            self.db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
-            if existed:
+            self.db = sqlite3.connect(p, timeout=30, isolation_level=None)
+        except sqlite3.Error as exc:
+            if _access_error(exc):
+                raise _read_only(p, str(exc)) from None
+            raise StoreError(_CORRUPT + "; refusing to overwrite it", source=str(p)) from None
+        try:
+            if self._tables():
                 self._check()
-            else:
+            else:  # a new file, or one whose creation was interrupted before its commit
                 self._create()
             self.db.execute("PRAGMA journal_mode=WAL")
             self.db.execute("PRAGMA synchronous=NORMAL")
-        except sqlite3.DatabaseError:
-            raise StoreError(
-                "not a slides case store (corrupt or foreign file); refusing to overwrite it",
-                source=str(self.path),
-            ) from None
+        except sqlite3.Error as exc:
+            self.db.close()
+            if _access_error(exc):
+                raise _read_only(p, str(exc)) from None
+            raise StoreError(_CORRUPT + "; refusing to overwrite it", source=str(p)) from None
+        except StoreError:
+            self.db.close()
+            raise
+
+    def _tables(self) -> set[str]:
+        return {n for (n,) in self.db.execute("SELECT name FROM sqlite_master")}
 
     def _create(self):
-        self.db.executescript(
-            """
-            CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-            CREATE TABLE cases (
-                key TEXT PRIMARY KEY,
-                seq INTEGER NOT NULL,
-                label TEXT NOT NULL,
-                status TEXT NOT NULL,
-                record TEXT NOT NULL,
-                finished REAL NOT NULL
-            );
-            """
-        )
-        self.db.executemany(
-            "INSERT INTO meta VALUES (?, ?)",
-            [
-                ("format", FORMAT),
-                ("version", str(VERSION)),
-                ("study", self.study),
-                ("model", self.model),
-            ],
-        )
+        # WAL before the first table: every page of a new store goes through the WAL,
+        # so a store whose main file is lost after a kill -9 is whole in its WAL
+        self.db.execute("PRAGMA journal_mode=WAL")
+        self.db.execute("BEGIN IMMEDIATE")
+        try:
+            self.db.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
+            self.db.execute(
+                """CREATE TABLE cases (
+                    key TEXT PRIMARY KEY,
+                    seq INTEGER NOT NULL,
+                    label TEXT NOT NULL,
+                    status TEXT NOT NULL,
+                    record TEXT NOT NULL,
+                    finished REAL NOT NULL
+                )"""
+            )
+            self.db.executemany(
+                "INSERT INTO meta VALUES (?, ?)",
+                [
+                    ("format", FORMAT),
+                    ("version", str(VERSION)),
+                    ("study", self.study),
+                    ("model", self.model),
+                ],
+            )
+            self.db.execute("COMMIT")
+        except BaseException:
+            self.db.execute("ROLLBACK")
+            raise
 
     def _check(self):
         try:
             meta = dict(self.db.execute("SELECT key, value FROM meta").fetchall())
-        except sqlite3.DatabaseError:
+        except sqlite3.DatabaseError as exc:
+            if _access_error(exc):
+                raise
             raise StoreError(
-                "not a slides case store (corrupt or foreign file); refusing to overwrite it",
-                source=str(self.path),
+                _CORRUPT + "; refusing to overwrite it", source=str(self.path)
             ) from None
-        if meta.get("format") != FORMAT:
-            raise StoreError(
-                "foreign SQLite file, not a slides case store; refusing it", source=str(self.path)
-            )
-        if meta.get("version") != str(VERSION):
-            raise StoreError(
-                f"store format version {meta.get('version')} is not {VERSION}",
-                source=str(self.path),
-            )
-        if meta.get("study") != self.study:
-            raise StoreError(
-                f"store belongs to study {meta.get('study')!r}, not {self.study!r}",
-                source=str(self.path),
-            )
-        if meta.get("model") != self.model:
-            raise StaleStoreError(
-                f"store was computed by another model version ({meta.get('model')} vs "
-                f"{self.model}); its cases would be stale: rerun with --fresh to set it aside",
-                source=str(self.path),
-            )
+        check_meta(meta, self.path, self.study, self.model)
+
+    def set_meta(self, **values: str) -> None:
+        """Record study-level settings (e.g. the Pareto ``objective`` and ``sense``)."""
+        self.db.executemany(
+            "INSERT OR REPLACE INTO meta VALUES (?, ?)", [(k, str(v)) for k, v in values.items()]
+        )
 
     def keys(self) -> set[str]:
         return {k for (k,) in self.db.execute("SELECT key FROM cases")}
@@ -141,6 +230,111 @@ class CaseStore:
         self.close()
 
 
+def check_meta(meta: dict, path: str | Path, study: str, model: str) -> None:
+    """Refuse a store that is foreign, of another format version, study or model."""
+    if meta.get("format") != FORMAT:
+        raise StoreError(
+            "foreign SQLite file, not a slides case store; refusing it", source=str(path)
+        )
+    if meta.get("version") != str(VERSION):
+        raise StoreError(
+            f"store format version {meta.get('version')} is not {VERSION}", source=str(path)
+        )
+    if meta.get("study") != study:
+        raise StoreError(
+            f"store belongs to study {meta.get('study')!r}, not {study!r}", source=str(path)
+        )
+    if meta.get("model") != model:
+        raise StaleStoreError(
+            f"store was computed by another model version ({meta.get('model')} vs "
+            f"{model}); its cases would be stale: rerun with --fresh to set it aside",
+            source=str(path),
+        )
+
+
+# --- one writer at a time ------------------------------------------------------------------
+@contextlib.contextmanager
+def store_lock(path: str | Path) -> Iterator[None]:
+    """Hold ``<store>.lock`` (an OS file lock, :mod:`filelock`) while writing the store.
+
+    A second sweep on the same store is refused at once with :class:`StoreBusyError`
+    (it evaluates nothing); the lock is released when the holder exits, however it
+    exits (the OS drops it with the process).
+    """
+    from filelock import FileLock, Timeout
+
+    p = Path(path)
+    lock = FileLock(str(p) + ".lock", timeout=0)
+    try:
+        lock.acquire()
+    except Timeout:
+        raise StoreBusyError(
+            "another `slides sweep` is writing this case store; wait until it finishes "
+            "(or use another --results folder)",
+            source=str(p),
+        ) from None
+    except OSError as exc:
+        raise _read_only(p, f"cannot create its lock file ({exc.strerror})") from None
+    try:
+        yield
+    finally:
+        lock.release()
+
+
+# --- an empty main file beside a WAL -------------------------------------------------------
+def _rebuild_from_wal(p: Path, workdir: Path) -> Path:
+    """Rebuild the store ``p`` (empty main file) from its ``-wal`` inside ``workdir``.
+
+    SQLite deletes the WAL of an empty database file, so it is given a copy of the WAL
+    beside a placeholder main file; it replays the WAL's committed frames (checksums
+    and salts checked by SQLite) and the result is checkpointed into one file.
+    """
+    db = workdir / p.name
+    db.write_bytes(bytes(65536))  # at least one page of any page size: SQLite opens the WAL
+    shutil.copyfile(_side(p, "-wal"), _side(db, "-wal"))
+    try:
+        con = sqlite3.connect(db, isolation_level=None)
+        try:
+            ok = con.execute("PRAGMA quick_check").fetchone()[0]
+            meta = dict(con.execute("SELECT key, value FROM meta").fetchall())
+            con.execute("SELECT COUNT(*) FROM cases").fetchone()
+            if ok != "ok" or meta.get("format") != FORMAT:
+                raise sqlite3.DatabaseError(ok)
+            con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        finally:
+            con.close()
+    except sqlite3.DatabaseError:
+        raise StoreError(
+            f"is empty, and its write-ahead log {p.name}-wal does not hold a whole store "
+            "(pages were checkpointed into the lost main file); nothing was changed: "
+            "rerun with --fresh to set both aside and start over",
+            source=str(p),
+        ) from None
+    return db
+
+
+def _recover_in_place(p: Path) -> None:
+    """An empty store file: rebuild it from a non-empty WAL, refuse when only a ``-shm``
+    says a store was here, do nothing for a lone empty file (a new store)."""
+    if not _nonempty(_side(p, "-wal")):
+        if _nonempty(_side(p, "-shm")):
+            raise StoreError(
+                f"is empty, but {p.name}-shm beside it shows a store was open here and "
+                "no write-ahead log holds its cases; nothing was changed: rerun with "
+                "--fresh to set the files aside and start over",
+                source=str(p),
+            )
+        return
+    with tempfile.TemporaryDirectory(prefix=".recover-", dir=p.parent) as tmp:
+        rebuilt = _rebuild_from_wal(p, Path(tmp))
+        os.replace(rebuilt, p)  # replaces an empty file: nothing is lost
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    for ext in SIDECARS:  # the old WAL is now in the main file; keep it, renamed aside
+        side = _side(p, ext)
+        if side.exists():
+            side.rename(side.with_name(f"{side.name}.{stamp}.bak"))
+
+
 def set_aside(path: str | Path) -> Path | None:
     """Rename an existing store (and its WAL files) to ``<name>.<time>.bak``; never delete."""
     p = Path(path)
@@ -148,33 +342,101 @@ def set_aside(path: str | Path) -> Path | None:
         return None
     stamp = time.strftime("%Y%m%d-%H%M%S")
     dest = p.with_name(f"{p.name}.{stamp}.bak")
+    n = 1
+    while dest.exists():
+        dest = p.with_name(f"{p.name}.{stamp}-{n}.bak")
+        n += 1
     p.rename(dest)
-    for ext in ("-wal", "-shm"):
-        side = p.with_name(p.name + ext)
+    for ext in SIDECARS:
+        side = _side(p, ext)
         if side.exists():
             side.rename(dest.with_name(dest.name + ext))
     return dest
 
 
-def open_existing(path: str | Path) -> tuple[str, list[dict]]:
-    """(study name, records) of an existing store, read-only."""
-    p = Path(path)
-    if not p.exists():
-        raise StoreError("no case store here", source=str(p))
+# --- reading (never writes) ----------------------------------------------------------------
+@dataclass(frozen=True)
+class StoredStudy:
+    """What a store holds: its study name, its settings (meta) and its records."""
+
+    study: str
+    meta: dict
+    records: list[dict]
+
+    @property
+    def objective(self) -> str | None:
+        return self.meta.get("objective")
+
+    @property
+    def sense(self) -> str | None:
+        return self.meta.get("sense")
+
+
+def _read(uri: str, p: Path) -> StoredStudy:
+    db = sqlite3.connect(uri, uri=True)
     try:
-        db = sqlite3.connect(f"file:{p}?mode=ro", uri=True)
+        if not db.execute("SELECT name FROM sqlite_master").fetchall():
+            raise StoreError("holds no study yet (a sweep may be creating it)", source=str(p))
         meta = dict(db.execute("SELECT key, value FROM meta").fetchall())
         if meta.get("format") != FORMAT:
             raise StoreError("foreign SQLite file, not a slides case store", source=str(p))
         rows = db.execute("SELECT key, record FROM cases ORDER BY seq").fetchall()
+    finally:
         db.close()
-    except sqlite3.DatabaseError:
-        raise StoreError(
-            "not a slides case store (corrupt or foreign file)", source=str(p)
-        ) from None
     out = []
     for key, rec in rows:
         r = json.loads(rec)
         r["key"] = key
         out.append(r)
-    return meta["study"], out
+    return StoredStudy(meta.get("study", ""), meta, out)
+
+
+def _read_copy(p: Path) -> StoredStudy:
+    """Read a private copy of the store and its WAL (SQLite cannot share it here)."""
+    with tempfile.TemporaryDirectory(prefix="slides-store-") as tmp:
+        work = Path(tmp)
+        if p.stat().st_size == 0:
+            db = _rebuild_from_wal(p, work)
+        else:
+            db = work / p.name
+            shutil.copyfile(p, db)
+            if _nonempty(_side(p, "-wal")):
+                shutil.copyfile(_side(p, "-wal"), _side(db, "-wal"))
+        return _read(_uri(db), p)
+
+
+def read_store(path: str | Path) -> StoredStudy:
+    """The study, settings and records of an existing store, without writing anything.
+
+    Works on a read-only file or folder, with or without a ``-wal`` holding cases, and
+    on a store whose main file is empty but whose WAL holds them.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise StoreError("no case store here", source=str(p))
+    if p.is_dir():
+        raise StoreError("is a folder, expected a case store", source=str(p))
+    try:
+        if p.stat().st_size == 0:
+            if _nonempty(_side(p, "-wal")):
+                return _read_copy(p)
+            raise StoreError("is empty: no case is stored", source=str(p))
+        try:
+            return _read(_uri(p, mode="ro"), p)
+        except sqlite3.OperationalError as exc:
+            if not _access_error(exc):
+                raise
+        # read-only folder or file: SQLite cannot create the -shm index it wants
+        if _nonempty(_side(p, "-wal")):
+            return _read_copy(p)  # immutable=1 would ignore the cases in the WAL
+        return _read(_uri(p, mode="ro", immutable="1"), p)
+    except OSError as exc:
+        raise StoreError(f"cannot read the case store ({exc.strerror})", source=str(p)) from None
+    except sqlite3.DatabaseError:
+        raise StoreError(_CORRUPT, source=str(p)) from None
+
+
+def open_existing(path: str | Path) -> tuple[str, list[dict]]:
+    """(study name, records) of an existing store, read-only (see :func:`read_store`)."""
+    s = read_store(path)
+    return s.study, s.records

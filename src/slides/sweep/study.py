@@ -19,7 +19,7 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 from pydantic import ValidationError as PydanticValidationError
 
 from slides.errors import SlidesError, StudyError
@@ -33,6 +33,7 @@ from slides.io.yaml_io import (
 from slides.model.design import Machine
 from slides.model.units import UnitTag, registry
 from slides.sweep.cases import Case, design_key
+from slides.sweep.ranking import DEFAULT_OBJECTIVE, check_objective
 
 
 class _Frozen(BaseModel):
@@ -92,8 +93,13 @@ class Coupling(_Frozen):
 
 
 class Pareto(_Frozen):
-    objective: str = "screw_diameter_sum_mm"
+    objective: str = DEFAULT_OBJECTIVE
     sense: Literal["min", "max"] = "min"
+
+    @field_validator("objective")
+    @classmethod
+    def _known(cls, v: str) -> str:
+        return check_objective(v)  # checked when the study is read, before any case runs
 
 
 class Search(_Frozen):
