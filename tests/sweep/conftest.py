@@ -10,8 +10,12 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def write_study(folder: Path, name: str = "mini", extra: str = "", n_dia: int = 2) -> Path:
+def write_study(
+    folder: Path, name: str = "mini", extra: str = "", n_dia: int = 2, n_lead: int = 2
+) -> Path:
+    """2 x ``n_dia`` x ``n_lead`` cases (at most 4 x 4 x 2 = 32) over the baseline."""
     dias = ", ".join(["20 mm", "32 mm", "25 mm", "40 mm"][:n_dia])
+    leads = ", ".join(["6 mm", "8 mm", "5 mm", "10 mm"][:n_lead])
     text = (
         textwrap.dedent(
             f"""\
@@ -24,7 +28,7 @@ def write_study(folder: Path, name: str = "mini", extra: str = "", n_dia: int = 
             values: [{dias}]
           - name: lead
             field: axes.z.screw.lead
-            values: [6 mm, 8 mm]
+            values: [{leads}]
           - name: dsc
             field: [axes.z.drive.dsc, axes.x.drive.dsc]
             values: [false, true]
@@ -60,9 +64,9 @@ def study_text(tmp_path):
 
 @pytest.fixture
 def make_study(tmp_path):
-    """``make_study(name, n_dia)``: the mini study with 2 x n_dia x 2 cases."""
+    """``make_study(name, n_dia, n_lead)``: the mini study with 2 x n_dia x n_lead cases."""
 
-    def make(name: str = "mini", n_dia: int = 2) -> Path:
-        return write_study(tmp_path, name=name, n_dia=n_dia)
+    def make(name: str = "mini", n_dia: int = 2, n_lead: int = 2) -> Path:
+        return write_study(tmp_path, name=name, n_dia=n_dia, n_lead=n_lead)
 
     return make

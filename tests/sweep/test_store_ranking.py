@@ -122,3 +122,102 @@ def test_record_carries_compliance_peak_for_pareto(baseline):
     )
     ranked = rank([dict(rec, key="k", status="feasible")], objective="compliance_peak_um_per_n")
     assert len(ranked.pareto) == 1
+
+
+# --- issue 10 item 10: an empty main file beside a WAL that holds committed cases ------
+def _write_then_die(path, n: int, *, close_first: int = 0) -> None:
+    """In another process: put ``close_first`` cases and close cleanly (checkpointed
+    into the main file), then put ``n`` more and die without a checkpoint (kill -9)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import os, sys\nfrom slides.sweep.store import CaseStore\n"
+        "p, n, m = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])\n"
+        "if m:\n    s = CaseStore(p, 'st', model='m')\n"
+        "    [s.put(f'a{i}', {'name': f'a{i}', 'status': 'failed'}) for i in range(m)]\n"
+        "    s.close()\n"
+        "s = CaseStore(p, 'st', model='m')\n"
+        "for i in range(n):\n    s.put(f'k{i}', {'name': f'c{i}', 'status': 'failed', 'x': 'y' * 500})\n"
+        "os._exit(0)\n"
+    )
+    subprocess.run([sys.executable, "-c", code, str(path), str(n), str(close_first)], check=True)
+
+
+def test_empty_store_with_committed_wal_is_recovered_not_recreated(tmp_path):
+    # issue 10 item 10: a 0-byte store whose -wal held committed cases was treated as a
+    # new store (SQLite deletes such a WAL): every case was lost
+    p = tmp_path / "store.sqlite"
+    _write_then_die(p, 20)
+    wal = p.with_name("store.sqlite-wal")
+    assert wal.stat().st_size > 0
+    wal_bytes = wal.read_bytes()
+    p.write_bytes(b"")  # the main file is lost; the WAL still holds all 20 cases
+    from slides.sweep.store import read_store
+
+    assert len(read_store(p).records) == 20  # a reader sees them and changes nothing
+    assert p.stat().st_size == 0 and wal.read_bytes() == wal_bytes
+    with CaseStore(p, "st", model="m") as s:
+        assert s.keys() == {f"k{i}" for i in range(20)}
+        assert not s.put("k3", {"name": "again", "status": "failed"})  # once, not twice
+    kept = [f for f in tmp_path.iterdir() if f.name.startswith("store.sqlite-wal.")]
+    assert [f.read_bytes() for f in kept] == [wal_bytes]  # the old WAL is set aside, kept
+    with CaseStore(p, "st", model="m") as s:
+        assert len(s) == 20
+
+
+def test_empty_store_whose_wal_is_not_whole_is_refused_unchanged(tmp_path):
+    # issue 10 item 10: when the WAL does not hold every page (part of the store was
+    # checkpointed into the lost main file) nothing is recreated or changed
+    p = tmp_path / "store.sqlite"
+    _write_then_die(p, 5, close_first=30)
+    p.write_bytes(b"")
+    before = {f.name: f.read_bytes() for f in tmp_path.iterdir()}
+    with pytest.raises(StoreError, match="does not hold a whole store"):
+        CaseStore(p, "st", model="m")
+    assert {f.name: f.read_bytes() for f in tmp_path.iterdir()} == before
+
+
+def test_empty_store_beside_a_shm_only_is_refused(tmp_path):
+    # issue 10 item 10: a -shm beside an empty main file says a store was here
+    p = tmp_path / "store.sqlite"
+    p.write_bytes(b"")
+    p.with_name("store.sqlite-shm").write_bytes(b"\x01" * 32768)
+    with pytest.raises(StoreError, match="shows a store was open here"):
+        CaseStore(p, "st", model="m")
+    assert p.stat().st_size == 0
+
+
+def test_interrupted_creation_is_a_new_store(tmp_path):
+    # a store killed before its creation committed holds no table: not "corrupt"
+    p = tmp_path / "store.sqlite"
+    db = sqlite3.connect(p)
+    db.execute("PRAGMA journal_mode=WAL")
+    db.close()
+    with CaseStore(p, "st", model="m") as s:
+        assert len(s) == 0
+
+
+# --- issue 10 item 8: Pareto objectives are checked, with the known ones listed --------
+@pytest.mark.parametrize("text", ["bogus", "cutoff_hz:maxx", "name", "status:max", ""])
+def test_unknown_objective_or_sense_is_refused(text):
+    from slides.sweep.ranking import OBJECTIVES, parse_objective
+
+    with pytest.raises(ValueError, match="expected") as e:
+        parse_objective(text)
+    if ":" not in text:
+        assert ", ".join(OBJECTIVES) in str(e.value)
+
+
+def test_known_objectives_are_the_numeric_fields_of_a_record(baseline):
+    # the list the error shows is the record's numeric fields (timing excluded)
+    from slides.sweep.evaluate import evaluate_payload
+    from slides.sweep.ranking import DEFAULT_OBJECTIVE, OBJECTIVES, parse_objective
+
+    _, rec = evaluate_payload(("k", "b", baseline.model_dump(mode="json")))
+    numeric = {k for k, v in rec.items() if isinstance(v, float) and not isinstance(v, bool)} - {
+        "seconds"
+    }
+    assert set(OBJECTIVES) == numeric | {DEFAULT_OBJECTIVE}
+    assert parse_objective("z_mass_ratio:max") == ("z_mass_ratio", "max")
+    assert rank([dict(rec, key="k")], objective="z_mass_ratio", sense="max").pareto
