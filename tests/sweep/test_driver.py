@@ -81,10 +81,11 @@ def _launch(study, results):
     )
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM])
 def test_interrupt_then_resume(tmp_path, make_study, sig):
     # issue 4: interrupting (kill -9 or Ctrl-C) loses no finished case; the re-run
-    # evaluates only what is missing; no case appears twice
+    # evaluates only what is missing; no case appears twice. Issue 10 item 7: SIGTERM
+    # of the serial sweep is handled like Ctrl-C (it used to die with -15)
     study = make_study(name="big", n_dia=4)  # 16 cases
     results = tmp_path / "results"
     db = results / "big" / "store.sqlite"
@@ -98,6 +99,8 @@ def test_interrupt_then_resume(tmp_path, make_study, sig):
     assert 3 <= len(kept) < 16, "the interrupt should land mid-sweep"
     if sig == signal.SIGINT:
         assert proc.returncode == 130 and "resume" in err
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 143 and "terminated (SIGTERM)" in err and "resume" in err
     again = subprocess.run(_sweep_cmd(study, results), capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr
     assert f"{16 - len(kept)} evaluated now, {len(kept)} from the store" in again.stdout

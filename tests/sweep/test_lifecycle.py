@@ -95,6 +95,16 @@ def _stop_mid_sweep(tmp_path, study, sig, *engine):
     return results, db, proc, workers, err
 
 
+@pytest.fixture
+def reap():
+    """Processes to kill after the test if they are still alive (a failing test must
+    not leave orphaned workers computing on the machine)."""
+    procs = []
+    yield procs
+    for p in _alive(procs):
+        p.kill()
+
+
 def _resume_completes(study, results, db, kept, *engine):
     again = subprocess.run(
         _cmd(study, results, *engine), capture_output=True, text=True, timeout=180
@@ -107,11 +117,12 @@ def _resume_completes(study, results, db, kept, *engine):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
-def test_pool_workers_die_with_the_sweep(tmp_path, make_study, sig):
+def test_pool_workers_die_with_the_sweep(tmp_path, make_study, reap, sig):
     # issue 10 item 7: kill -9 or SIGTERM of `slides sweep --workers 2` used to leave
     # both pool workers computing (seen alive 35 minutes later)
     study = make_study(name="big", n_dia=4, n_lead=4)
     results, db, proc, workers, err = _stop_mid_sweep(tmp_path, study, sig, "--workers", "2")
+    reap.extend(workers)
     assert len(workers) >= 2, "the sweep should have been stopped while its pool ran"
     assert _still_alive_after(workers, 10.0) == []
     kept = _stored(db)
@@ -124,13 +135,14 @@ def test_pool_workers_die_with_the_sweep(tmp_path, make_study, sig):
 
 
 @pytest.mark.slow
-def test_dask_local_workers_die_with_the_sweep(tmp_path, make_study):
+def test_dask_local_workers_die_with_the_sweep(tmp_path, make_study, reap):
     # issue 10 item 7, the local Dask cluster: its worker processes exit with the sweep
     pytest.importorskip("dask.distributed")
     study = make_study(name="big", n_dia=4, n_lead=4)
     results, db, proc, workers, err = _stop_mid_sweep(
         tmp_path, study, signal.SIGKILL, "--dask-workers", "2"
     )
+    reap.extend(workers)
     assert len(workers) >= 2, "the sweep should have been stopped while its cluster ran"
     assert _still_alive_after(workers, 20.0) == []
     kept = _stored(db)

@@ -100,10 +100,10 @@ def collect(paths: list[str | Path]) -> tuple[list[Group], list[str]]:
                         study.name,
                         study.description or f"Study {study.name}",
                         cases,
-                        po,
-                        ps,
-                        po,
-                        ps,
+                        objective=po,
+                        sense=ps,
+                        own_objective=po,
+                        own_sense=ps,
                     )
                 )
             else:
