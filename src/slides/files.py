@@ -109,6 +109,53 @@ def check_output(
     return p
 
 
+def check_folder(
+    folder: str | Path,
+    *,
+    what: str,
+    names: Iterable[str] = (),
+    inputs: Iterable = (),
+    suffixes: Iterable[str] | None = None,
+) -> Path:
+    """Check a folder the command writes files ``names`` into, before any work.
+
+    The folder either exists (a folder, writable) or will be created: then the nearest
+    existing folder above it must be writable and nothing on the way may be a file. Each
+    file that already exists in it is checked with :func:`~slides.files.check_output`
+    (not an input, not a folder, writable).
+
+    Raises
+    ------
+    OutputFileError
+        One line naming the option, the path and what was expected.
+    """
+    f = Path(folder)
+    inputs = list(inputs)
+    for q in inputs:
+        if Path(q).exists() and same_file(f, q):
+            raise OutputFileError("is an input of this command", source=str(f), field=what)
+    if f.exists():
+        if not f.is_dir():
+            raise OutputFileError("is a file, expected a folder", source=str(f), field=what)
+        if not os.access(f, os.W_OK | os.X_OK):
+            raise OutputFileError(
+                "folder is read-only; nothing was changed", source=str(f), field=what
+            )
+        for n in names:
+            check_output(f / n, what=what, inputs=inputs, suffixes=suffixes)
+        return f
+    up = f.parent if str(f.parent) else Path(".")
+    while not up.exists():
+        up = up.parent
+    if not up.is_dir():
+        raise OutputFileError(f"{up} is a file, expected a folder", source=str(f), field=what)
+    if not os.access(up, os.W_OK | os.X_OK):
+        raise OutputFileError(
+            f"folder {up} is read-only; nothing was changed", source=str(f), field=what
+        )
+    return f
+
+
 @contextlib.contextmanager
 def atomic_open(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
     """Open a temporary file beside ``path``; on success rename it onto ``path``.
@@ -130,9 +177,7 @@ def atomic_open(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=parent)
     except OSError as exc:
-        raise OutputFileError(
-            f"cannot write in {parent} ({exc.strerror})", source=str(p)
-        ) from None
+        raise OutputFileError(f"cannot write in {parent} ({exc.strerror})", source=str(p)) from None
     try:
         with os.fdopen(fd, mode, **kwargs) as f:
             yield f
@@ -182,7 +227,6 @@ def read_text(path: str | Path) -> str:
     except UnicodeDecodeError as exc:
         line = raw[: exc.start].count(b"\n") + 1
         raise InputFileError(
-            f"is not UTF-8 text (byte 0x{raw[exc.start]:02x} at line {line}); "
-            "save it as UTF-8",
+            f"is not UTF-8 text (byte 0x{raw[exc.start]:02x} at line {line}); save it as UTF-8",
             source=str(path),
         ) from None

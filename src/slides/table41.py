@@ -112,6 +112,34 @@ def compute(configs_dir: str | Path = "configs", *, transform=None) -> list[Row]
     return rows
 
 
+OUTPUTS = ("table_4_1.csv", "table_4_1.md")
+
+
+def check_outputs(out: str | Path, *, readme: str | Path | None = None) -> str | None:
+    """Check, before any work, that ``out/table_4_1.{csv,md}`` and ``readme`` can be
+    written: one :class:`~slides.errors.OutputFileError` line otherwise (a read-only
+    folder included), nothing written. A ``readme`` must hold the block's markers.
+
+    Returns
+    -------
+    str or None
+        The README's text (to refresh its block once the table is computed).
+    """
+    from slides.errors import InputFileError
+    from slides.files import check_folder, check_output, read_text
+
+    check_folder(out, what="--out", names=OUTPUTS)
+    if readme is None:
+        return None
+    text = read_text(readme)
+    try:
+        with_readme_block(text, "title\n\n")  # are the markers there?
+    except ValueError as exc:
+        raise InputFileError(str(exc).splitlines()[0], source=str(readme)) from None
+    check_output(readme, what="--readme")
+    return text
+
+
 def mean_absolute_error(rows: list[Row]) -> float:
     errs = [abs(r.error_hz) for r in rows if r.error_hz is not None]
     return sum(errs) / len(errs) if errs else float("nan")

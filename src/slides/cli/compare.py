@@ -63,8 +63,8 @@ def compare(
 
     from slides.compare import compare_files, input_files
     from slides.compare.report import compare_markdown, compare_text
-    from slides.files import atomic_write
-    from slides.io.outputs import check_folder, check_report
+    from slides.files import atomic_write, check_folder
+    from slides.io.outputs import check_report
 
     try:
         inputs = input_files(design, manifest)

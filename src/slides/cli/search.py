@@ -28,23 +28,21 @@ def search(
     import os
 
     from slides.files import atomic_write
-    from slides.io.outputs import check_folder
     from slides.sweep.ranking import rank
-    from slides.sweep.run import STORE
+    from slides.sweep.run import STORE, check_search_output
     from slides.sweep.search import report_markdown
     from slides.sweep.search import search as run_search
-    from slides.sweep.store import open_existing
+    from slides.sweep.store import read_store
     from slides.sweep.study import load_study
 
-    name = "search-continuous.md" if continuous else "search.md"
     try:
         st, _ = load_study(study)
-        folder = check_folder(results / st.name, what="--results", names=[name], inputs=[study])
+        folder = results / st.name
+        out = check_search_output(folder, continuous=continuous, inputs=[study])  # before work
         grid_best = None
-        store = results / st.name / STORE
-        if store.exists():
-            _, recs = open_existing(store)
-            grid_best = rank(recs).best
+        store = folder / STORE
+        if store.exists():  # read only: a read-only or running store is fine
+            grid_best = rank(read_store(store).records).best
 
         def say(gen, evals, best):
             typer.echo(
@@ -63,7 +61,7 @@ def search(
         )
         text = report_markdown(res)
         folder.mkdir(parents=True, exist_ok=True)
-        atomic_write(folder / name, text)
+        atomic_write(out, text)
     except SlidesError as exc:
         fail(exc)
     typer.echo(text)

@@ -7,9 +7,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
-from slides.errors import CheckError, InputFileError, SlidesError
-
-FILES = ("table_4_1.csv", "table_4_1.md")
+from slides.errors import CheckError, InputFileError, OutputFileError, SlidesError
 
 
 @app.command()
@@ -23,27 +21,17 @@ def table(
 ):
     """Regenerate the thesis's Table 4.1 from the model, with its error against the thesis."""
     from slides import table41
-    from slides.files import atomic_write, check_output, read_text
-    from slides.io.outputs import check_folder
+    from slides.files import atomic_write
 
     try:
         readme_text = None
         if not check:  # every output checked before the (long) computation
-            check_folder(out, what="--out", names=FILES)
-            if readme is not None:
-                readme_text = read_text(readme)
-                try:
-                    table41.with_readme_block(readme_text, "title\n\n")  # markers present?
-                except ValueError as exc:
-                    raise InputFileError(str(exc).splitlines()[0], source=str(readme)) from None
-                check_output(readme, what="--readme")
+            readme_text = table41.check_outputs(out, readme=readme)
         rows = table41.compute(configs)
         files = {"table_4_1.csv": table41.to_csv(rows), "table_4_1.md": table41.to_markdown(rows)}
         if check:
             stale = [
-                n
-                for n, text in files.items()
-                if not (out / n).exists() or (out / n).read_text() != text
+                n for n, text in files.items() if not (out / n).exists() or _read(out / n) != text
             ]
             if stale:
                 raise CheckError(
@@ -55,7 +43,12 @@ def table(
                 f"(MAE {table41.mean_absolute_error(rows):.1f} Hz)"
             )
             return
-        out.mkdir(parents=True, exist_ok=True)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputFileError(
+                f"cannot make the folder ({exc.strerror})", source=str(out), field="--out"
+            ) from None
         for n, text in files.items():
             atomic_write(out / n, text)
         if readme_text is not None:
@@ -63,3 +56,12 @@ def table(
     except SlidesError as exc:
         fail(exc)
     typer.echo(table41.to_markdown(rows))
+
+
+def _read(path: Path) -> str | None:
+    from slides.files import read_text
+
+    try:
+        return read_text(path)
+    except InputFileError:
+        return None  # unreadable counts as differing

@@ -107,7 +107,7 @@ def write_all(result, folder) -> dict[str, list[Path]]:
     """Overlay and residual plots of every FRF, and the peaks plot, into ``folder``.
 
     The folder is created if missing (the command checked it first with
-    :func:`slides.io.outputs.check_folder`). Returns ``{frf id or "peaks": [paths]}``.
+    :func:`slides.files.check_folder`). Returns ``{frf id or "peaks": [paths]}``.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

@@ -7,8 +7,8 @@ inode, so a hard link or a symlink is caught -- it needs the list of files it re
 * :func:`design_inputs`: a design file and every file of its ``extends`` chain;
 * :func:`manifest_inputs`: a measurement manifest, every data file it lists and the
   design (with its chain) of its ``machine`` field;
-* :func:`check_plot`, :func:`check_report`, :func:`check_folder`: the checks of the
-  common output kinds, with the formats their writers support.
+* :func:`check_plot`, :func:`check_report`: the checks of the common output kinds,
+  with the formats their writers support (folders: :func:`slides.files.check_folder`).
 
 Reading here is best effort: a file that cannot be read or parsed ends its chain (the
 command's own loader reports it properly, as one line).
@@ -20,8 +20,8 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from slides.errors import OutputFileError, SlidesError
-from slides.files import check_output, same_file
+from slides.errors import SlidesError
+from slides.files import check_output
 
 #: Formats matplotlib writes for every plot (chosen by the extension).
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -91,46 +91,3 @@ def check_plot(path: str | Path, *, what: str = "--plot", inputs: Iterable = ())
 def check_report(path: str | Path, *, what: str = "--report", inputs: Iterable = ()) -> Path:
     """:func:`~slides.files.check_output` for a Markdown report (``.md``)."""
     return check_output(path, what=what, inputs=inputs, suffixes=REPORT_SUFFIXES)
-
-
-def check_folder(
-    folder: str | Path,
-    *,
-    what: str,
-    names: Iterable[str] = (),
-    inputs: Iterable = (),
-    suffixes: Iterable[str] | None = None,
-) -> Path:
-    """Check a folder the command writes files ``names`` into, before any work.
-
-    The folder either exists (a folder, writable) or will be created: then the nearest
-    existing folder above it must be writable and nothing on the way may be a file. Each
-    file that already exists in it is checked with :func:`~slides.files.check_output`
-    (not an input, not a folder, writable).
-
-    Raises
-    ------
-    OutputFileError
-        One line naming the option, the path and what was expected.
-    """
-    f = Path(folder)
-    inputs = list(inputs)
-    for q in inputs:
-        if Path(q).exists() and same_file(f, q):
-            raise OutputFileError("is an input of this command", source=str(f), field=what)
-    if f.exists():
-        if not f.is_dir():
-            raise OutputFileError("is a file, expected a folder", source=str(f), field=what)
-        if not os.access(f, os.W_OK | os.X_OK):
-            raise OutputFileError("folder is not writable", source=str(f), field=what)
-        for n in names:
-            check_output(f / n, what=what, inputs=inputs, suffixes=suffixes)
-        return f
-    up = f.parent if str(f.parent) else Path(".")
-    while not up.exists():
-        up = up.parent
-    if not up.is_dir():
-        raise OutputFileError(f"{up} is a file, expected a folder", source=str(f), field=what)
-    if not os.access(up, os.W_OK | os.X_OK):
-        raise OutputFileError(f"folder {up} is not writable", source=str(f), field=what)
-    return f
