@@ -29,7 +29,9 @@ from slides.sweep.store import CaseStore
 
 
 class Interrupted(SlidesError):
-    code = "E130"
+    """The sweep was stopped (Ctrl-C: exit 130, SIGTERM: 143); finished cases are stored."""
+
+    code = "E150"
     exit_code = 130
 
 
