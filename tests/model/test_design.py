@@ -56,8 +56,8 @@ def test_baseline_values(baseline):
     ("path", "value", "field", "words"),
     [
         ("axes.z.screw.diameter", "32 kg", "axes.z.screw.diameter", "wrong dimension"),
-        ("axes.z.masses.slide", -3, "axes.z.masses.slide", "greater than 0"),
-        ("axes.x.stiffness.bearings", 0, "axes.x.stiffness.bearings", "greater than 0"),
+        ("axes.z.masses.slide", -3, "axes.z.masses.slide", "at least 1e-06 and at most 1e+06 kg"),
+        ("axes.x.stiffness.bearings", 0, "axes.x.stiffness.bearings", "at least 1 and at most"),
         ("axes.z.screw.lead", "80 mm", "axes.z.screw", "cannot fit"),
         ("axes.z.screw.colour", "red", "axes.z.screw.colour", "unknown field"),
         ("axes.z.masses", None, "axes.z.masses", "required"),

@@ -5,27 +5,123 @@ declared with :func:`quantity`, which names the SI unit it expects; a string is
 parsed with pint and converted, a bare number is taken as already SI, and a
 wrong dimension raises with the expected unit. YAML 1.1 reads ``8e8`` as a
 string, so plain numeric strings are accepted too.
+
+Angles are a dimension of their own
+-----------------------------------
+Pint's stock definitions make the radian dimensionless, so ``50 Hz`` would convert to
+``rad/s`` as 50 rad/s (477 rpm, not 3000 rpm) and ``30000 rpm`` to ``Hz`` as 3141.6 Hz:
+silent factor-2 pi errors. The registry here defines ``radian = [angle]`` instead, so
+``rad``, ``deg``, ``rev`` (= ``turn`` = 2 pi rad) and ``rpm`` (= rev/min) carry an angle
+and are never the same as ``1``. Two kinds of field meet across the 2 pi:
+
+* a *frequency* (``Hz``: clocks, bandwidths, filter frequencies): cycles per second;
+* a *rotation rate* (``rad/s``: screw and spindle speeds): an angle per second.
+
+For these fields (``rotation=True``, inferred from the unit's dimension) a value of the
+other kind converts with one turn per cycle: ``1 Hz = 1 rev/s = 2 pi rad/s = 60 rpm``,
+so ``max_screw_speed: 50 Hz`` is 3000 rpm and ``position_clock: 30000 rpm`` is 500 Hz
+(pint's ``rotation`` context, :func:`registry`). A bare number is SI: Hz for a
+frequency, rad/s for a rotation rate, rad for an angle. A plain rate such as the
+position gain ``kxp`` [1/s] declares ``rotation=False``: ``Hz`` or ``(m/min)/mm`` are
+accepted, an angle per second is a wrong dimension.
 """
 
 from __future__ import annotations
 
 import functools
 import math
+import re
 from typing import Annotated, Any
 
+import annotated_types
 from pydantic import BeforeValidator, PlainSerializer, WithJsonSchema
+
+#: The pint context that converts between a frequency and a rotation rate (1 Hz = 1 rev/s).
+ROTATION_CONTEXT = "rotation"
+
+
+def _definitions() -> list[str]:
+    """Pint's stock definitions with ``radian = [angle]`` and the constants inlined."""
+    from importlib.resources import files
+
+    pkg = files("pint")
+    text = pkg.joinpath("default_en.txt").read_text(encoding="utf-8")
+    text, n = re.subn(r"(?m)^radian\s*=\s*\[\]", "radian = [angle]", text)
+    if n != 1:  # pint changed its definitions file: fail loudly, never silently dimensionless
+        raise RuntimeError("cannot find 'radian = []' in pint's default_en.txt")
+
+    def inline(match: re.Match) -> str:
+        return pkg.joinpath(match.group(1)).read_text(encoding="utf-8")
+
+    text = re.sub(r"(?m)^@import\s+(\S+)\s*$", inline, text)
+    return text.splitlines()
 
 
 @functools.cache
 def registry():
-    """The shared pint registry (built once, lazily: it costs ~0.2 s)."""
+    """The shared pint registry (built once, lazily: it costs ~0.3 s).
+
+    Angles are a base dimension (``radian = [angle]``), ``rev`` is an alias of ``turn``,
+    and the ``rotation`` context converts ``1/[time]`` <-> ``[angle]/[time]`` with one
+    turn per cycle.
+
+    >>> ureg = registry()
+    >>> ureg.Quantity("1 rad").dimensionality == ureg.Quantity("1").dimensionality
+    False
+    >>> round(ureg.Quantity("50.0 Hz").to("rpm", "rotation").magnitude, 9)
+    3000.0
+    """
     import pint
 
-    ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+    ureg = pint.UnitRegistry(None, autoconvert_offset_to_baseunit=True)
+    ureg.load_definitions(_definitions())
+    ureg.define("@alias turn = rev")
+    ctx = pint.Context(ROTATION_CONTEXT)
+    ctx.add_transformation("1/[time]", "[angle]/[time]", lambda u, x: x * u.turn)
+    ctx.add_transformation("[angle]/[time]", "1/[time]", lambda u, x: x / u.turn)
+    ureg.add_context(ctx)
     return ureg
 
 
-def to_si(value: Any, unit: str) -> float:
+@functools.cache
+def _rotational_dims() -> tuple:
+    ureg = registry()
+    return (ureg.Quantity(1.0, "1/s").dimensionality, ureg.Quantity(1.0, "rad/s").dimensionality)
+
+
+@functools.cache
+def is_rotational(unit: str) -> bool:
+    """Whether ``unit`` is a frequency (1/time) or a rotation rate (angle/time).
+
+    >>> is_rotational("Hz"), is_rotational("rad/s"), is_rotational("m")
+    (True, True, False)
+    """
+    return registry().Quantity(1.0, unit).dimensionality in _rotational_dims()
+
+
+def _bounds_text(unit: str, gt=None, ge=None, lt=None, le=None) -> str:
+    parts = []
+    if gt is not None:
+        parts.append(f"greater than {gt:g}")
+    if ge is not None:
+        parts.append(f"at least {ge:g}")
+    if lt is not None:
+        parts.append(f"less than {lt:g}")
+    if le is not None:
+        parts.append(f"at most {le:g}")
+    return " and ".join(parts) + f" {unit}"
+
+
+def to_si(
+    value: Any,
+    unit: str,
+    *,
+    rotation: bool | None = None,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+) -> float:
     """Convert ``value`` (number, numeric string or string with units) to SI ``unit``.
 
     Parameters
@@ -34,6 +130,11 @@ def to_si(value: Any, unit: str) -> float:
         ``0.032``, ``"0.032"``, ``"32 mm"``.
     unit : str
         The SI unit the field expects, in pint syntax (``"m"``, ``"N/m"``, ``"1/s"``).
+    rotation : bool, optional
+        Whether a frequency and a rotation rate convert into each other (1 Hz = 1 rev/s);
+        default: when ``unit`` is one of the two (see the module notes).
+    gt, ge, lt, le : float, optional
+        Bounds on the SI value; outside them is a ValueError naming the bounds and unit.
 
     Returns
     -------
@@ -46,32 +147,72 @@ def to_si(value: Any, unit: str) -> float:
     0.032
     >>> round(to_si("1 (m/min)/mm", "1/s"), 4)
     16.6667
+    >>> round(to_si("50 Hz", "rad/s") * 60 / (2 * math.pi), 9)  # 3000 rpm
+    3000.0
+    >>> round(to_si("30000 rpm", "Hz"), 9)
+    500.0
     """
+    if rotation is None:
+        rotation = is_rotational(unit)
     if isinstance(value, bool):
         raise ValueError(f"expected a quantity in {unit}, got a boolean")
     if isinstance(value, int | float):
-        out = float(value)
+        try:
+            out = float(value)
+        except OverflowError:  # an int beyond the float range
+            raise ValueError(f"expected a finite quantity in {unit}, got {value!r}") from None
     elif isinstance(value, str):
-        out = _parse_text(value.strip(), unit)
+        out = _parse_text(value.strip(), unit, rotation)
     else:
         raise ValueError(f"expected a number or a string with units ({unit}), got {value!r}")
     if not math.isfinite(out):
         raise ValueError(f"expected a finite quantity in {unit}, got {value!r}")
+    if (
+        (gt is not None and not out > gt)
+        or (ge is not None and not out >= ge)
+        or (lt is not None and not out < lt)
+        or (le is not None and not out <= le)
+    ):
+        got = f"{value!r}" if isinstance(value, str) else f"{out:g}"
+        if isinstance(value, str) and _is_number(value):
+            got = value.strip()
+        raise ValueError(
+            f"expected a quantity {_bounds_text(unit, gt, ge, lt, le)}, got {got}"
+            + (f" (= {out:g} {unit})" if isinstance(value, str) and not _is_number(value) else "")
+        )
     return out
 
 
-class UnitTag:
-    """Marks an annotated field with the SI unit it expects (read by the study checker)."""
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
-    def __init__(self, unit: str):
+
+class UnitTag:
+    """Marks an annotated field with the SI unit it expects (read by the study checker).
+
+    ``rotation`` says whether the field converts frequencies and rotation rates into
+    each other (see the module notes); ``bounds`` are its SI limits (gt, ge, lt, le).
+    """
+
+    def __init__(self, unit: str, rotation: bool = False, bounds: dict | None = None):
         self.unit = unit
+        self.rotation = rotation
+        self.bounds = dict(bounds or {})
 
     def __repr__(self) -> str:
-        return f"UnitTag({self.unit!r})"
+        return f"UnitTag({self.unit!r}, rotation={self.rotation})"
+
+    def to_si(self, value: Any, *, bounded: bool = True) -> float:
+        """``value`` in this field's SI unit (with the field's bounds unless told not to)."""
+        return to_si(value, self.unit, rotation=self.rotation, **(self.bounds if bounded else {}))
 
 
 @functools.lru_cache(maxsize=4096)
-def _parse_text(text: str, unit: str) -> float:
+def _parse_text(text: str, unit: str, rotation: bool = False) -> float:
     """String -> SI float, memoised: a study repeats the same few strings thousands of times."""
     try:
         return float(text)
@@ -80,33 +221,103 @@ def _parse_text(text: str, unit: str) -> float:
     ureg = registry()
     try:
         q = ureg.Quantity(text)
+        target = ureg.Quantity(1.0, unit)
+        have = q.dimensionality
     except Exception as exc:  # pint raises many types
         raise ValueError(f"cannot read {text!r} as a quantity in {unit}") from exc
-    target = ureg.Quantity(1.0, unit)
-    if q.dimensionality != target.dimensionality:
+    if not isinstance(q, ureg.Quantity):  # "2 * 3" evaluates to a plain number
+        q = ureg.Quantity(q)
+        have = q.dimensionality
+    rotational = _rotational_dims()
+    if have != target.dimensionality and not (
+        rotation and have in rotational and target.dimensionality in rotational
+    ):
         raise ValueError(
             f"{text!r} has the wrong dimension: expected a quantity in {unit}"
+            + (" (rad, deg, rev and rpm carry an angle here; they are not dimensionless)" if _angle_only(q, target) else "")
         ) from None
-    return float(q.to(unit).magnitude)
+    try:
+        mag = q.to(unit, ROTATION_CONTEXT).magnitude if rotation else q.to(unit).magnitude
+        return float(mag)
+    except Exception as exc:  # complex magnitudes, overflow, pint errors
+        raise ValueError(f"cannot read {text!r} as a quantity in {unit}") from exc
 
 
-def quantity(unit: str, description: str = ""):
-    """An annotated float field that accepts SI numbers or strings with units."""
+def _angle_only(q, target) -> bool:
+    """Whether ``q`` and ``target`` differ only by a power of the angle dimension."""
+    try:
+        ratio = (q / target).dimensionality
+    except Exception:
+        return False
+    return bool(ratio) and set(ratio) == {"[angle]"}
+
+
+def _unit_text(unit: str, rotation: bool) -> str:
+    """What a field's description says about its unit and the bare-number rule."""
+    if not rotation:
+        return f"[{unit}]"
+    ureg = registry()
+    if ureg.Quantity(1.0, unit).dimensionality == ureg.Quantity(1.0, "1/s").dimensionality:
+        return (
+            f"[{unit}; a frequency: also rpm or rad/s, 1 Hz = 1 rev/s = 60 rpm = 2 pi rad/s; "
+            f"a bare number is {unit}]"
+        )
+    return (
+        f"[{unit}; a rotation rate: also rpm, rev/s or Hz, 1 Hz = 1 rev/s = 60 rpm = 2 pi "
+        f"rad/s; a bare number is {unit} (SI)]"
+    )
+
+
+def quantity(
+    unit: str,
+    description: str = "",
+    *,
+    rotation: bool | None = None,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+):
+    """An annotated float field that accepts SI numbers or strings with units.
+
+    Parameters
+    ----------
+    unit : str
+        The SI unit of the field.
+    description : str
+        For the JSON schema; the unit, the conversion rule and the bounds are appended.
+    rotation : bool, optional
+        Frequency <-> rotation-rate conversion (1 Hz = 1 rev/s); default: inferred from
+        ``unit`` (:func:`is_rotational`). A plain rate such as ``kxp`` passes False.
+    gt, ge, lt, le : float, optional
+        Physical bounds on the SI value, checked after conversion with a message that
+        names the unit (and exposed as ``annotated_types`` metadata for introspection).
+    """
+    rot = is_rotational(unit) if rotation is None else rotation
+    bounds = {k: v for k, v in {"gt": gt, "ge": ge, "lt": lt, "le": le}.items() if v is not None}
 
     def _parse(v: Any) -> float:
-        return to_si(v, unit)
+        return to_si(v, unit, rotation=rot, **bounds)
 
+    number: dict[str, Any] = {"type": "number"}
+    keys = {"gt": "exclusiveMinimum", "ge": "minimum", "lt": "exclusiveMaximum", "le": "maximum"}
+    number.update({keys[k]: v for k, v in bounds.items()})
+    text = _unit_text(unit, rot)
+    if bounds:
+        text += f" ({_bounds_text(unit, **bounds)})"
     schema = {
         "anyOf": [
-            {"type": "number"},
+            number,
             {"type": "string", "description": f"a quantity with units, convertible to {unit}"},
         ],
-        "description": (description + f" [{unit}]").strip(),
+        "description": (description + " " + text).strip(),
     }
+    meta = [annotated_types.Interval(**bounds)] if bounds else []
     return Annotated[
         float,
         BeforeValidator(_parse),
         PlainSerializer(lambda x: float(x), return_type=float),
         WithJsonSchema(schema),
-        UnitTag(unit),
+        UnitTag(unit, rot, bounds),
+        *meta,
     ]
