@@ -23,6 +23,7 @@ import numpy as np
 from pydantic import ValidationError as PydanticValidationError
 
 from slides.errors import InputFileError, SlidesError, UnitError, ValidationError
+from slides.files import read_text
 from slides.io.yaml_io import pydantic_line, read_yaml
 from slides.model.measurements import (
     QUANTITIES,
@@ -65,13 +66,8 @@ class _Row:
 
 
 def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputFileError("file not found", source=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        why = getattr(exc, "strerror", None) or "not UTF-8 text"
-        raise InputFileError(f"cannot read file ({why})", source=str(path)) from None
+    """The file as UTF-8 text (:func:`slides.files.read_text`: binary or non-UTF-8 is one line)."""
+    return read_text(path)
 
 
 def _read_csv(path: Path) -> tuple[list[str], list[_Row]]:
@@ -82,7 +78,10 @@ def _read_csv(path: Path) -> tuple[list[str], list[_Row]]:
     for lineno, raw in enumerate(_read_text(path).splitlines(), start=1):
         if not raw.strip() or raw.lstrip().startswith("#"):
             continue
-        cells = [c.strip() for c in next(csv.reader([raw]))]
+        try:
+            cells = [c.strip() for c in next(csv.reader([raw]))]
+        except csv.Error as exc:
+            raise MeasurementDataError(f"line {lineno}: not CSV ({exc})", source=str(path)) from None
         if header is None:
             for i, name in enumerate(cells):
                 if not name:

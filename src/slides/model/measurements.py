@@ -11,9 +11,10 @@ data lives, all paths relative to the manifest:
 
 Every signal is named from a closed vocabulary (:data:`QUANTITIES`) with its SI unit,
 so the unit written for an FRF (``"(mm/s^2)/(N*m)"``) is checked with pint against
-``output / input`` and converted to SI once, at the edge. Pint treats ``rad`` as
-dimensionless, so ``m/rad`` and ``m`` are the same dimension (and ``rev``, ``deg``,
-``rpm`` convert with their 2 pi factors).
+``output / input`` and converted to SI once, at the edge. Angles are a dimension
+(:mod:`slides.model.units`): ``m/rad`` and ``m`` differ, ``rev``, ``deg`` and ``rpm``
+convert with their 2 pi factors, and a frequency unit (``frequency_unit``, a sample
+rate) may be given as ``rpm`` (60 rpm = 1 Hz).
 
 After reading, everything is SI: positions [m], frequencies [Hz], FRFs in SI units of
 ``output / input`` (``(m/s^2)/(N*m)``, ``(rad/s)/(N*m)``, ...), as frozen objects
@@ -177,6 +178,8 @@ def unit_factor(unit: str, si_unit: str) -> float:
     >>> round(unit_factor("rpm", "rad/s"), 6)
     0.10472
     """
+    from slides.model.units import ROTATION_CONTEXT, is_rotational
+
     ureg = registry()
     text = unit.strip()
     if not text:
@@ -191,12 +194,24 @@ def unit_factor(unit: str, si_unit: str) -> float:
         raise ValueError(f"unit {unit!r} is not linear: give magnitudes as ratios, not in dB")
     have = ureg.Quantity(1.0, parsed)
     want = ureg.Quantity(1.0, si_unit)
-    if have.dimensionality != want.dimensionality:
+    # a frequency and a rotation rate meet with one turn per cycle (1 Hz = 1 rev/s)
+    rotation = is_rotational(si_unit) and have.dimensionality in (
+        ureg.Quantity(1.0, "1/s").dimensionality,
+        ureg.Quantity(1.0, "rad/s").dimensionality,
+    )
+    if have.dimensionality != want.dimensionality and not rotation:
         raise ValueError(
             f"unit {unit!r} has the dimension {have.dimensionality} but {si_unit} is "
             f"{want.dimensionality}; expected a unit convertible to {si_unit}"
         )
-    return float(have.to(si_unit).magnitude)
+    try:
+        out = have.to(si_unit, ROTATION_CONTEXT) if rotation else have.to(si_unit)
+        factor = float(out.magnitude)
+    except Exception:  # pint raises many types
+        raise ValueError(f"cannot convert unit {unit!r} to {si_unit}") from None
+    if not (np.isfinite(factor) and factor != 0.0):
+        raise ValueError(f"unit {unit!r} gives the factor {factor:g}; expected a finite unit")
+    return factor
 
 
 def frf_unit_factor(unit: str, *, output: str, input: str) -> float:
@@ -229,8 +244,10 @@ def frf_unit_factor(unit: str, *, output: str, input: str) -> float:
 
 # --------------------------------------------------------------------------- the manifest
 
-Length = quantity("m")
-Frequency = quantity("Hz")
+#: a position on the machine [m]: within +-100 m (a generous physical range)
+Length = quantity("m", ge=-100.0, le=100.0)
+#: a cycle frequency [Hz] (``rpm`` converts, 60 rpm = 1 Hz)
+Frequency = quantity("Hz", rotation=True)
 Identifier = Annotated[
     str,
     Field(
@@ -253,7 +270,7 @@ def _relative_path(value: Any) -> Any:
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class TimeSeriesSpec(_Frozen):
@@ -264,10 +281,10 @@ class TimeSeriesSpec(_Frozen):
     columns and must fit the entry's input and output quantities.
     """
 
-    sample_rate: Annotated[Frequency, Field(gt=0)]
+    sample_rate: quantity("Hz", "sampling rate of the trace", rotation=True, gt=0.0, le=1e9)
     input_unit: str
     output_unit: str
-    segment_length: Annotated[int, Field(ge=16)] = 4096
+    segment_length: Annotated[int, Field(ge=16, le=2**24)] = 4096
     overlap: Annotated[float, Field(ge=0, lt=1)] = 0.5
     window: Literal["hann", "hamming", "blackman", "boxcar", "flattop"] = "hann"
 

@@ -31,12 +31,12 @@ from slides.io.yaml_io import (
     resolve_extends,
 )
 from slides.model.design import Machine
-from slides.model.units import UnitTag, registry
+from slides.model.units import ROTATION_CONTEXT, UnitTag, is_rotational, registry
 from slides.sweep.cases import Case, design_key
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Range(_Frozen):
@@ -146,20 +146,21 @@ def field_paths(model=Machine, prefix="") -> dict[str, Any]:
     return out
 
 
-def _unit_of(info) -> str | None:
+def _unit_of(info) -> UnitTag | None:
+    """The field's :class:`UnitTag` (its SI unit and whether Hz <-> rad/s convert), if any."""
     for m in info.metadata:
         if isinstance(m, UnitTag):
-            return m.unit
+            return m
     a = info.annotation
     if typing.get_origin(a) is Annotated:
         for m in typing.get_args(a)[1:]:
             if isinstance(m, UnitTag):
-                return m.unit
+                return m
     for a in typing.get_args(info.annotation):
         if typing.get_origin(a) is Annotated:
             for m in typing.get_args(a)[1:]:
                 if isinstance(m, UnitTag):
-                    return m.unit
+                    return m
     return None
 
 
@@ -172,48 +173,112 @@ def check_field(path: str, paths: dict) -> Any:
 
 
 # --- values --------------------------------------------------------------------------------
-def _split(q) -> tuple[float, str]:
-    if isinstance(q, int | float):
-        return float(q), ""
-    qq = registry().Quantity(str(q))
-    return float(qq.magnitude), str(qq.units)
+#: most values one range may give (a grid's total is checked separately)
+MAX_RANGE_VALUES = 1_000_000
 
 
-def range_values(r: Range, unit: str | None, where: str) -> tuple[float, float, str, list]:
-    """(start, stop, unit text, grid values) of a range, checked against the field unit."""
+def _unit_text(v) -> str:
+    """The unit written with a range end (``""`` for a bare number), in pint's spelling."""
+    if isinstance(v, bool) or not isinstance(v, str | int | float):
+        raise ValueError(f"expected a number or a quantity with units, got {v!r}")
+    if isinstance(v, int | float):
+        return ""
+    try:
+        float(v)
+        return ""
+    except ValueError:
+        pass
+    try:
+        q = registry().Quantity(v.strip())
+    except Exception:  # pint raises many types
+        raise ValueError(f"cannot read {v!r} as a quantity") from None
+    return str(getattr(q, "units", "")) if hasattr(q, "units") else ""
+
+
+def _in_unit(v, unit: str, rotation: bool) -> float:
+    """Range end ``v`` as a magnitude in ``unit`` (a bare number is already in ``unit``)."""
+    if isinstance(v, int | float):
+        return float(v)
+    try:
+        return float(v)
+    except ValueError:
+        pass
+    q = registry().Quantity(v.strip())
+    out = q.to(unit, ROTATION_CONTEXT) if rotation else q.to(unit)
+    return float(out.magnitude)
+
+
+def range_values(
+    r: Range, unit: UnitTag | str | None, where: str, *, label: str | None = None
+) -> tuple[float, float, str, list]:
+    """(start, stop, unit text, grid values) of a range, each end read with the field unit.
+
+    ``start``, ``stop`` and ``step`` are each parsed like the field itself (a quantity
+    with units of the field's dimension; for a frequency or rotation-rate field, Hz,
+    rpm and rad/s convert with 1 Hz = 1 rev/s). The values are returned in the unit
+    written on ``start`` (else ``stop``, else SI). A bare number is SI, so mixing a
+    bare number with units (``{start: 20 mm, stop: 50}``) is refused as ambiguous;
+    a bare ``0`` is fine.
+
+    Raises
+    ------
+    StudyError
+        One line naming the variable and the expected unit.
+    """
     import numpy as np
 
-    ureg = registry()
-    try:
-        a, ua = _split(r.start)
-        b_q = (
-            ureg.Quantity(r.stop)
-            if isinstance(r.stop, str)
-            else ureg.Quantity(float(r.stop), ua or "")
-        )
-    except Exception:
-        raise StudyError(f"cannot read the range {r.start!r} .. {r.stop!r}", field=where) from None
-    if unit is not None and ua:
-        if ureg.Quantity(1.0, ua).dimensionality != ureg.Quantity(1.0, unit).dimensionality:
-            raise StudyError(
-                f"range unit {ua!r} has the wrong dimension: expected {unit}", field=where
-            )
-    try:
-        b = float(b_q.to(ua).magnitude) if ua else float(b_q.magnitude)
-    except Exception:
+    tag = UnitTag(unit, is_rotational(unit)) if isinstance(unit, str) else unit
+    name = f"variable {label!r}: " if label else ""
+    ends = {"start": r.start, "stop": r.stop}
+    if r.step is not None:
+        ends["step"] = r.step
+    units, si = {}, {}
+    for k, v in ends.items():
+        try:
+            units[k] = _unit_text(v)
+            if tag is None:
+                if units[k]:
+                    raise ValueError(f"{v!r} has a unit, but the field is a plain number")
+                si[k] = float(v)
+                if not np.isfinite(si[k]):
+                    raise ValueError(f"expected a finite number, got {v!r}")
+            else:
+                si[k] = tag.to_si(v, bounded=False)
+        except ValueError as exc:
+            raise StudyError(f"{name}{k}: {exc}", field=f"{where}.{k}") from None
+    bare = [k for k in ends if not units[k] and si[k] != 0.0]
+    written = [k for k in ends if units[k]]
+    if tag is not None and bare and written:
+        k, w = bare[0], written[0]
         raise StudyError(
-            f"range start and stop have different dimensions ({r.start!r}, {r.stop!r})", field=where
-        ) from None
+            f"{name}{k} {ends[k]!r} has no unit but {w} is {ends[w]!r}; write the unit on "
+            f"each (a bare number would be SI, {tag.unit})",
+            field=f"{where}.{k}",
+        )
+    disp = units["start"] or units["stop"] or units.get("step", "")
+    rot = tag.rotation if tag is not None else False
+    try:
+        mag = {k: _in_unit(v, disp, rot) if disp else si[k] for k, v in ends.items()}
+    except Exception:  # pint: already checked against the field's dimension above
+        raise StudyError(f"{name}cannot read the range {r.start!r} .. {r.stop!r}", field=where) from None
+    a, b = mag["start"], mag["stop"]
     if r.num is not None:
         vals = list(np.linspace(a, b, r.num))
     else:
-        st, _ = _split(r.step) if isinstance(r.step, str) else (float(r.step), "")
-        if st <= 0:
-            raise StudyError("range step must be positive", field=where)
+        st = mag["step"]
+        if not st > 0:
+            raise StudyError(f"{name}range step must be positive", field=f"{where}.step")
+        count = (b - a) / st + 1
+        if not np.isfinite(count) or count > MAX_RANGE_VALUES:
+            raise StudyError(
+                f"{name}range gives {count:.3g} values (more than {MAX_RANGE_VALUES:,}); "
+                "expected a larger step",
+                field=f"{where}.step",
+            )
         vals = list(np.arange(a, b + st * 1e-9, st))
     if not vals:
-        raise StudyError("range is empty: an empty sweep", field=where)
-    return a, b, ua, vals
+        raise StudyError(f"{name}range is empty: an empty sweep", field=where)
+    return a, b, disp, vals
 
 
 def _with_unit(v: float, unit: str):
@@ -290,7 +355,7 @@ def load_study(path: str | Path, data: dict | None = None) -> tuple[Study, dict]
         if v.range is not None:
             unit = _unit_of(paths[v.fields[0]])
             try:
-                range_values(v.range, unit, f"variables.{i}.range")
+                range_values(v.range, unit, f"variables.{i}.range", label=v.label)
             except StudyError as exc:
                 raise StudyError(exc.message, source=str(p), field=exc.field) from None
     for i, c in enumerate(study.couplings):
