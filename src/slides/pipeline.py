@@ -10,11 +10,15 @@ A run records which effects were on, with their sources.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, fields
 from functools import partial
+
+import numpy as np
 
 from slides.effects import registry
 from slides.effects.base import call_hook
+from slides.errors import ModelError
 from slides.model.design import Machine
 from slides.model.effects import SLOTS
 from slides.stages import tuning as tn
@@ -111,13 +115,44 @@ def axis_plant(name: str, axis, chosen, *, machine: Machine | None = None):
     return mech, pl
 
 
+def _check_finite(axis: str, stage: str, result) -> None:
+    """Raise :class:`ModelError` if a float field of the frozen ``result`` is not finite."""
+    for f in fields(result):
+        v = getattr(result, f.name)
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ModelError(
+                f"{stage} gives {f.name} = {v}; the design's values are beyond "
+                "what the model can evaluate (check extreme values)",
+                field=f"axes.{axis}",
+            )
+
+
 def evaluate(machine: Machine, *, omega=None) -> MachineResult:
-    """Run the whole chain for ``machine``; returns a frozen :class:`MachineResult`."""
+    """Run the whole chain for ``machine``; returns a frozen :class:`MachineResult`.
+
+    Raises
+    ------
+    ModelError
+        A non-finite intermediate (mechanics, eigenfrequencies) or an arithmetic
+        failure in a stage: one line naming the axis, never a bare Python exception.
+    """
+    try:
+        return _evaluate(machine, omega=omega)
+    except (ArithmeticError, np.linalg.LinAlgError) as exc:
+        raise ModelError(
+            f"the model cannot be evaluated for this design ({type(exc).__name__}: {exc}); "
+            "check extreme values"
+        ) from exc
+
+
+def _evaluate(machine: Machine, *, omega=None) -> MachineResult:
     chosen = _effects(machine)
     pre = {}
     for name, axis in machine.axes.items():
         mech, pl = axis_plant(name, axis, chosen, machine=machine)
+        _check_finite(name, "mechanics", mech)
         eig = eigen(axis, mech)
+        _check_finite(name, "eigen", eig)
         hooks = [partial(eff.loop, name, params=params) for eff, params in chosen if eff.loop]
         blocks = loop_blocks(axis, pl, effects_loop=[lambda b, h=h: h(b) for h in hooks])
         pre[name] = (axis, mech, eig, pl, blocks)

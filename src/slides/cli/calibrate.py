@@ -31,7 +31,9 @@ def calibrate(
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
     report: Path | None = typer.Option(None, "--report", help="Write a Markdown report."),
     nut_direction: int = typer.Option(-1, "--nut-direction", help=NUT_HELP),
-    min_coherence: float = typer.Option(0.2, "--min-coherence", help="Drop FRF points below."),
+    min_coherence: float = typer.Option(
+        0.2, "--min-coherence", help="Drop FRF points below this coherence, in [0, 1]."
+    ),
 ):
     """Fit PARAMS within their bounds and write OUT, a design with the effects switched on."""
     from slides.compare import calibrate_files

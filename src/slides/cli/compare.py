@@ -18,6 +18,10 @@ def fit_options(nut_direction: int, min_coherence: float, bands: str | None = No
 
     if nut_direction not in (-1, 1):
         raise ValidationError("expected -1 or +1", field="--nut-direction")
+    if not 0.0 <= min_coherence <= 1.0:  # NaN fails too
+        raise ValidationError(
+            f"expected a coherence in [0, 1], got {min_coherence:g}", field="--min-coherence"
+        )
     parsed = None
     if bands:
         try:
@@ -44,7 +48,9 @@ def compare(
     bands: str | None = typer.Option(
         None, "--bands", help="Bands for the per-band errors, e.g. 10-100,100-1000 [Hz]."
     ),
-    min_coherence: float = typer.Option(0.2, "--min-coherence", help="Drop FRF points below."),
+    min_coherence: float = typer.Option(
+        0.2, "--min-coherence", help="Drop FRF points below this coherence, in [0, 1]."
+    ),
 ):
     """Compare DESIGN with the measurements of MANIFEST: errors per FRF, band, position, peak."""
     from slides.compare import compare_files

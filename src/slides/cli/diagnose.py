@@ -24,7 +24,9 @@ def diagnose(
         None, "--only", help="Consider only these slots or effect names (comma separated)."
     ),
     nut_direction: int = typer.Option(-1, "--nut-direction", help=NUT_HELP),
-    min_coherence: float = typer.Option(0.2, "--min-coherence", help="Drop FRF points below."),
+    min_coherence: float = typer.Option(
+        0.2, "--min-coherence", help="Drop FRF points below this coherence, in [0, 1]."
+    ),
 ):
     """Try every library effect not yet on, fit it, rank by BIC, switch the best on, repeat."""
     from slides.compare import diagnose_files

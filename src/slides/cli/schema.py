@@ -6,7 +6,28 @@ import json
 
 import typer
 
-from slides.cli import app
+from slides.cli import app, fail
+from slides.errors import ValidationError
+
+#: schema name -> (module, class)
+SCHEMAS = {
+    "design": ("slides.model.design", "Machine"),
+    "study": ("slides.sweep.study", "Study"),
+    "measurements": ("slides.model.measurements", "Manifest"),
+}
+
+
+def schema_json(kind: str) -> str:
+    """The JSON Schema of the file kind ``kind`` (one of :data:`SCHEMAS`), as text."""
+    import importlib
+
+    if kind not in SCHEMAS:
+        raise ValidationError(
+            f"unknown schema {kind!r}; expected one of: {', '.join(SCHEMAS)}", field="kind"
+        )
+    module, name = SCHEMAS[kind]
+    model = getattr(importlib.import_module(module), name)
+    return json.dumps(model.model_json_schema(), indent=2)
 
 
 @app.command()
@@ -14,16 +35,8 @@ def schema(
     kind: str = typer.Argument("design", help="design, study or measurements"),
 ):
     """Print the JSON Schema of a design, study or measurement-manifest file."""
-    if kind == "measurements":
-        from slides.model.measurements import Manifest
-
-        typer.echo(json.dumps(Manifest.model_json_schema(), indent=2))
-        return
-    if kind == "study":
-        from slides.sweep.study import Study
-
-        typer.echo(json.dumps(Study.model_json_schema(), indent=2))
-        return
-    from slides.model.design import Machine
-
-    typer.echo(json.dumps(Machine.model_json_schema(), indent=2))
+    try:
+        text = schema_json(kind)
+    except ValidationError as exc:
+        fail(exc)
+    typer.echo(text)

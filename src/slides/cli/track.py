@@ -22,6 +22,24 @@ _ROWS = (
 )
 
 
+def with_clocks(machine, text: str, option: str):
+    """``machine`` with the clock pair ``text`` ("3kHz/8kHz") on both axes, validated.
+
+    A pair the drive model refuses (not an integer ratio, position faster than speed)
+    is one :class:`ValidationError` line naming the option, not a traceback.
+    """
+    from pydantic import ValidationError as PydanticValidationError
+
+    from slides.io.yaml_io import pydantic_line
+    from slides.stages.tracking import with_drive
+
+    try:
+        return with_drive(machine, **clocks(text, option))
+    except PydanticValidationError as exc:
+        _, msg = pydantic_line(exc)
+        raise ValidationError(f"{text}: {msg}", field=option) from None
+
+
 @app.command()
 def track(
     design: Path = typer.Argument(..., help="Design YAML file."),
@@ -53,7 +71,7 @@ def track(
 
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
-    from slides.stages.tracking import OBJECTIVES, check_geometry, track_axis, with_drive
+    from slides.stages.tracking import OBJECTIVES, check_geometry, track_axis
 
     try:
         if axis not in ("z", "x"):
@@ -80,7 +98,7 @@ def track(
                 continue
             machine = load_machine(path)
             if cl is not None:
-                machine = with_drive(machine, **clocks(cl, opt))
+                machine = with_clocks(machine, cl, opt)
             result = evaluate(machine)
             d = machine.axis(axis).drive
             label = f"{machine.name} {d.position_clock:g}/{d.speed_clock:g} Hz"
