@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, fields
 from functools import partial
 
 import numpy as np
+from pydantic import ValidationError as PydanticValidationError
 
 from slides.effects import registry
 from slides.effects.base import call_hook
@@ -142,6 +143,13 @@ def evaluate(machine: Machine, *, omega=None) -> MachineResult:
         raise ModelError(
             f"the model cannot be evaluated for this design ({type(exc).__name__}: {exc}); "
             "check extreme values"
+        ) from exc
+    except PydanticValidationError as exc:  # e.g. the tuner's gains beyond their range
+        err = exc.errors()[0]
+        where = ".".join(str(p) for p in err["loc"])
+        msg = str(err["msg"]).removeprefix("Value error, ")
+        raise ModelError(
+            f"the model produced invalid {exc.title} ({where}: {msg}); check extreme values"
         ) from exc
 
 

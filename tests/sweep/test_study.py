@@ -93,3 +93,117 @@ variables:
     cases = list(generate(study, base))
     assert [c.machine is None for c in cases] == [True, False]
     assert "cannot fit" in cases[0].error
+
+
+# --- issue 10 ------------------------------------------------------------------------------
+def _diameters(p):
+    study, base = load_study(p)
+    return [c.machine.axes.x.screw.diameter for c in generate(study, base)]
+
+
+def test_issue10_item4_step_is_read_with_its_own_unit(study_text):
+    # the old code dropped the step's unit: 1 cm read as 1 mm, 31 cases instead of 4
+    p = study_text("""
+variables:
+  - name: xd
+    field: axes.x.screw.diameter
+    range: {start: 20 mm, stop: 50 mm, step: 1 cm}
+""")
+    assert _diameters(p) == pytest.approx([0.020, 0.030, 0.040, 0.050])
+
+
+def test_issue10_item4_stop_and_step_in_other_units(study_text):
+    p = study_text("""
+variables:
+  - field: axes.x.screw.diameter
+    range: {start: 2 cm, stop: 0.05 m, step: 15 mm}
+""")
+    assert _diameters(p) == pytest.approx([0.020, 0.035, 0.050])
+
+
+@pytest.mark.parametrize(
+    ("rng", "field", "words"),
+    [
+        (
+            "{start: 20 mm, stop: 50 mm, step: 5 kg}",
+            "variables.0.range.step",
+            "variable 'xd': step: '5 kg' has the wrong dimension: expected a quantity in m",
+        ),
+        (
+            "{start: 20 mm, stop: 5 s, num: 3}",
+            "variables.0.range.stop",
+            "variable 'xd': stop: '5 s' has the wrong dimension: expected a quantity in m",
+        ),
+        (
+            "{start: 20 mm, stop: 50, step: 5 mm}",
+            "variables.0.range.stop",
+            "has no unit but start is '20 mm'",
+        ),
+        ("{start: 20 mm, stop: 50 mm, step: -1 mm}", "variables.0.range.step", "positive"),
+        (
+            "{start: 20 mm, stop: 50 mm, step: 1e-12 mm}",
+            "variables.0.range.step",
+            "more than 1,000,000",
+        ),
+    ],
+)
+def test_issue10_item4_bad_range_is_one_line(study_text, rng, field, words):
+    p = study_text(
+        f"variables:\n  - name: xd\n    field: axes.x.screw.diameter\n    range: {rng}\n"
+    )
+    with pytest.raises(StudyError) as info:
+        load_study(p)
+    line = info.value.line()
+    assert line.startswith(f"{p}: {field}: ") and words in line and "\n" not in line
+
+
+def test_issue10_item4_rotation_rate_range_converts_hz(study_text):
+    # a range over a screw speed in Hz: 1 Hz = 1 rev/s = 60 rpm (item 3 in a study)
+    p = study_text("""
+variables:
+  - field: axes.x.constraints.critical_speed.max_screw_speed
+    range: {start: 25 Hz, stop: 3000 rpm, num: 2}
+""")
+    study, base = load_study(p)
+    w = [c.machine.axes.x.constraints.critical_speed.max_screw_speed for c in generate(study, base)]
+    assert w == pytest.approx([2 * 3.141592653589793 * 25, 2 * 3.141592653589793 * 50])
+
+
+def test_issue10_item5_non_integer_clock_ratio_is_an_invalid_case(study_text, tmp_path):
+    from slides.sweep.run import collect, run_group
+
+    p = study_text("""
+variables:
+  - name: clocks
+    field: [axes.z.drive, axes.x.drive]
+    values:
+      - {position_clock: 600 Hz, speed_clock: 8 kHz}
+""")
+    study, base = load_study(p)
+    (case,) = generate(study, base)
+    assert case.machine is None and "not an integer multiple" in case.error
+    (g,), errors = collect([p])
+    out = run_group(g, tmp_path / "results", progress=False, workers=1)
+    assert out.stats.invalid == 1 and out.stats.evaluated == 0
+    (rec,) = out.ranking.failed
+    assert rec["status"] == "failed" and "internal error" not in rec["reason"]
+    assert (
+        "speed_clock 8000 Hz is not an integer multiple of position_clock 600 Hz" in (rec["reason"])
+    )
+
+
+def test_issue10_item2_sweep_reports_a_non_utf8_file_and_ranks_the_rest(tmp_path, configs):
+    from slides.sweep.run import sweep_paths
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes("name: b\ndescription: 5 \xb5m\n".encode("latin-1"))
+    binary = tmp_path / "bin.yaml"
+    binary.write_bytes(bytes(range(256)))
+    out = sweep_paths(
+        [configs / "hembrug100.yaml", bad, binary], tmp_path / "results", progress=False
+    )
+    assert len(out.errors) == 2
+    assert out.errors[0].startswith(f"error[E100]: {bad}: is not UTF-8 text")
+    assert out.errors[1].startswith(f"error[E100]: {binary}: is a binary file")
+    (designs,) = out.studies
+    assert [r["name"] for r in designs.ranking.feasible] == ["hembrug100"]

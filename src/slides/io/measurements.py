@@ -81,7 +81,9 @@ def _read_csv(path: Path) -> tuple[list[str], list[_Row]]:
         try:
             cells = [c.strip() for c in next(csv.reader([raw]))]
         except csv.Error as exc:
-            raise MeasurementDataError(f"line {lineno}: not CSV ({exc})", source=str(path)) from None
+            raise MeasurementDataError(
+                f"line {lineno}: not CSV ({exc})", source=str(path)
+            ) from None
         if header is None:
             for i, name in enumerate(cells):
                 if not name:

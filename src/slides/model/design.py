@@ -197,7 +197,10 @@ class Drive(_Frozen):
 
     position_clock: quantity("Hz", "position-controller clock", rotation=True, **CLOCK) = 500.0
     speed_clock: quantity(
-        "Hz", "speed-controller clock, an integer multiple of position_clock", rotation=True, **CLOCK
+        "Hz",
+        "speed-controller clock, an integer multiple of position_clock",
+        rotation=True,
+        **CLOCK,
     ) = 8000.0
     current_clock: (
         quantity(

@@ -234,7 +234,11 @@ def _parse_text(text: str, unit: str, rotation: bool = False) -> float:
     ):
         raise ValueError(
             f"{text!r} has the wrong dimension: expected a quantity in {unit}"
-            + (" (rad, deg, rev and rpm carry an angle here; they are not dimensionless)" if _angle_only(q, target) else "")
+            + (
+                " (rad, deg, rev and rpm carry an angle here; they are not dimensionless)"
+                if _angle_only(q, target)
+                else ""
+            )
         ) from None
     try:
         mag = q.to(unit, ROTATION_CONTEXT).magnitude if rotation else q.to(unit).magnitude
@@ -312,12 +316,13 @@ def quantity(
         ],
         "description": (description + " " + text).strip(),
     }
-    meta = [annotated_types.Interval(**bounds)] if bounds else []
-    return Annotated[
+    meta = (
         float,
         BeforeValidator(_parse),
         PlainSerializer(lambda x: float(x), return_type=float),
         WithJsonSchema(schema),
         UnitTag(unit, rot, bounds),
-        *meta,
-    ]
+    )
+    if bounds:  # for introspection (the fitter reads ge/le); the parser checks first
+        meta += (annotated_types.Interval(**bounds),)
+    return Annotated[meta]  # Annotated[(float, ...)] is Annotated[float, ...]

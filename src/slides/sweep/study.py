@@ -260,7 +260,9 @@ def range_values(
     try:
         mag = {k: _in_unit(v, disp, rot) if disp else si[k] for k, v in ends.items()}
     except Exception:  # pint: already checked against the field's dimension above
-        raise StudyError(f"{name}cannot read the range {r.start!r} .. {r.stop!r}", field=where) from None
+        raise StudyError(
+            f"{name}cannot read the range {r.start!r} .. {r.stop!r}", field=where
+        ) from None
     a, b = mag["start"], mag["stop"]
     if r.num is not None:
         vals = list(np.linspace(a, b, r.num))
