@@ -207,3 +207,11 @@ def test_issue10_item2_sweep_reports_a_non_utf8_file_and_ranks_the_rest(tmp_path
     assert out.errors[1].startswith(f"error[E100]: {binary}: is a binary file")
     (designs,) = out.studies
     assert [r["name"] for r in designs.ranking.feasible] == ["hembrug100"]
+
+
+def test_issue10_fuzz_field_below_a_scalar_is_an_invalid_case(study_text):
+    # found by tests/test_fuzz.py: a field under "controller: auto" raised AttributeError
+    p = study_text("variables:\n  - {field: axes.z.controller.kvp, values: [6.0]}\n")
+    study, base = load_study(p)
+    (case,) = generate(study, base)
+    assert case.machine is None and "axes.z.controller.kxp: required field is missing" in case.error

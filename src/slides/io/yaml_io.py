@@ -102,8 +102,14 @@ def resolve_extends(path: str | Path, data: dict, _seen=()) -> dict:
     return deep_merge(pdata, child)
 
 
+def _printable(part) -> str:
+    """A field-path part as text; a key with a newline or other control is quoted."""
+    text = str(part)
+    return text if text.isprintable() else repr(text)
+
+
 def _loc(err) -> list[str]:
-    loc = [str(p) for p in err["loc"] if not str(p).startswith("function-")]
+    loc = [_printable(p) for p in err["loc"] if not str(p).startswith("function-")]
     # drop union-branch tags pydantic inserts ("Gains", "literal['auto']")
     return [p for p in loc if not (p[:1].isupper() or p.startswith("literal["))]
 
@@ -130,7 +136,7 @@ def pydantic_line(exc: PydanticValidationError) -> tuple[str, str]:
         missing = [_loc(e)[-1] for e in errors if e["type"] == "missing" and _loc(e)[:-1] == parent]
         close = difflib.get_close_matches(loc[-1], missing, n=1, cutoff=0.5) if loc else []
         msg = "unknown field" + (f" (did you mean {close[0]!r}?)" if close else "")
-    return ".".join(loc) or "(top level)", msg
+    return ".".join(loc) or "(top level)", msg.replace("\r", "\\r").replace("\n", "\\n")
 
 
 def machine_from_data(data: dict, *, source: str = "<design>") -> Machine:

@@ -160,7 +160,9 @@ def to_si(
         try:
             out = float(value)
         except OverflowError:  # an int beyond the float range
-            raise ValueError(f"expected a finite quantity in {unit}, got {value!r}") from None
+            raise ValueError(
+                f"expected a finite quantity in {unit}, got an integer of {len(str(value))} digits"
+            ) from None
     elif isinstance(value, str):
         out = _parse_text(value.strip(), unit, rotation)
     else:

@@ -292,8 +292,8 @@ def _set(data: dict, path: str, value: Any) -> None:
     node = data
     for p in parts[:-1]:
         nxt = node.get(p)
-        if not isinstance(nxt, dict):
-            nxt = {} if nxt is None else nxt
+        if not isinstance(nxt, dict):  # absent, or a scalar such as controller: auto
+            nxt = {}
             node[p] = nxt
         node = nxt
     old = node.get(parts[-1])
@@ -395,6 +395,11 @@ def _qmc(study: Study) -> list[list[Any]]:
     )
     u = eng.random(s.n)
     paths = field_paths()
+    ends = {  # each range read once, not once per sample
+        i: range_values(v.range, _unit_of(paths[v.fields[0]]), f"variables.{i}.range")[:3]
+        for i, v in enumerate(study.variables)
+        if v.values is None
+    }
     rows = []
     for row in u:
         vals = []
@@ -402,9 +407,7 @@ def _qmc(study: Study) -> list[list[Any]]:
             if v.values is not None:
                 vals.append(v.values[min(int(row[i] * len(v.values)), len(v.values) - 1)])
             else:
-                a, b, unit, _ = range_values(
-                    v.range, _unit_of(paths[v.fields[0]]), f"variables.{i}.range"
-                )
+                a, b, unit = ends[i]
                 vals.append(_with_unit(a + row[i] * (b - a), unit))
         rows.append(vals)
     return rows
