@@ -24,6 +24,13 @@ def _root(
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Show tracebacks on errors."),
 ):
     STATE["verbose"] = verbose
+    if not verbose:
+        # extreme but valid designs drive the loop arithmetic through inf/nan, which the
+        # stages turn into a one-line result or error; numpy's warnings about it would
+        # break the one-line promise (shown with --verbose)
+        import warnings
+
+        warnings.filterwarnings("ignore", category=RuntimeWarning)
 
 
 def fail(exc: SlidesError) -> None:

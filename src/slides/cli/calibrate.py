@@ -34,7 +34,9 @@ def calibrate(
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
     report: Path | None = typer.Option(None, "--report", help="Write a Markdown report (.md)."),
     nut_direction: int = typer.Option(-1, "--nut-direction", help=NUT_HELP),
-    min_coherence: float = typer.Option(0.2, "--min-coherence", help="Drop FRF points below."),
+    min_coherence: float = typer.Option(
+        0.2, "--min-coherence", help="Drop FRF points below this coherence, in [0, 1]."
+    ),
     progress: bool = typer.Option(True, "--progress/--no-progress", help=PROGRESS_HELP),
 ):
     """Fit PARAMS within their bounds and write OUT, a design with the effects switched on."""
