@@ -29,7 +29,7 @@ LAYERS = (
     ("slides.analyses",),
     ("slides.compare", "slides.sweep", "slides.verify", "slides.table41"),
     ("slides.io",),
-    ("slides.cli",),
+    ("slides.cli", "slides.readme"),
 )
 
 #: Upward imports still allowed, ``(importer, imported): reason``. Every one is the
@@ -42,6 +42,8 @@ EXCEPTIONS = {
     ): "compare_files/diagnose_files/calibrate_files read the manifest",
     ("slides.compare", "slides.io.yaml_io"): "the *_files twins read the design file",
     ("slides.compare.calibrate", "slides.io.yaml_io"): "write_design re-loads the written design",
+    ("slides.compare", "slides.io.outputs"): "the *_files twins list the files they read",
+    ("slides.compare.calibrate", "slides.io.outputs"): "write_design checks its output path",
     ("slides.sweep.run", "slides.io.plots"): "run_study (twin of slides sweep) writes the plots",
     ("slides.sweep.run", "slides.io.results"): "run_study writes the rankings",
     ("slides.sweep.run", "slides.io.yaml_io"): "run_study reads the design files",
@@ -199,7 +201,13 @@ def test_every_module_has_a_layer():
 
 
 def test_no_import_goes_up_the_layers():
-    up = {(m, d) for m, deps in graph().items() for d in deps if layer(d) > layer(m)}
+    placed = {m for m in MODULES if layer(m) is not None}  # the others fail the test above
+    up = {
+        (m, d)
+        for m, deps in graph().items()
+        for d in deps
+        if {m, d} <= placed and layer(d) > layer(m)
+    }
     bad = sorted(up - set(EXCEPTIONS))
     assert not bad, [f"{m} (layer {layer(m)}) imports {d} (layer {layer(d)})" for m, d in bad]
     stale = sorted(set(EXCEPTIONS) - up)

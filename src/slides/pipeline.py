@@ -27,11 +27,13 @@ A run records which effects were on, with their sources.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from pydantic import BaseModel
+from pydantic import ValidationError as PydanticValidationError
 
 from slides.effects import cross_coupling, registry
 from slides.effects.base import AxisContext, Effect
@@ -419,12 +421,53 @@ class MachineResult:
         return out
 
 
+def _check_finite(axis: str, stage: str, result) -> None:
+    """Raise :class:`ModelError` if a float field of the frozen ``result`` is not finite."""
+    for f in fields(result):
+        v = getattr(result, f.name)
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ModelError(
+                f"{stage} gives {f.name} = {v}; the design's values are beyond "
+                "what the model can evaluate (check extreme values)",
+                field=f"axes.{axis}",
+            )
+
+
 def evaluate(machine: Machine, *, omega=None) -> MachineResult:
-    """Run the whole chain for ``machine``; returns a frozen :class:`MachineResult`."""
+    """Run the whole chain for ``machine``; returns a frozen :class:`MachineResult`.
+
+    Raises
+    ------
+    ModelError
+        A non-finite intermediate (mechanics, eigenfrequencies) or an arithmetic
+        failure in a stage: one line naming the axis, never a bare Python exception.
+    """
+    try:
+        return _evaluate(machine, omega=omega)
+    except (ArithmeticError, np.linalg.LinAlgError) as exc:
+        raise ModelError(
+            f"the model cannot be evaluated for this design ({type(exc).__name__}: {exc}); "
+            "check extreme values"
+        ) from exc
+    except PydanticValidationError as exc:  # e.g. the tuner's gains beyond their range
+        err = exc.errors()[0]
+        where = ".".join(str(p) for p in err["loc"])
+        msg = str(err["msg"]).removeprefix("Value error, ")
+        raise ModelError(
+            f"the model produced invalid {exc.title} ({where}: {msg}); check extreme values"
+        ) from exc
+
+
+def _evaluate(machine: Machine, *, omega=None) -> MachineResult:
     resolved = registry.check(machine.effects)
     chosen = tuple((e, p) for e, p in resolved if e.name != "none")
     names = [n for n, _ in machine.axes.items()]
     built = _chain(machine, chosen, names)
+    eig = {}
+    for name in names:
+        _check_finite(name, "mechanics", built[name].mechanics)
+        eig[name] = eigen(machine.axis(name), built[name].mechanics)
+        _check_finite(name, "eigen", eig[name])
 
     # a list in machine order (z, x), never a set: ties must break the same way in
     # every process (set order follows the per-process string hash seed)
@@ -442,7 +485,6 @@ def evaluate(machine: Machine, *, omega=None) -> MachineResult:
     axes = {}
     for name in names:
         axis, a = machine.axis(name), built[name]
-        eig = eigen(axis, a.mechanics)
         if name in auto:
             t = tunings[name]
             cl = tn.evaluate_tuned(a.blocks, t, omega=omega)
@@ -452,12 +494,12 @@ def evaluate(machine: Machine, *, omega=None) -> MachineResult:
         axes[name] = AxisResult(
             name=name,
             mechanics=a.mechanics,
-            eigen=eig,
+            eigen=eig[name],
             plant=a.plant,
             blocks=a.blocks,
             closed_loop=cl,
             tuning=t,
-            constraints=constraints(axis, a.mechanics, eig.mass_ratio),
+            constraints=constraints(axis, a.mechanics, eig[name].mass_ratio),
         )
     effects = tuple((e.slot, e.name, e.source) for e, _ in resolved)
     return MachineResult(machine, axes, effects, shared, limiting, note, alone)

@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import PROGRESS_HELP
 from slides.errors import SlidesError
 
 
@@ -18,40 +19,49 @@ def search(
         False, "--continuous", help="Search numeric value lists as continuous ranges."
     ),
     workers: int = typer.Option(0, "--workers", "-j", help="Local processes (0 = one per core)."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help=PROGRESS_HELP),
 ):
-    """Maximise the machine cut-off under the constraints; compare with the best grid case."""
+    """Maximise the machine cut-off under the constraints; compare with the best grid case.
+
+    Writes results/<study>/search.md (search-continuous.md with --continuous).
+    """
     import os
 
+    from slides.files import atomic_write
     from slides.sweep.ranking import rank
-    from slides.sweep.run import STORE
+    from slides.sweep.run import STORE, check_search_output
     from slides.sweep.search import report_markdown
     from slides.sweep.search import search as run_search
-    from slides.sweep.store import open_existing
+    from slides.sweep.store import read_store
     from slides.sweep.study import load_study
 
     try:
         st, _ = load_study(study)
+        folder = results / st.name
+        out = check_search_output(folder, continuous=continuous, inputs=[study])  # before work
         grid_best = None
-        store = results / st.name / STORE
-        if store.exists():
-            _, recs = open_existing(store)
-            grid_best = rank(recs).best
+        store = folder / STORE
+        if store.exists():  # read only: a read-only or running store is fine
+            grid_best = rank(read_store(store).records).best
 
-        def progress(gen, evals, best):
+        def say(gen, evals, best):
             typer.echo(
-                f"generation {gen:3d}: {evals:5d} evaluations, best "
+                f"search: generation {gen:3d}: {evals:5d} evaluations, best "
                 f"{'-' if best is None else f'{best:.1f} Hz'}",
                 err=True,
             )
 
         n = workers or max(1, min(os.cpu_count() or 1, 8))
         res = run_search(
-            study, continuous=continuous, workers=n, grid_best=grid_best, progress=progress
+            study,
+            continuous=continuous,
+            workers=n,
+            grid_best=grid_best,
+            progress=say if progress else None,
         )
+        text = report_markdown(res)
+        folder.mkdir(parents=True, exist_ok=True)
+        atomic_write(out, text)
     except SlidesError as exc:
         fail(exc)
-    text = report_markdown(res)
-    folder = results / res.study
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / ("search-continuous.md" if continuous else "search.md")).write_text(text)
     typer.echo(text)
