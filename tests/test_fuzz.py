@@ -33,7 +33,7 @@ from slides.io.measurements import load_measurements
 from slides.io.yaml_io import load_machine, read_yaml, resolve_extends
 from slides.model.measurements import QUANTITIES
 from slides.model.units import to_si
-from slides.sweep.study import _unit_of, field_paths, generate, load_study
+from slides.sweep.study import field_paths, generate, load_study, unit_of
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / "configs" / "hembrug100.yaml"
@@ -137,7 +137,7 @@ FIELDS = field_paths()
 
 def _bounds(info) -> tuple[float, float]:
     """The SI range of a numeric field (its UnitTag, else its Field constraints)."""
-    tag = _unit_of(info)
+    tag = unit_of(info)
     b = dict(tag.bounds) if tag is not None else {}
     metas = [*info.metadata]
     for a in typing.get_args(info.annotation):
@@ -163,7 +163,7 @@ def field_value(path: str) -> st.SearchStrategy:
     info = FIELDS.get(path)
     if info is None:
         return HOSTILE
-    tag = _unit_of(info)
+    tag = unit_of(info)
     options = [HOSTILE]
     if tag is not None or float in (info.annotation, *typing.get_args(info.annotation)):
         lo, hi = _bounds(info)

@@ -93,7 +93,7 @@ def test_a_failing_plot_write_leaves_the_old_file(tmp_path, monkeypatch):
     import matplotlib.figure
 
     from slides.errors import OutputFileError
-    from slides.io.plots import _plt, save_figure
+    from slides.io.plots import pyplot, save_figure
 
     old = tmp_path / "p.png"
     old.write_bytes(b"the old plot")
@@ -103,7 +103,7 @@ def test_a_failing_plot_write_leaves_the_old_file(tmp_path, monkeypatch):
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig", broken)
-    fig, _ = _plt().subplots()
+    fig, _ = pyplot().subplots()
     with pytest.raises(OutputFileError, match="No space left"):
         save_figure(fig, old)
     assert old.read_bytes() == b"the old plot" and os.listdir(tmp_path) == ["p.png"]

@@ -18,7 +18,7 @@ from slides.io.yaml_io import load_machine, machine_from_data, read_yaml, resolv
 from slides.model.design import Drive, Machine
 from slides.model.measurements import frf_unit_factor, unit_factor
 from slides.model.units import UnitTag, to_si
-from slides.sweep.study import _unit_of, field_paths, generate, load_study
+from slides.sweep.study import field_paths, generate, load_study, unit_of
 
 RPM = 2 * math.pi / 60  # rad/s per rpm
 DATA = Path(__file__).parent / "data"
@@ -210,13 +210,13 @@ def _numeric_leaves():
     """Every float field of a design (dotted path, FieldInfo), with or without a unit."""
     out = {}
     for path, info in field_paths(Machine).items():
-        if _unit_of(info) is not None or _has_float(info.annotation):
+        if unit_of(info) is not None or _has_float(info.annotation):
             out[path] = info
     return out
 
 
 def _limits(info) -> tuple[float | None, float | None]:
-    tag = _unit_of(info)
+    tag = unit_of(info)
     metas = list(info.metadata)
     for a in typing.get_args(info.annotation):
         metas += list(getattr(a, "__metadata__", ()))
@@ -247,7 +247,7 @@ def test_issue10_item11_every_numeric_design_field_has_a_physical_range():
 def test_issue10_item11_beyond_the_range_is_one_line(configs, path):
     info = _numeric_leaves()[path]
     _, hi = _limits(info)
-    tag = _unit_of(info)
+    tag = unit_of(info)
     value = hi * 10 + 1 if tag is None else f"{hi * 10 + 1} {tag.unit}"
     data = base_data(configs)
     if path.startswith("axes.x.controller."):

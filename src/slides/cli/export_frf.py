@@ -32,12 +32,12 @@ def export_frf(
     """Closed-loop dynamic compliance [m/N] of an axis as frequency / real / imaginary columns."""
     import numpy as np
 
+    from slides.analyses.disturbance import axis_disturbance
     from slides.files import check_output
     from slides.io.frf_export import SUFFIXES, linear_grid, write_frf
     from slides.io.outputs import design_inputs
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
-    from slides.stages.disturbance import axis_disturbance
 
     try:
         check_output(out, what="--out", inputs=design_inputs(design), suffixes=SUFFIXES)

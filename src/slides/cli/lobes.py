@@ -45,10 +45,10 @@ def lobes(
     ),
 ):
     """Limiting depth of cut vs spindle speed from the tool-point FRF, and the stable pockets."""
+    from slides.analyses.chatter import axis_lobes, frf_lobes
     from slides.io.outputs import check_plot, design_inputs
     from slides.physics.chatter import kienzle_stiffness
     from slides.physics.cutting import check_positive
-    from slides.stages.chatter import axis_lobes, frf_lobes
 
     try:
         if plot is not None:

@@ -30,8 +30,8 @@ def with_clocks(machine, text: str, option: str):
     """
     from pydantic import ValidationError as PydanticValidationError
 
+    from slides.analyses.tracking import with_drive
     from slides.io.yaml_io import pydantic_line
-    from slides.stages.tracking import with_drive
 
     try:
         return with_drive(machine, **clocks(text, option))
@@ -75,12 +75,12 @@ def track(
     """
     import math
 
+    from slides.analyses.tracking import OBJECTIVES, check_geometry, track_axis
     from slides.cli._common import infeasible
     from slides.errors import TuningError
     from slides.io.outputs import check_plot, design_inputs
     from slides.io.yaml_io import load_machine
     from slides.pipeline import evaluate
-    from slides.stages.tracking import OBJECTIVES, check_geometry, track_axis
 
     try:
         if plot is not None:

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 
 
-def _plt():
+def pyplot():
+    """``matplotlib.pyplot`` on the non-interactive Agg backend (imported on first use)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -33,7 +34,7 @@ def save_figure(fig, path, *, dpi: int = 110) -> Path:
     from slides.files import atomic_open
     from slides.io.outputs import PLOT_SUFFIXES
 
-    plt = _plt()
+    plt = pyplot()
     path = Path(path)
     try:
         suffix = path.suffix.lower()
@@ -54,7 +55,7 @@ def save_figure(fig, path, *, dpi: int = 110) -> Path:
 
 def bode_machine(result, path: Path) -> Path:
     """Closed position loop and closed speed loop of both axes, with the cut-off marked."""
-    plt = _plt()
+    plt = pyplot()
     fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
     colors = {"z": "tab:blue", "x": "tab:red"}
     for name, a in result.axes.items():
@@ -106,7 +107,7 @@ def pareto_plot(ranking, path: Path, *, title: str) -> Path:
     """Feasible designs (grey), Pareto front (line) and infeasible designs (x)."""
     from slides.sweep.ranking import objective_value
 
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.8))
     obj = ranking.objective
 

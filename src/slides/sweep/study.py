@@ -152,7 +152,7 @@ def field_paths(model=Machine, prefix="") -> dict[str, Any]:
     return out
 
 
-def _unit_of(info) -> UnitTag | None:
+def unit_of(info) -> UnitTag | None:
     """The field's :class:`UnitTag` (its SI unit and whether Hz <-> rad/s convert), if any."""
     for m in info.metadata:
         if isinstance(m, UnitTag):
@@ -361,7 +361,7 @@ def load_study(path: str | Path, data: dict | None = None) -> tuple[Study, dict]
             except StudyError as exc:
                 raise StudyError(exc.message, source=str(p), field=f"variables.{i}.field") from None
         if v.range is not None:
-            unit = _unit_of(paths[v.fields[0]])
+            unit = unit_of(paths[v.fields[0]])
             try:
                 range_values(v.range, unit, f"variables.{i}.range", label=v.label)
             except StudyError as exc:
@@ -383,7 +383,7 @@ def _assignments(study: Study, path: str) -> tuple[list[list[Any]], list[str]]:
         if v.values is not None:
             per_var.append(list(v.values))
         else:
-            unit = _unit_of(paths[v.fields[0]])
+            unit = unit_of(paths[v.fields[0]])
             _, _, u, vals = range_values(v.range, unit, f"variables.{i}.range")
             per_var.append([_with_unit(x, u) for x in vals])
     return per_var, [v.label for v in study.variables]
@@ -402,7 +402,7 @@ def _qmc(study: Study) -> list[list[Any]]:
     u = eng.random(s.n)
     paths = field_paths()
     ends = {  # each range read once, not once per sample
-        i: range_values(v.range, _unit_of(paths[v.fields[0]]), f"variables.{i}.range")[:3]
+        i: range_values(v.range, unit_of(paths[v.fields[0]]), f"variables.{i}.range")[:3]
         for i, v in enumerate(study.variables)
         if v.values is None
     }
