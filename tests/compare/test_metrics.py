@@ -8,9 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from slides.compare import fitting as ft
+from slides.compare import dataset as dset
 from slides.compare import metrics as mt
 from slides.compare import modes as md
+from slides.compare import optimiser as opt
+from slides.compare import parameters as prm
 from slides.pipeline import axis_model
 
 
@@ -33,7 +35,7 @@ def test_parse_bands():
 @pytest.fixture(scope="module")
 def one_frf(dataset, machine):
     ds, ms = dataset("none")
-    data = ft.build_dataset(ms, machine)
+    data = dset.build_dataset(ms, machine)
     return data.frfs[0]
 
 
@@ -60,7 +62,7 @@ def test_known_errors(one_frf):
 def test_user_bands(one_frf):
     h = np.exp(one_frf.log_h)
     f = mt.frf_error(
-        one_frf, h, np.zeros(h.size, complex), ft.Options(bands=((10, 100), (100, 1000)))
+        one_frf, h, np.zeros(h.size, complex), dset.Options(bands=((10, 100), (100, 1000)))
     )
     assert [(b.band.lo, b.band.hi) for b in f.bands] == [(10, 100), (100, 1000)]
     assert sum(b.n for b in f.bands) == np.sum(
@@ -72,7 +74,7 @@ def test_noise_level_tracks_coherence(dataset, machine):
     # the generator's noise is 1 % complex (0.71 % per component of ln H) away from
     # anti-resonances: the model-free estimate finds it within 15 % (300 points)
     ds, ms = dataset("none")
-    data = ft.build_dataset(ms, machine)
+    data = dset.build_dataset(ms, machine)
     speed = data.frfs[0]
     assert np.median(speed.sigma) == pytest.approx(0.01 / math.sqrt(2), rel=0.15)
 
@@ -114,21 +116,21 @@ def test_seen_modes_respect_the_line_spacing(machine):
 
 def test_bic_counts_parameters():
     # Schwarz with a known sigma: each parameter costs ln n, a lower chi2 gains 1 per unit
-    assert ft.bic(1000.0, 500, 2) - ft.bic(1000.0, 500, 1) == pytest.approx(math.log(500))
-    assert ft.bic(1000.0, 500, 1) - ft.bic(900.0, 500, 1) == pytest.approx(100.0)
+    assert opt.bic(1000.0, 500, 2) - opt.bic(1000.0, 500, 1) == pytest.approx(math.log(500))
+    assert opt.bic(1000.0, 500, 1) - opt.bic(900.0, 500, 1) == pytest.approx(100.0)
 
 
 def test_fit_fields_skip_design_values():
     from slides.effects import registry
 
-    tor = [f.name for f in ft.fit_fields(registry.get("torsion", "torsion.coupled_screw.v1"))]
+    tor = [f.name for f in prm.fit_fields(registry.get("torsion", "torsion.coupled_screw.v1"))]
     assert tor == ["coupling_stiffness", "damping_ratio", "screw_side_inertia", "nut_position"]
     ax = [
         f.name
-        for f in ft.fit_fields(registry.get("axial_stiffness", "axial_stiffness.nut_position.v1"))
+        for f in prm.fit_fields(registry.get("axial_stiffness", "axial_stiffness.nut_position.v1"))
     ]
     assert ax == ["nut_position"]  # screw_length / effective_length repeat the design
-    cl = [f.name for f in ft.fit_fields(registry.get("current_loop", "current_loop.lag.v1"))]
+    cl = [f.name for f in prm.fit_fields(registry.get("current_loop", "current_loop.lag.v1"))]
     # bandwidth repeats the design's drive.current_loop.bandwidth (in needs): its
     # alternative time_constant is fitted
     assert cl == ["time_constant", "dead_time"]
@@ -137,16 +139,16 @@ def test_fit_fields_skip_design_values():
 def test_position_bounds_keep_the_nut_on_the_screw(machine):
     # z screw 0.72 m, data at 160-480 mm, nut approaching the motor: a0 - 0.48 >= 1 %
     # of the screw and a0 <= 99 % of it (also at slide position 0)
-    spec = ft.FieldSpec("nut_position", 0.0, 20.0, "m", None, True)
-    lo, hi = ft.position_bounds(spec, machine, "z", [0.16, 0.288, 0.48], -1)
+    spec = prm.FieldSpec("nut_position", 0.0, 20.0, "m", None, True)
+    lo, hi = prm.position_bounds(spec, machine, "z", [0.16, 0.288, 0.48], -1)
     assert lo == pytest.approx(0.48 + 0.0072) and hi == pytest.approx(0.72 - 0.0072)
 
 
 def test_undetermined_parameters_are_reported():
     from slides.compare.diagnose import undetermined
 
-    p = ft.FreeParameter("a.b", "a", "e", "b", "z", 1e-3, 1.0, "", 0.1)
-    r = ft.FitResult(
+    p = prm.FreeParameter("a.b", "a", "e", "b", "z", 1e-3, 1.0, "", 0.1)
+    r = opt.FitResult(
         (p, replace(p, key="a.c")), np.array([0.1, 0.1]), np.array([0.01, 0.5]), None, 0
     )
     assert undetermined(r) == [1]

@@ -5,7 +5,9 @@ Modules, each usable alone:
 * :mod:`.model_frf` -- the model's FRF for a measured one (quantities, axis, positions);
 * :mod:`.metrics` -- errors per FRF, band and slide position (:func:`compare`);
 * :mod:`.modes` -- measured peaks against the model's modes;
-* :mod:`.fitting` -- residual model, free parameters, the fit, BIC;
+* :mod:`.dataset` -- measurements prepared for comparison (points, sigma, settings);
+* :mod:`.parameters` -- which parameters a fit varies; :mod:`.spec` -- the model spec;
+* :mod:`.residuals` -- the residual model; :mod:`.optimiser` -- the fit, BIC;
 * :mod:`.diagnose` -- which library effect explains the misfit (:func:`diagnose`);
 * :mod:`.calibrate` -- fit chosen parameters, write the calibrated design;
 * :mod:`.report` -- text and Markdown reports (plots: :mod:`slides.io.compare_plots`).
@@ -21,8 +23,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from slides.compare.calibrate import Calibration, write_design
+from slides.compare.dataset import Options, build_dataset
 from slides.compare.diagnose import DiagnoseOptions, Diagnosis
-from slides.compare.fitting import Options, build_dataset
 from slides.compare.metrics import CompareResult, compare
 from slides.compare.model_frf import response
 

@@ -13,7 +13,7 @@ Parameter names (``--fit``, comma separated):
 * ``axes.<axis>.<path>``: a positive design value (``axes.x.stiffness.side_plate``),
   between a tenth and ten times the design's value.
 
-The fit is :func:`slides.compare.fitting.fit` over the chosen positions (all by
+The fit is :func:`slides.compare.optimiser.fit` over the chosen positions (all by
 default); the others are held out and their errors reported. :func:`write_design` writes
 a design that ``extends`` the input with the effects switched on and the fitted values
 (SI numbers), never over any input (the design, a file of its ``extends`` chain, the
@@ -31,9 +31,14 @@ from pathlib import Path
 
 import numpy as np
 
-from slides.compare import fitting as ft
-from slides.compare.fitting import Dataset, FreeParameter, ModelSpec, Options
+from slides.compare import dataset as ds
+from slides.compare import optimiser as opt
+from slides.compare import parameters as prm
+from slides.compare import residuals as rsd
+from slides.compare.dataset import Dataset, Options
 from slides.compare.metrics import PositionError, position_errors
+from slides.compare.parameters import FreeParameter
+from slides.compare.spec import ModelSpec
 from slides.effects import registry
 from slides.effects.base import Effect
 from slides.errors import ModelError, SlidesError, ValidationError
@@ -51,16 +56,16 @@ _DESIGN_EXAMPLES = (
 )
 
 
-def _bounded_fields(effect: Effect) -> dict[str, ft.FieldSpec]:
+def _bounded_fields(effect: Effect) -> dict[str, prm.FieldSpec]:
     """Every float field of ``effect``'s Params with numeric bounds."""
     out = {}
     for name, info in effect.params.model_fields.items():
         if name in ("axes", "z", "x"):
             continue
-        base, lo, hi, unit, _ = ft.field_meta(info)
+        base, lo, hi, unit, _ = prm.field_meta(info)
         if base is float and lo is not None and hi is not None and hi > lo:
             default = info.default if isinstance(info.default, int | float) else None
-            out[name] = ft.FieldSpec(name, lo, hi, unit, default, name in POSITION_FIELDS)
+            out[name] = prm.FieldSpec(name, lo, hi, unit, default, name in POSITION_FIELDS)
     return out
 
 
@@ -118,7 +123,7 @@ def resolve(
         if not name:
             continue
         if name.startswith("axes."):
-            p = ft.design_parameter(machine, name)
+            p = prm.design_parameter(machine, name)
             if p.axis not in data.axes:
                 raise ValidationError(
                     f"{name} acts on axis {p.axis}, but the measurements cover only "
@@ -169,11 +174,11 @@ def resolve(
                 spec = spec.switched_on(eff, a, data.axes)
         f = fields[fld]
         scale = "linear" if f.lower < 0 else "log"
-        lo = f.lower if (f.lower > 0 or scale == "linear") else f.upper * ft.FLOOR
+        lo = f.lower if (f.lower > 0 or scale == "linear") else f.upper * prm.FLOOR
         hi = f.upper
         if f.position:
             bounds = [
-                ft.position_bounds(f, machine, a, data.positions(a), options.nut_direction)
+                prm.position_bounds(f, machine, a, data.positions(a), options.nut_direction)
                 for a in axes
             ]
             lo, hi = max(b[0] for b in bounds), min(b[1] for b in bounds)
@@ -217,12 +222,12 @@ class Calibration:
 
     design: str
     data: str
-    fit: ft.FitResult
+    fit: opt.FitResult
     spec: ModelSpec
     used: tuple[str, ...]
     held_out: tuple[str, ...]
-    before: ft.ErrorSummary
-    after: ft.ErrorSummary
+    before: rsd.ErrorSummary
+    after: rsd.ErrorSummary
     before_positions: tuple[PositionError, ...]
     after_positions: tuple[PositionError, ...]
     options: Options = field(default_factory=Options)
@@ -282,7 +287,7 @@ def calibrate(
     data : Dataset, optional
         Already prepared data.
     scan : bool
-        Coarse scan before the least squares (:func:`~slides.compare.fitting.fit`).
+        Coarse scan before the least squares (:func:`~slides.compare.optimiser.fit`).
     progress : callable, optional
         ``progress(line)`` receives lines ``calibrate: ...`` as the fit goes on (the
         CLI prints them on stderr; nothing is printed here).
@@ -296,7 +301,7 @@ def calibrate(
     ValidationError
         Unknown parameter or position, a parameter for an axis without data, no data.
     """
-    data = data or ft.build_dataset(measurements, machine, options)
+    data = data or ds.build_dataset(measurements, machine, options)
     if data.empty:
         raise ValidationError("no measurement the model can be compared with")
     names = fit.split(",") if isinstance(fit, str) else list(fit)
@@ -322,12 +327,12 @@ def calibrate(
             f"{len(cal.frfs) + len(cal.peaks) + len(cal.modes)} measurement(s) at "
             f"{', '.join(used) or '-'}"
         )
-    r = ft.fit(ft.Objective(spec, free, cal, options), scan=scan, progress=say)
+    r = opt.fit(rsd.Objective(spec, free, cal, options), scan=scan, progress=say)
     if say is not None:
         say("evaluating every position (held out included)")
     fitted = spec.with_values(free, r.values)
-    before_ev = ft.Objective(ModelSpec.from_machine(machine), (), data, options).evaluate(())
-    after_ev = ft.Objective(fitted, (), data, options).evaluate(())
+    before_ev = rsd.Objective(ModelSpec.from_machine(machine), (), data, options).evaluate(())
+    after_ev = rsd.Objective(fitted, (), data, options).evaluate(())
     return Calibration(
         design=machine.name,
         data=data.name,

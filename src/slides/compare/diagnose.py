@@ -9,17 +9,17 @@ Procedure (greedy forward selection, every choice recorded):
    without a drive-sensor signal), when its slot already holds another effect, when it
    has no bounded parameter to fit, or when switching it on changes none of the model's
    responses to the data.
-2. **Fit.** The unit's parameters (:func:`~slides.compare.fitting.fit_fields`; one nut
+2. **Fit.** The unit's parameters (:func:`~slides.compare.parameters.fit_fields`; one nut
    position per axis, carried by the effect in the earliest slot) are fitted jointly
-   across every position by :func:`~slides.compare.fitting.fit` (log parameters within
+   across every position by :func:`~slides.compare.optimiser.fit` (log parameters within
    the Params bounds, coarse scan, then ``scipy.optimize.least_squares``), the effects
    already accepted held at their values. Parameters the data do not determine
    (:func:`undetermined`: one-sigma uncertainty beyond a factor e) are then held at the
    effect's defaults and the rest refitted, so that they are not counted in BIC. A unit
    tried in an earlier round is also started from its earlier values.
-3. **Score.** ``BIC = chi^2 + k ln n`` (:func:`~slides.compare.fitting.bic`;
+3. **Score.** ``BIC = chi^2 + k ln n`` (:func:`~slides.compare.optimiser.bic`;
    ``n`` residuals, ``k`` parameters fitted by the diagnosis so far; residual model in
-   :mod:`.fitting`). ``delta_bic = BIC_before - BIC_after``. A unit is **accepted** when
+   :mod:`.residuals`). ``delta_bic = BIC_before - BIC_after``. A unit is **accepted** when
    ``delta_bic >= bic_threshold`` (10: "very strong" evidence, Kass & Raftery 1995)
    **and** it removes at least ``min_explained`` (20 %) of the excess ``chi^2 - n_c``
    of the ``n_c`` residuals it changes by more than one sigma (:func:`explained_share`:
@@ -51,11 +51,17 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from slides.compare import fitting as ft
+from slides.compare import dataset as ds
 from slides.compare import model_frf as mf
 from slides.compare import modes as md
-from slides.compare.fitting import NEPER_DB, Dataset, Evaluation, FreeParameter, ModelSpec, Options
+from slides.compare import optimiser as opt
+from slides.compare import parameters as prm
+from slides.compare import residuals as rsd
+from slides.compare.dataset import Dataset, Options
 from slides.compare.metrics import octave_bands
+from slides.compare.parameters import FreeParameter
+from slides.compare.residuals import NEPER_DB, Evaluation
+from slides.compare.spec import ModelSpec
 from slides.effects import registry
 from slides.effects.base import Effect
 from slides.errors import ValidationError
@@ -176,7 +182,7 @@ class Candidate:
     accepted: bool
     signature: str
     note: str
-    fit: ft.FitResult = field(repr=False, default=None)
+    fit: opt.FitResult = field(repr=False, default=None)
 
     @property
     def label(self) -> str:
@@ -296,8 +302,8 @@ class Diagnosis:
 
     design: str
     data: str
-    before: ft.ErrorSummary
-    after: ft.ErrorSummary
+    before: rsd.ErrorSummary
+    after: rsd.ErrorSummary
     rounds: tuple[tuple[Candidate, ...], ...]
     accepted: tuple[Candidate, ...]
     skipped: tuple[Skipped, ...]
@@ -351,7 +357,7 @@ class Diagnosis:
 
 
 def _position_fields(effect: Effect) -> set[str]:
-    return {f.name for f in ft.fit_fields(effect) if f.position}
+    return {f.name for f in prm.fit_fields(effect) if f.position}
 
 
 def candidate_units(spec: ModelSpec, data: Dataset, only=None):
@@ -372,7 +378,7 @@ def candidate_units(spec: ModelSpec, data: Dataset, only=None):
             if why:
                 skipped.append(Skipped(name, None, why))
                 continue
-            if not ft.fit_fields(eff):
+            if not prm.fit_fields(eff):
                 skipped.append(Skipped(name, None, "no parameter with numeric bounds to fit"))
                 continue
             for axis in data.axes:
@@ -409,7 +415,7 @@ def _unit_parameters(
 ):
     """(spec with the unit on, kept free params, their values, the unit's params, start)."""
     spec = spec.switched_on(effect, axis, data.axes)
-    fields = [f.name for f in ft.fit_fields(effect)]
+    fields = [f.name for f in prm.fit_fields(effect)]
     start = {}
     keep = list(range(len(free)))
     for name in _position_fields(effect):
@@ -433,7 +439,7 @@ def _unit_parameters(
             spec = _drop_field(spec, s, axis, name)
     kept = tuple(free[i] for i in keep)
     kept_values = np.asarray([values[i] for i in keep], float)
-    new = ft.effect_parameters(
+    new = prm.effect_parameters(
         effect, axis, machine=machine, data=data, options=options, fields=fields
     )
     new = tuple(
@@ -527,12 +533,12 @@ def validate(
         rest = replace(rest, modes=data.modes)
         if rest.empty or here.empty:
             continue
-        obj = ft.Objective(spec, free, rest, options)
-        r = ft.fit(obj, start=values, scan=False, starts=1)
-        at = ft.Objective(spec, free, here, options)
+        obj = rsd.Objective(spec, free, rest, options)
+        r = opt.fit(obj, start=values, scan=False, starts=1)
+        at = rsd.Objective(spec, free, here, options)
         held = at.evaluate(r.values).summary()
         fitted = at.evaluate(values).summary()
-        b = ft.Objective(base or spec, () if base else free, here, options)
+        b = rsd.Objective(base or spec, () if base else free, here, options)
         b0 = b.evaluate(() if base else values).summary()
         out.append(HeldOut(label, name, b0.value, fitted.value, held.value, held.unit))
     return tuple(out)
@@ -720,7 +726,7 @@ def explained_share(before: Evaluation, after: Evaluation, *, changed: float = 1
     return float(np.sum(r0[sel] ** 2) - np.sum(r1[sel] ** 2)) / excess
 
 
-def undetermined(r: ft.FitResult) -> list[int]:
+def undetermined(r: opt.FitResult) -> list[int]:
     """Indices of parameters the data do not determine: a one-sigma uncertainty beyond a
     factor e (log scale) or a quarter of the range (linear scale)."""
     out = []
@@ -734,22 +740,24 @@ def undetermined(r: ft.FitResult) -> list[int]:
     return out
 
 
-def _relative_sigma(r: ft.FitResult, i: int) -> float:
+def _relative_sigma(r: opt.FitResult, i: int) -> float:
     p, v, sg = r.free[i], r.values[i], r.sigma[i]
     if not np.isfinite(sg):
         return math.inf
     return sg / abs(v) if p.scale == "log" else 4 * sg / (p.upper - p.lower)
 
 
-def _determined(r: ft.FitResult, spec: ModelSpec, data: Dataset, options: Options) -> ft.FitResult:
+def _determined(
+    r: opt.FitResult, spec: ModelSpec, data: Dataset, options: Options
+) -> opt.FitResult:
     """Refit without the parameters the data do not determine (held at the effect's
     defaults, not counted in BIC), dropping the least determined one at a time while more
     than one is left."""
     while len(r.free) > 1 and undetermined(r):
         worst = max(range(len(r.free)), key=lambda i: _relative_sigma(r, i))
         keep = [i for i in range(len(r.free)) if i != worst]
-        obj = ft.Objective(spec, tuple(r.free[i] for i in keep), data, options)
-        r = ft.fit(obj, start=r.values[keep], scan=False, starts=1)
+        obj = rsd.Objective(spec, tuple(r.free[i] for i in keep), data, options)
+        r = opt.fit(obj, start=r.values[keep], scan=False, starts=1)
     return r
 
 
@@ -808,7 +816,7 @@ def diagnose(
                 f"unknown effect or slot {bad[0]!r}; known slots: {', '.join(SLOTS)}",
                 field="--only",
             )
-    data = data or ft.build_dataset(measurements, machine, fit_options)
+    data = data or ds.build_dataset(measurements, machine, fit_options)
     if data.empty:
         reasons = "; ".join(f"{i}: {r}" for i, r in data.skipped[:3])
         raise ValidationError(
@@ -816,7 +824,7 @@ def diagnose(
         )
     base_spec = ModelSpec.from_machine(machine)
     spec, free, values = base_spec, (), np.zeros(0)
-    current = ft.Objective(spec, (), data, fit_options).evaluate(())
+    current = rsd.Objective(spec, (), data, fit_options).evaluate(())
     if current.failed:
         raise ValidationError(f"the design cannot be evaluated against the data: {current.failed}")
     before = current.summary()
@@ -832,10 +840,10 @@ def diagnose(
             skipped_all.setdefault((s.effect, s.axis), s)
         if not units:
             break
-        bic0 = ft.bic(current.chi2, n, len(free))
+        bic0 = opt.bic(current.chi2, n, len(free))
         thin = data.thinned(fit_options.fast_points)
         reference = (
-            ft.Objective(spec.with_values(free, values), (), thin, fit_options).evaluate(()).chi2
+            rsd.Objective(spec.with_values(free, values), (), thin, fit_options).evaluate(()).chi2
         )
         tried = []
         for i_unit, (eff, axis) in enumerate(units, 1):
@@ -845,7 +853,7 @@ def diagnose(
                 spec, free, values, eff, axis, machine, data, fit_options
             )
             fixed = spec1.with_values(kept, kept_values)
-            obj = ft.Objective(fixed, new, data, fit_options)
+            obj = rsd.Objective(fixed, new, data, fit_options)
             probe = [obj.evaluate([p.lower for p in new]), obj.evaluate([p.upper for p in new])]
             if all(
                 not ev.failed
@@ -872,7 +880,7 @@ def diagnose(
                 # independent in the model): the same values, evaluated with the rest now
                 names = [p.field for p in prev[1].free]
                 held = tuple(p for p in new if p.field in names)
-                obj = ft.Objective(fixed, held, data, fit_options)
+                obj = rsd.Objective(fixed, held, data, fit_options)
                 ev0 = obj.evaluate(prev[1].values)
                 r = replace(prev[1], free=held, evaluation=ev0)
             else:
@@ -883,12 +891,12 @@ def diagnose(
                         zip([p.field for p in prev[1].free], prev[1].values.tolist(), strict=True)
                     )
                 )
-                r = ft.fit(obj, also=warm, reference=reference)
+                r = opt.fit(obj, also=warm, reference=reference)
                 r = _determined(r, fixed, data, fit_options)
             previous[(eff.name, axis)] = (version[axis], r)
             ev = r.evaluation
             k_total = len(kept) + len(r.free)
-            bic1 = ft.bic(ev.chi2, n, k_total) if not ev.failed else math.inf
+            bic1 = opt.bic(ev.chi2, n, k_total) if not ev.failed else math.inf
             explained = explained_share(current, ev)
             band, where = _help_band(current, ev) if explained > 0 else (None, "")
             tried.append((eff, axis, spec1, kept, kept_values, r, bic1, explained, band, where))
@@ -965,8 +973,8 @@ def diagnose(
         on = [i for i, p in enumerate(free) if p.axis in (c.axis, None)]
         off = [i for i in range(len(free)) if i not in on]
         fixed = spec.with_values(tuple(free[i] for i in off), start[off])
-        jobj = ft.Objective(fixed, tuple(free[i] for i in on), data, fit_options)
-        joint = ft.fit(jobj, start=start[on], scan=False, starts=1)
+        jobj = rsd.Objective(fixed, tuple(free[i] for i in on), data, fit_options)
+        joint = opt.fit(jobj, start=start[on], scan=False, starts=1)
         values = start.copy()
         if joint.chi2 <= r.chi2:
             values[on] = joint.values

@@ -23,9 +23,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slides.compare import fitting as ft
+from slides.compare import dataset as ds
 from slides.compare import modes as md
-from slides.compare.fitting import NEPER_DB, Dataset, Evaluation, Options
+from slides.compare import residuals as rsd
+from slides.compare import spec as msp
+from slides.compare.dataset import Dataset, Options
+from slides.compare.residuals import NEPER_DB, Evaluation
 from slides.model.design import Machine
 
 
@@ -178,7 +181,7 @@ def _rms(x) -> float:
 
 
 def frf_error(
-    item: ft.FrfItem, model: np.ndarray, error: np.ndarray, options: Options = Options()
+    item: ds.FrfItem, model: np.ndarray, error: np.ndarray, options: Options = Options()
 ) -> FrfError:
     """Errors of one prepared FRF (:class:`~slides.compare.fitting.FrfItem`) against ``model``."""
     f = item.frequency
@@ -297,7 +300,7 @@ class CompareResult:
     design: str
     data: str
     effects: tuple[tuple[str, str, str], ...]
-    summary: ft.ErrorSummary
+    summary: rsd.ErrorSummary
     frfs: tuple[FrfError, ...]
     positions: tuple[PositionError, ...]
     modes: tuple[md.ModeMatch, ...]
@@ -324,7 +327,7 @@ class CompareResult:
 
 
 def picked_peaks(
-    data: Dataset, ev: Evaluation, objective: ft.Objective
+    data: Dataset, ev: Evaluation, objective: rsd.Objective
 ) -> tuple[md.ModeMatch, ...]:
     """Peaks picked from the measured acceleration/speed FRFs, matched with the model."""
     from slides.pipeline import axis_model
@@ -375,7 +378,7 @@ def compare(
     measurements,
     *,
     options: Options = Options(),
-    spec: ft.ModelSpec | None = None,
+    spec: msp.ModelSpec | None = None,
     data: Dataset | None = None,
 ) -> CompareResult:
     """Compare a design (with its effects) with measurements.
@@ -397,9 +400,9 @@ def compare(
     -------
     CompareResult
     """
-    data = data or ft.build_dataset(measurements, machine, options)
-    spec = spec or ft.ModelSpec.from_machine(machine)
-    obj = ft.Objective(spec, (), data, options, amplitudes=True)
+    data = data or ds.build_dataset(measurements, machine, options)
+    spec = spec or msp.ModelSpec.from_machine(machine)
+    obj = rsd.Objective(spec, (), data, options, amplitudes=True)
     ev = obj.evaluate(())
     if ev.failed:
         from slides.errors import ModelError

@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from slides.compare.fitting import ErrorSummary
 from slides.compare.modes import ModeMatch
+from slides.compare.residuals import ErrorSummary
 
 
 def _f(x, fmt=".3g", none="-") -> str:

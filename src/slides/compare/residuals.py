@@ -1,0 +1,334 @@
+"""Residuals of a model against measurements.
+
+**FRF points.** For a measured FRF ``H`` and the model ``M`` at the same frequency the
+error is the complex logarithm ``e = ln(M / H) = ln|M/H| + j arg(M/H)`` (nepers and
+radians: a magnitude error of 1 Np weighs like a phase error of 1 rad; the phase is
+wrapped to (-pi, pi]). Each point gives two residuals, ``Re e / sigma`` and
+``Im e / sigma``. ``sigma`` is the standard deviation of ``ln H``:
+
+* its level per FRF is estimated from the data alone, without any model: the scatter of
+  the second difference of ``ln H`` along frequency (``1.4826 MAD / sqrt(6)``, robust to
+  the few points at sharp resonances; for white noise of deviation ``sigma`` the
+  second difference has deviation ``sqrt(6) sigma``);
+* its shape along frequency follows the coherence: the random error of an H1 estimate is
+  proportional to ``sqrt(1 - gamma^2) / |gamma|`` (Bendat & Piersol, *Random Data*,
+  ch. 9); points with ``gamma^2 < min_coherence`` are dropped.
+
+**Peaks.** A measured peak frequency ``f`` and its model partner ``f_m``
+(:mod:`.modes`) give ``ln(f_m / f) / sigma_f`` with ``sigma_f = (df / sqrt 12) / f``: the
+peak lies somewhere on the excitation's line grid of spacing ``df`` (thesis eq. 3.1:
+3.9 Hz), a uniform error of deviation ``df / sqrt(12)``. A peak with no partner within
+±20 % counts as a 20 % miss (``ln 1.2``), whatever the parameters: the fit cannot lower
+it except by putting a mode there. Mode-table rows (Table 3.3) are matched with every
+mode of their axis.
+
+**n and chi^2.** ``n`` is the number of real residuals (2 per FRF point, 1 per peak or
+mode row); ``chi^2`` their sum of squares.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from slides import pipeline as pl
+from slides.compare import model_frf as mf
+from slides.compare import modes as md
+from slides.compare.dataset import Dataset, Options
+from slides.compare.spec import ModelSpec
+from slides.errors import SlidesError
+
+NEPER_DB = 20.0 / math.log(10.0)  # 1 Np = 8.686 dB
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """Model against data at one set of parameter values.
+
+    ``frf_model`` holds the model FRF on each item's points; ``frf_error`` the complex
+    log errors ``ln(M / H)``; ``matches`` the :class:`~slides.compare.modes.ModeMatch` of
+    every peak item then every mode item; ``residuals`` the full residual vector
+    (module docstring); ``failed`` the reason when the model could not be evaluated.
+    """
+
+    data: Dataset
+    frf_model: tuple[np.ndarray, ...]
+    frf_error: tuple[np.ndarray, ...]
+    matches: tuple[md.ModeMatch, ...]
+    residuals: np.ndarray
+    failed: str | None = None
+
+    @property
+    def chi2(self) -> float:
+        return float(self.residuals @ self.residuals)
+
+    @property
+    def n(self) -> int:
+        return int(self.residuals.size)
+
+    def frf_residuals(self, i: int) -> np.ndarray:
+        """Normalised residual magnitude per point of FRF item ``i``: ``|e| / sigma``."""
+        return np.abs(self.frf_error[i]) / self.data.frfs[i].sigma
+
+    def peak_residuals(self) -> np.ndarray:
+        """Residual of every peak then mode item (signed, in sigmas)."""
+        n_f = 2 * sum(i.index.size for i in self.data.frfs)
+        return self.residuals[n_f:]
+
+    def summary(self) -> ErrorSummary:
+        return ErrorSummary.of(self)
+
+
+@dataclass(frozen=True)
+class ErrorSummary:
+    """The error of a model against a data set in a few numbers.
+
+    Attributes
+    ----------
+    frf_db : float or None
+        Coherence-weighted RMS of ``|ln(M/H)|`` over every FRF point, in dB (1 Np =
+        8.686 dB; a phase error of 1 rad counts as 1 Np) [dB].
+    frf_magnitude_db, frf_phase_deg : float or None
+        RMS magnitude error [dB] and RMS phase error [deg] over every FRF point.
+    peak_pct : float or None
+        RMS of ``100 |ln(f_model / f)|`` over peaks and mode rows, a peak without a
+        partner counted at the 20 % cap [%].
+    unpaired : int
+        Peaks and mode rows without a model partner.
+    chi2 : float
+        Sum of squared residuals [-].
+    n : int
+        Number of residuals.
+    """
+
+    frf_db: float | None
+    frf_magnitude_db: float | None
+    frf_phase_deg: float | None
+    peak_pct: float | None
+    unpaired: int
+    chi2: float
+    n: int
+
+    @classmethod
+    def of(cls, ev: Evaluation) -> ErrorSummary:
+        frf_db = mag = ph = None
+        if ev.data.frfs and not ev.failed:
+            e = np.concatenate(ev.frf_error)
+            w = np.concatenate([i.weight for i in ev.data.frfs])
+            frf_db = NEPER_DB * float(np.sqrt(np.sum(w * np.abs(e) ** 2) / np.sum(w)))
+            mag = NEPER_DB * float(np.sqrt(np.mean(e.real**2)))
+            ph = math.degrees(float(np.sqrt(np.mean(e.imag**2))))
+        peak = None
+        unpaired = 0
+        if ev.matches and not ev.failed:
+            cap = math.log(md.PARTNER_RANGE)
+            r = [
+                min(abs(math.log(m.model_frequency / m.frequency)), cap) if m.partner else cap
+                for m in ev.matches
+            ]
+            peak = 100.0 * float(np.sqrt(np.mean(np.square(r))))
+            unpaired = sum(not m.partner for m in ev.matches)
+        return cls(frf_db, mag, ph, peak, unpaired, ev.chi2, ev.n)
+
+    @property
+    def value(self) -> float:
+        """The headline error: ``frf_db`` when there are FRFs, else ``peak_pct``."""
+        v = self.frf_db if self.frf_db is not None else self.peak_pct
+        return float("nan") if v is None else v
+
+    @property
+    def unit(self) -> str:
+        return "dB" if self.frf_db is not None else "%"
+
+    @property
+    def rms_sigma(self) -> float:
+        """sqrt(chi^2 / n): 1 when the model is right and sigma is [-]."""
+        return math.sqrt(self.chi2 / max(self.n, 1))
+
+    def to_dict(self) -> dict:
+        return {
+            "error": self.value,
+            "unit": self.unit,
+            "frf_db": self.frf_db,
+            "frf_magnitude_db": self.frf_magnitude_db,
+            "frf_phase_deg": self.frf_phase_deg,
+            "peak_pct": self.peak_pct,
+            "unpaired": self.unpaired,
+            "chi2": self.chi2,
+            "n": self.n,
+            "rms_sigma": self.rms_sigma,
+        }
+
+
+#: Residual of every point when the model cannot be evaluated, in units of that
+#: residual's own scale: 50 Np (434 dB) or 50 rad over sigma, beyond any real misfit.
+PENALTY = 50.0
+
+
+class Objective:
+    """Residuals of ``spec`` with ``free`` parameters against ``data``.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The design and the effects (with the effects to fit switched on).
+    free : tuple of FreeParameter
+        Parameters to vary.
+    data : Dataset
+    options : Options
+    """
+
+    def __init__(
+        self,
+        spec: ModelSpec,
+        free,
+        data: Dataset,
+        options: Options = Options(),
+        *,
+        amplitudes: bool = False,
+    ):
+        self.spec = spec
+        self.free = tuple(free)
+        self.data = data
+        self.options = options
+        self.amplitudes = amplitudes
+        self.calls = 0
+        # the axes the free parameters act on; the others' models are built once
+        axes = set()
+        for p in self.free:
+            axes |= set(data.axes) if p.axis is None else {p.axis}
+        self._touched = axes
+        self._penalty = None
+        self._fixed_models: dict = {}
+        self._fixed_peaks: dict = {}
+        # modes far above the data cannot be partners (PARTNER_RANGE): not searched
+        fs = [i.frequency for i in (*data.peaks, *data.modes)]
+        self._fmax = md.PARTNER_RANGE * 1.05 * max(fs) if fs else 2.0e4
+        # one frequency grid per setting: every FRF there is read off one plant solve
+        grids: dict[tuple, list] = {}
+        for item in data.frfs:
+            grids.setdefault(self.model_key(item.setting), []).append(item.frequency)
+        self._grid = {k: np.unique(np.concatenate(v)) for k, v in grids.items()}
+        self._at = [
+            np.searchsorted(self._grid[self.model_key(i.setting)], i.frequency) for i in data.frfs
+        ]
+
+    @staticmethod
+    def model_key(setting) -> tuple:
+        """An axis model depends on its own slide's position only."""
+        axis, x, z = setting
+        return (axis, x if axis == "x" else z)
+
+    def models(self, values) -> dict[tuple, pl.AxisModel]:
+        """The evaluated axis model at every setting of the data (keyed by setting)."""
+        spec = self.spec.with_values(self.free, values) if self.free else self.spec
+        effects = None
+        built: dict[tuple, pl.AxisModel] = {}
+        out = {}
+        for s in self.data.settings:
+            key = self.model_key(s)
+            if key not in built:
+                if s[0] not in self._touched and key in self._fixed_models:
+                    built[key] = self._fixed_models[key]
+                else:
+                    if effects is None:
+                        effects = spec.effect_set()
+                    built[key] = pl.axis_model(
+                        spec.machine,
+                        s[0],
+                        effects=effects,
+                        position=(s[1], s[2]),
+                        nut_direction=self.options.nut_direction,
+                    )
+                    if s[0] not in self._touched:
+                        self._fixed_models[key] = built[key]
+            out[s] = built[key]
+        return out
+
+    def evaluate(self, values=()) -> Evaluation:
+        """Model against data at ``values`` [SI]."""
+        self.calls += 1
+        data = self.data
+        try:
+            models = self.models(values)
+            frf_model, frf_error, parts = [], [], []
+            for item, at in zip(data.frfs, self._at, strict=True):
+                grid = self._grid[self.model_key(item.setting)]
+                m = mf.response(models[item.setting], item.frf.input, item.frf.output, grid)[at]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    e = np.log(m) - item.log_h
+                e = e.real + 1j * np.angle(np.exp(1j * e.imag))
+                if not np.all(np.isfinite(e)):
+                    raise FloatingPointError("the model FRF is not finite")
+                frf_model.append(m)
+                frf_error.append(e)
+                parts += [e.real / item.sigma, e.imag / item.sigma]
+            matches, pr = [], []
+            cap = math.log(md.PARTNER_RANGE)
+            for i, p in enumerate(data.peaks):
+                hit = self._fixed_peaks.get(i)
+                if hit is not None:
+                    matches.append(hit[0])
+                    pr.append(hit[1])
+                    continue
+                mm = md.match(
+                    models[p.setting],
+                    frequency=p.frequency,
+                    point_kind=p.point_kind,
+                    source=p.source,
+                    point=p.point,
+                    direction=p.direction,
+                    position_label=p.position_label,
+                    amplitude=p.amplitude if self.amplitudes else None,
+                    resolution=self.options.peak_resolution,
+                    fmax=self._fmax,
+                )
+                matches.append(mm)
+                r = math.log(mm.model_frequency / p.frequency) if mm.partner else cap
+                pr.append(r / p.sigma)
+                if p.axis not in self._touched:
+                    self._fixed_peaks[i] = (mm, pr[-1])
+            for q in data.modes:
+                mm = md.match(
+                    models[q.setting],
+                    frequency=q.frequency,
+                    point_kind="motor",
+                    source=q.source,
+                    point=q.mode,
+                    direction=q.axis,
+                    any_mode=True,
+                    fmax=self._fmax,
+                )
+                matches.append(mm)
+                r = math.log(mm.model_frequency / q.frequency) if mm.partner else cap
+                pr.append(r / q.sigma)
+            res = np.concatenate([*parts, np.asarray(pr, float)]) if (parts or pr) else np.zeros(0)
+            return Evaluation(data, tuple(frf_model), tuple(frf_error), tuple(matches), res)
+        except (SlidesError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            return Evaluation(data, (), (), (), self.penalty(), failed=str(exc))
+
+    def penalty(self) -> np.ndarray:
+        """Residuals of a model that cannot be evaluated (:data:`PENALTY` per residual scale)."""
+        if self._penalty is None:
+            parts = [PENALTY / i.sigma for i in self.data.frfs for _ in (0, 1)]
+            parts.append(
+                np.array([PENALTY / q.sigma for q in (*self.data.peaks, *self.data.modes)])
+            )
+            self._penalty = np.concatenate(parts) if parts else np.zeros(0)
+        return self._penalty
+
+    def values(self, u) -> np.ndarray:
+        """Parameter values [SI] at fit coordinates ``u``."""
+        return np.array([p.from_u(x) for p, x in zip(self.free, u, strict=True)], float)
+
+    def coordinates(self, values) -> np.ndarray:
+        return np.array([p.to_u(x) for p, x in zip(self.free, values, strict=True)], float)
+
+    def residuals(self, u) -> np.ndarray:
+        """Residual vector at fit coordinates ``u`` (for least squares)."""
+        return self.evaluate(self.values(u)).residuals
+
+    def with_data(self, data: Dataset) -> Objective:
+        return Objective(self.spec, self.free, data, self.options, amplitudes=self.amplitudes)
