@@ -1,0 +1,138 @@
+"""Diagnosis campaign: ``slides diagnose`` on many independent hidden-effect data sets.
+
+Run from the repository root::
+
+    .venv/bin/python tests/benchmarks/diagnose_campaign.py --n 200 --seed 0 --workers 2 \\
+        [--out DIR] [--classes none,torsion,...] [--timeout 900]
+
+It plans ``--n`` cases with tests/campaign (truth models of other structure than the
+library's, see tests/campaign/__init__.py), writes each into ``DIR/<case id>/`` (FRF
+CSVs, manifest.yaml naming configs/hembrug100.yaml, truth.json), runs ``slides diagnose
+configs/hembrug100.yaml DIR/<case>/manifest.yaml --json`` on each in a subprocess (as
+the external check does), and prints the confusion matrix (truth class x first accepted
+effect), issue 12's goal figures, the diagnose wall times and every failing case; the
+same goes to ``DIR/summary.json``. The case set is deterministic from ``--seed`` and
+cycles through the classes, so ``--n 30`` is a balanced subset of ``--n 200``.
+
+A benchmark that prints figures, not a test (tests/compare/test_campaign.py asserts the
+goals on 30 cases when SLIDES_CAMPAIGN=1). Importing this file does nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+_BLAS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=200, help="number of cases (default 200)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=2, help="diagnose processes at once")
+    ap.add_argument("--out", type=Path, help="folder for the cases and summary.json")
+    ap.add_argument("--classes", help="comma-separated class labels (default: all)")
+    ap.add_argument("--timeout", type=float, default=900.0, help="per case [s]")
+    ap.add_argument("--robust-share", type=float, default=0.2, help="share of robust cases")
+    ap.add_argument("--spread", type=float, default=0.03, help="robust cases' nominal spread")
+    ap.add_argument("--slides", help="command that runs the CLI (default: the venv's slides)")
+    ap.add_argument("--generate-only", action="store_true", help="write the cases, run nothing")
+    args = ap.parse_args(argv)
+
+    # the generator's small dense problems are slowest with threaded BLAS on a shared
+    # machine; diagnose itself gets the environment as it was
+    saved = {k: os.environ.get(k) for k in _BLAS}
+    for k in _BLAS:
+        os.environ[k] = "1"
+    sys.path.insert(0, str(ROOT / "tests"))
+    from campaign import cases as cs
+    from campaign import measure, run, score
+
+    classes = args.classes.split(",") if args.classes else None
+    plan = cs.plan(
+        args.n, args.seed, classes=classes, robust_share=args.robust_share, spread=args.spread
+    )
+    out = args.out or Path(tempfile.mkdtemp(prefix=f"campaign-{args.seed}-"))
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"{len(plan)} cases in {out}", flush=True)
+
+    def written():
+        for c in plan:
+            yield measure.write_case(c, out / c.id).parent
+
+    if args.generate_only:
+        for _ in written():
+            pass
+        return 0
+
+    done = []
+
+    def echo(v):
+        done.append(v)
+        print(
+            f"[{len(done):>3}/{len(plan)}] {v['id']:<22} {v['seconds']:6.1f} s  "
+            f"{'ok ' if not score.failed(v) else 'BAD'} {score.describe(v)}",
+            flush=True,
+        )
+
+    t0 = time.perf_counter()
+    verdicts = run.run_all(
+        written(),
+        workers=args.workers,
+        timeout=args.timeout,
+        command=args.slides,
+        env=run.child_env(saved),
+        echo=echo,
+    )
+    wall = time.perf_counter() - t0
+    exact = [v for v in verdicts if not v["robust"]]
+    robust = [v for v in verdicts if v["robust"]]
+    summary = {
+        "n": len(verdicts),
+        "seed": args.seed,
+        "classes": classes,
+        "robust_share": args.robust_share,
+        "spread": args.spread,
+        "wall_time": wall,
+        "figures": {
+            "nominal": score.figures(exact),
+            "robust": score.figures(robust) if robust else None,
+            "all": score.figures(verdicts),
+        },
+        "confusion": {f"{r} | {c}": n for (r, c), n in score.confusion(verdicts)[2].items()},
+        "cases": verdicts,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
+
+    print(f"\nConfusion matrix, all {len(verdicts)} cases (rows: truth; columns: first accepted)")
+    print(score.format_confusion(verdicts))
+    print()
+    print(
+        score.format_figures(
+            summary["figures"]["nominal"],
+            f"Goals, {len(exact)} cases at the design's nominal values",
+        )
+    )
+    if robust:
+        print(
+            score.format_figures(
+                summary["figures"]["robust"],
+                f"Robust, {len(robust)} cases with nominal values spread +/-{100 * args.spread:g} %",
+            )
+        )
+    print(score.format_figures(summary["figures"]["all"], f"All {len(verdicts)} cases"))
+    print("\nFailing cases (id, truth, structure/damping, what diagnose said)")
+    print(score.format_failures(verdicts))
+    print(f"\nsummary: {out / 'summary.json'}  (campaign wall time {wall / 60:.1f} min)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

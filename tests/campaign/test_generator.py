@@ -1,0 +1,342 @@
+"""The campaign's generator is independent of slides and physical (issue 12, "Proof by campaign").
+
+Fast: small truths, no diagnosis. tests/compare/test_campaign.py runs the campaign itself.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+from campaign import cases, design, measure, run, score  # noqa: E402
+from campaign import truth as tr  # noqa: E402
+
+RUNNER = HERE.parents[1] / "tests" / "benchmarks" / "diagnose_campaign.py"
+F = np.geomspace(5.0, 3000.0, 160)
+
+
+def _imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+@pytest.mark.parametrize("path", sorted(HERE.glob("*.py")) + [RUNNER], ids=lambda p: p.name)
+def test_campaign_imports_nothing_from_slides(path):
+    assert "slides" not in _imports(path)
+
+
+def test_import_check_sees_a_slides_import(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("def f():\n    from slides.compare import diagnose\n")
+    assert "slides" in _imports(bad)
+
+
+# --------------------------------------------------------------------------- truths
+@pytest.mark.parametrize("axis", ["z", "x"])
+@pytest.mark.parametrize("structure", tr.STRUCTURES)
+def test_nominal_truth_is_the_designs_two_mass_machine(axis, structure):
+    """No hidden effect: the design's axial mode (eq. 1.33) within 0.2 % (the distributed
+    nut interpolation at 40 elements), the FRFs within a few per cent of the two-mass
+    model everywhere, for every damping form."""
+    d = design.AXES[axis]
+    for form in tr.DAMPING_FORMS:
+        t = tr.Truth(d, structure=structure, damping=form, axial_elements=40)
+        assert t.group_frequency("axial", 0.1) == pytest.approx(d.axial_frequency(), rel=2e-3)
+        r = t.receptances(0.1, F)
+        ref = design.two_mass_frfs(d, F)
+        for ours, theirs in (("angle", "motor_angle"), ("slide", "slide_position")):
+            err = np.abs(np.log(r[ours] / ref[theirs]))
+            assert err.max() < 0.06, (form, ours, F[err.argmax()])
+            assert np.sqrt(np.mean(err**2)) < 0.01, (form, ours)
+
+
+def _torsion(**kw):
+    base = dict(coupling_stiffness=1e4, gj_factor=1.3, nut_at_zero=0.6, elements=60)
+    return tr.Torsion(**{**base, **kw})
+
+
+@pytest.mark.parametrize("torsion", [None, _torsion()], ids=["rigid", "torsion"])
+def test_lumped_and_distributed_truths_agree_at_low_frequency(torsion):
+    d = design.Z
+    lumped = tr.Truth(d, structure="lumped", torsion=torsion, tool=tr.Tool(0.05, 300.0))
+    dist = replace(lumped, structure="distributed", axial_elements=120)
+    f_top = 0.5 * d.axial_frequency() if torsion is None else 0.1 * lumped.torsional_frequency(0.2)
+    f = np.geomspace(5.0, f_top, 40)
+    a, b = lumped.receptances(0.2, f), dist.receptances(0.2, f)
+    for k in a:
+        assert np.abs(np.log(a[k] / b[k])).max() < 0.01, k
+    # and they do differ where the structures differ (the distributed screw twists)
+    if torsion is not None:
+        g = np.geomspace(500.0, 3000.0, 60)
+        a, b = lumped.receptances(0.2, g), dist.receptances(0.2, g)
+        assert np.abs(np.log(a["angle"] / b["angle"])).max() > 0.1
+
+
+@pytest.mark.parametrize("structure", tr.STRUCTURES)
+def test_axial_mode_moves_with_position_only_with_the_nut_span_effect(structure):
+    t = tr.Truth(design.Z, structure=structure, axial_elements=50)
+    fixed = [t.group_frequency("axial", p) for p in (0.05, 0.25, 0.45)]
+    assert fixed == pytest.approx([fixed[0]] * 3, rel=1e-9)
+    moving = replace(t, nut_span=tr.NutSpan(0.65, -1))  # a = 0.6, 0.4, 0.2 m
+    f = [moving.group_frequency("axial", p) for p in (0.05, 0.25, 0.45)]
+    assert f[0] < f[1] < f[2]  # the span shortens: the chain stiffens
+    assert f[2] / f[0] > 1.05
+    other = replace(t, nut_span=tr.NutSpan(0.1, +1))  # a = 0.15 ... 0.55 m
+    g = [other.group_frequency("axial", p) for p in (0.05, 0.25, 0.45)]
+    assert g[0] > g[1] > g[2]
+
+
+def test_delays_are_pure_phase_on_their_own_path():
+    t = tr.Truth(design.Z, structure="lumped", torsion=_torsion())
+    tp, tv = 4e-4, 2.5e-4
+    d = replace(t, delay=tr.Delay(position=tp, speed=tv))
+    a, b = d.frfs(0.2, F), t.frfs(0.2, F)
+    w = 2 * np.pi * F
+    for kind, delay in {"speed": tv, "slide_torque": tp, "slide_angle": tp - tv, "tool": 0}.items():
+        ratio = a[kind] / b[kind]
+        np.testing.assert_allclose(np.abs(ratio), 1.0, rtol=1e-9)
+        np.testing.assert_allclose(ratio, np.exp(-1j * w * delay), atol=1e-9)
+
+
+def test_encoder_head_and_motor_mount_are_seen_only_where_they_act():
+    t = tr.Truth(design.Z, structure="distributed", axial_elements=40)
+    plain = t.frfs(0.2, F)
+    head = replace(t, outside=tr.Outside("encoder_head", 600.0, participation=0.2)).frfs(0.2, F)
+    for kind in ("speed", "tool"):
+        np.testing.assert_allclose(head[kind], plain[kind], rtol=1e-12)
+    assert np.abs(np.log(head["slide_torque"] / plain["slide_torque"])).max() > 0.5
+    mount = replace(t, outside=tr.Outside("motor_mount", 700.0, inertia_ratio=20.0))
+    m = mount.frfs(0.2, F)
+    for kind in ("slide_torque", "tool"):  # the housing reacts, the rotor is the same
+        np.testing.assert_allclose(m[kind], plain[kind], rtol=1e-9)
+    assert np.abs(np.log(m["speed"] / plain["speed"])).max() > 0.5
+    assert mount.outside_frequency(0.2) == pytest.approx(700.0, rel=1e-6)
+
+
+def test_tool_mode_is_strongest_at_the_tool():
+    t = tr.Truth(design.Z, structure="lumped")
+    tool = replace(t, tool=tr.Tool(0.05, 400.0, 0.02))
+    a, b = tool.frfs(0.2, F), t.frfs(0.2, F)
+    dev = {k: np.abs(np.log(a[k] / b[k])).max() for k in ("speed", "slide_torque", "tool")}
+    assert dev["tool"] > 1.0
+    assert dev["tool"] > 3 * dev["speed"]
+    assert dev["tool"] > 3 * dev["slide_torque"]
+
+
+def test_modal_form_with_friction_equals_the_direct_solve():
+    """The Woodbury friction update of the modal solve: a one-mode axial chain has the
+    same damping in the modal and Rayleigh forms, so both must agree."""
+    fr = tr.Friction(motor=5e4, slide=2e4)
+    a = tr.Truth(design.Z, structure="lumped", damping="modal", friction=fr).receptances(0.2, F)
+    b = tr.Truth(design.Z, structure="lumped", damping="rayleigh", friction=fr).receptances(0.2, F)
+    for k in a:
+        np.testing.assert_allclose(a[k], b[k], rtol=1e-4)
+    # friction flattens the motor FRF at low frequency (speed -> finite, phase -> 0)
+    s = 2j * np.pi * F
+    speed = s * a["angle"]
+    assert abs(np.angle(speed[0])) < abs(np.angle(s[0] * b["angle"][0])) + 1e-12
+    assert abs(np.angle(speed[0])) < math.radians(60)
+
+
+# --------------------------------------------------------------------------- noise
+def test_noise_matches_its_nominal_sigma_and_the_coherence_agrees():
+    rng = np.random.default_rng(1)
+    h = np.exp(1j * np.linspace(0, 3, 20000)) * np.geomspace(1.0, 3.0, 20000)
+    sigma, floor, nd = 0.03, 0.01, 40
+    m, coh = measure.h1(h, rng, sigma=sigma, floor=floor, averages=nd)
+    e = (m - h) / h
+    expected = measure.expected_sigma(h, sigma=sigma, floor=floor)
+    assert np.sqrt(np.mean(np.abs(e / expected) ** 2)) == pytest.approx(1.0, abs=0.03)
+    assert np.all((coh > 0) & (coh <= 1))
+    # Bendat & Piersol: random error of |H1| = sqrt(1 - g^2) / (|g| sqrt(2 n_d))
+    implied = np.sqrt((1 - coh) / (coh * 2 * nd))
+    assert np.median(implied) == pytest.approx(np.median(expected) / math.sqrt(2), rel=0.1)
+    assert np.std(np.abs(m) / np.abs(h) - 1) == pytest.approx(
+        np.sqrt(np.mean(expected**2) / 2), rel=0.05
+    )
+
+
+def test_noise_floor_raises_the_error_at_anti_resonances():
+    rng = np.random.default_rng(2)
+    mag = np.r_[np.full(5000, 1.0), np.full(5000, 0.01)]
+    m, coh = measure.h1(mag.astype(complex), rng, sigma=0.02, floor=0.05, averages=50)
+    e = np.abs(m / mag - 1)
+    low, high = np.sqrt(np.mean(e[5000:] ** 2)), np.sqrt(np.mean(e[:5000] ** 2))
+    expected = measure.expected_sigma(mag, sigma=0.02, floor=0.05)
+    assert low == pytest.approx(expected[-1], rel=0.05)  # 0.02 sqrt(1 + (0.025 / 0.01)^2)
+    assert high == pytest.approx(expected[0], rel=0.05)
+    assert low > 2 * high
+    assert coh[5000:].mean() < coh[:5000].mean()
+
+
+# --------------------------------------------------------------------------- plan and files
+def test_plan_is_deterministic_nested_and_balanced():
+    a = cases.plan(30, seed=3)
+    b = cases.plan(30, seed=3)
+    assert [c.id for c in a] == [c.id for c in b]
+    assert [c.truth for c in a] == [c.truth for c in b]
+    counts = {label: sum(c.label == label for c in a) for label in cases.CLASSES}
+    assert max(counts.values()) - min(counts.values()) <= 1
+    assert {c.truth.structure for c in a} == set(tr.STRUCTURES)
+    assert {c.truth.damping for c in a} == set(tr.DAMPING_FORMS)
+    assert {c.subtype for c in a if c.label == "outside"} == set(tr.OUTSIDE_KINDS)
+    # a case does not depend on how many are planned or which classes are chosen
+    only = cases.plan(3, seed=3, classes=["torsion"])
+    assert only[0].truth == next(c.truth for c in a if c.id == "torsion-000")
+    assert cases.plan(3, seed=4, classes=["torsion"])[0].truth != only[0].truth
+
+
+def test_planned_effects_are_visible_and_within_their_ranges():
+    for c in cases.plan(18, seed=0):
+        t = c.truth
+        assert c.expected == cases.CLASSES[c.label]
+        if t.torsion is not None:
+            assert 5e3 <= t.torsion.coupling_stiffness <= 6e4
+            assert t.torsional_frequency(c.mid_position) < 0.85 * c.grid["fmax"]
+        if t.delay is not None:
+            assert {c.subtype} <= set(cases.DELAY_PATHS)
+            on = [v for v in (t.delay.position, t.delay.speed) if v]
+            assert on and all(1e-4 <= v <= 1e-3 for v in on)
+        if t.tool is not None:
+            assert "tool" in c.kinds and 150 <= t.tool.frequency <= 700
+        if c.label == "outside":
+            assert t.outside.kind == c.subtype
+            fo = c.outside_frequency()
+            assert 1.5 * c.grid["fmin"] < fo < 0.8 * c.grid["fmax"]
+        for p in c.positions:
+            assert 0 < t.axial_nut(p) <= t.length
+
+
+def test_write_case_makes_a_manifest_the_csvs_and_the_truth(tmp_path):
+    c = cases.make_case("outside", 1, seed=0)
+    manifest = measure.write_case(c, tmp_path / c.id)
+    m = yaml.safe_load(manifest.read_text())
+    assert m["kind"] == "measurements"
+    assert Path(m["machine"]).is_absolute() and Path(m["machine"]).name == "hembrug100.yaml"
+    assert Path(m["machine"]).exists()
+    assert len(m["frfs"]) == len(c.positions) * len(c.kinds)
+    for entry in m["frfs"]:
+        data = np.loadtxt(manifest.parent / entry["file"], delimiter=",", skiprows=1)
+        assert data.shape == (c.grid["points"], 4)
+        assert np.all(np.diff(data[:, 0]) > 0)
+        assert np.all((data[:, 3] > 0) & (data[:, 3] <= 1))
+        assert entry["axis"] == c.axis
+    truth = json.loads((manifest.parent / "truth.json").read_text())
+    assert truth["class"] == "outside" and truth["expected"] == []
+    assert truth["outside_frequency"] == pytest.approx(c.outside_frequency())
+    assert truth["parameters"]["outside"]["kind"] == c.subtype
+
+
+# --------------------------------------------------------------------------- scoring
+def _cand(effect, rnd, accepted=True, before=10.0, after=1.0):
+    return {
+        "effect": effect,
+        "axis": "z",
+        "round": rnd,
+        "rank": 1,
+        "accepted": accepted,
+        "error_before": before,
+        "error_after": after,
+    }
+
+
+def _truth(label, f0=None):
+    return {"id": f"{label}-0", "class": label, "expected": list(cases.CLASSES[label]),
+            "outside_frequency": f0}  # fmt: skip
+
+
+def test_verdict_scores_the_goal_criteria():
+    v = score.verdict(_truth("torsion"), {"candidates": [_cand("torsion.coupled_screw.v1", 1)]})
+    assert v["top1"] and not v["wrong_acceptance"] and v["error_halved"]
+    wrong = {"candidates": [_cand("tool_structure.tool_mode.v1", 1, before=10, after=8)]}
+    v = score.verdict(_truth("torsion"), wrong)
+    assert not v["top1"] and v["wrong_acceptance"] and v["error_halved"] is None
+    assert v["said"] == "tool_structure.tool_mode.v1"
+    # outside: an unexplained entry within 10 % and nothing accepted
+    out = {"candidates": [], "unexplained": ["unexplained resonance near 655 Hz in the ..."]}
+    assert score.verdict(_truth("outside", 600.0), out)["outside_unexplained"]
+    far = {"candidates": [], "unexplained": [{"frequency": 700.0, "text": "near 700 Hz"}]}
+    v = score.verdict(_truth("outside", 600.0), far)
+    assert v["outside_unexplained"] is False and v["top1"] and v["said"] == "unexplained-only"
+    two = {
+        "candidates": [
+            _cand("axial_stiffness.nut_position.v1", 2, after=0.5),
+            _cand("torsion.coupled_screw.v1", 1, after=3.0),
+            _cand("friction.viscous.v1", 2, accepted=False),
+        ]
+    }
+    v = score.verdict(_truth("torsion+nut_span"), two)
+    assert v["two_rounds"] and v["top1"] and v["said"] == "torsion.coupled_screw.v1"
+    assert v["error_halved"]  # 10 dB before round 1, 0.5 dB after round 2
+    failed = score.verdict(_truth("none"), None, error="timeout after 5 s")
+    assert failed["said"] == "error" and not failed["top1"]
+
+
+def test_figures_and_confusion_count_cases():
+    vs = [
+        score.verdict(_truth("torsion"), {"candidates": [_cand("torsion.coupled_screw.v1", 1)]}),
+        score.verdict(_truth("none"), {"candidates": [_cand("friction.viscous.v1", 1)]}),
+        score.verdict(_truth("none"), {"candidates": []}),
+    ]
+    fig = score.figures(vs)
+    assert fig["top1"]["hits"] == 2 and fig["top1"]["of"] == 3
+    assert fig["wrong_acceptance"]["rate"] == pytest.approx(1 / 3)
+    assert fig["goals"]["wrong_acceptance"] is False
+    rows, cols, counts = score.confusion(vs)
+    assert counts[("none", "friction")] == 1 and counts[("none", "none")] == 1
+    assert "none" in score.format_confusion(vs)
+
+
+# --------------------------------------------------------------------------- runner wiring
+FAKE = """
+import json, sys, time
+from pathlib import Path
+manifest = Path(sys.argv[3])
+truth = json.loads((manifest.parent / "truth.json").read_text())
+mode = truth["id"].split("-")[0]
+if mode == "slow":
+    time.sleep(30)
+if mode == "bad":
+    print("error[E100]: manifest.yaml: frfs: broken", file=sys.stderr)
+    sys.exit(2)
+cands = [{"effect": e, "round": i + 1, "accepted": True, "error_before": 5.0, "error_after": 1.0}
+         for i, e in enumerate(truth["expected"])]
+print(json.dumps({"candidates": cands, "unexplained": []}))
+"""
+
+
+def test_runner_records_results_timeouts_and_errors(tmp_path):
+    fake = tmp_path / "fake_slides.py"
+    fake.write_text(FAKE)
+    folders = []
+    for name, expected in (("good", ["torsion.coupled_screw.v1"]), ("slow", []), ("bad", [])):
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "manifest.yaml").write_text("kind: measurements\n")
+        truth = {"id": f"{name}-0", "class": "torsion" if expected else "none",
+                 "expected": expected}  # fmt: skip
+        (folder / "truth.json").write_text(json.dumps(truth))
+        folders.append(folder)
+    # the fake sees argv = [script, "diagnose", design, manifest, "--json"]
+    vs = run.run_all(folders, workers=2, timeout=3.0, command=f"{sys.executable} {fake}")
+    assert [v["id"] for v in vs] == ["good-0", "slow-0", "bad-0"]
+    assert vs[0]["top1"] and vs[0]["said"] == "torsion.coupled_screw.v1"
+    assert vs[1]["said"] == "error" and "timeout" in vs[1]["error"]
+    assert vs[2]["said"] == "error" and "exit 2" in vs[2]["error"] and "E100" in vs[2]["error"]
+    assert (folders[0] / "diagnose.json").exists()
