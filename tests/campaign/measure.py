@@ -4,13 +4,16 @@ Noise model (:func:`h1`). The analyser averages ``n_d`` (20-100) spectra: the in
 ``X_k`` is complex Gaussian (random excitation), the output ``Y_k = H X_k + N_k`` with
 output noise ``N_k`` of standard deviation ``sigma sqrt(|H|^2 + h_floor^2) sqrt(n_d - 1)``:
 a part proportional to the response (``sigma``, 1-5 %: sensor and excitation jitter,
-leakage) and a floor ``h_floor`` (1-6 % of the FRF's median magnitude: electrical
-noise) that dominates near anti-resonances. Then ``H1 = sum Y_k X_k^* / sum |X_k|^2``
-has the relative complex error ``sigma sqrt(1 + (h_floor / |H|)^2)`` (``E[1 / sum
-|X|^2] = 1 / (n_d - 1)`` for ``n_d`` unit complex Gaussians), and the coherence is the
-estimator's own ``|sum Y X^*|^2 / (sum |X|^2 sum |Y|^2)`` in (0, 1] -- consistent with
-the error by construction (Bendat & Piersol, *Random Data*, 4th ed., §9.2: the random
-error of ``|H1|`` is ``sqrt(1 - gamma^2) / (|gamma| sqrt(2 n_d))``).
+leakage) and a floor ``h_floor`` (1-6 % of the FRF's level within +/- 1/3 octave,
+:func:`envelope`) that dominates in anti-resonances. Then ``H1 = sum Y_k X_k^* / sum
+|X_k|^2`` has the relative complex error ``sigma sqrt(1 + (h_floor / |H|)^2)``
+(``E[1 / sum |X|^2] = 1 / (n_d - 1)`` for ``n_d`` unit complex Gaussians), and the
+coherence is the estimator's own ``|sum Y X^*|^2 / (sum |X|^2 sum |Y|^2)`` in (0, 1] --
+consistent with the error by construction (Bendat & Piersol, *Random Data*, 4th ed.,
+§9.2: the random error of ``|H1|`` is ``sqrt(1 - gamma^2) / (|gamma| sqrt(2 n_d))``).
+A floor relative to the local level rather than to one number per FRF keeps the
+steeply falling position FRFs (80 dB per decade above the axial mode) measurable where
+a real test would make them so (by its excitation level and sensor choice).
 
 Files (:func:`write_case`): one CSV per FRF (``frequency_hz, real, imag, coherence``),
 ``manifest.yaml`` in the schema of ``slides schema measurements`` (the machine is the
@@ -33,26 +36,43 @@ ROOT = Path(__file__).resolve().parents[2]
 DESIGN_FILE = ROOT / "configs" / "hembrug100.yaml"
 
 
-def h1(h_true, rng: np.random.Generator, *, sigma: float, floor: float, averages: int):
-    """(measured H1, coherence) of ``h_true`` (module docstring).
+def envelope(frequency, h, *, width: float = 1.26) -> np.ndarray:
+    """The largest ``|h|`` within ``[f / width, f * width]`` of every point (default: +/-
+    1/3 octave): the level around a point, which a narrow anti-resonance does not lower."""
+    f = np.asarray(frequency, float)
+    mag = np.abs(np.asarray(h, complex))
+    lo = np.searchsorted(f, f / width, side="left")
+    hi = np.searchsorted(f, f * width, side="right")
+    return np.array([mag[a:b].max() for a, b in zip(lo, hi, strict=True)])
+
+
+def noise_sigma(frequency, h_true, *, sigma: float, floor: float) -> np.ndarray:
+    """The relative complex error of :func:`h1` at every point,
+    ``sigma sqrt(1 + (floor * envelope / |H|)^2)`` [-]."""
+    mag = np.abs(np.asarray(h_true, complex))
+    return sigma * np.sqrt(1 + (floor * envelope(frequency, h_true) / mag) ** 2)
+
+
+def h1(frequency, h_true, rng: np.random.Generator, *, sigma: float, floor: float, averages: int):
+    """(measured H1, coherence) of ``h_true`` on ``frequency`` (module docstring).
 
     Parameters
     ----------
+    frequency : array_like
+        Increasing frequencies [Hz] (for the floor's envelope).
     h_true : array_like of complex
         The true FRF.
     rng : numpy.random.Generator
     sigma : float
-        Relative noise well above the floor [-].
+        Relative noise away from anti-resonances [-].
     floor : float
-        Output noise floor as a share of the FRF's median magnitude [-].
+        Output noise floor as a share of the FRF's envelope (:func:`envelope`) [-].
     averages : int
         Number of averaged spectra ``n_d`` (>= 2).
     """
     h = np.asarray(h_true, complex)
-    mag = np.abs(h)
-    hf = floor * np.median(mag)
     nd = int(averages)
-    amp = sigma * np.sqrt(mag**2 + hf**2) * np.sqrt(nd - 1)
+    amp = noise_sigma(frequency, h, sigma=sigma, floor=floor) * np.abs(h) * np.sqrt(nd - 1)
     shape = (h.size, nd)
     x = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)) / np.sqrt(2)
     n = amp[:, None] * (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)) / np.sqrt(2)
@@ -61,12 +81,6 @@ def h1(h_true, rng: np.random.Generator, *, sigma: float, floor: float, averages
     sxx = np.sum(np.abs(x) ** 2, axis=1)
     syy = np.sum(np.abs(y) ** 2, axis=1)
     return sxy / sxx, np.abs(sxy) ** 2 / (sxx * syy)
-
-
-def expected_sigma(h_true, *, sigma: float, floor: float) -> np.ndarray:
-    """The relative complex error of :func:`h1` at every point [-]."""
-    mag = np.abs(np.asarray(h_true, complex))
-    return sigma * np.sqrt(1 + (floor * np.median(mag) / mag) ** 2)
 
 
 def frf_id(case: Case, kind: str, i: int) -> str:
@@ -83,7 +97,7 @@ def write_case(case: Case, folder, *, design: Path = DESIGN_FILE) -> Path:
     for i, p in enumerate(case.positions):
         frfs = case.truth.frfs(p, f)
         for kind in case.kinds:
-            h, coh = h1(frfs[kind], rng, **case.noise)
+            h, coh = h1(f, frfs[kind], rng, **case.noise)
             name = f"{kind}_{i}.csv"
             data = np.column_stack([f, h.real, h.imag, coh])
             np.savetxt(

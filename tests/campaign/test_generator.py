@@ -157,11 +157,13 @@ def test_modal_form_with_friction_equals_the_direct_solve():
 # --------------------------------------------------------------------------- noise
 def test_noise_matches_its_nominal_sigma_and_the_coherence_agrees():
     rng = np.random.default_rng(1)
-    h = np.exp(1j * np.linspace(0, 3, 20000)) * np.geomspace(1.0, 3.0, 20000)
-    sigma, floor, nd = 0.03, 0.01, 40
-    m, coh = measure.h1(h, rng, sigma=sigma, floor=floor, averages=nd)
+    f = np.geomspace(10.0, 3000.0, 20000)
+    h = np.exp(1j * np.linspace(0, 3, f.size)) / f  # smooth: the floor adds only 1 %
+    sigma, floor, nd = 0.03, 0.1, 40
+    m, coh = measure.h1(f, h, rng, sigma=sigma, floor=floor, averages=nd)
     e = (m - h) / h
-    expected = measure.expected_sigma(h, sigma=sigma, floor=floor)
+    expected = measure.noise_sigma(f, h, sigma=sigma, floor=floor)
+    assert np.median(expected) == pytest.approx(sigma, rel=0.02)
     assert np.sqrt(np.mean(np.abs(e / expected) ** 2)) == pytest.approx(1.0, abs=0.03)
     assert np.all((coh > 0) & (coh <= 1))
     # Bendat & Piersol: random error of |H1| = sqrt(1 - g^2) / (|g| sqrt(2 n_d))
@@ -173,37 +175,51 @@ def test_noise_matches_its_nominal_sigma_and_the_coherence_agrees():
 
 
 def test_noise_floor_raises_the_error_at_anti_resonances():
+    """Two-mass anti-resonance: the error there is the floor's, away from it sigma's."""
     rng = np.random.default_rng(2)
-    mag = np.r_[np.full(5000, 1.0), np.full(5000, 0.01)]
-    m, coh = measure.h1(mag.astype(complex), rng, sigma=0.02, floor=0.05, averages=50)
-    e = np.abs(m / mag - 1)
-    low, high = np.sqrt(np.mean(e[5000:] ** 2)), np.sqrt(np.mean(e[:5000] ** 2))
-    expected = measure.expected_sigma(mag, sigma=0.02, floor=0.05)
-    assert low == pytest.approx(expected[-1], rel=0.05)  # 0.02 sqrt(1 + (0.025 / 0.01)^2)
-    assert high == pytest.approx(expected[0], rel=0.05)
-    assert low > 2 * high
-    assert coh[5000:].mean() < coh[:5000].mean()
+    f = np.linspace(20.0, 300.0, 40000)
+    s = 2j * np.pi * f
+    w0 = 2 * np.pi * 100.0
+    h = (s**2 + 2 * 0.01 * w0 * s + w0**2) / (
+        s**2 * (s**2 + 2 * 0.02 * 1.5 * w0 * s + (1.5 * w0) ** 2)
+    )
+    m, coh = measure.h1(f, h, rng, sigma=0.02, floor=0.05, averages=50)
+    e = np.abs(m / h - 1)
+    expected = measure.noise_sigma(f, h, sigma=0.02, floor=0.05)
+    dip = np.abs(f - 100.0) < 1.0
+    far = np.abs(f - 100.0) > 60.0
+    assert expected[dip].min() > 1.5 * 0.02  # |H| is ~1/23 of its envelope there
+    assert np.sqrt(np.mean(e[dip] ** 2)) == pytest.approx(
+        np.sqrt(np.mean(expected[dip] ** 2)), rel=0.2
+    )
+    assert np.sqrt(np.mean(e[far] ** 2)) < 1.5 * 0.02
+    assert coh[dip].mean() < coh[far].mean()
 
 
 # --------------------------------------------------------------------------- plan and files
-def test_plan_is_deterministic_nested_and_balanced():
-    a = cases.plan(30, seed=3)
-    b = cases.plan(30, seed=3)
-    assert [c.id for c in a] == [c.id for c in b]
-    assert [c.truth for c in a] == [c.truth for c in b]
-    counts = {label: sum(c.label == label for c in a) for label in cases.CLASSES}
-    assert max(counts.values()) - min(counts.values()) <= 1
-    assert {c.truth.structure for c in a} == set(tr.STRUCTURES)
-    assert {c.truth.damping for c in a} == set(tr.DAMPING_FORMS)
-    assert {c.subtype for c in a if c.label == "outside"} == set(tr.OUTSIDE_KINDS)
+@pytest.fixture(scope="module")
+def plan18():
+    return cases.plan(18, seed=0)
+
+
+def test_plan_is_deterministic_nested_and_balanced(plan18):
+    counts = {label: sum(c.label == label for c in plan18) for label in cases.CLASSES}
+    assert set(counts.values()) == {2}
+    assert {c.truth.structure for c in plan18} == set(tr.STRUCTURES)
+    assert {c.truth.damping for c in plan18} == set(tr.DAMPING_FORMS)
     # a case does not depend on how many are planned or which classes are chosen
-    only = cases.plan(3, seed=3, classes=["torsion"])
-    assert only[0].truth == next(c.truth for c in a if c.id == "torsion-000")
-    assert cases.plan(3, seed=4, classes=["torsion"])[0].truth != only[0].truth
+    again = cases.plan(2, seed=0, classes=["outside", "torsion"])
+    assert [c.id for c in again] == ["outside-000", "torsion-000"]
+    assert again[1].truth == next(c.truth for c in plan18 if c.id == "torsion-000")
+    assert again[0] == next(c for c in plan18 if c.id == "outside-000")
+    assert cases.make_case("torsion", 0, seed=1).truth != again[1].truth
+    third = cases.make_case("outside", 2, seed=0)  # sub-types cycle with the index
+    kinds = {c.subtype for c in plan18 if c.label == "outside"} | {third.subtype}
+    assert kinds == set(tr.OUTSIDE_KINDS)
 
 
-def test_planned_effects_are_visible_and_within_their_ranges():
-    for c in cases.plan(18, seed=0):
+def test_planned_effects_are_visible_and_within_their_ranges(plan18):
+    for c in plan18:
         t = c.truth
         assert c.expected == cases.CLASSES[c.label]
         if t.torsion is not None:
