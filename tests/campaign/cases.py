@@ -28,8 +28,11 @@ Ranges (real-machine ranges, sources in brackets):
 * nut span: ``a(p) = a0 + direction p`` with either direction; ``a0`` up to 0.5 m beyond
   the travel (z: up to 1.0 m, beyond the design's 0.72 m screw: the true screw is then
   made long enough), the chain stiffness changing by >= 4 % over the measured positions.
-* tool: mass 2-15 % of the slide, 150-700 Hz on a held slide, damping 1-5 %, the
-  accelerometer reading 0.8-1.2 of the tool mass's motion (thesis §2.1.2: 305 Hz).
+* tool: mass 2-15 % of the slide, 150-700 Hz on a held slide, damping 1-5 % (thesis
+  §2.1.2: 305 Hz), the accelerometer on the tool mass. (``Tool.sensor_participation``
+  other than 1 is not drawn: a reading ``x + r (x_tool - x)`` flattens at ``(1 - r) x``
+  above the mode, 10-20 dB off any one-mass tool model at 3 kHz for r = 0.98-0.8 --
+  another structure, not the library's effect with other values.)
 * delay: 0.1-1 ms on the linear encoder, the motor encoder, or both.
 * friction: motor side 1e4-2e5 N s/m (translational; 0.009-0.18 N m s/rad at the 6 mm
   lead), slide 5e3-1e5 N s/m, log-uniform.
@@ -333,7 +336,6 @@ def _hidden(rng, base: tr.Truth, parts: set, subtype: str, case: Case) -> tr.Tru
                 mass_fraction=float(rng.uniform(0.02, 0.15)),
                 frequency=float(rng.uniform(150.0, 700.0)),
                 damping_ratio=float(rng.uniform(0.01, 0.05)),
-                sensor_participation=float(rng.uniform(0.8, 1.2)),
             ),
         )
     if "delay" in parts:

@@ -263,8 +263,12 @@ def describe(v: dict) -> str:
     """What diagnose said, in one line."""
     if v["said"] == "error":
         return f"error: {v['error']}"
+
+    def db(x):
+        return "?" if x is None else f"{x:.2f}"
+
     acc = ", ".join(
-        f"r{a['round']} {short(a['effect'])} ({a['error_before']:.2f}->{a['error_after']:.2f} dB)"
+        f"r{a['round']} {short(a['effect'])} ({db(a['error_before'])}->{db(a['error_after'])} dB)"
         for a in v["accepted"]
     )
     un = ", ".join(f"{f:.0f}" for f in v["unexplained"])

@@ -97,6 +97,11 @@ def test_axial_mode_moves_with_position_only_with_the_nut_span_effect(structure)
     f = [moving.group_frequency("axial", p) for p in (0.05, 0.25, 0.45)]
     assert f[0] < f[1] < f[2]  # the span shortens: the chain stiffens
     assert f[2] / f[0] > 1.05
+    if structure == "lumped":  # EA / a(p) in the chain, the design's nut damping c kept
+        for p in (0.05, 0.45):
+            ref = design.two_mass_frfs(replace(design.Z, effective_length=0.65 - p), F)
+            r = moving.receptances(p, F)
+            np.testing.assert_allclose(r["angle"], ref["motor_angle"], rtol=3e-3)
     other = replace(t, nut_span=tr.NutSpan(0.1, +1))  # a = 0.15 ... 0.55 m
     g = [other.group_frequency("axial", p) for p in (0.05, 0.25, 0.45)]
     assert g[0] > g[1] > g[2]
@@ -139,19 +144,39 @@ def test_tool_mode_is_strongest_at_the_tool():
     assert dev["tool"] > 3 * dev["slide_torque"]
 
 
-def test_modal_form_with_friction_equals_the_direct_solve():
-    """The Woodbury friction update of the modal solve: a one-mode axial chain has the
-    same damping in the modal and Rayleigh forms, so both must agree."""
-    fr = tr.Friction(motor=5e4, slide=2e4)
-    a = tr.Truth(design.Z, structure="lumped", damping="modal", friction=fr).receptances(0.2, F)
-    b = tr.Truth(design.Z, structure="lumped", damping="rayleigh", friction=fr).receptances(0.2, F)
-    for k in a:
-        np.testing.assert_allclose(a[k], b[k], rtol=1e-4)
-    # friction flattens the motor FRF at low frequency (speed -> finite, phase -> 0)
-    s = 2j * np.pi * F
-    speed = s * a["angle"]
-    assert abs(np.angle(speed[0])) < abs(np.angle(s[0] * b["angle"][0])) + 1e-12
-    assert abs(np.angle(speed[0])) < math.radians(60)
+def test_modal_form_of_a_one_mode_drive_train_is_a_dashpot_across_the_coupling():
+    """The lumped drive train (rotor, coupling, rigid screw) has one elastic mode, at
+    sqrt(k_c (1/J_m + 1/J_s)) when free at the nut: its modal damping matrix is then
+    exactly 2 zeta / w k_c across the coupling, and nothing else."""
+    tor = _torsion(damping_ratio=0.03)
+    t = tr.Truth(design.Z, structure="lumped", damping="modal", torsion=tor)
+    sys_ = t.assemble(0.2)
+    _, c_modal = sys_.damped("modal", t.group_damping())
+    c_rest = c_modal - design.Z.axial_damping / design.Z.chain() * sys_.stiffness["axial"]
+    d = design.Z
+    j_s = (1 - tor.coupling_split) * d.coupling_inertia + tor.hub_inertia + d.screw_inertia
+    j_m = d.total_inertia - j_s
+    w_free = math.sqrt(tor.coupling_stiffness * (1 / j_m + 1 / j_s))
+    expected = 2 * 0.03 / w_free * sys_.stiffness["torsion"]
+    np.testing.assert_allclose(c_rest, expected, atol=1e-12 * np.abs(expected).max())
+    # the distributed screw has more modes: not one dashpot
+    dist = replace(t, structure="distributed")
+    sys_d = dist.assemble(0.2)
+    c_d = sys_d.damped("modal", dist.group_damping())[1]
+    kt = sys_d.stiffness["torsion"]
+    assert np.count_nonzero(np.abs(c_d) > 1e-12 * np.abs(c_d).max()) > np.count_nonzero(kt)
+
+
+def test_viscous_friction_flattens_the_motor_frf_at_low_frequency():
+    t = tr.Truth(design.Z, structure="lumped")
+    f = np.array([2.0, 5.0])
+    s = 2j * np.pi * f
+    plain = s * t.receptances(0.2, f)["angle"]
+    motor = s * replace(t, friction=tr.Friction(motor=1e5)).receptances(0.2, f)["angle"]
+    np.testing.assert_allclose(np.angle(plain), -np.pi / 2, atol=1e-3)  # 1 / (J s)
+    # b / (2 pi M) = 8.6 Hz corner: the phase lifts towards 0, the magnitude drops
+    assert np.all(np.angle(motor) > np.angle(plain) + 0.5)
+    assert np.all(np.abs(motor) < np.abs(plain))
 
 
 # --------------------------------------------------------------------------- noise

@@ -36,8 +36,12 @@ what "no nut-span effect" means). The torsional nut point always moves with the 
 Damping forms (:data:`DAMPING_FORMS`), applied per *group* of springs (axial chain,
 torsion, tool, outside), each group with a damping ratio at its own reference mode:
 
-``modal``       modal damping ratio per undamped mode, the groups' ratios weighted by
-                the mode's strain energy in each group (modal strain energy method);
+``modal``       the drive train's own modes (rotor, coupling, screw, free at the nut)
+                each with the torsion group's ratio, ``C = M Phi diag(2 zeta w) Phi^T M``
+                on the rotational DOFs; the other groups as ``rayleigh``. (A modal
+                damping matrix of the whole axis would couple the rotor's velocity
+                into the tool and slide -- non-local forces that lift the tool FRF by
+                20-35 dB at 3 kHz -- so it is applied per component.)
 ``rayleigh``    stiffness-proportional ``C_g = beta_g K_g`` per group, ``beta_g = 2 zeta_g
                 / omega_g`` (no mass term: the axis floats, ``alpha M`` would be friction
                 to ground);
@@ -45,10 +49,12 @@ torsion, tool, outside), each group with a damping ratio at its own reference mo
 ``discrete``    dashpots on the contact springs only (coupling, tool, outside); the
                 screw's torsional elements undamped.
 
-The axial chain is the nominal part: in every form but ``modal`` it keeps the design's
-viscous damping, ``c_i / k_i = c / k`` on each of its springs (side plate, bearings, screw
-elements, nut), which in series is exactly the design's ``c = 3e-5 s * k_nut`` across the
-chain; ``modal`` gives its mode the design's ratio. A hysteretic or contacts-only chain
+The axial chain is the nominal part: in every form it keeps the design's viscous
+damping, ``c_i / k_i = c / k(p)`` on each of its springs (side plate, bearings, screw
+elements, nut; ``k(p)`` the chain's static stiffness at the slide position), which in
+series is exactly the design's ``c = 3e-5 s * k_nut`` across the chain -- also when the
+nut span changes ``k`` (the nut's damping does not depend on where it sits, thesis ch. 4
+assumption 4). A hysteretic or contacts-only chain
 damping loses the design's ``c s`` zero at ``k / (2 pi c) = 1.7 kHz`` and changes the
 slide FRFs above 1 kHz by 40-150 %, which is not "nominal".
 
@@ -381,6 +387,7 @@ class Truth:
         return b.build(
             inputs=torque,
             outputs={"angle": angle, "slide": reading, "tool": tool_point},
+            axial_beta=d.axial_damping / d.chain(a),
         )
 
     def _zeta_omega(self, group: str) -> tuple[float, float]:
@@ -504,7 +511,7 @@ class _Builder:
     def ground_damper(self, b: dict[int, float], c: float) -> None:
         self.dampers.append((dict(b), float(c)))
 
-    def build(self, inputs, outputs) -> _System:
+    def build(self, inputs, outputs, axial_beta: float) -> _System:
         n = len(self.names)
         m = np.zeros((n, n))
         for i, j, v in self.masses:
@@ -527,23 +534,29 @@ class _Builder:
             friction=friction,
             input=_vec(inputs, n),
             outputs={k: _vec(v, n) for k, v in outputs.items()},
+            axial_beta=axial_beta,
         )
 
 
 def _direct(s, k, c, m, b, lt) -> np.ndarray:
-    """``lt (K + s C + s^2 M)^-1 b`` at every ``s``: batched dense for small models,
-    one banded LU per frequency for the finite-element ones."""
+    """``lt (K + s C + s^2 M)^-1 b`` at every ``s``: one banded LU per frequency after a
+    reverse Cuthill-McKee ordering (the meshes are chains); batched dense solves when
+    the band is wide (small models, a modally damped screw)."""
     n = m.shape[0]
-    if n <= 40:
-        a = k[None] + s[:, None, None] * c[None] + (s**2)[:, None, None] * m[None]
-        q = np.linalg.solve(a, np.broadcast_to(b.astype(complex), (s.size, n))[..., None])
-        return lt @ q[..., 0].T
-    # banded LU after a reverse Cuthill-McKee ordering (the meshes are chains)
     pattern = (k != 0) | (c != 0) | (m != 0)
     perm = reverse_cuthill_mckee(sp.csr_matrix(pattern), symmetric_mode=True)
     ix = np.ix_(perm, perm)
     i, j = np.nonzero(pattern[ix])
     bw = int(np.abs(i - j).max())
+    if n <= 40 or bw > 24:
+        y = np.empty((lt.shape[0], s.size), complex)
+        rhs = b.astype(complex)
+        for lo in range(0, s.size, 32):
+            sc = s[lo : lo + 32]
+            a = k[None] + sc[:, None, None] * c[None] + (sc**2)[:, None, None] * m[None]
+            q = np.linalg.solve(a, np.broadcast_to(rhs, (sc.size, n))[..., None])[..., 0]
+            y[:, lo : lo + sc.size] = lt @ q.T
+        return y
 
     def band(x):
         ab = np.zeros((2 * bw + 1, n), complex)
@@ -578,6 +591,7 @@ class _System:
     friction: list
     input: np.ndarray
     outputs: dict[str, np.ndarray]
+    axial_beta: float = 0.0
 
     @property
     def k(self) -> np.ndarray:
@@ -597,45 +611,37 @@ class _System:
         """Output responses to a unit input at the complex frequencies ``s``."""
         names = list(self.outputs)
         lt = np.array([self.outputs[k] for k in names])
-        if form == "modal":
-            y = self._solve_modal(s, groups, lt)
-        else:
-            if form == "rayleigh":
-                k = self.k
-                c = sum(2 * groups[g][0] / groups[g][1] * kg for g, kg in self.stiffness.items())
-            else:  # the axial chain keeps the design's viscous c / k (module docstring)
-                zeta, w = groups["axial"]
-                c = 2 * zeta / w * self.stiffness["axial"]
-                k = self.k
-                if form == "hysteretic":
-                    k = k + sum(
-                        2j * groups[g][0] * kg for g, kg in self.stiffness.items() if g != "axial"
-                    )
-                else:  # discrete
-                    c = c + self.discrete
-            for v, cf in self.friction:
-                c = c + cf * np.outer(v, v)
-            y = _direct(s, k, c, self.mass, self.input, lt)
+        k, c = self.damped(form, groups)
+        y = _direct(s, k, c, self.mass, self.input, lt)
         return dict(zip(names, y, strict=True))
 
-    def _solve_modal(self, s, groups, lt):
-        """Modal damping per mode (strain-energy weighted) plus friction by Woodbury."""
-        f, phi, share = self.modes()
-        w = 2 * np.pi * f
-        zeta = sum(groups[g][0] * share[g] for g in share)
-        d = w[None, :] ** 2 + 2 * (zeta * w)[None, :] * s[:, None] + s[:, None] ** 2  # (nf, n)
-        gin = phi.T @ self.input  # (n,)
-        out = lt @ phi  # (no, n)
-        dinv = 1.0 / d
-        eta = dinv * gin[None, :]
-        if self.friction:
-            wv = np.array([phi.T @ v for v, _ in self.friction]).T  # (n, r)
-            cf = np.array([c for _, c in self.friction])
-            dw = dinv[:, :, None] * wv[None, :, :]  # (nf, n, r)
-            small = np.einsum("nr,fns->frs", wv, dw)  # W^T D^-1 W
-            r = len(cf)
-            small = small + np.eye(r)[None] / (s[:, None, None] * cf[None, None, :])
-            rhs = np.einsum("nr,fn->fr", wv, eta)
-            corr = np.linalg.solve(small, rhs[..., None])[..., 0]
-            eta = eta - np.einsum("fnr,fr->fn", dw, corr)
-        return out @ eta.T
+    def damped(self, form: str, groups: dict) -> tuple[np.ndarray, np.ndarray]:
+        """(stiffness, possibly complex; viscous damping) of the damping ``form``."""
+        c = self.axial_beta * self.stiffness["axial"]  # the design's c (module docstring)
+        k = self.k
+        others = {g: kg for g, kg in self.stiffness.items() if g != "axial"}
+        if form == "hysteretic":
+            k = k + sum(2j * groups[g][0] * kg for g, kg in others.items())
+        elif form == "discrete":
+            c = c + self.discrete
+        else:  # rayleigh; modal: rayleigh but the drive train's own modes for torsion
+            for g, kg in others.items():
+                if not (form == "modal" and g == "torsion"):
+                    c = c + 2 * groups[g][0] / groups[g][1] * kg
+            if form == "modal" and "torsion" in others:
+                c = c + self._torsion_modal(others["torsion"], groups["torsion"][0])
+        for v, cf in self.friction:
+            c = c + cf * np.outer(v, v)
+        return k, c
+
+    def _torsion_modal(self, kt: np.ndarray, zeta: float) -> np.ndarray:
+        """``M Phi diag(2 zeta w) Phi^T M`` of the drive train alone (free at the nut)."""
+        idx = np.flatnonzero(np.any(kt != 0, axis=1))
+        m = self.mass[np.ix_(idx, idx)]
+        lam, phi = sla.eigh(kt[np.ix_(idx, idx)], m)
+        w = np.sqrt(np.clip(lam, 0.0, None))
+        w[w < 1e-6 * w.max()] = 0.0
+        mp = m @ phi
+        out = np.zeros_like(self.mass)
+        out[np.ix_(idx, idx)] = (mp * (2 * zeta * w)) @ mp.T
+        return out
