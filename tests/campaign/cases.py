@@ -12,8 +12,10 @@ index in :data:`CLASSES`): structure ``STRUCTURES[(k + c) % 2]``, damping form
 ``DAMPING_FORMS[(k // 2 + c) % 4]`` (every structure x form pair in 8 consecutive
 cases), sub-type ``k % 3`` (delay: position path / speed path / both; friction: motor /
 slide / both; outside: encoder head / guideway rocking / motor mount), axis x when
-``(k + c) % 5 == 4`` (else z), nominal values spread by ``spread`` (a "robust" case)
-when ``(k + 2 c) % P == P - 1`` with ``P = round(1 / robust_share)``.
+``(k + c) % 5 == 4`` (else z), nut direction (``d a / d p``; -1 is the Hembrug z axis,
+diagnose's default) -1 when ``k % 4`` is 0 or 3, else +1 (both directions with both
+structures and within each damping-form pair), nominal values spread by ``spread`` (a
+"robust" case) when ``(k + 2 c) % P == P - 1`` with ``P = round(1 / robust_share)``.
 
 Ranges (real-machine ranges, sources in brackets):
 
@@ -288,7 +290,7 @@ def _hidden(rng, base: tr.Truth, parts: set, subtype: str, case: Case) -> tr.Tru
     fmax = case.grid["fmax"]
     fmin = case.grid["fmin"]
     if "nut_span" in parts:
-        direction = int(rng.choice((-1, 1)))
+        direction = _direction(case.index)
         if direction < 0:
             a0 = float(rng.uniform(hi + 0.05, hi + 0.5))
         else:
@@ -305,7 +307,7 @@ def _hidden(rng, base: tr.Truth, parts: set, subtype: str, case: Case) -> tr.Tru
         if t.nut_span is not None:
             a0, direction = t.nut_span.span_at_zero, t.nut_span.direction
         else:
-            direction = int(rng.choice((-1, 1)))
+            direction = _direction(case.index)
             if direction < 0:
                 a0 = float(rng.uniform(hi + 0.05 * length, 0.95 * length))
             else:
@@ -385,6 +387,11 @@ def _hidden(rng, base: tr.Truth, parts: set, subtype: str, case: Case) -> tr.Tru
         if not 1.5 * fmin < fo < 0.8 * fmax:
             return None
     return t
+
+
+def _direction(k: int) -> int:
+    """The nut's direction of travel for case ``k``: -1, +1, +1, -1, ... (module docstring)."""
+    return -1 if k % 4 in (0, 3) else 1
 
 
 #: which Truth field each class part switches on

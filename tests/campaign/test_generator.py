@@ -238,6 +238,8 @@ def test_plan_is_deterministic_nested_and_balanced(plan18):
     assert again[1].truth == next(c.truth for c in plan18 if c.id == "torsion-000")
     assert again[0] == next(c for c in plan18 if c.id == "outside-000")
     assert cases.make_case("torsion", 0, seed=1).truth != again[1].truth
+    spans = [c.truth.nut_span.direction for c in plan18 if c.truth.nut_span is not None]
+    assert sorted(spans) == [-1, -1, 1, 1]  # nut_span-000/001, torsion+nut_span-000/001
     third = cases.make_case("outside", 2, seed=0)  # sub-types cycle with the index
     kinds = {c.subtype for c in plan18 if c.label == "outside"} | {third.subtype}
     assert kinds == set(tr.OUTSIDE_KINDS)

@@ -261,6 +261,8 @@ class Truth:
         d = self.design
         w_ax = 2 * math.pi * d.axial_frequency()
         beta_ax = d.axial_damping / d.chain()
+        # the design's ratio at its axial mode, for reference: the chain's dashpots follow
+        # c / k(p) at every position (assemble)
         out = {"axial": (beta_ax * w_ax / 2, w_ax)}
         if self.tool is not None:
             out["tool"] = (self.tool.damping_ratio, 2 * math.pi * self.tool.frequency)
