@@ -56,9 +56,13 @@ def main(argv=None) -> int:
     from campaign import measure, run, score
 
     classes = args.classes.split(",") if args.classes else None
-    plan = cs.plan(
-        args.n, args.seed, classes=classes, robust_share=args.robust_share, spread=args.spread
-    )
+    try:
+        plan = cs.plan(
+            args.n, args.seed, classes=classes, robust_share=args.robust_share, spread=args.spread
+        )
+    except ValueError as exc:
+        print(f"error: --classes: {exc}", file=sys.stderr)
+        return 2
     out = args.out or Path(tempfile.mkdtemp(prefix=f"campaign-{args.seed}-"))
     out.mkdir(parents=True, exist_ok=True)
     print(f"{len(plan)} cases in {out}", flush=True)

@@ -14,8 +14,9 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from . import score
@@ -81,20 +82,22 @@ def run_all(
     """
     cmd = slides_command(command)
     extra = diagnose_options(cmd, env)
-    out: dict[int, dict] = {}
+    lock = threading.Lock()
+
+    def report(job):
+        if echo is not None and job.exception() is None:
+            with lock:
+                echo(job.result())
+
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        jobs = {}
-        for i, f in enumerate(folders):
+        jobs = []
+        for f in folders:
             job = pool.submit(
                 run_case, f, cmd, design=design, timeout=timeout, extra=extra, env=env
             )
-            jobs[job] = i
-        for job in as_completed(jobs):
-            v = job.result()
-            out[jobs[job]] = v
-            if echo is not None:
-                echo(v)
-    return [out[i] for i in range(len(out))]
+            job.add_done_callback(report)  # progress while later cases are still written
+            jobs.append(job)
+    return [job.result() for job in jobs]
 
 
 def child_env(saved: dict[str, str | None]) -> dict[str, str]:
