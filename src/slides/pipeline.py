@@ -117,10 +117,12 @@ def params_for_axis(
     if not slide_position:
         return p
     moved = {}
+    rate = getattr(p, "span_rate", None)  # an effect's own nut travel per slide travel
+    rate = nut_direction if rate is None else rate
     for name in POSITION_FIELDS:
         value = getattr(p, name, None)
         if value is not None:
-            moved[name] = float(value) + nut_direction * float(slide_position)
+            moved[name] = float(value) + rate * float(slide_position)
     if not moved:
         return p
     data = p.model_dump()

@@ -123,25 +123,34 @@ def test_bic_counts_parameters():
 def test_fit_fields_skip_design_values():
     from slides.effects import registry
 
+    # issue 12: the effects name what a diagnosis fits (Effect.fit stages), effective
+    # parameters included; the screw's length, G and rho (design values) are not fitted
     tor = [f.name for f in prm.fit_fields(registry.get("torsion", "torsion.coupled_screw.v1"))]
-    assert tor == ["coupling_stiffness", "damping_ratio", "screw_side_inertia", "nut_position"]
+    assert tor == [
+        "coupling_stiffness",
+        "damping_ratio",
+        "screw_side_inertia",
+        "torsional_stiffness_factor",
+        "screw_inertia_factor",
+    ]
     ax = [
         f.name
         for f in prm.fit_fields(registry.get("axial_stiffness", "axial_stiffness.nut_position.v1"))
     ]
-    assert ax == ["nut_position"]  # screw_length / effective_length repeat the design
+    assert ax == ["nut_position", "span_rate"]  # screw_length / effective_length: the design
     cl = [f.name for f in prm.fit_fields(registry.get("current_loop", "current_loop.lag.v1"))]
     # bandwidth repeats the design's drive.current_loop.bandwidth (in needs): its
     # alternative time_constant is fitted
     assert cl == ["time_constant", "dead_time"]
 
 
-def test_position_bounds_keep_the_nut_on_the_screw(machine):
+def test_position_bounds_keep_a_span_at_every_position(machine):
     # z screw 0.72 m, data at 160-480 mm, nut approaching the motor: a0 - 0.48 >= 1 %
-    # of the screw and a0 <= 99 % of it (also at slide position 0)
+    # of the screw; issue 12: the span may reach 3 screw lengths (the design's screw
+    # length may be wrong; a diagnosis reports the field), a0 <= 3 x 0.72 - 1 %
     spec = prm.FieldSpec("nut_position", 0.0, 20.0, "m", None, True)
     lo, hi = prm.position_bounds(spec, machine, "z", [0.16, 0.288, 0.48], -1)
-    assert lo == pytest.approx(0.48 + 0.0072) and hi == pytest.approx(0.72 - 0.0072)
+    assert lo == pytest.approx(0.48 + 0.0072) and hi == pytest.approx(3 * 0.72 - 0.0072)
 
 
 def test_undetermined_parameters_are_reported():

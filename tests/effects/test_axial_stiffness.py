@@ -95,10 +95,18 @@ def test_appendix_a_trend_with_one_parameter(axes):
     assert np.all(np.diff(away) < 0)
 
 
-def test_nut_outside_the_screw_is_an_error(axes):
+def test_nut_beyond_the_screw_is_an_effective_span_and_no_span_an_error(axes):
+    # issue 12: a span longer than the design's screw (0.72 m) is an effective value a
+    # measured axis may want (a wrong screw length in the design); the diagnosis reports
+    # the suspect field. A nut that leaves no screw before the fixed bearing is an error.
     ax, mech, _ = axes["z"]
+    long = A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=0.8))
+    assert long.screw_span == pytest.approx(0.8)
+    assert long.k_screw == pytest.approx(mech.k_screw * ax.screw.effective_length / 0.8)
     with pytest.raises(EffectError, match="no screw between"):
-        A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=0.8))
+        A.mechanics(
+            AxisContext("z", ax), mech, A.Params(nut_position=0.8, fixed_end="far_end")
+        )
     with pytest.raises(EffectError, match="screw_length"):
         A.mechanics(AxisContext("z"), mech, A.Params(nut_position=0.3))
 

@@ -101,15 +101,15 @@ def at_bound(p: FreeParameter, value: float, margin: float = 0.01) -> bool:
     return bool(t < margin or t > 1 - margin)
 
 
-def _lines(free, centre, lo, hi, per_line: int) -> list[np.ndarray]:
+def _lines(free, centre, lo, hi, per_line: int, per_decade: int = 6) -> list[np.ndarray]:
     """Points on lines through ``centre`` along each fit coordinate (``per_line`` each, at
-    least 6 per decade of a log range: a delay's basin is about +-40 %, the phase wraps
-    beyond 1 / (2 f_max))."""
+    least ``per_decade`` per decade of a log range: a delay's basin is about +-40 %, the
+    phase wraps beyond 1 / (2 f_max))."""
     pts = []
     for j, p in enumerate(free):
         m = per_line
         if p.scale == "log":
-            m = max(per_line, math.ceil(6 * (hi[j] - lo[j]) / math.log(10)))
+            m = max(per_line, math.ceil(per_decade * (hi[j] - lo[j]) / math.log(10)))
         for t in np.linspace(lo[j], hi[j], m):
             u = np.array(centre, float)
             u[j] = t
@@ -125,6 +125,102 @@ def _halton(k: int, lo, hi, n: int) -> list[np.ndarray]:
     return list(lo + h * (hi - lo))
 
 
+def coarse(objective: Objective, *, extra: list | None = None, per_line: int = 10, keep: int = 3):
+    """The global look at a unit: a scan on thinned data, its best distinct points.
+
+    Lines through the start along each coordinate (``per_line`` points, at least 4 per
+    decade of a log range), a scrambled Halton sample of ``4 k`` points, ``extra`` value
+    vectors [SI] (e.g. the effect's null, a frequency parameter at the residual's mode
+    frequencies), then lines through the best point so far (``per_line`` again), each
+    evaluated on the data thinned to ``options.fast_points`` per FRF.
+
+    Returns
+    -------
+    best : list of ndarray
+        Up to ``keep`` best points [SI], best first, at least 5 % of a range apart.
+    chi2 : float
+        The best point's chi^2 on the thinned data (inf when none could be evaluated).
+    nfev : int
+    """
+    free = objective.free
+    k = len(free)
+    fast = objective.with_data(objective.data.thinned(objective.options.fast_points))
+    if k == 0:
+        return [np.zeros(0)], _cost(fast, np.zeros(0)), 1
+    lo = objective.coordinates([p.lower for p in free])
+    hi = objective.coordinates([p.upper for p in free])
+    u0 = np.clip(objective.coordinates([p.start for p in free]), lo, hi)
+    pts = [u0, *_lines(free, u0, lo, hi, per_line, per_decade=4), *_halton(k, lo, hi, 4 * k)]
+    for v in extra or ():
+        pts.append(np.clip(objective.coordinates(v), lo, hi))
+    costs = [_cost(fast, u) for u in pts]
+    best = pts[int(np.argmin(costs))]
+    more = _lines(free, best, lo, hi, per_line, per_decade=4)
+    costs += [_cost(fast, u) for u in more]
+    pts += more
+    order = np.argsort(costs)
+    out: list[np.ndarray] = []
+    for i in order:
+        u = pts[i]
+        if not math.isfinite(costs[i]):
+            break
+        if all(np.max(np.abs(u - c) / (hi - lo + 1e-12)) > 0.05 for c in out):
+            out.append(u)
+        if len(out) >= keep:
+            break
+    if not out:
+        out = [u0]
+    return [objective.values(u) for u in out], float(costs[order[0]]), len(pts)
+
+
+def local(objective: Objective, starts, *, thin_iterations: int = 12, full_iterations: int = 6):
+    """Least squares from each of ``starts`` [SI] on thinned data, the best polished on the
+    full data (``*_iterations`` limit the trust-region steps; each step costs ``k + 1``
+    evaluations for the finite-difference Jacobian).
+
+    Returns
+    -------
+    FitResult
+    """
+    from scipy.optimize import least_squares
+
+    free = objective.free
+    k = len(free)
+    if k == 0:
+        ev = objective.evaluate(())
+        return FitResult((), np.zeros(0), np.zeros(0), ev, 1, "nothing to fit")
+    lo = objective.coordinates([p.lower for p in free])
+    hi = objective.coordinates([p.upper for p in free])
+    eps = 1e-9 * (hi - lo)
+    fast = objective.with_data(objective.data.thinned(objective.options.fast_points))
+
+    def run(obj, u_start, n_max):
+        u_start = np.clip(u_start, lo + eps, hi - eps)
+        return least_squares(
+            obj.residuals,
+            u_start,
+            bounds=(lo, hi),
+            method="trf",
+            x_scale="jac",
+            diff_step=1e-6,
+            max_nfev=n_max,
+        )
+
+    nfev, best = 0, None
+    for v in starts:
+        r = run(fast, objective.coordinates(v), thin_iterations)
+        nfev += r.nfev * (k + 1)
+        if best is None or r.cost < best.cost:
+            best = r
+    final = run(objective, best.x, full_iterations)
+    nfev += final.nfev * (k + 1)
+    values = objective.values(final.x)
+    ev = objective.evaluate(values)
+    logs = np.array([p.scale == "log" for p in free])
+    sigma = _sigma(final.jac, ev.residuals, np.where(logs, values, 1.0))
+    return FitResult(free, values, sigma, ev, nfev, final.message)
+
+
 def fit(
     objective: Objective,
     *,
@@ -135,6 +231,7 @@ def fit(
     also: dict | None = None,
     reference: float | None = None,
     progress=None,
+    extra: list | None = None,
 ) -> FitResult:
     """Least squares over log-parameters within bounds, started from a coarse scan.
 
@@ -165,6 +262,9 @@ def fit(
     progress : callable, optional
         ``progress(line)`` after the scan and before each least-squares run (the CLI
         prints the lines on stderr; nothing is printed here).
+    extra : list of array_like, optional
+        More scan points [SI] (e.g. the effect's null, or a frequency parameter at the
+        residual's mode frequencies).
 
     Returns
     -------
@@ -218,6 +318,11 @@ def fit(
                     lb = sweep[int(np.argmin(lc2))]
                 costs.append(_cost(fast, lb))
                 pts.append(lb)
+        if extra:
+            more = [np.clip(objective.coordinates(v), lo, hi) for v in extra]
+            costs += [_cost(fast, u) for u in more]
+            nfev += len(more)
+            pts += more
         if also:
             ua = objective.coordinates(
                 [min(max(also.get(p.field, p.start), p.lower), p.upper) for p in free]

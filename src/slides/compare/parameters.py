@@ -5,7 +5,7 @@ is raised to :data:`FLOOR` times the upper bound); a parameter whose bounds stra
 coupling) is fitted on a linear scale. By default an effect's fitted parameters are its
 float fields with numeric bounds (:func:`fit_fields`), except those that repeat a
 design value the effect reads (its ``needs``, e.g. ``screw_length``) and the entries of
-:data:`NOT_FITTED`; :data:`FIT_DEFAULTS` (or an effect's own ``fit`` attribute) names
+:data:`NOT_FITTED`; an effect's own ``fit`` stages (:class:`~slides.effects.base.Effect`) name
 them explicitly where that rule would fit geometry the data cannot separate. A position field (``nut_position``) is the nut position at slide
 position 0 (:mod:`.model_frf`); its bounds also keep the nut on the screw at every
 measured position. A design field (``axes.x.stiffness.side_plate``) is fitted between a
@@ -32,18 +32,6 @@ from slides.model.units import UnitTag
 
 #: Parameters that the diagnosis never fits, with the reason (slot, field) -> why.
 NOT_FITTED: dict[tuple[str, str], str] = {}
-
-#: The parameters a diagnosis fits for effects whose bounded fields mostly repeat design
-#: values or geometry that the data cannot separate (an effect may instead declare a
-#: ``fit`` attribute with the same meaning; the generic rule covers every other effect).
-FIT_DEFAULTS: dict[str, tuple[str, ...]] = {
-    # the other axis's mode (frequency, damping, masses) comes from the design
-    # (the pipeline passes its mechanics; slides.pipeline.other_axis_params): only the coupling
-    "cross_coupling.other_axis.v1": ("coupling",),
-    # pad layout, slide inertia and lever arms are geometry; the pads' stiffness sets the
-    # rigid-body frequencies and the modal damping their peaks
-    "hydrostatics.rigid_body.v1": ("pad_stiffness", "damping_ratio"),
-}
 
 #: A lower bound of 0 becomes this fraction of the upper bound (log-space fit): e.g. a
 #: 5 us floor for a delay bounded by 50 ms (2 deg of phase at 1 kHz), 2e-5 for a
@@ -113,7 +101,8 @@ def fit_fields(effect: Effect) -> tuple[FieldSpec, ...]:
     ['position_delay', 'speed_delay']
     """
     out = []
-    chosen = getattr(effect, "fit", None) or FIT_DEFAULTS.get(effect.name)
+    stages = getattr(effect, "fit", None) or ()
+    chosen = tuple(n for stage in stages for n in stage) or None
     for name, info in effect.params.model_fields.items():
         if name in ("axes", "z", "x") or (effect.slot, name) in NOT_FITTED:
             continue
@@ -193,15 +182,24 @@ class FreeParameter:
         return np.exp(u) if self.scale == "log" else np.asarray(u, float)
 
 
+#: A fitted bearing-to-nut span may reach this multiple of the design's screw length: the
+#: design's length may be wrong, and a diagnosis reports the field (issue 12).
+SPAN_REACH = 3.0
+
+
 def position_bounds(
     spec: FieldSpec, machine: Machine, axis: str, positions, nut_direction: int
 ) -> tuple[float, float]:
-    """Bounds of a nut position at slide 0 that keep the nut inside the screw everywhere."""
-    length = machine.axis(axis).screw.length
+    """Bounds of a nut position at slide 0 that keep a span at every measured position:
+    more than 1 % of the screw, less than :data:`SPAN_REACH` screw lengths (a fixed-fixed
+    screw: the nut between its bearings)."""
+    screw = machine.axis(axis).screw
+    length = screw.length
+    reach = length if screw.supports == "fixed-fixed" else SPAN_REACH * length
     eps = 0.01 * length
     p = np.r_[0.0, np.asarray(positions, float)]
     lo = max(spec.lower, float(np.max(eps - nut_direction * p)))
-    hi = min(spec.upper, float(np.min(length - eps - nut_direction * p)))
+    hi = min(spec.upper, float(np.min(reach - eps - nut_direction * p)))
     if not hi > lo:
         raise ValidationError(
             f"no nut position keeps the nut on the {axis} screw ({length:g} m) at every "

@@ -222,19 +222,22 @@ class Objective:
         return (axis, x if axis == "x" else z)
 
     def models(self, values) -> dict[tuple, pl.AxisModel]:
-        """The evaluated axis model at every setting of the data (keyed by setting)."""
+        """The evaluated axis model at every setting of the data (keyed by setting).
+
+        Where no effect on an axis has a position field set (nothing moves with the
+        slide), every setting of that axis shares one model (one plant solve per grid).
+        """
         spec = self.spec.with_values(self.free, values) if self.free else self.spec
-        effects = None
+        effects = spec.effect_set()
+        moving = {a: self._moves(effects, a) for a in self.data.axes}
         built: dict[tuple, pl.AxisModel] = {}
         out = {}
         for s in self.data.settings:
-            key = self.model_key(s)
+            key = self.model_key(s) if moving.get(s[0], True) else (s[0],)
             if key not in built:
                 if s[0] not in self._touched and key in self._fixed_models:
                     built[key] = self._fixed_models[key]
                 else:
-                    if effects is None:
-                        effects = spec.effect_set()
                     built[key] = pl.axis_model(
                         spec.machine,
                         s[0],
@@ -246,6 +249,17 @@ class Objective:
                         self._fixed_models[key] = built[key]
             out[s] = built[key]
         return out
+
+    @staticmethod
+    def _moves(effects, axis: str) -> bool:
+        """Whether an effect on ``axis`` has a position field set (moves with the slide)."""
+        for _, params in effects:
+            here = pl.params_for_axis(params, axis)
+            if here is not None and any(
+                getattr(here, name, None) is not None for name in pl.POSITION_FIELDS
+            ):
+                return True
+        return False
 
     def evaluate(self, values=()) -> Evaluation:
         """Model against data at ``values`` [SI]."""

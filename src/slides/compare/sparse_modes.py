@@ -7,12 +7,12 @@ mode the model has at the wrong frequency is a pole of ``R`` at the measured fre
 
 ``R(s) - 1 ~ c0 + sum_k (a_k w_k^2 + b_k 2 zeta w_k s) / (s^2 + 2 zeta w_k s + w_k^2)``
 
-on a fixed, log-spaced grid of poles ``w_k`` (one damping ``zeta``), with the real
-coefficients ``(a_k, b_k)`` of each pole a group under an L1 penalty (the group lasso,
-Yuan & Lin 2006), weighted by the measurement's own ``1 / sigma``. The problem is convex
-(solved with cvxpy), so its optimum is global and needs no start; with the penalty at
-the noise level (the "universal" threshold ``sqrt(2 ln p)`` of Donoho & Johnstone 1994
-on unit-norm columns) pure noise gives no pole at all, and a missing mode gives a few
+on a fixed, log-spaced grid of poles ``w_k`` (one damping ``zeta``), with an L1 penalty
+on the real coefficients ``(a_k, b_k)`` (the lasso, Tibshirani 1996), weighted by the
+measurement's own ``1 / sigma``. The problem is a convex quadratic program (solved with
+cvxpy and OSQP), so its optimum is global and needs no start; with the penalty at the
+noise level (the "universal" threshold ``sqrt(2 ln p)`` of Donoho & Johnstone 1994 on
+unit-norm columns) pure noise gives no pole at all, and a missing mode gives a few
 adjacent grid poles, merged into one mode (:func:`modes`). Each mode is then refined by
 non-linear least squares on its band (frequency, damping, strength).
 
@@ -31,9 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Grid poles per decade of frequency (a pole every ~4.7 %, i.e. within the half-power
-#: band of a mode with 2.4 % damping).
-POLES_PER_DECADE = 50
+#: Grid poles per decade of frequency (a pole every ~5.9 %: within the half-power band
+#: of a mode with 3 % damping, the grid's own).
+POLES_PER_DECADE = 40
 
 #: Damping ratio of the grid poles [-]: between the torsional (0.015-0.03, thesis
 #: Tables 3.4/3.5) and the axial modes (0.05-0.13) of a ball-screw drive.
@@ -179,9 +179,8 @@ def sparse_fit(
     norms[norms == 0] = 1.0
     pr = pr / norms
     theta = cp.Variable(1 + 2 * k)
-    groups = cp.vstack([theta[1 : 1 + k], theta[1 + k :]])
     lam = penalty * math.sqrt(2.0 * math.log(2 * k))
-    cost = 0.5 * cp.sum_squares(pr @ theta - yr) + lam * cp.sum(cp.norm(groups, 2, axis=0))
+    cost = 0.5 * cp.sum_squares(pr @ theta - yr) + lam * cp.norm1(theta[1:])
     constraints = []
     if mobility is not None:
         m = np.asarray(mobility, complex)
@@ -192,9 +191,9 @@ def sparse_fit(
         constraints.append((lhs / scale[:, None]) @ theta >= -m.real / scale)
     problem = cp.Problem(cp.Minimize(cost), constraints)
     try:
-        problem.solve(solver="CLARABEL")
+        problem.solve(solver="OSQP", eps_abs=1e-5, eps_rel=1e-5, max_iter=20000)
     except cp.error.SolverError:
-        problem.solve(solver="SCS")
+        problem.solve(solver="CLARABEL")
     if theta.value is None:
         zero = np.zeros(k)
         chi0 = float(yr @ yr)
@@ -242,7 +241,7 @@ def _refine(f, r, sigma, f0, zeta0):
     lo = [math.log(f0 / 1.3), math.log(1e-3), -np.inf, -np.inf, -np.inf, -np.inf]
     hi = [math.log(f0 * 1.3), math.log(0.5), np.inf, np.inf, np.inf, np.inf]
     try:
-        sol = least_squares(res, x0, bounds=(lo, hi), x_scale="jac", max_nfev=200)
+        sol = least_squares(res, x0, bounds=(lo, hi), x_scale="jac", max_nfev=30)
     except ValueError:
         return f0, zeta0, 0.0
     fn, zeta = math.exp(sol.x[0]), math.exp(sol.x[1])
@@ -251,13 +250,13 @@ def _refine(f, r, sigma, f0, zeta0):
 
 
 def modes(
-    fit: SparseFit, frequency, ratio, sigma, *, min_strength: float = 3.0
+    fit: SparseFit, frequency, ratio, sigma, *, min_strength: float = 3.0, most: int = 3
 ) -> tuple[ResidualMode, ...]:
     """The distinct modes of a :class:`SparseFit`, refined, strongest first.
 
     Adjacent non-zero grid poles form one mode; its start frequency is their
-    weight-averaged log frequency. After refinement a mode weaker than
-    ``min_strength`` sigmas is dropped.
+    weight-averaged log frequency. The ``most`` heaviest are refined; after refinement a
+    mode weaker than ``min_strength`` sigmas is dropped.
     """
     w = fit.weight
     on = np.flatnonzero(w > 0)
@@ -271,6 +270,7 @@ def modes(
             groups.append(cur)
             cur = [i]
     groups.append(cur)
+    groups = sorted(groups, key=lambda g: -float(np.sum(w[g])))[:most]
     f = np.asarray(frequency, float)
     r = np.asarray(ratio, complex)
     sg = np.asarray(sigma, float)

@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import Field
 
 from slides.effects.base import AxisContext, AxisParams, Effect
@@ -34,6 +35,12 @@ class Params(AxisParams):
     # the design's effective_length (the design's k unchanged; mid-screw for fixed-fixed).
     # Checked against the screw length when applied (the span must stay > 0).
     nut_position: Annotated[quantity("m"), Field(ge=0.0, le=20.0)] | None = None
+    # How far the nut moves per unit of slide travel, d(nut_position)/d(slide position):
+    # -1 when the slide coordinate grows towards the motor end (the Hembrug z axis,
+    # Appendix A), +1 the other way; None: the comparison's nut_direction (-1 by default).
+    # An effective value between lets a fit infer the direction from the data; 0 keeps
+    # the span fixed (the effect's "off" state at the default nut position).
+    span_rate: Annotated[float, Field(ge=-2.0, le=2.0)] | None = None
     # The end whose bearing takes the thrust: the nut moving away from it softens the axis.
     fixed_end: Literal["motor_end", "far_end"] = "motor_end"
     # Design values, read from the axis design; given here they override it (and stand
@@ -78,7 +85,10 @@ def mechanics(ctx: AxisContext, mech: AxisMechanics, params: Params) -> AxisMech
     if a is None:
         a = default_nut_position(length, l_eff, supports, p.fixed_end)
     span = float(nutp.screw_span(a, length, p.fixed_end))
-    inside = 0.0 < a < length if supports == "fixed-fixed" else 0.0 < span <= length
+    # A span beyond the design's screw length is accepted as an effective value (a
+    # measured axis may want it when the design's screw length is wrong; a diagnosis
+    # reports the suspect field); the fixed-fixed screw needs the nut between its ends.
+    inside = 0.0 < a < length if supports == "fixed-fixed" else span > 0.0
     if not inside:
         raise EffectError(
             f"nut position {a:g} m leaves no screw between the nut and the fixed bearing "
@@ -89,6 +99,40 @@ def mechanics(ctx: AxisContext, mech: AxisMechanics, params: Params) -> AxisMech
     k_screw = float(nutp.screw_stiffness_at_nut(ea, a, length, supports, p.fixed_end))
     k = float(screw.series_stiffness(mech.k_side_plate, mech.k_bearings, k_screw, mech.k_nut))
     return replace(mech, k_screw=k_screw, k=k, nut_position=float(a), screw_span=span)
+
+
+def suspects(axis, values: dict, positions) -> list[tuple[str, str]]:
+    """Design fields a fitted span calls into question (:attr:`Effect.suspects`)."""
+    a0 = values.get("nut_position")
+    if axis is None or a0 is None:
+        return []
+    rate = values.get("span_rate", -1.0)
+    length = axis.screw.length
+    p = np.asarray(positions, float)
+    spans = a0 + rate * (p if p.size else np.zeros(1))
+    out = []
+    if spans.max() > 1.02 * length:
+        j = int(np.argmax(spans))
+        out.append(
+            (
+                "screw.length",
+                f"the data want a bearing-to-nut span of {spans[j]:.3g} m at slide position "
+                f"{p[j] * 1e3 if p.size else 0:.0f} mm but the design says the screw is "
+                f"{length:.3g} m long: check screw.length (and screw.effective_length "
+                f"{axis.screw.effective_length:.3g} m)",
+            )
+        )
+    if "span_rate" in values and abs(abs(rate) - 1.0) > 0.3:
+        out.append(
+            (
+                "screw.supports",
+                f"the span changes by {rate:+.2f} m per m of slide travel where a nut moving "
+                "with the slide gives +-1: part of the axial compliance does not move with "
+                "the nut; check the chain stiffness (stiffness.side_plate, stiffness.bearings) "
+                "and the measured slide positions",
+            )
+        )
+    return out
 
 
 EFFECT = Effect(
@@ -113,5 +157,18 @@ EFFECT = Effect(
         "screw.diameter",
         "screw.material.youngs_modulus",
         "stiffness",
+    ),
+    fit=(("nut_position", "span_rate"),),
+    essential=("span_rate",),
+    suspects=suspects,
+    nulls=lambda axis: (
+        {}
+        if axis is None
+        else {
+            "nut_position": default_nut_position(
+                axis.screw.length, axis.screw.effective_length, axis.screw.supports, "motor_end"
+            ),
+            "span_rate": 0.0,
+        }
     ),
 )

@@ -69,6 +69,24 @@ class Effect:
         :class:`~slides.plant.loop.LoopBlocks`.
     needs : tuple of str
         Design fields the effect reads.
+    fit : tuple of tuple of str
+        What a diagnosis fits, in stages: the first tuple is the effect's core
+        parameters, each later one adds parameters that real machines need where the
+        nominal geometry is wrong (kept only when the data support them). Empty: the
+        generic rule of :func:`slides.compare.parameters.fit_fields`.
+    nulls : callable or None
+        ``nulls(axis_design) -> {field: value}``: parameter values at which the effect
+        changes nothing (its "off" state, inside the parameters' ranges). A fit starts
+        from there and a parameter that returns there is dropped.
+    essential : tuple of str
+        Parameters without which a fitted unit is not this effect (the nut-position
+        effect without its span rate is a constant change of the chain stiffness: a
+        design value, not the effect).
+    suspects : callable or None
+        ``suspects(axis_design, values, positions) -> [(field, message), ...]``: design
+        fields (dotted below the axis) that fitted effective ``values`` (``{field:
+        value}``, SI) call into question, each with one sentence saying by how much;
+        ``positions`` are the measured slide positions [m].
     """
 
     name: str
@@ -80,6 +98,14 @@ class Effect:
     structure: Callable | None = None
     loop: Callable | None = None
     needs: tuple[str, ...] = field(default_factory=tuple)
+    fit: tuple[tuple[str, ...], ...] = ()
+    nulls: Callable | None = None
+    essential: tuple[str, ...] = ()
+    suspects: Callable | None = None
+
+    def null_values(self, axis=None) -> dict[str, float]:
+        """:attr:`nulls` of ``axis`` (the axis design), ``{}`` when the effect has none."""
+        return {} if self.nulls is None else dict(self.nulls(axis))
 
     def validate_params(self, raw: dict[str, Any]) -> BaseModel:
         try:

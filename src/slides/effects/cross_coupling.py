@@ -171,4 +171,6 @@ EFFECT = Effect(
         "<other axis>.screw",
         "<other axis>.motor",
     ),
+    fit=(("coupling",),),
+    nulls=lambda axis: {"coupling": 0.0},
 )

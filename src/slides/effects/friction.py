@@ -46,4 +46,6 @@ EFFECT = Effect(
     ),
     structure=structure,
     needs=("masses", "stiffness", "screw.lead", "motor"),
+    fit=(("b1", "b2"),),
+    nulls=lambda axis: {"b1": 0.0, "b2": 0.0},
 )

@@ -346,4 +346,6 @@ EFFECT = Effect(
     ),
     structure=structure,
     needs=("masses.slide",),
+    fit=(("pad_stiffness", "damping_ratio"),),
+    nulls=lambda axis: {"pad_stiffness": 1.0e11},
 )

@@ -33,6 +33,29 @@ def loop(ctx: AxisContext, blocks: LoopBlocks, params: Params) -> LoopBlocks:
     )
 
 
+def suspects(axis, values: dict, positions) -> list[tuple[str, str]]:
+    """Design fields fitted measurement delays call into question."""
+    if axis is None:
+        return []
+    out = []
+    for name, field, what in (
+        ("position_delay", "drive.position_feedback_delay", "linear encoder"),
+        ("speed_delay", "drive.speed_feedback_delay", "motor encoder"),
+    ):
+        t = values.get(name)
+        if t is not None and t > 2.0 / axis.drive.speed_clock:
+            out.append(
+                (
+                    field,
+                    f"the data show {t * 1e3:.2f} ms more dead time on the {what} than the "
+                    f"design's {getattr(axis.drive, field.split('.')[-1]) * 1e3:.2f} ms "
+                    f"({t * axis.drive.speed_clock:.1f} speed-clock cycles): check {field} "
+                    "and the encoder interface",
+                )
+            )
+    return out
+
+
 EFFECT = Effect(
     name="sensors.delay.v1",
     slot="sensors",
@@ -41,4 +64,7 @@ EFFECT = Effect(
     signature="phase error growing linearly with frequency, magnitude unchanged",
     loop=loop,
     needs=("drive.position_feedback_delay", "drive.speed_feedback_delay"),
+    fit=(("position_delay", "speed_delay"),),
+    nulls=lambda axis: {"position_delay": 0.0, "speed_delay": 0.0},
+    suspects=suspects,
 )

@@ -32,8 +32,10 @@ from slides.plant.spec import DriveSpec, ToolSpec
 class Params(AxisParams):
     # Frequency of the tool mode with the slide held still, sqrt(k_t / m_t). 305 Hz is the
     # thesis's cover-plate bending (§3.1). Below 20 Hz it would be a loose part, not a
-    # structural mode; above 5 kHz it is beyond the speed loop's reach (8-16 kHz clocks).
-    frequency: Annotated[quantity("Hz"), Field(ge=20.0, le=5000.0)] = 305.0
+    # structural mode. The range reaches 100 kHz, far above any measured band, so that
+    # the effect's "off" state (a tool rigid on the slide, :attr:`EFFECT.nulls`) lies
+    # inside it: a fit that finds no tool mode returns to it.
+    frequency: Annotated[quantity("Hz"), Field(ge=20.0, le=1.0e5)] = 305.0
     # Share of m2b (slide with attachments) that moves in the mode. 0 is the rigid slide;
     # more than half of the slide mass would be the slide itself, not a tool-side mode.
     mass_fraction: Annotated[float, Field(ge=0.0, le=0.5)] = 0.05
@@ -45,6 +47,20 @@ def structure(ctx: AxisContext, spec: DriveSpec, params: Params) -> DriveSpec:
     """Structure hook: ``spec`` with the tool mode on the slide."""
     tool = ToolSpec(params.mass_fraction, 2 * np.pi * params.frequency, params.damping_ratio)
     return replace(spec, tool=tool)
+
+
+def suspects(axis, values: dict, positions) -> list[tuple[str, str]]:
+    """Design fields a fitted tool mode calls into question."""
+    mu = values.get("mass_fraction")
+    if axis is None or mu is None or mu <= 0.25:
+        return []
+    return [
+        (
+            "masses.slide",
+            f"the data want {100 * mu:.0f} % of the slide's {axis.masses.slide:.0f} kg moving "
+            "in a tool-side mode: more a second body than a tool; check masses.slide",
+        )
+    ]
 
 
 EFFECT = Effect(
@@ -62,4 +78,7 @@ EFFECT = Effect(
     ),
     structure=structure,
     needs=("masses.slide", "masses.nut"),
+    fit=(("frequency", "mass_fraction", "damping_ratio"),),
+    nulls=lambda axis: {"mass_fraction": 0.0, "frequency": 1.0e5},
+    suspects=suspects,
 )

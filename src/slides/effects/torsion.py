@@ -49,6 +49,16 @@ class Params(AxisParams):
     # taken from the motor side so m1 is unchanged; None: half the coupling inertia.
     # 0.1 kg m^2 is ~50 x a 32 mm screw's rotor-side inertia.
     screw_side_inertia: Annotated[quantity("kg*m^2"), Field(ge=0.0, le=0.1)] | None = None
+    # Effective torsional rigidity of the screw as a multiple of its geometry's G Ip: a
+    # real screw with a hardened case, a ball track and a journal of other diameters is
+    # stiffer or softer in torsion than a plain shaft of its nominal diameter (Table 3.3's
+    # second modes are 20-29 % above eq. 2.2's plain-shaft estimate). 100 makes the screw
+    # rigid, the effect's "off" state with a rigid coupling (:attr:`EFFECT.nulls`).
+    torsional_stiffness_factor: Annotated[float, Field(ge=0.1, le=100.0)] = 1.0
+    # Effective rotating inertia of the screw as a multiple of rho Ip L (hollow screws,
+    # journals, nut and bearing inner rings on it); the motor side gives up the
+    # difference, so the total rotary inertia (m1, eq. 1.31) is the design's.
+    screw_inertia_factor: Annotated[float, Field(ge=0.1, le=10.0)] = 1.0
     # Nut distance from the screw's driven end; None: the mechanics' (set by an
     # axial-stiffness effect that depends on it), else mid-screw. Checked against the
     # screw length when applied.
@@ -84,7 +94,7 @@ def torsion_spec(p: Params, spec: DriveSpec, mech: AxisMechanics, axis=None) -> 
     else:  # the design's screw inertia rho Ip L fixes Ip
         ip = mech.inertia_screw / (rho * length)
     j_total = spec.rotary_inertia
-    j_shaft = rho * ip * length
+    j_shaft = p.screw_inertia_factor * rho * ip * length
     j_b = mech.inertia_coupling / 2 if p.screw_side_inertia is None else p.screw_side_inertia
     j_m = j_total - j_shaft - j_b
     if j_m <= 0:
@@ -101,7 +111,12 @@ def torsion_spec(p: Params, spec: DriveSpec, mech: AxisMechanics, axis=None) -> 
             "stiffness effect's)",
             field="effects.torsion.params.nut_position",
         )
-    a = a if a is not None else (a_mech if a_mech is not None else length / 2)
+    if a is None and a_mech is not None:
+        # the axial-stiffness effect's nut position may be an effective value beyond the
+        # screw (a span longer than the design's screw); the nut twists the screw where
+        # it sits on it
+        a = min(max(a_mech, 0.0), length)
+    a = a if a is not None else length / 2
     if not 0.0 <= a <= length:
         raise EffectError(
             f"nut position {a:g} m is outside the screw (0..{length:g} m)",
@@ -111,8 +126,8 @@ def torsion_spec(p: Params, spec: DriveSpec, mech: AxisMechanics, axis=None) -> 
         motor_inertia=j_m,
         screw_side_inertia=j_b,
         coupling_stiffness=p.coupling_stiffness,
-        torsional_rigidity=g_mod * ip,
-        inertia_per_length=rho * ip,
+        torsional_rigidity=p.torsional_stiffness_factor * g_mod * ip,
+        inertia_per_length=p.screw_inertia_factor * rho * ip,
         length=length,
         nut_position=a,
         elements=p.elements,
@@ -136,6 +151,46 @@ def torsional_frequencies(plant: Plant, *, above: float | None = None) -> np.nda
         above = 1.5 * float(drive.structural_resonance_frequency(spec.k, spec.m1, spec.m2))
     f = plant.modal_frequencies()
     return f[f > above]
+
+
+def suspects(axis, values: dict, positions) -> list[tuple[str, str]]:
+    """Design fields fitted effective torsion values call into question."""
+    if axis is None:
+        return []
+    out = []
+    f = values.get("torsional_stiffness_factor")
+    if f is not None and not 0.77 <= f <= 1.3:
+        out.append(
+            (
+                "screw.diameter",
+                f"the data want the screw {f:.2f} x as stiff in torsion as a plain "
+                f"{axis.screw.diameter * 1e3:.0f} mm shaft of G = "
+                f"{axis.screw.material.shear_modulus / 1e9:.0f} GPa: check screw.diameter "
+                "and screw.material.shear_modulus (journals, ball track and a hardened case "
+                "make a real screw differ from its nominal diameter)",
+            )
+        )
+    g = values.get("screw_inertia_factor")
+    if g is not None and not 0.7 <= g <= 1.4:
+        out.append(
+            (
+                "motor.rotor_inertia",
+                f"the data want {g:.2f} x the screw's rotating inertia rho Ip L, taken from "
+                "the motor side: check motor.rotor_inertia, motor.coupling_inertia and "
+                "screw.material.density",
+            )
+        )
+    j = values.get("screw_side_inertia")
+    if j is not None and j > 2.0 * max(axis.motor.coupling_inertia, 1e-6):
+        out.append(
+            (
+                "motor.coupling_inertia",
+                f"the data want {j:.3g} kg m^2 at the screw's driven end, "
+                f"{j / max(axis.motor.coupling_inertia, 1e-12):.1f} x the design's whole "
+                "coupling inertia: check motor.coupling_inertia (hub, bearing rings, locknut)",
+            )
+        )
+    return out
 
 
 EFFECT = Effect(
@@ -166,4 +221,12 @@ EFFECT = Effect(
         "masses.slide",
         "stiffness",
     ),
+    # core: the coupling and the screw's effective torsional rigidity set the first two
+    # modes; then the inertia distribution where nominal geometry is wrong
+    fit=(
+        ("coupling_stiffness", "damping_ratio", "torsional_stiffness_factor"),
+        ("screw_side_inertia", "screw_inertia_factor"),
+    ),
+    nulls=lambda axis: {"coupling_stiffness": 1.0e8, "torsional_stiffness_factor": 100.0},
+    suspects=suspects,
 )

@@ -1,0 +1,37 @@
+"""Diagnosis: which library effect, switched on and fitted, explains the misfit.
+
+The procedure is in :mod:`.run`; the pieces are split by job: :mod:`.signatures` (the
+model-free signature of the misfit), :mod:`.rules` (what an effect needs in the data),
+:mod:`.units` (candidates, fit stages, nulls), :mod:`.scoring` (evidence, signature,
+contradictions), :mod:`.unexplained`, :mod:`.validation`, :mod:`.results`.
+"""
+
+from slides.compare.diagnose.results import (
+    Candidate,
+    DiagnoseOptions,
+    Diagnosis,
+    HeldOut,
+    Skipped,
+    Suspect,
+    Unexplained,
+)
+from slides.compare.diagnose.rules import DATA_NEEDS
+from slides.compare.diagnose.run import diagnose, fit_unit
+from slides.compare.diagnose.scoring import explained_share, undetermined
+from slides.compare.diagnose.validation import validate
+
+__all__ = [
+    "DATA_NEEDS",
+    "Candidate",
+    "DiagnoseOptions",
+    "Diagnosis",
+    "HeldOut",
+    "Skipped",
+    "Suspect",
+    "Unexplained",
+    "diagnose",
+    "explained_share",
+    "fit_unit",
+    "undetermined",
+    "validate",
+]
