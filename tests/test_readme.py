@@ -22,10 +22,10 @@ def test_readme_two_setup_commands():
     block = readme.split("## Set-up: two commands", 1)[1].split("```bash", 1)[1].split("```", 1)[0]
     lines = [ln for ln in block.strip().splitlines() if ln.strip()]
     assert lines == [
-        'pip install -c requirements/constraints.txt -e ".[test]" && slides sweep configs/*.yaml',
+        'pip install -c .ci/constraints.txt -e ".[test]" && slides sweep configs/*.yaml',
         "pytest",
     ]
-    assert (ROOT / "requirements" / "constraints.txt").is_file()
+    assert (ROOT / ".ci" / "constraints.txt").is_file()
 
 
 def test_locked_versions_cover_the_dependencies():
@@ -38,7 +38,7 @@ def test_locked_versions_cover_the_dependencies():
     wanted = [*project["dependencies"], *project["optional-dependencies"]["test"]]
     names = {re.split(r"[\[<>=! ]", w, maxsplit=1)[0].lower().replace("_", "-") for w in wanted}
     pins = {}
-    for line in (ROOT / "requirements" / "constraints.txt").read_text().splitlines():
+    for line in (ROOT / ".ci" / "constraints.txt").read_text().splitlines():
         if line.strip() and not line.startswith("#"):
             name, _, version = line.partition("==")
             pins[name.lower().replace("_", "-")] = version
@@ -90,4 +90,4 @@ def test_ci_scripts_use_the_lock(script):
     if script == ".ci/run":
         assert "readme_command 1" in text and "slides.readme --check" in text
     else:
-        assert "--upgrade -e" in text and "requirements/constraints.txt" in text
+        assert "--upgrade -e" in text and ".ci/constraints.txt" in text
