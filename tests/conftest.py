@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from slides.data import thesis_table
-from slides.io.yaml_io import load_machine
+from slides.io.readers.designs import load_machine
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"

@@ -2,9 +2,9 @@
 
 Hypothesis generates files of a valid structure with hostile values (negative, zero,
 huge, NaN strings, wrong units, angles, unicode, nested garbage) and files of random
-bytes, and feeds them through the loaders (:func:`slides.io.yaml_io.load_machine`,
-:func:`slides.sweep.study.load_study` and its generator,
-:func:`slides.io.measurements.load_measurements`) and through ``slides run``. Every
+bytes, and feeds them through the loaders (:func:`slides.io.readers.designs.load_machine`,
+:func:`slides.io.readers.study.load_study` and its generator,
+:func:`slides.io.readers.manifest.load_measurements`) and through ``slides run``. Every
 outcome must be a result or one :class:`~slides.errors.SlidesError` line; the CLI must
 exit 0, 2 or 3, and on an error print exactly one ``error[...]`` line.
 
@@ -29,11 +29,13 @@ from typer.testing import CliRunner
 
 from slides.cli import app
 from slides.errors import SlidesError
-from slides.io.measurements import load_measurements
-from slides.io.yaml_io import load_machine, read_yaml, resolve_extends
-from slides.model.measurements import QUANTITIES
+from slides.io.readers.designs import load_machine, resolve_extends
+from slides.io.readers.manifest import load_measurements
+from slides.io.readers.study import load_study
+from slides.io.readers.yaml_files import read_yaml
+from slides.model.quantities import QUANTITIES
 from slides.model.units import to_si
-from slides.sweep.study import field_paths, generate, load_study, unit_of
+from slides.sweep.study import field_paths, generate, unit_of
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / "configs" / "hembrug100.yaml"

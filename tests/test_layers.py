@@ -2,8 +2,9 @@
 
 * physics/ and stages/ import nothing from IO, CLI, YAML or plotting;
 * the import graph of ``src/slides``, function-local imports included, has no cycle;
-* no module imports from a layer above its own (:data:`LAYERS`, bottom to top), except
-  the few edges in :data:`EXCEPTIONS`, each with its reason;
+* no module imports from a layer above its own (:data:`LAYERS`, bottom to top); the
+  file-level twins of the commands (paths in, files out) live in slides.io, above the
+  in-memory libraries they call;
 * no module uses another module's private name (``from slides.x import _y``, ``x._y``).
 """
 
@@ -31,26 +32,6 @@ LAYERS = (
     ("slides.io",),
     ("slides.cli", "slides.readme"),
 )
-
-#: Upward imports still allowed, ``(importer, imported): reason``. Every one is the
-#: file-level twin of a command (paths in, files out) living beside the in-memory
-#: library it orchestrates; they move up into slides.io in the second phase of issue 11.
-EXCEPTIONS = {
-    (
-        "slides.compare",
-        "slides.io.measurements",
-    ): "compare_files/diagnose_files/calibrate_files read the manifest",
-    ("slides.compare", "slides.io.yaml_io"): "the *_files twins read the design file",
-    ("slides.compare.calibrate", "slides.io.yaml_io"): "write_design re-loads the written design",
-    ("slides.compare", "slides.io.outputs"): "the *_files twins list the files they read",
-    ("slides.compare.calibrate", "slides.io.outputs"): "write_design checks its output path",
-    ("slides.sweep.run", "slides.io.plots"): "run_study (twin of slides sweep) writes the plots",
-    ("slides.sweep.run", "slides.io.results"): "run_study writes the rankings",
-    ("slides.sweep.run", "slides.io.yaml_io"): "run_study reads the design files",
-    ("slides.sweep.study", "slides.io.yaml_io"): "study files are read with the design reader",
-    ("slides.sweep.search", "slides.io.yaml_io"): "generated designs are validated as files are",
-    ("slides.table41", "slides.io.yaml_io"): "Table 4.1 reads the shipped configs",
-}
 
 
 def imports(path: Path):
@@ -208,10 +189,8 @@ def test_no_import_goes_up_the_layers():
         for d in deps
         if {m, d} <= placed and layer(d) > layer(m)
     }
-    bad = sorted(up - set(EXCEPTIONS))
+    bad = sorted(up)
     assert not bad, [f"{m} (layer {layer(m)}) imports {d} (layer {layer(d)})" for m, d in bad]
-    stale = sorted(set(EXCEPTIONS) - up)
-    assert not stale, f"exceptions no longer needed, remove them: {stale}"
 
 
 def test_effects_import_no_other_effect():

@@ -40,6 +40,12 @@ class InputFileError(SlidesError):
     code = "E100"
 
 
+class MeasurementDataError(InputFileError):
+    """A measurement data file (CSV, UFF, trace) has bad content; names the file and row."""
+
+    code = "E104"
+
+
 class OutputFileError(SlidesError):
     """An output path cannot be written (missing folder, read-only, an input, wrong format)."""
 

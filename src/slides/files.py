@@ -156,6 +156,18 @@ def check_folder(
     return f
 
 
+def make_folder(folder: str | Path, *, what: str) -> Path:
+    """Make ``folder`` (and its parents) if missing; a failure is one OutputFileError line."""
+    f = Path(folder)
+    try:
+        f.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputFileError(
+            f"cannot make the folder ({exc.strerror})", source=str(f), field=what
+        ) from None
+    return f
+
+
 @contextlib.contextmanager
 def atomic_open(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
     """Open a temporary file beside ``path``; on success rename it onto ``path``.

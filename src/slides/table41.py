@@ -1,21 +1,21 @@
-"""Regenerate the thesis's Table 4.1 from the model (library twin of ``slides table``).
+"""Regenerate the thesis's Table 4.1 from the model (the in-memory core of ``slides table``).
 
 Five screw configurations x four clock pairs (500/1000 Hz x 8/16 kHz) x DSC off/on.
 Each z row is evaluated on the machine it belongs to in the thesis (z 32-6 with
 x 32-6; z 40-8 with x 32-8, the recommended machine) and each x row likewise
 (x 32-6 with z 32-6; x 32-8 and x 20-8 with z 40-8), because the shared kxp couples
-the axes (ch. 4 assumption 7).
+the axes (ch. 4 assumption 7). :func:`compute` takes the machines of :data:`MACHINES`;
+reading them from ``configs/`` and writing the table are :mod:`slides.io.table41`.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 
 from slides.data import thesis_table
-from slides.io.yaml_io import load_machine
 from slides.model.design import Machine
 from slides.pipeline import evaluate
 
@@ -74,10 +74,10 @@ def with_drive(machine: Machine, position_hz: float, speed_hz: float, dsc: bool)
     return Machine.model_validate(data)
 
 
-def compute(configs_dir: str | Path = "configs", *, transform=None) -> list[Row]:
-    """All 40 cells; ``transform(machine) -> machine`` applies a global setting to
-    every machine (used by the calibration grid, never per cell)."""
-    cdir = Path(configs_dir)
+def compute(machines: Mapping[str, Machine], *, transform=None) -> list[Row]:
+    """All 40 cells; ``machines``: file name of :data:`MACHINES` -> its machine;
+    ``transform(machine) -> machine`` applies a global setting to every machine (used
+    by the calibration grid, never per cell)."""
     cache: dict = {}
     rows = []
     for t in thesis_table("table_4_1_cutoff"):
@@ -86,7 +86,7 @@ def compute(configs_dir: str | Path = "configs", *, transform=None) -> list[Row]
         for dsc in (False, True):
             ck = (MACHINES[key], fp, fv, dsc)
             if ck not in cache:
-                m = with_drive(load_machine(cdir / MACHINES[key]), fp, fv, dsc)
+                m = with_drive(machines[MACHINES[key]], fp, fv, dsc)
                 cache[ck] = evaluate(transform(m) if transform else m)
             res = cache[ck]
             ax = res.axes[key[0]]
@@ -110,34 +110,6 @@ def compute(configs_dir: str | Path = "configs", *, transform=None) -> list[Row]
                 )
             )
     return rows
-
-
-OUTPUTS = ("table_4_1.csv", "table_4_1.md")
-
-
-def check_outputs(out: str | Path, *, readme: str | Path | None = None) -> str | None:
-    """Check, before any work, that ``out/table_4_1.{csv,md}`` and ``readme`` can be
-    written: one :class:`~slides.errors.OutputFileError` line otherwise (a read-only
-    folder included), nothing written. A ``readme`` must hold the block's markers.
-
-    Returns
-    -------
-    str or None
-        The README's text (to refresh its block once the table is computed).
-    """
-    from slides.errors import InputFileError
-    from slides.files import check_folder, check_output, read_text
-
-    check_folder(out, what="--out", names=OUTPUTS)
-    if readme is None:
-        return None
-    text = read_text(readme)
-    try:
-        with_readme_block(text, "title\n\n")  # are the markers there?
-    except ValueError as exc:
-        raise InputFileError(str(exc).splitlines()[0], source=str(readme)) from None
-    check_output(readme, what="--readme")
-    return text
 
 
 def mean_absolute_error(rows: list[Row]) -> float:

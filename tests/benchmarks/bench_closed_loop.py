@@ -8,7 +8,7 @@ It pins itself to one core and one BLAS thread, then prints
 
 * the median time to auto-tune one axis (``slides.stages.tuning.tune_axis``) for the
   baseline z and x axes (500 Hz / 8 kHz, no DSC) and the 1 kHz / 16 kHz DSC variant;
-* the wall time of ``slides.table41.compute("configs")`` (``slides table``);
+* the wall time of ``slides.io.table41.compute_files("configs")`` (``slides table``);
 * tuned machine designs per second through ``slides.pipeline.evaluate``;
 * the time of one closed-loop evaluation on the default grid, vectorised
   (``closed_loop``) against the python-control peer (``slides.verify.peer``).
@@ -48,8 +48,8 @@ def run(repeats: int) -> list[tuple[str, str, str]]:
     """All figures as ``(what, value, note)`` rows."""
     import numpy as np
 
-    from slides import table41
-    from slides.io.yaml_io import load_machine
+    from slides.io.readers.designs import load_machine
+    from slides.io.table41 import compute_files
     from slides.pipeline import evaluate
     from slides.stages.closed_loop import closed_loop, cutoff, default_omega, position_loops
     from slides.stages.tuning import tune_axis
@@ -74,9 +74,9 @@ def run(repeats: int) -> list[tuple[str, str, str]]:
 
     # 2. Table 4.1 (library twin of `slides table`), once: it is the long one
     t0 = time.perf_counter()
-    table = table41.compute(CONFIGS)
+    table = compute_files(CONFIGS)
     rows.append(
-        ("table41.compute('configs')", _fmt(time.perf_counter() - t0), f"{len(table)} rows")
+        ("table41.compute_files('configs')", _fmt(time.perf_counter() - t0), f"{len(table)} rows")
     )
 
     # 3. tuned designs per second through the whole pipeline

@@ -55,8 +55,8 @@ if __name__ == "__main__":
     ap.add_argument("--real", action="store_true", help="also the Hembrug Appendix A peaks")
     args = ap.parse_args()
 
-    from slides.io.measurements import load_measurements
-    from slides.io.yaml_io import load_machine
+    from slides.io.readers.designs import load_machine
+    from slides.io.readers.manifest import load_measurements
 
     syn = _synthetic()
     machine = load_machine(DESIGN)

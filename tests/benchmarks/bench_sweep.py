@@ -15,9 +15,10 @@ def main() -> None:
     import time
     from pathlib import Path
 
+    from slides.io.readers.study import load_study
     from slides.sweep.driver import run_cases
     from slides.sweep.store import CaseStore
-    from slides.sweep.study import generate, load_study
+    from slides.sweep.study import generate
 
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 240
     study, base = load_study("configs/study-screw-lead.yaml")

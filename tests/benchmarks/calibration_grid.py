@@ -39,6 +39,7 @@ def main() -> None:
 
 def _one(setting):
     from slides import table41
+    from slides.io.table41 import compute_files
     from slides.model.design import Machine
 
     bw, delay, (pm, gm, peak) = setting
@@ -56,7 +57,7 @@ def _one(setting):
         )
         return Machine.model_validate(d)
 
-    rows = table41.compute("configs", transform=transform)
+    rows = compute_files("configs", transform=transform)
     bz, bx = table41.best(rows, "z"), table41.best(rows, "x")
 
     def tag(r):

@@ -38,7 +38,7 @@ TUNINGS = ("machine", "own-kxp", "follow", "profile")
 def _machines(delay):
     from slides.analyses.tracking import with_drive
     from slides.data import thesis_table
-    from slides.io.yaml_io import load_machine
+    from slides.io.readers.designs import load_machine
 
     rows = {r["property"]: r for r in thesis_table("table_4_2_configurations")}
     out = {}

@@ -93,7 +93,7 @@ def test_a_failing_plot_write_leaves_the_old_file(tmp_path, monkeypatch):
     import matplotlib.figure
 
     from slides.errors import OutputFileError
-    from slides.io.plots import pyplot, save_figure
+    from slides.io.plots.figures import pyplot, save_figure
 
     old = tmp_path / "p.png"
     old.write_bytes(b"the old plot")

@@ -207,8 +207,8 @@ def test_unknown_objective_in_study_file_refused_before_any_work(tmp_path):
 def test_a_failing_plot_leaves_the_old_ranking_in_place(tmp_path, monkeypatch):
     # issue 10 item 8's second half: outputs are rendered in full before any is
     # written, each atomically; a failure at the end leaves the previous files intact
-    from slides.io import plots
-    from slides.sweep.run import collect, run_group
+    from slides.io.plots import pareto as plots
+    from slides.io.studies import collect, run_group
 
     s = study_file(tmp_path)
     results = tmp_path / "results"

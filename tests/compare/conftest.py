@@ -38,14 +38,14 @@ def design_path() -> Path:
 
 @pytest.fixture(scope="session")
 def machine():
-    from slides.io.yaml_io import load_machine
+    from slides.io.readers.designs import load_machine
 
     return load_machine(DESIGN)
 
 
 @pytest.fixture(scope="session")
 def hembrug():
-    from slides.io.measurements import load_measurements
+    from slides.io.readers.manifest import load_measurements
 
     return load_measurements(HEMBRUG)
 
@@ -53,7 +53,7 @@ def hembrug():
 @pytest.fixture(scope="session")
 def dataset(tmp_path_factory, syn):
     """``dataset(case, kinds=..., positions=...)`` -> (Dataset, MeasurementSet), cached."""
-    from slides.io.measurements import load_measurements
+    from slides.io.readers.manifest import load_measurements
 
     cache: dict = {}
 

@@ -114,7 +114,8 @@ def test_calibrate_never_writes_an_input(nut, design_path, tmp_path):
     to the design, or the manifest: refused before any fitting, every file unchanged
     (the old code compared resolved paths only, and deleted the base after a failed
     write)."""
-    from slides.io.yaml_io import dump_machine, load_machine
+    from slides.io.readers.designs import load_machine
+    from slides.io.writers.design import dump_machine
 
     base = tmp_path / "base.yaml"
     base.write_text(dump_machine(load_machine(design_path)))

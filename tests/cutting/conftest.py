@@ -6,7 +6,7 @@ import pytest
 
 from slides.analyses.tracking import with_drive
 from slides.data import thesis_table
-from slides.io.yaml_io import load_machine
+from slides.io.readers.designs import load_machine
 from slides.model.design import Machine
 from slides.pipeline import evaluate
 

@@ -169,7 +169,8 @@ def test_design_lobes_follow_the_closed_loop_compliance(evaluated, tmp_path):
     # the axial-mode peak region, and the CutPro-style export read back gives the same
     # answer to its 1 Hz resolution
     from slides.analyses.disturbance import axis_disturbance
-    from slides.io.frf_export import linear_grid, read_frf, write_frf
+    from slides.io.readers.frf_export import read_frf
+    from slides.io.writers.frf_export import linear_grid, write_frf
 
     axis = evaluated["hembrug100"].axes["x"]
     sp = np.linspace(500, 6000, 800) * RPM

@@ -8,7 +8,8 @@ import pytest
 from slides.analyses import disturbance as dist
 from slides.analyses.tool import check_tool, tool_amplification
 from slides.effects import tool_structure as TS
-from slides.io.frf_export import linear_grid, read_frf, write_frf
+from slides.io.readers.frf_export import read_frf
+from slides.io.writers.frf_export import linear_grid, write_frf
 from slides.pipeline import axis_model, evaluate
 from slides.stages import closed_loop as cl
 

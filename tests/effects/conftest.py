@@ -7,7 +7,7 @@ import textwrap
 import pytest
 
 from slides.effects.base import AxisContext
-from slides.io.yaml_io import load_machine
+from slides.io.readers.designs import load_machine
 from slides.plant.mechanics import axis_mechanics
 from slides.plant.spec import DriveSpec
 from slides.plant.structural import Plant

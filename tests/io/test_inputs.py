@@ -12,9 +12,11 @@ import pytest
 import yaml
 
 from slides.errors import InputFileError
-from slides.io.measurements import load_manifest, load_measurements, read_frf_uff
-from slides.io.yaml_io import load_machine, read_yaml
-from slides.sweep.study import load_study
+from slides.io.readers.designs import load_machine
+from slides.io.readers.manifest import load_manifest, load_measurements
+from slides.io.readers.study import load_study
+from slides.io.readers.uff import read_frf_uff
+from slides.io.readers.yaml_files import read_yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 BASE = ROOT / "configs" / "hembrug100.yaml"

@@ -24,17 +24,20 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import signal
 
-from slides.errors import InputFileError, SlidesError, UnitError, ValidationError
-from slides.io.measurements import (
+from slides.errors import (
+    InputFileError,
     MeasurementDataError,
-    frf_from_time_series,
-    load_manifest,
-    load_measurements,
-    read_frf_csv,
-    read_frf_uff,
+    SlidesError,
+    UnitError,
+    ValidationError,
 )
-from slides.io.yaml_io import load_machine
-from slides.model.measurements import QUANTITIES, Manifest, frf_unit_factor
+from slides.io.readers.csv_tables import read_frf_csv
+from slides.io.readers.designs import load_machine
+from slides.io.readers.manifest import load_manifest, load_measurements
+from slides.io.readers.traces import frf_from_time_series
+from slides.io.readers.uff import read_frf_uff
+from slides.model.manifest import Manifest
+from slides.model.quantities import QUANTITIES, frf_unit_factor
 
 ROOT = Path(__file__).resolve().parents[2]
 HEMBRUG = ROOT / "configs" / "measurements" / "hembrug100"
@@ -208,8 +211,8 @@ def test_table_3_3_modes_and_error_basis(shipped):
 
 
 def test_docstring_example_manifest_validates():
-    # the example in slides.model.measurements' docstring is the documented format
-    import slides.model.measurements as mod
+    # the example in slides.model.manifest's docstring is the documented format
+    import slides.model.manifest as mod
 
     text = mod.__doc__.split("Example manifest::", 1)[1]
     manifest = Manifest.model_validate(yaml.safe_load(text))

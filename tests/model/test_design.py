@@ -5,14 +5,11 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from slides.effects.registry import machine_from_data
 from slides.errors import EffectError, ValidationError
-from slides.io.yaml_io import (
-    dump_machine,
-    load_machine,
-    machine_from_data,
-    read_yaml,
-    resolve_extends,
-)
+from slides.io.readers.designs import load_machine, resolve_extends
+from slides.io.readers.yaml_files import read_yaml
+from slides.io.writers.design import dump_machine
 from slides.model.units import to_si
 
 

@@ -13,12 +13,15 @@ from pathlib import Path
 
 import pytest
 
+from slides.effects.registry import machine_from_data
 from slides.errors import ModelError, ValidationError
-from slides.io.yaml_io import load_machine, machine_from_data, read_yaml, resolve_extends
+from slides.io.readers.designs import load_machine, resolve_extends
+from slides.io.readers.study import load_study
+from slides.io.readers.yaml_files import read_yaml
 from slides.model.design import Drive, Machine
-from slides.model.measurements import frf_unit_factor, unit_factor
+from slides.model.quantities import frf_unit_factor, unit_factor
 from slides.model.units import UnitTag, to_si
-from slides.sweep.study import field_paths, generate, load_study, unit_of
+from slides.sweep.study import field_paths, generate, unit_of
 
 RPM = 2 * math.pi / 60  # rad/s per rpm
 DATA = Path(__file__).parent / "data"

@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from slides.io.yaml_io import machine_from_data
+from slides.effects.registry import machine_from_data
 from slides.pipeline import evaluate
 from slides.plant.mechanics import axis_mechanics
 from slides.stages.eigen import eigen
@@ -48,7 +48,7 @@ def test_baseline_tuned_and_shared_kxp(baseline_result):
 
 def test_nut_scales_with_diameter(configs):
     # ch. 4 assumption 3 (nut stiffness ~ diameter) and 4 (damping ~ nut stiffness)
-    from slides.io.yaml_io import load_machine
+    from slides.io.readers.designs import load_machine
 
     a32 = axis_mechanics(load_machine(configs / "hembrug100.yaml").axes.z)
     a40 = axis_mechanics(load_machine(configs / "hembrug100-z40-8-x32-8.yaml").axes.z)

@@ -9,8 +9,8 @@ import time
 
 import pytest
 
-from slides.io.results import ranking_csv
-from slides.sweep.run import collect, run_group
+from slides.io.studies import collect, run_group
+from slides.io.writers.results import ranking_csv
 
 
 def _csv(tmp_path, study, sub, **engine):

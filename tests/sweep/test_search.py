@@ -1,14 +1,14 @@
 """Differential evolution over a study finds the best grid case of a small space."""
 
-from slides.sweep.run import collect, run_group
-from slides.sweep.search import dimensions, score, search
-from slides.sweep.study import load_study
+from slides.io.readers.study import load_study
+from slides.io.studies import collect, run_group, search_file
+from slides.sweep.search import dimensions, score
 
 
 def test_search_matches_grid_optimum(tmp_path, mini_study):
     (g,) = collect([mini_study])[0]
     grid = run_group(g, tmp_path / "r", progress=False, workers=1).ranking.best
-    res = search(mini_study, workers=1, grid_best=grid)
+    res = search_file(mini_study, workers=1, grid_best=grid)
     assert res.best is not None
     # 8 designs: the search must find the grid's best, and visit no design twice
     assert res.best["cutoff_hz"] == grid["cutoff_hz"]

@@ -3,7 +3,8 @@
 import pytest
 
 from slides.errors import StudyError
-from slides.sweep.study import generate, load_study
+from slides.io.readers.study import load_study
+from slides.sweep.study import generate
 
 
 def test_shipped_study(configs):
@@ -170,7 +171,7 @@ variables:
 
 
 def test_issue10_item5_non_integer_clock_ratio_is_an_invalid_case(study_text, tmp_path):
-    from slides.sweep.run import collect, run_group
+    from slides.io.studies import collect, run_group
 
     p = study_text("""
 variables:
@@ -196,7 +197,7 @@ variables:
 
 
 def test_issue10_item2_sweep_reports_a_non_utf8_file_and_ranks_the_rest(tmp_path, configs):
-    from slides.sweep.run import sweep_paths
+    from slides.io.studies import sweep_paths
 
     bad = tmp_path / "bad.yaml"
     bad.write_bytes("name: b\ndescription: 5 \xb5m\n".encode("latin-1"))

@@ -40,9 +40,9 @@ def calibrate(
     progress: bool = typer.Option(True, "--progress/--no-progress", help=PROGRESS_HELP),
 ):
     """Fit PARAMS within their bounds and write OUT, a design with the effects switched on."""
-    from slides.compare import calibrate_files, input_files
     from slides.compare.report import calibration_markdown, calibration_text
     from slides.files import atomic_write
+    from slides.io.comparisons import calibrate_files, input_files
     from slides.io.outputs import check_report
 
     try:

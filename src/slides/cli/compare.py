@@ -39,7 +39,7 @@ NUT_HELP = (
 
 def _frf_ids(manifest: Path) -> list[str]:
     """The FRF ids of a manifest (best effort: the loader reports a bad manifest)."""
-    from slides.io.measurements import load_manifest
+    from slides.io.readers.manifest import load_manifest
 
     try:
         return [f.id for f in load_manifest(manifest).frfs]
@@ -67,15 +67,15 @@ def compare(
     """Compare DESIGN with the measurements of MANIFEST: errors per FRF, band, position, peak."""
     import os
 
-    from slides.compare import compare_files, input_files
     from slides.compare.report import compare_markdown, compare_text
     from slides.files import atomic_write, check_folder
+    from slides.io.comparisons import compare_files, input_files
     from slides.io.outputs import check_report
 
     try:
         inputs = input_files(design, manifest)
         if plots is not None:
-            from slides.io.compare_plots import file_names
+            from slides.io.plots.compare import file_names
 
             check_folder(plots, what="--plots", names=file_names(_frf_ids(manifest)), inputs=inputs)
         if report is not None:
@@ -85,7 +85,7 @@ def compare(
         )
         paths = None
         if plots is not None:
-            from slides.io.compare_plots import write_all
+            from slides.io.plots.compare import write_all
 
             paths = write_all(result, plots)
             typer.echo(f"wrote plots into {plots}", err=True)

@@ -31,9 +31,9 @@ def diagnose(
     progress: bool = typer.Option(True, "--progress/--no-progress", help=PROGRESS_HELP),
 ):
     """Try every library effect not yet on, fit it, rank by BIC, switch the best on, repeat."""
-    from slides.compare import diagnose_files, input_files
     from slides.compare.report import diagnosis_markdown, diagnosis_text
     from slides.files import atomic_write
+    from slides.io.comparisons import diagnose_files, input_files
     from slides.io.outputs import check_report
 
     try:

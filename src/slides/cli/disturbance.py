@@ -40,7 +40,7 @@ def disturbance(
     from slides.analyses.disturbance import machine_disturbance
     from slides.analyses.tool import check_tool
     from slides.io.outputs import check_plot, design_inputs
-    from slides.io.yaml_io import load_machine
+    from slides.io.readers.designs import load_machine
     from slides.pipeline import evaluate
 
     try:
@@ -84,7 +84,7 @@ def disturbance(
                     typer.echo(_line("eq. 2.11", d.continuous_summary))
                     typer.echo(f"    {tools[n].note}")
         if plot is not None:
-            from slides.io.cutting_plots import plot_disturbance
+            from slides.io.plots.cutting import plot_disturbance
 
             for n in names:
                 plot_disturbance([(name, dist[n]) for name, dist, _ in runs], targets[n])

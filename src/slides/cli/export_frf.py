@@ -34,9 +34,9 @@ def export_frf(
 
     from slides.analyses.disturbance import axis_disturbance
     from slides.files import check_output
-    from slides.io.frf_export import SUFFIXES, linear_grid, write_frf
     from slides.io.outputs import design_inputs
-    from slides.io.yaml_io import load_machine
+    from slides.io.readers.designs import load_machine
+    from slides.io.writers.frf_export import SUFFIXES, linear_grid, write_frf
     from slides.pipeline import evaluate
 
     try:

@@ -73,7 +73,7 @@ def lobes(
             check_positive(k, "cutting-stiffness", "N/m^2")
         w = speed_range(speeds, points)
         if source.suffix.lower() in FRF_SUFFIXES:
-            from slides.io.frf_export import read_frf
+            from slides.io.readers.frf_export import read_frf
 
             try:
                 f, g = read_frf(source)
@@ -84,7 +84,7 @@ def lobes(
                 f, g, stiffness=k, speeds=w, orientation=orientation, source=source.name
             )
         else:
-            from slides.io.yaml_io import load_machine
+            from slides.io.readers.designs import load_machine
             from slides.pipeline import evaluate
 
             machine = load_machine(source)
@@ -115,7 +115,7 @@ def lobes(
         for p in out["pockets"]:
             typer.echo(f"  pocket: {p['speed_rpm']:.0f} rpm, stable to {p['depth_mm']:.3g} mm")
     if plot is not None:
-        from slides.io.cutting_plots import plot_lobes
+        from slides.io.plots.cutting import plot_lobes
 
         try:
             plot_lobes(result, plot)

@@ -26,8 +26,8 @@ def run(
     """
     from slides.cli._common import infeasible
     from slides.io.outputs import check_plot, design_inputs
-    from slides.io.report import machine_dict, machine_text
-    from slides.io.yaml_io import load_machine
+    from slides.io.readers.designs import load_machine
+    from slides.io.writers.report import machine_dict, machine_text
     from slides.pipeline import evaluate
 
     try:
@@ -39,7 +39,7 @@ def run(
         else:
             typer.echo(machine_text(result))
         if plot is not None:
-            from slides.io.plots import bode_machine
+            from slides.io.plots.bode import bode_machine
 
             bode_machine(result, plot)
             typer.echo(f"wrote {plot}", err=True)

@@ -13,7 +13,7 @@ from slides.errors import ValidationError
 SCHEMAS = {
     "design": ("slides.model.design", "Machine"),
     "study": ("slides.sweep.study", "Study"),
-    "measurements": ("slides.model.measurements", "Manifest"),
+    "measurements": ("slides.model.manifest", "Manifest"),
 }
 
 

@@ -27,16 +27,17 @@ def search(
     """
     import os
 
-    from slides.files import atomic_write
+    from slides.files import atomic_write, make_folder
+    from slides.io.readers.study import load_study
+    from slides.io.studies import check_search_output
     from slides.sweep.ranking import rank
-    from slides.sweep.run import STORE, check_search_output
+    from slides.sweep.run import STORE
     from slides.sweep.search import report_markdown
     from slides.sweep.search import search as run_search
     from slides.sweep.store import read_store
-    from slides.sweep.study import load_study
 
     try:
-        st, _ = load_study(study)
+        st, base = load_study(study)
         folder = results / st.name
         out = check_search_output(folder, continuous=continuous, inputs=[study])  # before work
         grid_best = None
@@ -53,14 +54,16 @@ def search(
 
         n = workers or max(1, min(os.cpu_count() or 1, 8))
         res = run_search(
-            study,
+            st,
+            base,
+            source=str(study),
             continuous=continuous,
             workers=n,
             grid_best=grid_best,
             progress=say if progress else None,
         )
         text = report_markdown(res)
-        folder.mkdir(parents=True, exist_ok=True)
+        make_folder(folder, what="--results")
         atomic_write(out, text)
     except SlidesError as exc:
         fail(exc)

@@ -107,7 +107,7 @@ def spindle(
     from slides.analyses.disturbance import axis_disturbance
     from slides.analyses.spindle import spindle_advice
     from slides.io.outputs import check_plot, design_inputs
-    from slides.io.yaml_io import load_machine
+    from slides.io.readers.designs import load_machine
     from slides.pipeline import evaluate
 
     try:
@@ -156,7 +156,7 @@ def spindle(
             typer.echo("    none on this grid")
         typer.echo(f"  best {out['best_rpm']:.0f} rpm ({out['best_error_um']:.4f} um)")
     if plot is not None:
-        from slides.io.cutting_plots import plot_spindle
+        from slides.io.plots.cutting import plot_spindle
 
         try:
             plot_spindle(smap, plot, disturbance=dist, title=f"{machine.name}, axis {axis}")

@@ -40,7 +40,7 @@ def sweep(
     ),
 ):
     """Evaluate every design (resuming from each study's store) and rank by machine cut-off."""
-    from slides.sweep.run import sweep_paths
+    from slides.io.studies import sweep_paths
 
     n = workers or _default_workers()
     try:

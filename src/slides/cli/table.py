@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
-from slides.errors import CheckError, InputFileError, OutputFileError, SlidesError
+from slides.errors import CheckError, SlidesError
 
 
 @app.command()
@@ -21,18 +21,16 @@ def table(
 ):
     """Regenerate the thesis's Table 4.1 from the model, with its error against the thesis."""
     from slides import table41
-    from slides.files import atomic_write
+    from slides.io import table41 as files41
 
     try:
         readme_text = None
         if not check:  # every output checked before the (long) computation
-            readme_text = table41.check_outputs(out, readme=readme)
-        rows = table41.compute(configs)
-        files = {"table_4_1.csv": table41.to_csv(rows), "table_4_1.md": table41.to_markdown(rows)}
+            readme_text = files41.check_outputs(out, readme=readme)
+        rows = files41.compute_files(configs)
+        files = files41.table_files(rows)
         if check:
-            stale = [
-                n for n, text in files.items() if not (out / n).exists() or _read(out / n) != text
-            ]
+            stale = files41.stale_outputs(out, files)
             if stale:
                 raise CheckError(
                     f"{', '.join(stale)} differ from what the code computes; run `slides table`",
@@ -43,25 +41,7 @@ def table(
                 f"(MAE {table41.mean_absolute_error(rows):.1f} Hz)"
             )
             return
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputFileError(
-                f"cannot make the folder ({exc.strerror})", source=str(out), field="--out"
-            ) from None
-        for n, text in files.items():
-            atomic_write(out / n, text)
-        if readme_text is not None:
-            atomic_write(readme, table41.with_readme_block(readme_text, files["table_4_1.md"]))
+        files41.write_outputs(out, files, readme=readme, readme_text=readme_text)
     except SlidesError as exc:
         fail(exc)
     typer.echo(table41.to_markdown(rows))
-
-
-def _read(path: Path) -> str | None:
-    from slides.files import read_text
-
-    try:
-        return read_text(path)
-    except InputFileError:
-        return None  # unreadable counts as differing

@@ -31,7 +31,7 @@ def with_clocks(machine, text: str, option: str):
     from pydantic import ValidationError as PydanticValidationError
 
     from slides.analyses.tracking import with_drive
-    from slides.io.yaml_io import pydantic_line
+    from slides.model.validation import pydantic_line
 
     try:
         return with_drive(machine, **clocks(text, option))
@@ -79,7 +79,7 @@ def track(
     from slides.cli._common import infeasible
     from slides.errors import TuningError
     from slides.io.outputs import check_plot, design_inputs
-    from slides.io.yaml_io import load_machine
+    from slides.io.readers.designs import load_machine
     from slides.pipeline import evaluate
 
     try:
@@ -150,7 +150,7 @@ def track(
                 f"kxp {r.gains.kxp:.1f} 1/s, cut-off {r.cutoff_hz or float('nan'):.1f} Hz"
             )
     if plot is not None:
-        from slides.io.cutting_plots import plot_tracking
+        from slides.io.plots.cutting import plot_tracking
 
         try:
             plot_tracking(runs, plot)

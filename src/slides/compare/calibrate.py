@@ -1,4 +1,4 @@
-"""Calibration: fit chosen parameters to measurements and write the calibrated design.
+"""Calibration: fit chosen parameters to measurements, the calibrated design as data.
 
 Parameter names (``--fit``, comma separated):
 
@@ -14,7 +14,8 @@ Parameter names (``--fit``, comma separated):
   between a tenth and ten times the design's value.
 
 The fit is :func:`slides.compare.fitting.fit` over the chosen positions (all by
-default); the others are held out and their errors reported. :func:`write_design` writes
+default); the others are held out and their errors reported.
+:func:`slides.io.writers.design.write_design` writes
 a design that ``extends`` the input with the effects switched on and the fitted values
 (SI numbers), never over any input (the design, a file of its ``extends`` chain, the
 manifest or a file it lists; compared by inode) and never over an existing file unless
@@ -36,7 +37,7 @@ from slides.compare.fitting import Dataset, FreeParameter, ModelSpec, Options
 from slides.compare.metrics import PositionError, position_errors
 from slides.effects import registry
 from slides.effects.base import Effect
-from slides.errors import ModelError, SlidesError, ValidationError
+from slides.errors import ValidationError
 from slides.model.design import Machine
 from slides.model.effects import SLOTS
 from slides.pipeline import POSITION_FIELDS
@@ -363,72 +364,3 @@ def design_dict(cal: Calibration, *, source: Path, out: Path) -> dict:
     if axes:
         data["axes"] = axes
     return data
-
-
-def check_out(out, *, inputs=(), overwrite: bool = False) -> Path:
-    """Check the calibrated design's path before any work (:func:`slides.files.check_output`).
-
-    ``inputs``: every file the calibration reads (:func:`slides.io.outputs.design_inputs`
-    and :func:`~slides.io.outputs.manifest_inputs`); a ``.yaml`` or ``.yml`` name.
-    """
-    from slides.files import check_output
-    from slides.io.outputs import DESIGN_SUFFIXES
-
-    return check_output(
-        out, what="--out", inputs=inputs, suffixes=DESIGN_SUFFIXES, overwrite=overwrite
-    )
-
-
-def write_design(cal: Calibration, out, *, source, overwrite: bool = False, inputs=()) -> Path:
-    """Write the calibrated design to ``out`` (YAML) atomically, after checking it loads.
-
-    Parameters
-    ----------
-    cal : Calibration
-    out : path-like
-        The new design file (``.yaml`` / ``.yml``).
-    source : path-like
-        The input design (``out`` extends it).
-    overwrite : bool
-        Replace an existing ``out``.
-    inputs : iterable of path-like
-        Further files the calibration read (the manifest and its data); ``source`` and
-        its ``extends`` chain are always added.
-
-    Raises
-    ------
-    OutputFileError
-        ``out`` is an input, exists and ``overwrite`` is False, or cannot be written.
-    """
-    import yaml
-
-    from slides.files import atomic_write
-    from slides.io.outputs import design_inputs
-    from slides.io.yaml_io import machine_from_data, resolve_extends
-
-    source = Path(source)
-    out = check_out(out, inputs=[*design_inputs(source), *inputs], overwrite=overwrite)
-    content = design_dict(cal, source=source, out=out)
-    lines = [
-        f"# Calibrated by `slides calibrate` from {source.name} against {cal.data}.",
-        f"# Fitted on positions {', '.join(cal.used) or '-'}; held out: {', '.join(cal.held_out) or '-'}.",
-    ]
-    for q in cal.parameters():
-        lines.append(
-            f"#   {q['name']} = {q['value']:.6g} +- {q['sigma']:.2g} {q['unit']}"
-            + ("  (at a bound)" if q["at_bound"] else "")
-        )
-    lines.append(
-        f"# Error: {cal.before.value:.3g} -> {cal.after.value:.3g} {cal.before.unit} "
-        f"(every measurement); nut_direction {cal.options.nut_direction:+d}."
-    )
-    text = "\n".join(lines) + "\n" + yaml.safe_dump(content, sort_keys=False)
-    try:  # loaded back (its extends resolved from where it will be) before it is written
-        machine_from_data(resolve_extends(out, yaml.safe_load(text)), source=str(out))
-    except SlidesError as exc:
-        raise ModelError(
-            f"the calibrated design does not load ({exc.message}); nothing written",
-            source=str(out),
-        ) from None
-    atomic_write(out, text)
-    return out

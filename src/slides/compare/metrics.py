@@ -385,7 +385,7 @@ def compare(
     machine : Machine
         The design; its ``effects`` are on.
     measurements : MeasurementSet
-        From :func:`slides.io.measurements.load_measurements`.
+        From :func:`slides.io.readers.manifest.load_measurements`.
     options : Options
         Nut direction, coherence limit, failing-band limits, bands.
     spec : ModelSpec, optional

@@ -216,7 +216,7 @@ def model_frf(
     --------
     >>> from pathlib import Path
     >>> from types import SimpleNamespace
-    >>> from slides.io.yaml_io import load_machine
+    >>> from slides.io.readers.designs import load_machine
     >>> cfg = Path(__file__).resolve().parents[3] / "configs" / "hembrug100.yaml"
     >>> m = load_machine(cfg)
     >>> frf = SimpleNamespace(input="motor_angle", output="slide_position", axis="z",

@@ -2,7 +2,7 @@
 
 Pure functions of the frozen results (:class:`~slides.compare.metrics.CompareResult`,
 :class:`~slides.compare.diagnose.Diagnosis`, :class:`~slides.compare.calibrate.Calibration`);
-plots are drawn by :mod:`slides.io.compare_plots` and only linked here. Every report lists
+plots are drawn by :mod:`slides.io.plots.compare` and only linked here. Every report lists
 the effects that were on, their sources and the residual model.
 """
 

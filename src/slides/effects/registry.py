@@ -1,5 +1,8 @@
 """All effect registrations, explicitly, in one place, and the check of a design's choices.
 
+:func:`machine_from_data` validates a design given as data (a YAML file's mapping, a
+study's generated case): the schema, then its effect names and parameters.
+
 Outside packages add effects through the ``slides.effects`` entry-point group: each
 entry point names a callable returning an :class:`~slides.effects.base.Effect`; they
 load at the first lookup.
@@ -8,6 +11,7 @@ load at the first lookup.
 from __future__ import annotations
 
 from pydantic import BaseModel
+from pydantic import ValidationError as PydanticValidationError
 
 from slides.effects import (
     axial_stiffness,
@@ -20,8 +24,10 @@ from slides.effects import (
     torsion,
 )
 from slides.effects.base import Effect
-from slides.errors import EffectError
+from slides.errors import EffectError, SlidesError, ValidationError
+from slides.model.design import Machine
 from slides.model.effects import SLOTS, EffectsSpec
+from slides.model.validation import pydantic_line
 
 _REGISTRY: dict[str, dict[str, Effect]] = {slot: {} for slot in SLOTS}
 _ENTRY_POINTS_LOADED = False
@@ -94,3 +100,23 @@ def check(effects: EffectsSpec) -> tuple[tuple[Effect, BaseModel], ...]:
         eff = get(slot, choice.name)
         out.append((eff, eff.validate_params(choice.params)))
     return tuple(out)
+
+
+def machine_from_data(data: dict, *, source: str = "<design>") -> Machine:
+    """Validate a design: the schema, then its effect names and parameters (:func:`check`).
+
+    Raises
+    ------
+    ValidationError
+        One line naming ``source`` and the field (an :class:`EffectError` for effects).
+    """
+    try:
+        machine = Machine.model_validate(data)
+        check(machine.effects)
+        return machine
+    except PydanticValidationError as exc:
+        field, msg = pydantic_line(exc)
+        raise ValidationError(msg, source=source, field=field) from None
+    except SlidesError as exc:
+        exc.source = exc.source or source
+        raise type(exc)(exc.message, source=exc.source, field=exc.field) from None

@@ -14,15 +14,15 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from slides.effects.registry import machine_from_data
 from slides.errors import StudyError
 from slides.model.units import registry
 from slides.sweep.cases import design_key
 from slides.sweep.evaluate import evaluate_payload
-from slides.sweep.study import Study, apply, field_paths, load_study, range_values, unit_of
+from slides.sweep.study import Study, apply, field_paths, range_values, unit_of
 
 
 @dataclass(frozen=True)
@@ -114,20 +114,23 @@ def score(rec: dict) -> float:
 
 
 def search(
-    path: str | Path,
+    study: Study,
+    base: dict,
     *,
+    source: str = "<study>",
     continuous: bool = False,
     workers: int = 1,
     grid_best: dict | None = None,
     progress=None,
 ) -> SearchResult:
-    """Maximise the machine cut-off of the study at ``path`` under its constraints."""
+    """Maximise the machine cut-off of ``study`` (``base``: its resolved base design, as
+    :func:`slides.io.readers.study.load_study` returns them) under its constraints;
+    ``source`` names the study in an error."""
     from scipy.optimize import differential_evolution
 
-    study, base = load_study(path)
     dims = dimensions(study, continuous=continuous)
     if not dims:
-        raise StudyError("the study has no variable to search", source=str(path))
+        raise StudyError("the study has no variable to search", source=source)
     cache: dict[str, dict] = {}
     state = {"evals": 0, "history": []}
     pool = None
@@ -153,8 +156,6 @@ def search(
 
     def objective(x):
         xs = np.atleast_2d(x.T) if x.ndim == 2 else np.atleast_2d(x)
-        from slides.io.yaml_io import machine_from_data
-
         todo, keys, scores = {}, [], []
         for vals, data in designs(xs):
             try:

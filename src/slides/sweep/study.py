@@ -1,4 +1,5 @@
-"""Study files and the generators that turn them into cases.
+"""Studies and the generators that turn them into cases (the file reader:
+:func:`slides.io.readers.study.load_study`).
 
 A study names a base design (a path relative to the study file, or inline) and
 variables over any design field: a list of ``values``, a ``range`` with units, and,
@@ -11,27 +12,22 @@ Couplings copy one field to others (the thesis's equal lead on both axes);
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import difflib
 import itertools
 import types
 import typing
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 from pydantic import ValidationError as PydanticValidationError
 
+from slides.effects.registry import machine_from_data
 from slides.errors import SlidesError, StudyError
-from slides.io.yaml_io import (
-    deep_merge,
-    machine_from_data,
-    pydantic_line,
-    read_yaml,
-    resolve_extends,
-)
 from slides.model.design import Machine
 from slides.model.units import ROTATION_CONTEXT, UnitTag, is_rotational, registry
+from slides.model.validation import deep_merge, pydantic_line
 from slides.sweep.cases import Case, design_key
 from slides.sweep.ranking import DEFAULT_OBJECTIVE, check_objective
 
@@ -331,48 +327,54 @@ def is_study(data: dict) -> bool:
     return data.get("kind") == "study"
 
 
-def load_study(path: str | Path, data: dict | None = None) -> tuple[Study, dict]:
-    """Validate a study file; returns (study, resolved base design data)."""
-    p = Path(path)
-    data = read_yaml(p) if data is None else data
+def study_from_data(data: dict, *, source: str = "<study>") -> Study:
+    """Validate a study's schema (one :class:`StudyError` line naming the field)."""
     try:
-        study = Study.model_validate(data)
+        return Study.model_validate(data)
     except PydanticValidationError as exc:
         field, msg = pydantic_line(exc)
-        raise StudyError(msg, source=str(p), field=field) from None
-    if isinstance(study.base, str):
-        bp = p.parent / study.base
-        if not bp.exists():
-            raise StudyError(f"base design {study.base!r} not found", source=str(p), field="base")
-        base = resolve_extends(bp, read_yaml(bp))
-    else:
-        base = resolve_extends(p, dict(study.base))
+        raise StudyError(msg, source=source, field=field) from None
+
+
+@contextlib.contextmanager
+def _at(source: str, field: str | None = None):
+    """A :class:`StudyError` raised inside, re-raised naming ``source`` (and ``field``)."""
     try:
-        machine_from_data(base, source=f"{p} (base)")
+        yield
+    except StudyError as exc:
+        raise StudyError(exc.message, source=source, field=field or exc.field) from None
+
+
+def check_study(study: Study, base: dict, *, source: str = "<study>") -> None:
+    """Everything about a study that can be checked before a case runs: the base design
+    (``extends`` already resolved) is valid, every variable and coupling names a design
+    field, every range reads with its field's unit.
+
+    Raises
+    ------
+    StudyError
+        One line naming ``source`` and the study field.
+    """
+    try:
+        machine_from_data(base, source=f"{source} (base)")
     except SlidesError as exc:
         raise StudyError(
-            f"base design is invalid: {exc.line()}", source=str(p), field="base"
+            f"base design is invalid: {exc.line()}", source=source, field="base"
         ) from None
     paths = field_paths()
     for i, v in enumerate(study.variables):
         for f in v.fields:
-            try:
+            with _at(source, f"variables.{i}.field"):
                 check_field(f, paths)
-            except StudyError as exc:
-                raise StudyError(exc.message, source=str(p), field=f"variables.{i}.field") from None
         if v.range is not None:
-            unit = unit_of(paths[v.fields[0]])
-            try:
-                range_values(v.range, unit, f"variables.{i}.range", label=v.label)
-            except StudyError as exc:
-                raise StudyError(exc.message, source=str(p), field=exc.field) from None
+            with _at(source):
+                range_values(
+                    v.range, unit_of(paths[v.fields[0]]), f"variables.{i}.range", label=v.label
+                )
     for i, c in enumerate(study.couplings):
         for f in c.equal:
-            try:
+            with _at(source, f"couplings.{i}.equal"):
                 check_field(f, paths)
-            except StudyError as exc:
-                raise StudyError(exc.message, source=str(p), field=f"couplings.{i}.equal") from None
-    return study, base
 
 
 def _assignments(study: Study, path: str) -> tuple[list[list[Any]], list[str]]:

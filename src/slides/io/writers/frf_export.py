@@ -11,7 +11,8 @@ Formats, chosen by the file suffix:
 * ``.csv``: a header line ``frequency_hz,real_m_per_n,imag_m_per_n`` and the same columns.
 
 Numbers are written with 10 significant digits (``%.10g``), enough that a round trip
-reproduces the compliance to 1e-10 relative. Any other suffix is refused
+reproduces the compliance to 1e-10 relative (the reader:
+:func:`slides.io.readers.frf_export.read_frf`). Any other suffix is refused
 (:data:`SUFFIXES`; ``slides export-frf`` checks it before any work), and the file is
 written atomically (:func:`slides.files.atomic_write`).
 """
@@ -87,11 +88,3 @@ def write_frf(path, frequency_hz, compliance, *, fmt: str | None = None) -> Path
     else:
         np.savetxt(buf, data, fmt="%.10g", delimiter="\t")
     return atomic_write(p, buf.getvalue())
-
-
-def read_frf(path) -> tuple[np.ndarray, np.ndarray]:
-    """Read a file written by :func:`write_frf`: ``(frequency_hz, compliance)``."""
-    p = Path(path)
-    csv = p.suffix.lower() == ".csv"
-    data = np.loadtxt(p, delimiter="," if csv else "\t", skiprows=1 if csv else 0, ndmin=2)
-    return data[:, 0], data[:, 1] + 1j * data[:, 2]

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slides.io.plots import pyplot, save_figure
+from slides.io.plots.figures import pyplot, save_figure
 
 
 def _safe(name: str) -> str:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slides.io.plots import pyplot, save_figure
+from slides.io.plots.figures import pyplot, save_figure
 
 COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple")
 REGION_COLORS = {"suppressed": "0.92", "peak": "#cfe2ff", "plant_following": "#fff2cc"}

@@ -1,0 +1,127 @@
+"""Read an excitation/response trace (CSV) and turn it into an FRF by the H1 estimator.
+
+The estimator itself is :func:`slides.physics.signal.h1_estimate`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from slides.errors import MeasurementDataError
+from slides.io.readers.csv_rows import cell_number, read_rows, require_columns
+from slides.model.measurements import FrfData
+from slides.physics.signal import h1_estimate
+
+
+@dataclass(frozen=True, eq=False)
+class TimeSeries:
+    """An excitation/response pair sampled at one rate (SI).
+
+    Attributes
+    ----------
+    excitation, response : numpy.ndarray
+        Samples in the SI units of the input and output quantities.
+    sample_rate : float
+        [Hz].
+    source : str
+        The file.
+    """
+
+    excitation: np.ndarray
+    response: np.ndarray
+    sample_rate: float
+    source: str
+
+
+TRACE_COLUMNS = ("input", "output")
+TRACE_TIME = "time_s"
+
+
+def read_time_series_csv(
+    path: str | Path,
+    *,
+    sample_rate: float,
+    input_scale: float = 1.0,
+    output_scale: float = 1.0,
+) -> TimeSeries:
+    """Read an excitation/response trace from a CSV with columns ``input, output``.
+
+    An optional ``time_s`` column [s] must step by ``1 / sample_rate`` (within 1 %,
+    which allows the rounding of printed times but not a wrong rate).
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+    sample_rate : float
+        [Hz].
+    input_scale, output_scale : float
+        Factors from the columns' units to SI [-].
+
+    Returns
+    -------
+    TimeSeries
+
+    Raises
+    ------
+    MeasurementDataError
+        Missing/unknown columns, bad cells, a time step that does not match the rate.
+    """
+    p = Path(path)
+    header, rows = read_rows(p)
+    require_columns(p, header, list(TRACE_COLUMNS), "a trace (input, output, optional time_s)")
+    unknown = [c for c in header if c not in (*TRACE_COLUMNS, TRACE_TIME)]
+    if unknown:
+        raise MeasurementDataError(
+            f"unknown column(s) {', '.join(unknown)}; expected input, output, optional time_s",
+            source=str(p),
+        )
+    columns = [*TRACE_COLUMNS] + ([TRACE_TIME] if TRACE_TIME in header else [])
+    table = np.array([[cell_number(p, r, c) for c in columns] for r in rows])
+    x, y = table[:, 0] * input_scale, table[:, 1] * output_scale
+    if TRACE_TIME in header:
+        t = table[:, 2]
+        dt = 1.0 / sample_rate
+        for i in range(1, len(t)):
+            if abs((t[i] - t[i - 1]) - dt) > 0.01 * dt:
+                raise MeasurementDataError(
+                    f"{rows[i].where}: time step {t[i] - t[i - 1]:g} s does not match "
+                    f"1 / sample_rate = {dt:g} s",
+                    source=str(p),
+                )
+    return TimeSeries(excitation=x, response=y, sample_rate=sample_rate, source=str(p))
+
+
+def frf_from_time_series(
+    excitation,
+    response,
+    *,
+    sample_rate: float,
+    segment_length: int = 4096,
+    overlap: float = 0.5,
+    window: str = "hann",
+    source: str = "<arrays>",
+) -> FrfData:
+    """:func:`~slides.physics.signal.h1_estimate` as :class:`FrfData` from ``source``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).standard_normal(8192)
+    >>> frf = frf_from_time_series(x, 2.5 * x, sample_rate=1000.0, segment_length=256)
+    >>> bool(np.allclose(frf.h, 2.5)), frf.source
+    (True, '<arrays>')
+    """
+    est = h1_estimate(
+        excitation,
+        response,
+        sample_rate=sample_rate,
+        segment_length=segment_length,
+        overlap=overlap,
+        window=window,
+        source=source,
+    )
+    return FrfData(frequency=est.frequency, h=est.h, coherence=est.coherence, source=source)

@@ -1,0 +1,167 @@
+"""Read a complex FRF from a universal file (UFF) dataset 58, with pyuff.
+
+A problem names the file and ``dataset N, point K`` (``N`` 0-based as in pyuff, ``K``
+1-based).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from slides.errors import InputFileError, MeasurementDataError
+from slides.io.readers.csv_rows import check_coherence
+from slides.model.measurements import FrfData
+
+_UFF_FUNCTION_TYPES = {
+    0: "general or unknown",
+    1: "time response",
+    2: "auto spectrum",
+    3: "cross spectrum",
+    4: "frequency response function",
+    5: "transmissibility",
+    6: "coherence",
+    9: "power spectral density",
+}
+_UFF_FREQUENCY_TYPES = (0, 18)  # abscissa specific data type: 0 unknown, 18 frequency
+
+
+def _uff_dataset(uff, path: Path, index: int, n: int, types, field: str, func: int) -> dict:
+    """Dataset ``index`` (named ``field``), a dataset 58 of function type ``func``."""
+    if index >= n:
+        raise MeasurementDataError(
+            f"{field} {index} does not exist: the file holds {n} dataset(s), indices 0-{n - 1}",
+            source=str(path),
+        )
+    if int(types[index]) != 58:
+        raise MeasurementDataError(
+            f"dataset {index} is a type {int(types[index])} dataset; expected 58 "
+            "(function at nodal DOF)",
+            source=str(path),
+        )
+    try:
+        d = uff.read_sets(index)
+    except Exception as exc:  # pyuff raises bare Exception
+        raise MeasurementDataError(
+            f"cannot read dataset {index} ({exc})", source=str(path)
+        ) from None
+    have = int(d.get("func_type", 0))
+    if have != func:
+        raise MeasurementDataError(
+            f"{field} {index} has function type {have} "
+            f"({_UFF_FUNCTION_TYPES.get(have, 'other')}); expected {func} "
+            f"({_UFF_FUNCTION_TYPES[func]})",
+            source=str(path),
+        )
+    return d
+
+
+def _uff_abscissa(path: Path, index: int, d: dict) -> np.ndarray:
+    spec = int(d.get("abscissa_spec_data_type", 0) or 0)
+    if spec not in _UFF_FREQUENCY_TYPES:
+        raise MeasurementDataError(
+            f"dataset {index}: abscissa specific data type is {spec}; expected 18 "
+            "(frequency) or 0 (unknown)",
+            source=str(path),
+        )
+    x = np.asarray(d["x"], dtype=float)
+    for k in range(len(x)):
+        where = f"dataset {index}, point {k + 1}"
+        if not math.isfinite(x[k]):
+            raise MeasurementDataError(f"{where}: frequency is not finite", source=str(path))
+        if x[k] < 0:
+            raise MeasurementDataError(f"{where}: frequency {x[k]:g} is negative", source=str(path))
+        if k and x[k] <= x[k - 1]:
+            word = "duplicate" if x[k] == x[k - 1] else "decreasing"
+            raise MeasurementDataError(
+                f"{where}: {word} frequency {x[k]:g} after {x[k - 1]:g}; expected strictly "
+                "increasing frequencies",
+                source=str(path),
+            )
+    return x
+
+
+def read_frf_uff(
+    path: str | Path,
+    *,
+    dataset: int,
+    coherence_dataset: int | None = None,
+    scale: float = 1.0,
+) -> FrfData:
+    """Read a complex FRF from a universal file (UFF) dataset 58 with pyuff.
+
+    The dataset must be function type 4 (frequency response function) with complex
+    ordinates; its abscissa (``x``) is taken as frequency [Hz]. The file's own unit
+    exponents are not interpreted: ``scale`` (from the manifest's unit) converts the
+    values to SI. A coherence may come from another dataset 58 of function type 6
+    with the same abscissa.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.uff`` / ``.unv`` file.
+    dataset : int
+        0-based index of the FRF among all datasets of the file (pyuff's ``setn``).
+    coherence_dataset : int, optional
+        0-based index of a coherence dataset (function type 6).
+    scale : float
+        Factor from the file's FRF unit to SI [-].
+
+    Returns
+    -------
+    FrfData
+        Frequencies [Hz], complex ``h`` in SI, coherence or None; ``source`` is
+        ``"<path>#dataset <N>"``.
+
+    Raises
+    ------
+    MeasurementDataError
+        Unreadable file, index out of range, wrong dataset or function type, real
+        data, non-finite values, non-increasing frequencies, coherence outside [0, 1]
+        (naming ``dataset N, point K``, K 1-based).
+    """
+    import pyuff
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputFileError("file not found", source=str(p))
+    try:
+        uff = pyuff.UFF(str(p))
+        n = int(uff.get_n_sets())
+        types = uff.get_set_types()
+    except Exception as exc:  # pyuff raises bare Exception
+        raise MeasurementDataError(f"not a readable UFF file ({exc})", source=str(p)) from None
+    if n == 0:
+        raise MeasurementDataError("no UFF datasets found in the file", source=str(p))
+    d = _uff_dataset(uff, p, dataset, n, types, "dataset", 4)
+    x = _uff_abscissa(p, dataset, d)
+    data = np.asarray(d["data"])
+    if not np.iscomplexobj(data):
+        raise MeasurementDataError(
+            f"dataset {dataset} holds real values; an FRF needs complex values", source=str(p)
+        )
+    if data.shape != x.shape:
+        raise MeasurementDataError(
+            f"dataset {dataset}: {data.size} values but {x.size} frequencies", source=str(p)
+        )
+    bad = np.flatnonzero(~np.isfinite(data))
+    if bad.size:
+        raise MeasurementDataError(
+            f"dataset {dataset}, point {bad[0] + 1}: value is not finite", source=str(p)
+        )
+    coh = None
+    if coherence_dataset is not None:
+        c = _uff_dataset(uff, p, coherence_dataset, n, types, "coherence_dataset", 6)
+        cx = _uff_abscissa(p, coherence_dataset, c)
+        if cx.shape != x.shape or not np.allclose(cx, x, rtol=1e-6, atol=0.0):
+            raise MeasurementDataError(
+                f"coherence_dataset {coherence_dataset} has other frequencies than dataset "
+                f"{dataset}",
+                source=str(p),
+            )
+        coh = np.real(np.asarray(c["data"])).astype(float)
+        rows = [f"dataset {coherence_dataset}, point {k + 1}" for k in range(coh.size)]
+        check_coherence(p, [], coh, where=rows.__getitem__)
+    return FrfData(frequency=x, h=data * scale, coherence=coh, source=f"{p}#dataset {dataset}")

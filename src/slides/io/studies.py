@@ -1,0 +1,198 @@
+"""File-level twins of ``slides sweep`` and ``slides search``: files in, files out.
+
+Design files are grouped into the study ``designs``; each study file is its own study.
+Everything is validated before anything runs; a bad file (a study whose every case is
+an invalid design included) is reported and skipped, and nothing is written for it.
+Each study writes ``results/<study>/ranking.csv``, ``ranking.md``, ``pareto.png`` and
+its case store ``store.sqlite``.
+
+Before any case is evaluated: the ``--objective`` and every study's Pareto objective
+are known ones, a ``--scheduler`` answers, every study folder and output file can be
+written, every existing store belongs to its study (or ``--fresh`` sets it aside), and
+no other sweep is writing any of the stores (each is locked until its outputs are
+written). Outputs are written to a temporary file and renamed into place. The
+in-memory core (groups, the store, the ranking) is :mod:`slides.sweep.run`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from slides.errors import SlidesError, StudyError
+from slides.files import atomic_write, check_folder, check_output
+from slides.io.readers.designs import load_machine
+from slides.io.readers.study import load_study
+from slides.io.readers.yaml_files import read_yaml
+from slides.sweep.cases import Case, design_key
+from slides.sweep.driver import RunStats, check_scheduler
+from slides.sweep.ranking import Ranking
+from slides.sweep.run import STORE, Group, evaluate_group, locked, objective_option
+from slides.sweep.search import SearchResult, search
+from slides.sweep.store import SIDECARS
+from slides.sweep.study import generate, is_study
+
+OUTPUTS = ("ranking.csv", "ranking.md", "pareto.png")
+
+
+@dataclass(frozen=True)
+class StudyOutcome:
+    name: str
+    folder: Path
+    stats: RunStats
+    ranking: Ranking
+    files: tuple[Path, ...]
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    studies: tuple[StudyOutcome, ...]
+    errors: tuple[str, ...]
+
+
+def study_group(path: Path, data: dict, names: set[str]) -> Group:
+    """The group of one study file (``data``: its mapping); ``names``: the studies so far."""
+    study, base = load_study(path, data)
+    if study.name in names or study.name == "designs":
+        raise StudyError(f"two studies are named {study.name!r}", source=str(path), field="name")
+    names.add(study.name)
+    cases = list(generate(study, base, source=str(path)))
+    if not cases:
+        raise StudyError("the study generates no case (an empty sweep)", source=str(path))
+    if all(c.machine is None for c in cases):
+        raise StudyError(
+            f"every case is an invalid design ({len(cases)} of {len(cases)}); "
+            f"the first, {cases[0].label}: {cases[0].error}",
+            source=str(path),
+        )
+    po, ps = study.pareto.objective, study.pareto.sense
+    title = study.description or f"Study {study.name}"
+    return Group(study.name, title, cases, po, ps, own_objective=po, own_sense=ps)
+
+
+def collect(paths: list[str | Path]) -> tuple[list[Group], list[str]]:
+    """Validate every input; returns the groups to run and the one-line errors."""
+    designs = Group("designs", "Design files ranked by machine cut-off")
+    groups: list[Group] = []
+    errors: list[str] = []
+    names: set[str] = set()
+    for p in paths:
+        p = Path(p)
+        try:
+            data = read_yaml(p)
+            if is_study(data):
+                groups.append(study_group(p, data, names))
+            else:
+                m = load_machine(p)
+                designs.cases.append(Case(design_key(m), m.name, m, {"file": p.name}))
+        except SlidesError as exc:
+            errors.append(f"error[{exc.code}]: {exc.line()}")
+    if designs.cases:
+        groups.insert(0, designs)
+    return groups, errors
+
+
+def check_search_output(folder: Path, *, continuous: bool = False, inputs=()) -> Path:
+    """The file ``slides search`` writes (``search.md`` or ``search-continuous.md``),
+    checked before the search starts (never one of ``inputs``)."""
+    name = "search-continuous.md" if continuous else "search.md"
+    check_folder(folder, what="--results", names=[name], inputs=inputs)
+    return folder / name
+
+
+def preflight(g: Group, results: Path) -> None:
+    """What can go wrong with a study's folder, checked before any work and before its
+    lock is taken: a read-only folder or file, an output that is a folder."""
+    folder = results / g.name
+    check_folder(folder, what="--results")
+    if not folder.exists():
+        return
+    for name in (*OUTPUTS, STORE, *(STORE + e for e in SIDECARS)):
+        if name in OUTPUTS or (folder / name).exists():
+            check_output(folder / name, what="--results")
+
+
+def run_group(
+    g: Group, results: Path, *, fresh: bool = False, is_locked: bool = False, **engine
+) -> StudyOutcome:
+    """Evaluate, rank and write one study (``is_locked``: the caller holds its store
+    lock and has run the checks)."""
+    folder = results / g.name
+    if not is_locked:
+        preflight(g, results)
+        with locked(g, results, fresh=fresh):
+            return run_group(g, results, fresh=fresh, is_locked=True, **engine)
+    stats, ranking = evaluate_group(g, folder, fresh=fresh, **engine)
+    files = tuple(write_outputs(folder, ranking, g.title))
+    return StudyOutcome(g.name, folder, stats, ranking, files)
+
+
+def write_outputs(folder: Path, ranking: Ranking, title: str) -> list[Path]:
+    """ranking.csv, ranking.md and pareto.png, each rendered in full first and then
+    written atomically (a temporary file renamed into place)."""
+    from slides.io.plots import pareto
+    from slides.io.writers.results import ranking_csv, ranking_markdown
+
+    with tempfile.TemporaryDirectory(prefix="slides-plot-") as tmp:  # a private scratch
+        png = pareto.pareto_plot(ranking, Path(tmp) / "pareto.png", title=title).read_bytes()
+    out = []
+    for name, data in (
+        ("ranking.csv", ranking_csv(ranking)),
+        ("ranking.md", ranking_markdown(ranking, title=title)),
+        ("pareto.png", png),
+    ):
+        out.append(atomic_write(folder / name, data))
+    return out
+
+
+def sweep_paths(
+    paths,
+    results: str | Path = "results",
+    *,
+    workers: int = 1,
+    dask_workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    fresh: bool = False,
+    objective: str | None = None,
+    connect_timeout: float = 5.0,
+) -> SweepOutcome:
+    """Evaluate and rank every input; ``objective`` ("FIELD" or "FIELD:max") overrides
+    each study's Pareto objective. Nothing is evaluated or written unless every check
+    in the module docstring passes (a bad input file is reported and skipped)."""
+    override = objective_option(objective) if objective else None
+    if scheduler:
+        check_scheduler(scheduler, timeout=connect_timeout)
+    groups, errors = collect(paths)
+    if override:
+        for g in groups:
+            g.objective, g.sense = override
+    results = Path(results)
+    for g in groups:
+        preflight(g, results)
+    outs = []
+    with contextlib.ExitStack() as locks:
+        for g in groups:  # every store locked and checked before the first case runs
+            locks.enter_context(locked(g, results, fresh=fresh))
+        for g in groups:
+            outs.append(
+                run_group(
+                    g,
+                    results,
+                    fresh=fresh,
+                    is_locked=True,
+                    workers=workers,
+                    dask_workers=dask_workers,
+                    scheduler=scheduler,
+                    progress=progress,
+                )
+            )
+    return SweepOutcome(tuple(outs), tuple(errors))
+
+
+def search_file(path: str | Path, **options) -> SearchResult:
+    """:func:`slides.sweep.search.search` over the study file at ``path``."""
+    study, base = load_study(path)
+    return search(study, base, source=str(path), **options)
