@@ -1,52 +1,11 @@
 """Load-side disturbance rejection: the dynamic compliance cutting force -> slide position.
 
-Two models of one axis at its (tuned) gains:
-
-(a) **Thesis, continuous** (§2.3.2, eq. 2.11-2.16, after [21]): the two-mass plant of
-    fig. 1.18 in its translational equivalent (force ``F1 = T 2 pi / l`` on the
-    equivalent rotary mass ``m1``, shaft position ``x1 = phi l / (2 pi)``, disturbing
-    force ``F2`` on the slide mass ``m2``, slide position ``x2``), a continuous PI speed
-    loop on ``dx1/dt`` and a P position loop on ``x2``, no delays, holds, filters or
-    current loop. :func:`slides.physics.disturbance.thesis_compliance`.
-
-(b) **Sampled** (:func:`slides.stages.closed_loop.sampled_compliance`): the same cascade
-    through the blocks of :mod:`slides.plant.loop` (speed-clock delay and hold, current-setpoint
-    filters, closed current loop, discrete PI, backward-difference speed measurement
-    with its delay, the position controller's delay and hold at ``Tp`` or DSC, the
-    linear encoder's feedback delay), with the force entering the plant at the slide
-    as a second input.
-
-The two-input plant and closing the loop
-----------------------------------------
-The force input is the plant's (:meth:`slides.plant.structural.Plant.response` with
-``slide_force`` or ``tool_force``); the cascade closes around it in
-:func:`slides.stages.closed_loop.sampled_compliance`, with the speed and position loops
-of :mod:`slides.stages.closed_loop`. For continuous blocks (clocks -> infinity, delays
--> 0, ideal current loop) it is eq. 2.11 (:mod:`slides.physics.disturbance`).
-
-Regions (thesis fig. 2.19)
---------------------------
-On the frequency grid, for a compliance ``C`` and the open-loop plant compliance ``P``
-at the same point:
-
-* axial-mode peak: the local maximum of ``|C|`` nearest (in log frequency) to the
-  plant's structural resonance (eq. 1.33); the global maximum is reported as well;
-* region 2, "peak": the contiguous band around the axial-mode peak where
-  ``|C| >= |C_peak| - band_db`` (default 6 dB: at least half the peak compliance);
-* region 1, "suppressed": below region 2 (the control loop sets the compliance; in
-  the sampled loop it can hold a hump near the position loop's bandwidth, where the
-  delays and holds of the position loop lift the compliance -- the global peak and the
-  high-compliance bands below report it);
-* region 3, "plant-following": above region 2; its *threshold* ``follow_hz`` is the
-  lowest frequency above the axial-mode peak from which ``|20 log10 |C / P|| <=
-  follow_db`` (default 1 dB) up to the end of the grid: from there on the control no
-  longer matters and the compliance is the plant's (for the two-mass plant
-  ``1 / (m2 w^2)``);
-* high-compliance bands: every frequency interval where ``|C|`` is within ``band_db``
-  of the *global* peak (the axial-mode band and any other hump that high); these are
-  what spindle harmonics should avoid (:mod:`slides.analyses.spindle`).
-
-Compliance in dB is re 1 m/N (Table 4.4: -140 dB = 0.1 um/N).
+Two models of one axis at its (tuned) gains: (a) the thesis's continuous cascade
+(§2.3.2, eq. 2.11-2.16, :func:`slides.physics.disturbance.thesis_compliance`) and (b)
+the sampled cascade (:func:`slides.stages.closed_loop.sampled_compliance`), with the
+regions of fig. 2.19 (suppressed, peak, plant-following) and the high-compliance bands.
+Compliance [m/N], in dB re 1 m/N (Table 4.4: -140 dB = 0.1 um/N). The models and the
+region rules: ``slides/docs/disturbance.md``.
 """
 
 from __future__ import annotations

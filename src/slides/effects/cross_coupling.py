@@ -1,30 +1,10 @@
 """``cross_coupling.other_axis.v1``: the other slide's axial mode in this axis's responses.
 
-Source: thesis §3.5, fig. 3.22: the z axis's load-side response "after 200 Hz ...
-sharply increase[s], showing a peak at the structural resonance frequency of the
-x-axis. This effect is not included in the model, since the model describes the axis as
-if there is no other axis." The two slides are stacked (x on z), so each axis's slide
-carries, or rides on, the other axis's slide with its own axial mode (its two-mass
-drive of §1.7: m2 on the chain k, c, with the rotor held by its control or free).
-
-Model (:mod:`slides.physics.cross_axis`): the other axis's axial mode is coupled to this
-axis's slide inertially, through a coupling factor ``kappa``, the direction cosine
-between the other slide's axial motion and this feed (an equivalent skew of that mode's
-shape, lumping the structure's compliance). The coupling acts on substructure B of eq.
-2.5: the other mode is a vibration absorber on this slide, so
-
-- the tool moves along the *other* axis at the other axis's axial frequency, in
-  proportion to ``kappa`` (exciting z, the tool shows the x axial mode in x);
-- this axis's slide, motor and tool along the feed get an anti-resonance at the other
-  axis's own frequency and a resonance just above it, in proportion to ``kappa^2``: the
-  peak of fig. 3.22 in the z encoder's position error.
-
-With ``kappa = 0`` every transfer is the uncoupled axis's.
-
-The other axis's mode (frequency, damping, mass; with a free rotor its m1) comes from
-its own mechanics, which the pipeline computes (with the design's mechanics effects)
-and passes in the hook's context (:func:`other_axis_mode`); values given in the
-parameters take precedence.
+Source: thesis §3.5, fig. 3.22. The other axis's axial mode (its two-mass drive of §1.7)
+is coupled to this axis's slide inertially through the direction cosine ``kappa`` [-]
+(:mod:`slides.physics.cross_axis`), on substructure B of eq. 2.5; with ``kappa = 0``
+every transfer is the uncoupled axis's. The other axis's mode comes from the hook's
+context (:func:`other_axis_mode`). The model: ``slides/docs/cross-coupling.md``.
 """
 
 from __future__ import annotations

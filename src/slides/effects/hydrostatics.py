@@ -1,44 +1,11 @@
 """``hydrostatics.rigid_body.v1``: rigid-body modes of the slide on its hydrostatic bearings.
 
-Source: thesis §1.2 and §1.3. Every bearing pad is a spring (and damper) along its
-normal, out of plane: lambda of eq. 1.6 and C_oop of eq. 1.7, from the pad geometry and
-oil data of eq. 1.1-1.5 (:func:`slides.physics.hydrostatic.bearing`), or given per pad.
-The slide is a rigid body on those pads (§1.3): its mass and stiffness matrices follow
-from the Lagrange equations (eq. 1.9, 1.10; :func:`slides.physics.rigid_body.point_support_matrix`),
-its eigenfrequencies from eq. 1.11 and its mode shapes from eq. 1.12/1.13. The feed
-translation is the drive's (the pads carry no in-plane load; the screw does), so the
-modes are the out-of-feed ones: translations across the feed (bounce in y, sideways),
-pitch, yaw and roll.
-
-Excitation and response: the drive pushes the slide at the nut, which sits below (and
-possibly beside) the centre of mass, so the nut force ``F`` (the interface force of eq.
-2.5) is also a moment ``r_nut x F``; the modes answer through eq. 1.15/1.16 and move
-the tool by ``v + theta x r_tool`` (rotation times lever arm). The tool gains
-responses in all three directions (``tool_position_x/y/z``), the feed direction
-included (pitch times the tool's height).
-
-One-way coupling: the modes are driven by the nut force but do not load the drive
-back. Their back-reaction would be the compliance ``(r_nut x e_feed) . theta`` of the
-nut point, in series with the slide; it is left out, so the motor-side and linear-encoder
-FRFs are the drive model's exactly (the encoder is taken on the slide's feed line, which
-the rotations do not move). This is the signature the thesis describes for such modes:
-seen at the tool, not at the encoders (§2.1.2 Table 2.2, §3.1).
-
-The thesis keeps the Hembrug's pad stiffnesses, preloads and positions confidential
-(§2.1: "<confidential value> N/m"), so there is no thesis value to test against: the
-pad geometry, stiffness, damping, the slide's inertia and the nut and tool positions
-are user parameters, and the defaults below are orders of magnitude, not the machine.
-
-Damping: eq. 1.7's squeeze-film damping is large for the gaps of real pads (a 0.1 m pad
-with a 20 um gap gives C_oop ~ 4e7 N s/m, damping ratios far above 1, i.e. no visible
-resonance; the formula ignores oil compressibility and the restrictors). ``damping:
-modal`` (default) therefore gives every mode the ratio ``damping_ratio`` (a fit
-parameter); ``damping: pads`` uses the pads' C_oop as a (non-proportional) damping
-matrix.
-
-The hook sets the drive spec's :class:`~slides.plant.spec.RigidBodySpec`; the plant
-(:class:`slides.plant.structural.Plant`) adds the modes' tool motion to its
-``tool_position_<d>`` outputs.
+Source: thesis §1.2 and §1.3: pad stiffness and damping (eq. 1.1-1.7), the slide as a
+rigid body on its pads (eq. 1.9-1.13), driven by the nut force of eq. 2.5 and seen at
+the tool (eq. 1.15/1.16), one-way (the drive is not loaded back). SI throughout
+(positions [m], stiffness [N/m], damping [N s/m]). The hook sets the drive spec's
+:class:`~slides.plant.spec.RigidBodySpec`. The model, its parameters and damping:
+``slides/docs/hydrostatics.md``.
 """
 
 from __future__ import annotations

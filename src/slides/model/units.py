@@ -1,29 +1,10 @@
 """Units at the YAML edge: parse ``"32 mm"`` or ``8e3`` into an SI float, once.
 
-Inside the package every quantity is a plain SI float with no suffix. A field is
-declared with :func:`quantity`, which names the SI unit it expects; a string is
-parsed with pint and converted, a bare number is taken as already SI, and a
-wrong dimension raises with the expected unit. YAML 1.1 reads ``8e8`` as a
-string, so plain numeric strings are accepted too.
-
-Angles are a dimension of their own
------------------------------------
-Pint's stock definitions make the radian dimensionless, so ``50 Hz`` would convert to
-``rad/s`` as 50 rad/s (477 rpm, not 3000 rpm) and ``30000 rpm`` to ``Hz`` as 3141.6 Hz:
-silent factor-2 pi errors. The registry here defines ``radian = [angle]`` instead, so
-``rad``, ``deg``, ``rev`` (= ``turn`` = 2 pi rad) and ``rpm`` (= rev/min) carry an angle
-and are never the same as ``1``. Two kinds of field meet across the 2 pi:
-
-* a *frequency* (``Hz``: clocks, bandwidths, filter frequencies): cycles per second;
-* a *rotation rate* (``rad/s``: screw and spindle speeds): an angle per second.
-
-For these fields (``rotation=True``, inferred from the unit's dimension) a value of the
-other kind converts with one turn per cycle: ``1 Hz = 1 rev/s = 2 pi rad/s = 60 rpm``,
-so ``max_screw_speed: 50 Hz`` is 3000 rpm and ``position_clock: 30000 rpm`` is 500 Hz
-(pint's ``rotation`` context, :func:`registry`). A bare number is SI: Hz for a
-frequency, rad/s for a rotation rate, rad for an angle. A plain rate such as the
-position gain ``kxp`` [1/s] declares ``rotation=False``: ``Hz`` or ``(m/min)/mm`` are
-accepted, an angle per second is a wrong dimension.
+A field declared with :func:`quantity` names its SI unit; a string is parsed with pint
+and converted, a bare number is SI, a wrong dimension raises with the expected unit.
+Angles are a dimension of their own (``radian = [angle]``), so a frequency [Hz] and a
+rotation rate [rad/s] meet only through one turn per cycle (``1 Hz = 60 rpm``, pint's
+``rotation`` context). Why, and which fields convert: ``slides/docs/units.md``.
 """
 
 from __future__ import annotations

@@ -1,27 +1,11 @@
 """The structural plant of one axis: one multi-input, multi-output frequency response.
 
-Inputs (:data:`INPUTS`): the motor torque [N m], a force at the slide [N] and a force at
-the tool [N]. Outputs (:data:`OUTPUTS`): the motor angle [rad] and speed [rad/s], the
-slide position [m], the tool position along the feed [m] and along x, y, z, and the
-force of the nut on the slide [N] (the interface force of eq. 2.5), each per unit input.
-
-Conventions: motor torque T [N m], motor angle phi [rad], slide position x2 [m]. The
-two-mass model of §1.7 works on the translational equivalent: force F = T 2 pi / l on
-the shaft, shaft position x1 = phi l / (2 pi).
-
-How the spec is evaluated:
-
-* the bare two-mass drive (:attr:`DriveSpec.is_two_mass`) with the exact rationals of
-  eq. 1.32 / 1.37 (:attr:`Plant.two_mass`); the force on the slide by reciprocity
-  (Maxwell-Betti: force -> motor angle equals torque -> slide position) and the
-  blocked-shaft slide compliance ``1 / (m2 s^2 + c s + k)``;
-* any other spec by dynamic substructuring for the motor torque: substructure A (motor,
-  coupling and screw shaft or a rigid rotor, nut) from its matrices with the rigid-body
-  mode separated (:func:`slides.physics.structure.floating_receptances`), substructure B
-  (slide, tool mode, slide friction, the other axis's mode) analytic, joined by eq. 2.5
-  (:func:`slides.physics.substructure.join`); the slide's rigid-body modes are driven by
-  the interface force and seen at the tool only (one-way). Forces at the slide or the
-  tool are solved from the assembled mass, damping and stiffness matrices.
+Inputs (:data:`INPUTS`): motor torque [N m], force at the slide [N], force at the tool
+[N]. Outputs (:data:`OUTPUTS`): motor angle [rad] and speed [rad/s], slide position [m],
+tool position [m] (feed, x, y, z) and the nut force on the slide [N], per unit input.
+The bare two-mass drive uses the exact rationals of eq. 1.32 / 1.37; any other spec is
+joined by dynamic substructuring (eq. 2.5). Conventions and the evaluation:
+``slides/docs/structural-plant.md``.
 """
 
 from __future__ import annotations

@@ -1,26 +1,11 @@
 """Closed-loop stage: the sampled P-PI cascade of one axis in the frequency domain.
 
-Signal chain (thesis §2.3.1, fig. 2.16; Sinumerik 840D sl):
-
-* speed loop at the speed clock ``Tv``: discrete PI (backward-Euler integrator),
-  one cycle of computation delay ``e^{-s Tv}`` and a zero-order hold, current-setpoint
-  filters (PT2 low-pass, notches), the closed current loop (first order, eq. 2.4, or
-  PT2), the plant torque -> motor angle, speed measured by the Euler backward
-  difference of the sampled angle ``(1 - e^{-s Tv}) / Tv``;
-* position loop: P controller ``kxp`` [1/s] turning the position error into a speed
-  setpoint; without DSC it runs at the position clock ``Tp`` with one cycle of delay
-  and a hold; with DSC it is closed in the drive at ``Tv`` and the NC's setpoint
-  arrives one position cycle late and held;
-* the linear encoder's actual value reaches the position controller after
-  ``position_feedback_delay``.
-
-The gain-independent blocks are :class:`slides.plant.loop.LoopBlocks`; a force at the
-slide or the tool enters the same cascade in :func:`sampled_compliance`.
-
-Delays are exact (``e^{-sT}``); the sampled loop is treated quasi-continuously
-(aliases neglected), which the multirate time-domain simulation in
-:mod:`slides.verify.timesim` checks. Every function broadcasts over gain arrays,
-so the tuner evaluates a whole grid of candidates in one call.
+Thesis §2.3.1, fig. 2.16 (Sinumerik 840D sl): a discrete PI speed loop at ``Tv`` [s]
+with the closed current loop (eq. 2.4), a P position loop ``kxp`` [1/s] at ``Tp`` [s] or
+with DSC, exact delays; ``omega`` [rad/s]. The gain-independent blocks are
+:class:`slides.plant.loop.LoopBlocks`; a force at the slide or the tool enters the same
+cascade in :func:`sampled_compliance`. Every function broadcasts over gain arrays. The
+signal chain: ``slides/docs/closed-loop.md``.
 """
 
 from __future__ import annotations

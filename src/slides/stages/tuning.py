@@ -1,21 +1,10 @@
 """Automatic P-PI tuning: maximise the position cut-off under fixed robustness limits.
 
-Search (deterministic, vectorised over candidates):
-
-1. a log grid of speed-loop gains, kvp from the rigid-body crossover
-   kvp = 2 pi f_c J (f_c 15 Hz .. a quarter of the speed clock) times Tn (0.3-30 ms),
-   all evaluated at once; candidates violating the speed-loop phase or gain margin
-   are dropped;
-2. for every surviving candidate at once, the largest kxp meeting the position-loop
-   margins and the closed-loop peak limit, bracketed on log grids (feasibility
-   shrinks as kxp grows); the cut-off is taken at 0.6-1.0 of that limit;
-3. a finer grid around the best candidate, then the same again;
-4. the winner is re-evaluated on the dense grid with a Nyquist verdict; if it fails,
-   the next best is taken.
-
-Limits (``Tuning`` in the design) are the same for every configuration, so cut-offs
-compare fairly. With ``kxp`` fixed (shared kxp, thesis ch. 4 assumption 7) only
-steps 1, 3 and 4 run, at that kxp.
+A deterministic search vectorised over candidates: a grid of speed-loop gains (kvp
+[N m s/rad], Tn [s]) checked against the speed-loop margins, then the largest
+``kxp`` [1/s] meeting the position-loop margins and peak limit, refined, and the winner
+verified by Nyquist. With ``kxp`` fixed (shared kxp, thesis ch. 4 assumption 7) only the
+speed-loop steps run. The search: ``slides/docs/tuning.md``.
 """
 
 from __future__ import annotations

@@ -1,22 +1,10 @@
 """SQLite case store: one row per case keyed by the design hash, committed as it finishes.
 
-WAL journal from the very first page, one transaction per case: a Ctrl-C or ``kill -9``
-loses no finished case, and ``INSERT OR IGNORE`` on the primary key means no case
-appears twice. A file that is not a slides store (corrupt, foreign, another study) is
-refused, never overwritten.
-
-Four situations are told apart, each with its own one-line error:
-
-* the store cannot be **written** (read-only file or folder): :class:`OutputFileError`,
-  nothing changed; reading it (``slides show``, ``slides search``) still works, through
-  SQLite's read-only (``mode=ro``) or, when SQLite cannot make its ``-shm`` index in a
-  read-only folder, ``immutable=1`` URI, or a private copy when the ``-wal`` holds cases;
-* the store is **corrupt or foreign** (not a slides store): :class:`StoreError`;
-* another ``slides sweep`` is **writing** it (:func:`store_lock`): :class:`StoreBusyError`;
-* the main file is **empty but its ``-wal`` holds committed cases** (the main file was
-  truncated or lost after a ``kill -9``): SQLite itself would delete such a WAL, so the
-  store is rebuilt from the WAL in a private folder and put in place; the old ``-wal``
-  and ``-shm`` are renamed aside, never deleted.
+WAL journal, one transaction per case (a Ctrl-C or ``kill -9`` loses no finished case),
+``INSERT OR IGNORE`` on the key; a file that is not a slides store is refused, never
+overwritten. A read-only store can still be read; a busy, corrupt or foreign one, or an
+empty main file whose ``-wal`` holds cases, each has its own one-line error or
+recovery: ``slides/docs/case-store.md``.
 """
 
 from __future__ import annotations
