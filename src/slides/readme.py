@@ -73,44 +73,22 @@ class Example:
 
 
 RESULTS = "{results}"  # replaced by the temporary results folder
+#: the options every example that sweeps or searches runs with (hidden in the README)
+QUIET = ("--results", RESULTS, "--workers", "1", "--no-progress")
 
 EXAMPLES: tuple[Example, ...] = (
     Example("run", ("run", "configs/hembrug100.yaml")),
-    Example(
-        "sweep",
-        ("sweep", "configs/hembrug100*.yaml"),
-        hidden=("--results", RESULTS, "--workers", "1", "--no-progress"),
-    ),
+    Example("sweep", ("sweep", "configs/hembrug100*.yaml"), hidden=QUIET),
     Example(
         "show",
         ("show", "results/designs"),
-        before=(
-            (
-                "sweep",
-                "configs/hembrug100*.yaml",
-                "--results",
-                RESULTS,
-                "--workers",
-                "1",
-                "--no-progress",
-            ),
-        ),
+        before=(("sweep", "configs/hembrug100*.yaml", *QUIET),),
     ),
     Example(
         "search",
         ("search", "configs/examples/study-lead.yaml"),
-        hidden=("--results", RESULTS, "--workers", "1", "--no-progress"),
-        before=(
-            (
-                "sweep",
-                "configs/examples/study-lead.yaml",
-                "--results",
-                RESULTS,
-                "--workers",
-                "1",
-                "--no-progress",
-            ),
-        ),
+        hidden=QUIET,
+        before=(("sweep", "configs/examples/study-lead.yaml", *QUIET),),
     ),
     Example(
         "spindle",

@@ -81,15 +81,15 @@ def require_columns(path: Path, header: list[str], required: list[str], what: st
         )
 
 
-def cell_number(path: Path, row: Row, column: str) -> float:
-    text = row.cells[column]
-    if text == "":
-        raise MeasurementDataError(f"{row.where}: column {column!r} is empty", source=str(path))
+def cell_number(path: Path, row: Row, column: str, *, integer: bool = False) -> float | int:
+    """The cell as a finite float (an int with ``integer``); empty or bad: one line."""
+    text = cell_text(path, row, column)
     try:
-        value = float(text)
+        value = int(text) if integer else float(text)
     except ValueError:
+        what = "an integer" if integer else "a number"
         raise MeasurementDataError(
-            f"{row.where}: column {column!r}: {text!r} is not a number", source=str(path)
+            f"{row.where}: column {column!r}: {text!r} is not {what}", source=str(path)
         ) from None
     if not math.isfinite(value):
         raise MeasurementDataError(

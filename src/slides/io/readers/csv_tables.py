@@ -147,13 +147,7 @@ def read_peak_table(
     first_of: dict[str, Peak] = {}
     label_at: dict[str, Peak] = {}
     for r in rows:
-        text = cell_text(p, r, cols.series)
-        try:
-            series = int(text)
-        except ValueError:
-            raise MeasurementDataError(
-                f"{r.where}: column {cols.series!r}: {text!r} is not an integer", source=str(p)
-            ) from None
+        series = cell_number(p, r, cols.series, integer=True)
         point = cell_choice(p, r, cols.measurement_point, points)
         direction = cell_choice(p, r, cols.direction, ("x", "y", "z"))
         peak = Peak(

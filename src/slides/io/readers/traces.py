@@ -96,16 +96,10 @@ def read_time_series_csv(
 
 
 def frf_from_time_series(
-    excitation,
-    response,
-    *,
-    sample_rate: float,
-    segment_length: int = 4096,
-    overlap: float = 0.5,
-    window: str = "hann",
-    source: str = "<arrays>",
+    excitation, response, *, sample_rate: float, source: str = "<arrays>", **options
 ) -> FrfData:
-    """:func:`~slides.physics.signal.h1_estimate` as :class:`FrfData` from ``source``.
+    """:func:`~slides.physics.signal.h1_estimate` (``options``: its segment length,
+    overlap and window) as :class:`FrfData` from ``source``.
 
     Examples
     --------
@@ -115,13 +109,5 @@ def frf_from_time_series(
     >>> bool(np.allclose(frf.h, 2.5)), frf.source
     (True, '<arrays>')
     """
-    est = h1_estimate(
-        excitation,
-        response,
-        sample_rate=sample_rate,
-        segment_length=segment_length,
-        overlap=overlap,
-        window=window,
-        source=source,
-    )
+    est = h1_estimate(excitation, response, sample_rate=sample_rate, source=source, **options)
     return FrfData(frequency=est.frequency, h=est.h, coherence=est.coherence, source=source)
