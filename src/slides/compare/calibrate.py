@@ -14,8 +14,7 @@ Parameter names (``--fit``, comma separated):
   between a tenth and ten times the design's value.
 
 The fit is :func:`slides.compare.fitting.fit` over the chosen positions (all by
-default); the others are held out and their errors reported.
-:func:`slides.io.writers.design.write_design` writes
+default); the others are held out and their errors reported. :func:`write_design` writes
 a design that ``extends`` the input with the effects switched on and the fitted values
 (SI numbers), never over any input (the design, a file of its ``extends`` chain, the
 manifest or a file it lists; compared by inode) and never over an existing file unless

@@ -316,7 +316,7 @@ def build_dataset(measurements, machine: Machine, options: Options = Options()) 
     Parameters
     ----------
     measurements : MeasurementSet
-        Read with :func:`slides.io.readers.manifest.load_measurements`.
+        Read with :func:`slides.io.measurements.load_measurements`.
     machine : Machine
         The design (positions are checked against its screws).
     options : Options

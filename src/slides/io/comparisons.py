@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from slides.compare import Options
 from slides.compare.calibrate import Calibration, calibrate
 from slides.compare.diagnose import DiagnoseOptions, Diagnosis, diagnose
-from slides.compare.fitting import Options
 from slides.compare.metrics import CompareResult, compare
 from slides.io.outputs import design_inputs, manifest_inputs
 from slides.io.readers.designs import load_machine
