@@ -2,7 +2,7 @@
 
 * :func:`overlay`: measured and model FRF (magnitude, phase) on one Bode plot;
 * :func:`residual`: magnitude error [dB] and phase error [deg] against frequency, the
-  failing bands shaded (limits of :class:`slides.compare.fitting.Options`);
+  failing bands shaded (limits of :class:`slides.compare.Options`);
 * :func:`peaks`: measured peak frequencies against the excited slide's position, with
   their model partners;
 * :func:`write_all`: all of them for a :class:`~slides.compare.metrics.CompareResult`
