@@ -8,7 +8,7 @@ Definitions (``M`` model, ``H`` measured, at the measured frequencies):
   and 1 rad weigh the same) with the coherence ``gamma^2`` as weight (1 without one), in
   dB: one number per FRF, band or position;
 * a band **fails** when its RMS magnitude error exceeds ``magnitude_limit_db`` (2 dB)
-  or its RMS phase error ``phase_limit_deg`` (20 deg), :class:`~slides.compare.fitting.Options`;
+  or its RMS phase error ``phase_limit_deg`` (20 deg), :class:`~slides.compare.dataset.Options`;
 * bands: octave bands centred on ``1000 * 2^k`` Hz (IEC 61260 nominal edges
   ``f_c 2^(+-1/2)``) over the FRF's range, or the user's ``(lo, hi)`` pairs.
 
@@ -183,7 +183,7 @@ def _rms(x) -> float:
 def frf_error(
     item: ds.FrfItem, model: np.ndarray, error: np.ndarray, options: Options = Options()
 ) -> FrfError:
-    """Errors of one prepared FRF (:class:`~slides.compare.fitting.FrfItem`) against ``model``."""
+    """Errors of one prepared FRF (:class:`~slides.compare.dataset.FrfItem`) against ``model``."""
     f = item.frequency
     mag = NEPER_DB * error.real
     ph = np.degrees(error.imag)
@@ -388,13 +388,13 @@ def compare(
     machine : Machine
         The design; its ``effects`` are on.
     measurements : MeasurementSet
-        From :func:`slides.io.measurements.load_measurements`.
+        From :func:`slides.io.readers.manifest.load_measurements`.
     options : Options
         Nut direction, coherence limit, failing-band limits, bands.
     spec : ModelSpec, optional
         Use these effect choices instead of the design's.
     data : Dataset, optional
-        Already prepared data (:func:`~slides.compare.fitting.build_dataset`).
+        Already prepared data (:func:`~slides.compare.dataset.build_dataset`).
 
     Returns
     -------
