@@ -10,7 +10,7 @@ nominal values; the robust cases are reported by the benchmark, not asserted).
 
 Slow (6-30 s of diagnosis per case, more on a loaded machine): skipped unless
 ``SLIDES_CAMPAIGN=1``. ``SLIDES_CAMPAIGN_WORKERS`` (default 2) sets the parallel
-diagnoses. The full campaign with the confusion matrix is
+diagnoses, ``SLIDES_CAMPAIGN_N`` (default 30) the number of cases. The full campaign with the confusion matrix is
 tests/benchmarks/diagnose_campaign.py.
 """
 
@@ -32,7 +32,7 @@ pytestmark = [
     ),
 ]
 
-N_FAST = 30
+N_FAST = int(os.environ.get("SLIDES_CAMPAIGN_N", "30"))  # the issue's CI subset: >= 30
 
 
 @pytest.fixture(scope="module")
