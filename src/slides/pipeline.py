@@ -117,7 +117,7 @@ def params_for_axis(
     if not slide_position:
         return p
     moved = {}
-    rate = getattr(p, "span_rate", None)  # an effect's own nut travel per slide travel
+    rate = getattr(p, "nut_rate", None)  # an effect's own nut travel per slide travel
     rate = nut_direction if rate is None else rate
     for name in POSITION_FIELDS:
         value = getattr(p, name, None)

@@ -365,6 +365,9 @@ CASES = {
     # (d) encoder delays: two speed-clock periods on the motor encoder, 0.4 ms on the
     # linear encoder
     "delay": Hidden(speed_delay=250e-6, position_delay=400e-6),
+    # a delay on the linear encoder only (issue 12: the other path's delay must be
+    # dropped, not the effect)
+    "delay_position": Hidden(position_delay=400e-6),
     # two at once: torsion and the nut-position stiffness
     "torsion_and_nut": Hidden(
         coupling_stiffness=1.5e4, hub_inertia=2.3e-4, torsion_damping=0.025, nut_at_zero=0.639

@@ -12,10 +12,14 @@ what is hidden: every registered effect is a candidate.
 Tolerances of the recovered values: ``4 sigma + b |truth|``. ``sigma`` is the fit's own
 one-sigma uncertainty from the Jacobian (1 % noise on ~5000 residuals; two noise seeds
 scatter within 2.2 sigma). ``b`` is the model-form bias, measured by fitting noise-free
-data: the torsional models differ in discretisation (the library's 16 mixed-inertia
-elements with a node at the nut against 60 lumped elements with an interpolated nut),
-which biases the torsion parameters by at most 4.5e-4 (screw-side inertia): ``b = 1e-3``;
+data: the torsional models differ in discretisation (the library's 8 mixed-inertia
+elements in a fit, with a node at the nut, against 60 lumped elements with an
+interpolated nut), which biases the torsion parameters by at most 1.5e-3: ``b = 5e-3``;
 the other effects are the same physics and come back exactly (< 1e-8): ``b = 1e-6``.
+The effects fit effective parameters (issue 12) whose truth here is nominal: the screw's
+torsional rigidity and inertia factors 1, the nut moving towards the motor end (rate -1).
+A parameter the data do not determine is held (not counted, not listed); every listed
+one must come back, and the core parameters must be listed.
 """
 
 from __future__ import annotations
@@ -29,12 +33,19 @@ CASES = {
         {
             "coupling_stiffness": 1.5e4,
             "damping_ratio": 0.025,
-            "screw_side_inertia": 2.3e-4,
+            "torsional_stiffness_factor": 1.0,
             "nut_position": 0.639,
+            "nut_rate": -1.0,
+            "screw_side_inertia": 2.3e-4,
+            "screw_inertia_factor": 1.0,
         },
-        1e-3,
+        5e-3,
     ),
-    "nut_position": ("axial_stiffness.nut_position.v1", {"nut_position": 0.639}, 1e-6),
+    "nut_position": (
+        "axial_stiffness.nut_position.v1",
+        {"nut_position": 0.639, "nut_rate": -1.0},
+        1e-6,
+    ),
     "tool_mode": (
         "tool_structure.tool_mode.v1",
         {"frequency": 305.0, "mass_fraction": 0.08, "damping_ratio": 0.03},
@@ -45,11 +56,20 @@ CASES = {
 KINDS = {"delay": ("speed", "slide")}  # no tool FRF: also checks the tool-mode skip
 
 
-def _recovered(cand, truth, bias):
+#: the parameters that must be fitted (not held) for each case: the effect's core
+CORE = {
+    "torsion": {"coupling_stiffness", "damping_ratio"},
+    "nut_position": {"nut_position", "nut_rate"},
+    "tool_mode": {"frequency", "mass_fraction"},
+    "delay": {"speed_delay", "position_delay"},
+}
+
+
+def _recovered(case, cand, truth, bias):
     got = {q["field"]: q for q in cand.parameters}
-    assert set(got) == set(truth), got.keys()
-    for name, value in truth.items():
-        q = got[name]
+    assert CORE[case] <= set(got) <= set(truth), got.keys()
+    for name, q in got.items():
+        value = truth[name]
         tol = 4 * q["sigma"] + bias * abs(value)
         assert q["value"] == pytest.approx(value, abs=tol), (name, q["value"], q["sigma"])
 
@@ -66,7 +86,7 @@ def test_hidden_effect_is_found_first_and_recovered(case, diagnosed):
     # nothing else is switched on: the next round finds no support
     assert [c.effect for c in d.accepted] == [effect]
     assert not d.unexplained
-    _recovered(first, truth, bias)
+    _recovered(case, first, truth, bias)
 
 
 def test_tool_mode_is_skipped_without_a_tool_frf(diagnosed):
@@ -105,11 +125,13 @@ def test_outside_library_resonance_is_unexplained(diagnosed):
     _, d = diagnosed("outside")
     assert not d.accepted
     assert d.before.frf_db > 1.0  # the misfit is there (1.4 dB, 2.5 dB in the slide FRFs)
-    frf = [u for u in d.unexplained if u.kind == "frf"]
-    assert len(frf) == 1
-    u = frf[0]
-    assert 560 < u.frequency < 680
-    assert "motor_angle -> slide_position" in u.where and "z_speed" not in u.where
+    near = [u for u in d.unexplained if 560 < u.frequency < 680]
+    assert len(near) == 1
+    u = near[0]
+    assert u.kind == "resonance" and "near 6" in u.text
+    # where it lives: the linear encoder alone, at every position, not moving
+    assert u.where.startswith("slide") and "motor" not in u.where
+    assert "3 of 3 positions" in u.text and "same frequency at every position" in u.text
     assert u.reduced_by is None and "no library effect reduces it" in u.text
-    # the best library candidate removes next to nothing of it
-    assert max(c.explained for c in d.rounds[0]) < 0.2
+    # no candidate explains it
+    assert not any(c.explains for c in d.rounds[0])

@@ -132,12 +132,14 @@ def test_fit_fields_skip_design_values():
         "screw_side_inertia",
         "torsional_stiffness_factor",
         "screw_inertia_factor",
+        "nut_position",  # where the nut sits and how it moves: fitted when the
+        "nut_rate",  # design's nut position is wrong (issue 12, class 2)
     ]
     ax = [
         f.name
         for f in prm.fit_fields(registry.get("axial_stiffness", "axial_stiffness.nut_position.v1"))
     ]
-    assert ax == ["nut_position", "span_rate"]  # screw_length / effective_length: the design
+    assert ax == ["nut_position", "nut_rate"]  # screw_length / effective_length: the design
     cl = [f.name for f in prm.fit_fields(registry.get("current_loop", "current_loop.lag.v1"))]
     # bandwidth repeats the design's drive.current_loop.bandwidth (in needs): its
     # alternative time_constant is fitted

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -117,19 +118,27 @@ def _lines(free, centre, lo, hi, per_line: int, per_decade: int = 6) -> list[np.
     return pts
 
 
-def _halton(k: int, lo, hi, n: int) -> list[np.ndarray]:
-    """A scrambled Halton sample of ``n`` points in the box (fixed seed)."""
+@functools.lru_cache(maxsize=64)
+def _unit_halton(k: int, n: int) -> np.ndarray:
     from scipy.stats import qmc
 
     h = qmc.Halton(d=k, scramble=True, seed=0).random(n)
+    h.setflags(write=False)
+    return h
+
+
+def _halton(k: int, lo, hi, n: int) -> list[np.ndarray]:
+    """A scrambled Halton sample of ``n`` points in the box (fixed seed; the unit-cube
+    sample is built once per ``(k, n)``)."""
+    h = _unit_halton(k, n)
     return list(lo + h * (hi - lo))
 
 
-def coarse(objective: Objective, *, extra: list | None = None, per_line: int = 10, keep: int = 3):
+def coarse(objective: Objective, *, extra: list | None = None, per_line: int = 8, keep: int = 3):
     """The global look at a unit: a scan on thinned data, its best distinct points.
 
-    Lines through the start along each coordinate (``per_line`` points, at least 4 per
-    decade of a log range), a scrambled Halton sample of ``4 k`` points, ``extra`` value
+    Lines through the start along each coordinate (``per_line`` points, at least 3 per
+    decade of a log range), a scrambled Halton sample of ``3 k`` points, ``extra`` value
     vectors [SI] (e.g. the effect's null, a frequency parameter at the residual's mode
     frequencies), then lines through the best point so far (``per_line`` again), each
     evaluated on the data thinned to ``options.fast_points`` per FRF.
@@ -150,12 +159,12 @@ def coarse(objective: Objective, *, extra: list | None = None, per_line: int = 1
     lo = objective.coordinates([p.lower for p in free])
     hi = objective.coordinates([p.upper for p in free])
     u0 = np.clip(objective.coordinates([p.start for p in free]), lo, hi)
-    pts = [u0, *_lines(free, u0, lo, hi, per_line, per_decade=4), *_halton(k, lo, hi, 4 * k)]
+    pts = [u0, *_lines(free, u0, lo, hi, per_line, per_decade=3), *_halton(k, lo, hi, 3 * k)]
     for v in extra or ():
         pts.append(np.clip(objective.coordinates(v), lo, hi))
     costs = [_cost(fast, u) for u in pts]
     best = pts[int(np.argmin(costs))]
-    more = _lines(free, best, lo, hi, per_line, per_decade=4)
+    more = _lines(free, best, lo, hi, per_line, per_decade=3)
     costs += [_cost(fast, u) for u in more]
     pts += more
     order = np.argsort(costs)
@@ -173,7 +182,7 @@ def coarse(objective: Objective, *, extra: list | None = None, per_line: int = 1
     return [objective.values(u) for u in out], float(costs[order[0]]), len(pts)
 
 
-def local(objective: Objective, starts, *, thin_iterations: int = 12, full_iterations: int = 6):
+def local(objective: Objective, starts, *, thin_iterations: int = 10, full_iterations: int = 5):
     """Least squares from each of ``starts`` [SI] on thinned data, the best polished on the
     full data (``*_iterations`` limit the trust-region steps; each step costs ``k + 1``
     evaluations for the finite-difference Jacobian).
@@ -212,8 +221,8 @@ def local(objective: Objective, starts, *, thin_iterations: int = 12, full_itera
         nfev += r.nfev * (k + 1)
         if best is None or r.cost < best.cost:
             best = r
-    final = run(objective, best.x, full_iterations)
-    nfev += final.nfev * (k + 1)
+    final = run(objective, best.x, full_iterations) if full_iterations > 0 else best
+    nfev += final.nfev * (k + 1) if full_iterations > 0 else 0
     values = objective.values(final.x)
     ev = objective.evaluate(values)
     logs = np.array([p.scale == "log" for p in free])

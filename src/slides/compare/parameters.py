@@ -33,10 +33,11 @@ from slides.model.units import UnitTag
 #: Parameters that the diagnosis never fits, with the reason (slot, field) -> why.
 NOT_FITTED: dict[tuple[str, str], str] = {}
 
-#: A lower bound of 0 becomes this fraction of the upper bound (log-space fit): e.g. a
-#: 5 us floor for a delay bounded by 50 ms (2 deg of phase at 1 kHz), 2e-5 for a
-#: damping ratio bounded by 0.2.
-FLOOR = 1e-4
+#: A lower bound of 0 becomes this fraction of the upper bound (log-space fit), small
+#: enough to be the effect's "none" within measurement noise: a 0.05 us floor for a
+#: delay bounded by 50 ms (0.05 deg of phase at 3 kHz), 1 N s/m for viscous friction
+#: bounded by 1e6 (1e-5 of the rotary mass's impedance at 10 Hz), 2e-7 for a damping ratio.
+FLOOR = 1e-6
 
 #: Design fields may move between these factors of their design value.
 DESIGN_RANGE = (0.1, 10.0)
@@ -182,6 +183,9 @@ class FreeParameter:
         return np.exp(u) if self.scale == "log" else np.asarray(u, float)
 
 
+#: The parameter of a nut-position effect that says how the nut moves with the slide.
+RATE_FIELD = "nut_rate"
+
 #: A fitted bearing-to-nut span may reach this multiple of the design's screw length: the
 #: design's length may be wrong, and a diagnosis reports the field (issue 12).
 SPAN_REACH = 3.0
@@ -225,7 +229,13 @@ def effect_parameters(
         f = specs[name]
         scale = "linear" if f.lower < 0 else "log"
         lo, hi = (f.lower if f.lower > 0 or scale == "linear" else f.upper * FLOOR), f.upper
-        if f.position:
+        if f.position and RATE_FIELD in names:
+            # the nut's travel per slide travel is fitted too: any start within reach
+            # (a span <= 0 at some position is a model that cannot be evaluated)
+            axes = [axis] if axis else list(data.axes)
+            length = min(machine.axis(a).screw.length for a in axes)
+            lo, hi = max(f.lower, 0.01 * length), min(f.upper, SPAN_REACH * length)
+        elif f.position:
             axes = [axis] if axis else list(data.axes)
             bounds = [
                 position_bounds(f, machine, a, data.positions(a), options.nut_direction)

@@ -105,7 +105,9 @@ def pole_grid(fmin: float, fmax: float, per_decade: int = POLES_PER_DECADE) -> n
     return np.geomspace(fmin, fmax, n)
 
 
-def _basis(frequency, grid, damping):
+def basis(frequency, grid, damping):
+    """Columns ``w^2 / D`` and ``2 zeta w s / D`` with ``D = s^2 + 2 zeta w s + w^2`` of each
+    grid pole on ``frequency`` [Hz] (the fit's basis)."""
     s = 2j * np.pi * np.asarray(frequency, float)[:, None]
     w = 2 * np.pi * np.asarray(grid, float)[None, :]
     den = s * s + 2 * damping * w * s + w * w
@@ -169,7 +171,7 @@ def sparse_fit(
     r = np.asarray(ratio, complex)
     wgt = 1.0 / np.asarray(sigma, float)
     grid = pole_grid(max(f.min(), 1.0), f.max()) if grid is None else np.asarray(grid, float)
-    a_cols, b_cols = _basis(f, grid, damping)
+    a_cols, b_cols = basis(f, grid, damping)
     k = grid.size
     phi = np.concatenate([np.ones((f.size, 1)), a_cols, b_cols], axis=1) * wgt[:, None]
     y = (r - 1.0) * wgt

@@ -57,6 +57,7 @@ class ModelSpec:
             params["axes"] = [a for a in ("z", "x") if a in have or a in want]
         else:
             params = {"axes": [a for a in ("z", "x") if a in want]}
+            params.update(getattr(effect, "fit_settings", None) or {})
         eff[effect.slot] = (effect.name, params)
         return replace(self, effects=eff)
 

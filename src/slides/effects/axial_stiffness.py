@@ -40,7 +40,7 @@ class Params(AxisParams):
     # Appendix A), +1 the other way; None: the comparison's nut_direction (-1 by default).
     # An effective value between lets a fit infer the direction from the data; 0 keeps
     # the span fixed (the effect's "off" state at the default nut position).
-    span_rate: Annotated[float, Field(ge=-2.0, le=2.0)] | None = None
+    nut_rate: Annotated[float, Field(ge=-2.0, le=2.0)] | None = None
     # The end whose bearing takes the thrust: the nut moving away from it softens the axis.
     fixed_end: Literal["motor_end", "far_end"] = "motor_end"
     # Design values, read from the axis design; given here they override it (and stand
@@ -106,7 +106,7 @@ def suspects(axis, values: dict, positions) -> list[tuple[str, str]]:
     a0 = values.get("nut_position")
     if axis is None or a0 is None:
         return []
-    rate = values.get("span_rate", -1.0)
+    rate = values.get("nut_rate", -1.0)
     length = axis.screw.length
     p = np.asarray(positions, float)
     spans = a0 + rate * (p if p.size else np.zeros(1))
@@ -122,7 +122,7 @@ def suspects(axis, values: dict, positions) -> list[tuple[str, str]]:
                 f"{axis.screw.effective_length:.3g} m)",
             )
         )
-    if "span_rate" in values and abs(abs(rate) - 1.0) > 0.3:
+    if "nut_rate" in values and abs(abs(rate) - 1.0) > 0.3:
         out.append(
             (
                 "screw.supports",
@@ -158,8 +158,8 @@ EFFECT = Effect(
         "screw.material.youngs_modulus",
         "stiffness",
     ),
-    fit=(("nut_position", "span_rate"),),
-    essential=("span_rate",),
+    fit=(("nut_position", "nut_rate"),),
+    essential=("nut_rate",),
     suspects=suspects,
     nulls=lambda axis: (
         {}
@@ -168,7 +168,7 @@ EFFECT = Effect(
             "nut_position": default_nut_position(
                 axis.screw.length, axis.screw.effective_length, axis.screw.supports, "motor_end"
             ),
-            "span_rate": 0.0,
+            "nut_rate": 0.0,
         }
     ),
 )

@@ -78,6 +78,10 @@ class Effect:
         ``nulls(axis_design) -> {field: value}``: parameter values at which the effect
         changes nothing (its "off" state, inside the parameters' ranges). A fit starts
         from there and a parameter that returns there is dropped.
+    fit_settings : dict
+        Parameter values a diagnosis or calibration sets when it switches the effect on
+        (e.g. a coarser discretisation that is accurate to well below measurement
+        noise and several times cheaper to evaluate in a fit).
     essential : tuple of str
         Parameters without which a fitted unit is not this effect (the nut-position
         effect without its span rate is a constant change of the chain stiffness: a
@@ -100,6 +104,7 @@ class Effect:
     needs: tuple[str, ...] = field(default_factory=tuple)
     fit: tuple[tuple[str, ...], ...] = ()
     nulls: Callable | None = None
+    fit_settings: dict = field(default_factory=dict)
     essential: tuple[str, ...] = ()
     suspects: Callable | None = None
 

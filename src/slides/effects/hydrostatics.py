@@ -144,8 +144,10 @@ class Params(AxisParams):
     pad: PadGeometry | None = None
     # Or lambda directly (None: DEFAULT_PAD_STIFFNESS). 1e6 N/m would let a 100 kg slide
     # bounce at 30 Hz on four pads, inside the position loop: no longer a guide; 1e11 is
-    # eq. 1.6 for a 0.2 m pad at 200 bar with a 5 um gap.
-    pad_stiffness: Annotated[quantity("N/m"), Field(ge=1e6, le=1e11)] | None = None
+    # eq. 1.6 for a 0.2 m pad at 200 bar with a 5 um gap. The range reaches 1e14, a slide
+    # rigid on its guides (modes beyond 50 kHz), so that the effect's "off" state lies
+    # inside it (:attr:`EFFECT.nulls`); a fit up there says "no rigid-body mode seen".
+    pad_stiffness: Annotated[quantity("N/m"), Field(ge=1e6, le=1e14)] | None = None
     # Or C_oop directly (used with damping: pads). Eq. 1.7 gives ~3e8 N s/m for a 0.1 m
     # pad with a 10 um gap; 1e9 bounds it.
     pad_damping: Annotated[quantity("N*s/m"), Field(ge=0.0, le=1e9)] | None = None
@@ -314,5 +316,5 @@ EFFECT = Effect(
     structure=structure,
     needs=("masses.slide",),
     fit=(("pad_stiffness", "damping_ratio"),),
-    nulls=lambda axis: {"pad_stiffness": 1.0e11},
+    nulls=lambda axis: {"pad_stiffness": 1.0e14},
 )

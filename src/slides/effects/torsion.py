@@ -36,8 +36,8 @@ from slides.plant.structural import Plant
 class Params(AxisParams):
     # Bellows couplings for 30-40 mm screws are rated ~10-100 kN m/rad; below 1 kN m/rad
     # the motor-on-coupling mode (sqrt(k / J), J ~ 1e-3 kg m^2) would fall below ~200 Hz,
-    # into the axial band; above 1e8 (1e4 x the screw's own G Ip / L ~ 1e4) it is rigid.
-    coupling_stiffness: Annotated[quantity("N*m/rad"), Field(ge=1e3, le=1e8)] = 2.0e4
+    # into the axial band; 1e10 (1e6 x the screw's own G Ip / L ~ 1e4) is rigid, the null.
+    coupling_stiffness: Annotated[quantity("N*m/rad"), Field(ge=1e3, le=1e10)] = 2.0e4
     # Measured torsional damping 0.015-0.034 (thesis Tables 3.4/3.5); 0.2 leaves room
     # for a fit without turning the modes into overdamped ones.
     damping_ratio: Annotated[float, Field(ge=0.0, le=0.2)] = 0.02
@@ -52,9 +52,10 @@ class Params(AxisParams):
     # Effective torsional rigidity of the screw as a multiple of its geometry's G Ip: a
     # real screw with a hardened case, a ball track and a journal of other diameters is
     # stiffer or softer in torsion than a plain shaft of its nominal diameter (Table 3.3's
-    # second modes are 20-29 % above eq. 2.2's plain-shaft estimate). 100 makes the screw
-    # rigid, the effect's "off" state with a rigid coupling (:attr:`EFFECT.nulls`).
-    torsional_stiffness_factor: Annotated[float, Field(ge=0.1, le=100.0)] = 1.0
+    # second modes are 20-29 % above eq. 2.2's plain-shaft estimate). 1e4 makes the screw
+    # rigid (its modes 100x higher, beyond any measured band), the effect's "off" state
+    # with a rigid coupling (:attr:`EFFECT.nulls`).
+    torsional_stiffness_factor: Annotated[float, Field(ge=0.1, le=1.0e4)] = 1.0
     # Effective rotating inertia of the screw as a multiple of rho Ip L (hollow screws,
     # journals, nut and bearing inner rings on it); the motor side gives up the
     # difference, so the total rotary inertia (m1, eq. 1.31) is the design's.
@@ -63,6 +64,9 @@ class Params(AxisParams):
     # axial-stiffness effect that depends on it), else mid-screw. Checked against the
     # screw length when applied.
     nut_position: Annotated[quantity("m"), Field(ge=0.0, le=20.0)] | None = None
+    # How far the nut moves per unit of slide travel (d nut_position / d slide position,
+    # as the axial-stiffness effect's); None: the comparison's nut_direction (-1).
+    nut_rate: Annotated[float, Field(ge=-2.0, le=2.0)] | None = None
     # Design values, read from the axis design; given here they override it (and stand
     # in for it when a hook runs without a design). A screw_length shorter than the
     # design's models only that part as twisting (the rest of the screw's inertia stays
@@ -112,16 +116,11 @@ def torsion_spec(p: Params, spec: DriveSpec, mech: AxisMechanics, axis=None) -> 
             field="effects.torsion.params.nut_position",
         )
     if a is None and a_mech is not None:
-        # the axial-stiffness effect's nut position may be an effective value beyond the
-        # screw (a span longer than the design's screw); the nut twists the screw where
-        # it sits on it
-        a = min(max(a_mech, 0.0), length)
+        a = a_mech
     a = a if a is not None else length / 2
-    if not 0.0 <= a <= length:
-        raise EffectError(
-            f"nut position {a:g} m is outside the screw (0..{length:g} m)",
-            field="effects.torsion.params.nut_position",
-        )
+    # an effective nut position beyond the screw (a span longer than the design's screw,
+    # or a fit moving the nut with the slide) couples at the screw's end
+    a = min(max(a, 0.0), length)
     return TorsionSpec(
         motor_inertia=j_m,
         screw_side_inertia=j_b,
@@ -221,12 +220,33 @@ EFFECT = Effect(
         "masses.slide",
         "stiffness",
     ),
-    # core: the coupling and the screw's effective torsional rigidity set the first two
-    # modes; then the inertia distribution where nominal geometry is wrong
+    # core: the coupling and its damping set the first mode; the inertia at the screw's
+    # driven end places the second (thesis Table 3.3 needs both); then where the nut sits
+    # on the screw and how it moves with the slide (the mode shapes there reach the slide
+    # and the tool; the second mode moves with it); last the effective rigidity and
+    # inertia distribution where nominal geometry is wrong (fitted earlier, the rigidity
+    # factor absorbs a wrong nut position instead). A stage the data do not support is
+    # skipped, the next tried.
     fit=(
-        ("coupling_stiffness", "damping_ratio", "torsional_stiffness_factor"),
-        ("screw_side_inertia", "screw_inertia_factor"),
+        ("coupling_stiffness", "damping_ratio"),
+        ("screw_side_inertia",),
+        ("nut_position", "nut_rate"),
+        ("torsional_stiffness_factor", "screw_inertia_factor"),
     ),
-    nulls=lambda axis: {"coupling_stiffness": 1.0e8, "torsional_stiffness_factor": 100.0},
+    # "off": a rigid coupling and a rigid screw (the torsional modes beyond 20 kHz); the
+    # other parameters at their defaults, where they then change nothing
+    nulls=lambda axis: {
+        "coupling_stiffness": 1.0e10,
+        "torsional_stiffness_factor": 1.0e4,
+        "damping_ratio": 0.02,
+        "screw_side_inertia": 0.5 * axis.motor.coupling_inertia if axis else 5e-5,
+        "screw_inertia_factor": 1.0,
+        "nut_position": 0.5 * axis.screw.length if axis else 0.36,
+        "nut_rate": 0.0,  # the nut stays where it is: valid at every slide position
+    },
+    # 8 elements put the first two torsional modes within 0.1 % of the converged shaft
+    # (937.1 / 1905.1 Hz vs 937.0 / 1906.7 Hz on the baseline z axis), far below the
+    # 1-5 % noise of measured FRFs, at a third of the cost of the default 16
+    fit_settings={"elements": 8},
     suspects=suspects,
 )

@@ -36,9 +36,11 @@ class DiagnoseOptions:
         scan already explains a significant feature, at most ``full_fits + 1``); the
         others are scored on the scan.
     significant : float
-        The features a unit explains must hold at least this share of the model's
-        total excess chi^2 (a unit that removes a small side feature while the big
-        misfit stays is not the missing physics) [-].
+        A unit must remove at least this share of the model's total excess chi^2 (one
+        that removes a small side feature while the big misfit stays is not the missing
+        physics; on independent data the model's own structural error leaves a misfit
+        that any flexible unit trims by 10-20 %, a missing effect removes most of it:
+        0.25 separates the two on the campaign's development set, seed 101) [-].
     max_points : int
         FRF points per FRF the diagnosis works on: the nearest to a log-spaced grid
         (:meth:`~slides.compare.dataset.FrfItem.thinned`); the error figures are on
@@ -59,7 +61,7 @@ class DiagnoseOptions:
     min_explained: float = 0.2
     max_rounds: int = 6
     full_fits: int = 2
-    significant: float = 0.1
+    significant: float = 0.25
     max_points: int = 250
     sparse: bool = True
     unexplained_sigma: float = 3.0
@@ -312,7 +314,9 @@ class Diagnosis:
                 f"BIC = chi2 + k ln n (sigma from the data); accept when delta_bic >= "
                 f"{self.options.bic_threshold:g}, the unit removes at least "
                 f"{100 * (1 - self.options.halving):g} % of a residual feature's excess in "
-                "total and where it is strongest, and no signal fits worse by more than "
+                "total and where it is strongest, removes at least "
+                f"{100 * self.options.significant:g} % of the model's total excess chi2, "
+                "and no signal fits worse by more than "
                 f"{100 * self.options.worsening:g} % of the excess"
             ),
             "nut_direction": self.fit_options.nut_direction,

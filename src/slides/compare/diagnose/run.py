@@ -37,6 +37,7 @@ that position.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -127,6 +128,26 @@ def _extra_points(new: tuple[FreeParameter, ...], features, base=None) -> list[n
     return out
 
 
+def _stage_grid(new, stage, base, per_axis: int = 6) -> list[np.ndarray]:
+    """A full grid over the parameters a later stage adds (at most two; the others at
+    ``base``): a nut position and the way it moves with the slide interact (a span of
+    0.64 m falling with z is not found along lines through a span of 0.36 m that stays)."""
+    idx = [j for j, p in enumerate(new) if p.field in stage]
+    if not idx or len(idx) > 2:
+        return []
+    axes = []
+    for j in idx:
+        p = new[j]
+        u = np.linspace(p.to_u(p.lower), p.to_u(p.upper), per_axis + 2)[1:-1]
+        axes.append(p.from_u(u))
+    out = []
+    for combo in itertools.product(*axes):
+        v = np.asarray(base, float).copy()
+        v[idx] = combo
+        out.append(v)
+    return out
+
+
 def _held(spec: ModelSpec, r: opt.FitResult, drop: list[int], values) -> ModelSpec:
     """``spec`` with the parameters ``drop`` of ``r`` set to ``values`` (held there)."""
     return spec.with_values(tuple(r.free[i] for i in drop), [values[i] for i in drop])
@@ -197,14 +218,16 @@ def fit_unit(
         fixed = spec1.with_values(kept, kv)
         obj = rsd.Objective(fixed, new, data, options)
         null = _null_vector(new, nulls)
-        if number == 0 and starts:
-            points = list(starts)
-        else:  # a later stage: a scan around the earlier stage's values
-            base = np.array([p.start for p in new], float)
-            points, _, _ = opt.coarse(obj, extra=_extra_points(new, features, base), keep=2)
         if progress is not None:
             progress(f"least squares on {', '.join(p.field for p in new)}")
-        r = opt.local(obj, points)
+        if number == 0:
+            points = list(starts) or opt.coarse(obj, extra=_extra_points(new, features))[0]
+            r = opt.local(obj, points[:2], thin_iterations=12, full_iterations=6)
+        else:  # a later stage: a scan around the earlier stage's values, then all together
+            base = np.array([p.start for p in new], float)
+            extra = _extra_points(new, features, base) + _stage_grid(new, stage, base)
+            pts, _, _ = opt.coarse(obj, extra=extra, keep=2)
+            r = opt.local(obj, pts, thin_iterations=10, full_iterations=5)
         # never worse than the effect's null (the model without the unit)
         if null is not None:
             null_ev = obj.evaluate(null)
@@ -239,7 +262,10 @@ def fit_unit(
         bic1 = opt.bic(r.chi2, n, k) if not r.evaluation.failed else math.inf
         trial = Trial(effect, axis, spec_r, kept, kv, r, bic1, dropped=dropped)
         if best is not None and not (bic1 < best.bic):
-            break  # the later stage's parameters are not supported by the data
+            # the stage's parameters are not supported by the data: left at their
+            # defaults, the next stage is tried on the best so far
+            fields = tuple(f for f in fields if f not in stage)
+            continue
         best = trial
         prev.update({p.field: float(v) for p, v in zip(r.free, r.values, strict=True)})
     return best
@@ -399,7 +425,7 @@ def diagnose(
         for i in order[options.full_fits :]:
             t = scans[i]
             yes, _ = _explained_features(features, data, current, t.evaluation, options.halving)
-            if _share(yes, data, current, total) >= options.significant:
+            if yes and _removed(data, current, t.evaluation, total) >= options.significant:
                 chosen.append(i)
                 break  # one more at most: the scan ranks the rest
         # 3. full fits
@@ -433,10 +459,10 @@ def diagnose(
                 yes, why = _explained_features(features, data, current, ev, options.halving)
                 contra = sc.contradictions(data, current, ev, options)
                 expl = sc.explained_share(current, ev)
-            share = _share(yes, data, current, total)
-            if features:
-                supported = share >= options.significant
-            else:
+            share = _removed(data, current, ev, total)
+            if data.frfs:  # FRF data: a unit must explain a feature of the signature
+                supported = bool(yes) and share >= options.significant
+            else:  # peak tables only: no signature, the share of the excess it removes
                 supported = expl >= options.min_explained
             lost = [f for f in getattr(t.effect, "essential", ()) if f in t.dropped]
             if lost and not t.scanned_only:
@@ -452,7 +478,7 @@ def diagnose(
         pick = None
         for rank, (t, d, yes, why, contra, expl, ok, share) in enumerate(scored, 1):
             first = ok and pick is None
-            note = _note(t, d, yes, why, contra, expl, ok, first, options, bool(features), share)
+            note = _note(t, d, yes, why, contra, expl, ok, first, options, bool(data.frfs), share)
             band, where = sc.help_band(current, t.evaluation) if d > 0 else (None, "")
             c = Candidate(
                 effect=t.effect.name,
@@ -502,7 +528,7 @@ def diagnose(
         off = [i for i in range(len(free)) if i not in on]
         fixed = spec.with_values(tuple(free[i] for i in off), start[off])
         jobj = rsd.Objective(fixed, tuple(free[i] for i in on), data, fit_options)
-        joint = opt.fit(jobj, start=start[on], scan=False, starts=1)
+        joint = opt.local(jobj, [start[on]], thin_iterations=15, full_iterations=10)
         values = start.copy()
         if joint.chi2 <= t.fit.chi2:
             values[on] = joint.values
@@ -510,6 +536,10 @@ def diagnose(
         else:
             current = t.evaluation
         steps.append((c.label, spec, free, values))
+        if not _misfit_left(data, current):
+            say("diagnose: nothing significant left to explain")
+            sig = sg.Signature((), (), ())
+            break
         sig = signature_of(spec, free, values, data, fit_options, current, sparse=options.sparse)
     after = current.summary()
     say("diagnose: what is left unexplained")
@@ -544,16 +574,31 @@ def diagnose(
     )
 
 
+def _misfit_left(data: Dataset, ev) -> bool:
+    """Whether any FRF still has a band (1/6 octave) beyond noise, or a peak is off."""
+    if ev.failed:
+        return True
+    if data.peaks or data.modes:
+        return True
+    for i, item in enumerate(data.frfs):
+        f = item.frequency
+        edges = np.geomspace(f[0], f[-1] * 1.0001, max(2, int(6 * np.log2(f[-1] / f[0])) + 1))
+        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+            exc, n = sg.excess(item, ev.frf_error[i], lo, hi)
+            if sg.significant(exc, n):
+                return True
+    return False
+
+
 def _total_excess(data: Dataset, ev) -> float:
     return sum(max(v[0], 0.0) for v in sc.signal_excess(data, ev).values())
 
 
-def _share(explained, data: Dataset, current, total: float) -> float:
-    """Share of the model's total excess chi^2 held by the ``explained`` features."""
-    if total <= 0:
+def _removed(data: Dataset, current, ev, total: float) -> float:
+    """Share of the model's total excess chi^2 that ``ev`` removes."""
+    if total <= 0 or ev.failed:
         return 0.0
-    held = sum(sum(sg.feature_excess(f, data, current).values()) for f, _ in explained)
-    return min(held / total, 1.0)
+    return (total - _total_excess(data, ev)) / total
 
 
 def _note(t, d, yes, why, contra, expl, ok, first, options, have_features, share=0.0) -> str:
@@ -564,7 +609,7 @@ def _note(t, d, yes, why, contra, expl, ok, first, options, have_features, share
         )
     if ok and first:
         what = (
-            f"explains {len(yes)} residual feature(s) holding {100 * share:.0f} % of the misfit"
+            f"explains {len(yes)} residual feature(s), removes {100 * share:.0f} % of the misfit"
             if have_features
             else f"removes {100 * expl:.0f} % of the excess chi2"
         )
@@ -577,9 +622,11 @@ def _note(t, d, yes, why, contra, expl, ok, first, options, have_features, share
         return f"not supported: delta BIC {d:.1f} < {options.bic_threshold:g}"
     if have_features and yes:
         return (
-            f"not accepted: the features it explains hold {100 * share:.0f} % of the misfit "
+            f"not accepted: it removes {100 * share:.0f} % of the misfit "
             f"(< {100 * options.significant:g} %), the main misfit stays"
         )
+    if have_features and not why:
+        return "not accepted: the signature shows no misfit beyond noise to explain"
     if have_features:
         reasons = "; ".join(f"{f.describe().split(',')[0]}: {r}" for f, r in why[:2])
         return f"not accepted: explains no residual feature ({reasons})"

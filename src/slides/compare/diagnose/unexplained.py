@@ -134,14 +134,29 @@ def bands_left(
                 groups.append([g])
         for grp in groups:
             lo, hi = grp[0][0].lo, grp[-1][0].hi
-            if any(a <= 0.5 * (lo + hi) <= b for a, b in covered):
-                continue
-            fs, es = [], []
+            # what a reported feature already names is left out: the rest of the band
+            # must still be beyond noise (a wide band around a named mode is not a second
+            # finding; a missing light mode's ln-error reaches a 1/3 octave beyond the
+            # mode's own band, hence the factor 1.25)
+            fs, es, c, n, e2, w = [], [], 0.0, 0, 0.0, 0.0
             for i in idx:
                 item = data.frfs[i]
-                sel = (item.frequency >= lo) & (item.frequency < hi)
-                fs.append(item.frequency[sel])
+                f = item.frequency
+                sel = (f >= lo) & (f < hi)
+                for a, b in covered:
+                    sel &= ~((f >= a / 1.25) & (f < b * 1.25))
+                fs.append(f[sel])
                 es.append(np.abs(final.frf_error[i][sel]))
+                c += float(np.sum(chi[i][sel]))
+                n += int(sel.sum())
+                e2 += float(np.sum(item.weight[sel] * np.abs(final.frf_error[i][sel]) ** 2))
+                w += float(np.sum(item.weight[sel]))
+            if n == 0 or not (
+                math.sqrt(c / n) > opts.unexplained_sigma
+                and w > 0
+                and NEPER_DB * math.sqrt(e2 / w) > opts.unexplained_db
+            ):
+                continue
             fcat, ecat = np.concatenate(fs), np.concatenate(es)
             f0 = float(fcat[int(np.argmax(ecat))])
             db = max(g[2] for g in grp)

@@ -99,6 +99,23 @@ def _position_fields(effect: Effect) -> set[str]:
     return {f.name for f in prm.fit_fields(effect) if f.position}
 
 
+#: Fields that travel with a nut position: how the nut moves with the slide.
+NUT_COMPANIONS = ("nut_rate",)
+
+
+def _spec_value(spec: ModelSpec, slot: str, axis: str, name: str):
+    """The value ``spec`` holds for ``name`` of ``slot`` on ``axis`` (None: not set)."""
+    if slot not in spec.effects:
+        return None
+    params = spec.effects[slot][1]
+    here = params.get(axis)
+    if isinstance(here, dict) and here.get(name) is not None:
+        return here[name]
+    if params.get(name) is not None and params.get("axes") in (None, [axis]):
+        return params[name]
+    return None
+
+
 def _drop_field(spec: ModelSpec, slot: str, axis: str, name: str) -> ModelSpec:
     eff = {k: (n, dict(p)) for k, (n, p) in spec.effects.items()}
     n, params = eff[slot]
@@ -146,24 +163,34 @@ def unit_parameters(
     for name in _position_fields(effect):
         if name not in fields:
             continue
+        # the nut: its position and its travel per slide travel go together
+        pair = [name, *(f for f in NUT_COMPANIONS if f in fields)]
         carriers = [
             s
             for s in spec.effects
             if s != effect.slot
             and name in _position_fields(registry.get(s, spec.effects[s][0]))
             and spec.acts_on(s, axis)
-            and any(p.slot == s and p.field == name for p in free)
+            and (
+                any(p.slot == s and p.field == name for p in free)
+                or _spec_value(spec, s, axis, name) is not None
+            )
         ]
         earlier = [s for s in carriers if SLOTS.index(s) < SLOTS.index(effect.slot)]
         if earlier:
-            fields.remove(name)
+            for f in pair:
+                fields.remove(f)
             continue
-        for s in carriers:  # later slots hand their nut position over
-            for i, p in enumerate(free):
-                if p.slot == s and p.field == name and p.axis in (axis, None):
-                    start[name] = float(values[i])
-                    keep.remove(i)
-            spec = _drop_field(spec, s, axis, name)
+        for s in carriers:  # later slots hand their nut over (fitted or held)
+            for f in pair:
+                held = _spec_value(spec, s, axis, f)
+                if isinstance(held, int | float):  # a design's "0.6 m" is only dropped
+                    start[f] = float(held)
+                for i, p in enumerate(free):
+                    if p.slot == s and p.field == f and p.axis in (axis, None) and i in keep:
+                        start[f] = float(values[i])
+                        keep.remove(i)
+                spec = _drop_field(spec, s, axis, f)
     kept = tuple(free[i] for i in keep)
     kept_values = np.asarray([values[i] for i in keep], float)
     new = prm.effect_parameters(

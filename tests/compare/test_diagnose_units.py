@@ -1,0 +1,88 @@
+"""The diagnosis's candidates: nulls inside the ranges, sub-units, essentials, suspects (issue 12).
+
+"A fit with an effect on came out worse than without it; an effect's null must be inside
+its range" (the issue, from the independent sets): every effect a diagnosis can fit
+declares the parameter values at which it changes nothing, and those must reproduce the
+model without the effect on real data (tolerance: the FRFs agree to 1e-3 relative, far
+below 1 % measurement noise; what is left is a mode pushed beyond the data, e.g. a
+rigid-screw torsional mode near 20 kHz).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from slides.compare import dataset as dset
+from slides.compare import residuals as rsd
+from slides.compare import spec as msp
+from slides.compare.diagnose import units as un
+from slides.effects import registry
+from slides.model.effects import SLOTS
+
+FITTABLE = [
+    (slot, name)
+    for slot in SLOTS
+    for name in un.newest(registry.known(slot)[slot])
+    if un.stages(registry.get(slot, name))
+]
+
+
+@pytest.fixture(scope="module")
+def data(dataset, machine):
+    _, ms = dataset("none")
+    return dset.build_dataset(ms, machine).thinned(120)
+
+
+@pytest.mark.parametrize(("slot", "name"), FITTABLE)
+def test_every_effect_has_its_null_inside_its_range(slot, name, data, machine):
+    eff = registry.get(slot, name)
+    if slot == "current_loop":
+        pytest.skip("needs setpoint FRFs (the data have motor-torque FRFs only)")
+    fields = [f for stage in un.stages(eff) for f in stage]
+    nulls = eff.null_values(machine.axis("z"))
+    assert nulls, f"{name} declares no null"
+    spec = msp.ModelSpec.from_machine(machine)
+    spec1, kept, kv, new = un.unit_parameters(
+        spec, (), np.zeros(0), eff, "z", machine, data, dset.Options(), fields
+    )
+    # every null lies inside the fitted range (the fit can reach "off")
+    for p in new:
+        if p.field in nulls:
+            assert p.lower <= nulls[p.field] <= p.upper or nulls[p.field] == 0.0, p
+    base = rsd.Objective(spec, (), data).evaluate(())
+    start = [min(max(nulls.get(p.field, p.start), p.lower), p.upper) for p in new]
+    at_null = rsd.Objective(spec1, new, data).evaluate(start)
+    assert not at_null.failed, at_null.failed
+    for m0, m1 in zip(base.frf_model, at_null.frf_model, strict=True):
+        assert np.max(np.abs(m1 / m0 - 1)) < 1e-3, name
+
+
+def test_only_the_newest_version_is_a_candidate():
+    assert un.newest(["none", "a.b.v1", "a.b.v3", "a.b.v2", "c.d.v1"]) == ["a.b.v3", "c.d.v1"]
+
+
+def test_a_delay_on_one_path_only_drops_the_other(dataset, machine):
+    # issue 12, class 1: a delay present on one sensor path only; the fit put the other
+    # path's delay at "none", and the old rule threw the whole effect away. Now the
+    # parameter at its null is dropped and the smaller unit scored.
+    from slides.compare.diagnose import diagnose
+
+    _, ms = dataset("delay_position", kinds=("speed", "slide"))
+    d = diagnose(machine, ms, only=["sensors"])
+    (c,) = d.accepted
+    assert c.effect == "sensors.delay.v1" and c.fields == ("position_delay",)
+    (q,) = c.parameters
+    assert q["value"] == pytest.approx(400e-6, rel=0.02)
+    assert c.error_after < 0.5 * c.error_before
+
+
+def test_suspect_fields_name_the_design_value_and_by_how_much(machine):
+    ax = machine.axis("z")
+    tors = registry.get("torsion", "torsion.coupled_screw.v1")
+    (field, msg), *_ = tors.suspects(ax, {"torsional_stiffness_factor": 1.8}, np.array([0.2]))
+    assert field == "screw.diameter" and "1.80 x as stiff in torsion" in msg
+    nut = registry.get("axial_stiffness", "axial_stiffness.nut_position.v1")
+    out = dict(nut.suspects(ax, {"nut_position": 0.95, "nut_rate": -1.0}, np.array([0.0, 0.2])))
+    assert "span of 0.95 m" in out["screw.length"] and "0.72 m long" in out["screw.length"]
+    assert not nut.suspects(ax, {"nut_position": 0.6, "nut_rate": -1.0}, np.array([0.1, 0.4]))
