@@ -111,6 +111,7 @@ EFFECT = Effect(
         "screw.effective_length",
         "screw.supports",
         "screw.diameter",
+        "screw.root_diameter",
         "screw.material.youngs_modulus",
         "stiffness",
     ),

@@ -1,6 +1,7 @@
 """``torsion.coupled_screw.v1``: torsional modes of motor, coupling and screw, with the axial drive.
 
-Source: the screw as a uniform torsional shaft (G Ip / l elements, rho Ip l inertias;
+Source: the screw as a uniform torsional shaft (G Ip(d1) / l elements on the thread root
+diameter, rho Ip(d0) l inertias;
 textbook shaft theory, what thesis §2.1.3 eq. 2.2/2.3 attempts), the motor rotor and a
 bellows coupling (fig. 1.17), and the two-mass axial model of §1.7 (fig. 1.18, eq.
 1.31-1.38) attached at the nut through the lead: the chain k, c and the slide act on the
@@ -66,8 +67,10 @@ class Params(AxisParams):
 def torsion_spec(p: Params, spec: DriveSpec, mech: AxisMechanics, axis=None) -> TorsionSpec:
     """Resolve ``p`` (one axis) against the drive spec, the mechanics and the axis design.
 
+    The shaft twists with the polar moment of the thread root diameter d1 and carries
+    the inertia of the nominal d0 (as :func:`slides.plant.mechanics.axis_mechanics`).
     Without ``axis`` the screw length must be in ``p`` and the screw's polar moment
-    follows from the mechanics' screw inertia ``rho Ip L``.
+    (both) follows from the mechanics' screw inertia ``rho Ip L``.
     """
     screw = None if axis is None else axis.screw
     length = p.screw_length or (screw.length if screw is not None else None)
@@ -80,9 +83,12 @@ def torsion_spec(p: Params, spec: DriveSpec, mech: AxisMechanics, axis=None) -> 
     g_mod = p.shear_modulus or mat.shear_modulus
     rho = p.density or mat.density
     if screw is not None:
+        # twisting: the root section (catalogues' shaft rigidity, d1); inertia: the
+        # nominal d0, as the mechanics' screw inertia (so j_shaft is that inertia)
+        ip_stiff = float(tor.polar_moment(screw.root))
         ip = float(tor.polar_moment(screw.diameter))
     else:  # the design's screw inertia rho Ip L fixes Ip
-        ip = mech.inertia_screw / (rho * length)
+        ip = ip_stiff = mech.inertia_screw / (rho * length)
     j_total = spec.rotary_inertia
     j_shaft = rho * ip * length
     j_b = mech.inertia_coupling / 2 if p.screw_side_inertia is None else p.screw_side_inertia
@@ -111,7 +117,7 @@ def torsion_spec(p: Params, spec: DriveSpec, mech: AxisMechanics, axis=None) -> 
         motor_inertia=j_m,
         screw_side_inertia=j_b,
         coupling_stiffness=p.coupling_stiffness,
-        torsional_rigidity=g_mod * ip,
+        torsional_rigidity=g_mod * ip_stiff,
         inertia_per_length=rho * ip,
         length=length,
         nut_position=a,
@@ -157,6 +163,7 @@ EFFECT = Effect(
     needs=(
         "screw.length",
         "screw.diameter",
+        "screw.root_diameter",
         "screw.lead",
         "screw.material.shear_modulus",
         "screw.material.density",

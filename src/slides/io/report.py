@@ -71,6 +71,20 @@ def axis_dict(a: AxisResult) -> dict:
         }
         for c in a.constraints.checks
     }
+    cr = a.constraints
+    out["screw"] = {
+        "root_diameter_mm": _f(cr.root_diameter * 1e3, 4),
+        "root_diameter_rule": cr.root_rule,
+        "unsupported_length_m": _f(cr.span, 4),
+    }
+    if cr.life is not None:
+        out["life"] = {
+            "revolutions": _f(cr.life.revolutions, 0),
+            "km": _f(cr.life.km, 1),
+            "hours": _f(cr.life.hours, 1),
+            "mean_load_n": _f(cr.life.mean_load, 1),
+            "mean_speed_rpm": _f(cr.life.mean_speed * 60 / (2 * math.pi), 2),
+        }
     out["feasible"] = a.constraints.feasible
     return out
 
@@ -132,6 +146,12 @@ def machine_text(r: MachineResult) -> str:
                 f"  cut-off {cut}   peak {cl.peak_db:.2f} dB   smoothly declining "
                 f"{'yes' if cl.smooth else 'no'}   Nyquist {'stable' if cl.stable else 'UNSTABLE'}",
             ]
+        cr = a.constraints
+        d0 = r.machine.axis(name).screw.diameter
+        lines.append(
+            f"  screw d0 {d0 * 1e3:g} mm, root d1 {cr.root_diameter * 1e3:.4g} mm "
+            f"({cr.root_rule}), unsupported length {cr.span:g} m"
+        )
         for c in a.constraints.checks:
             flag = "ok " if c.ok else "VIOLATED"
             lines.append(f"  {c.name:15s} utilisation {c.utilisation:6.3f}  {flag}  {c.reason}")

@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from slides.model.effects import EffectsSpec
 from slides.model.units import quantity
+from slides.physics import catalogue as cat
 
 # Physical ranges (issue 10): every number is finite and inside a generous range of
 # real machines, so an absurd value (``diameter: 1e300 m``) is one validation line, not
@@ -72,14 +73,69 @@ Supports = Literal["fixed-free", "fixed-supported", "fixed-fixed", "supported-su
 
 
 class Screw(_Frozen):
-    """Ball screw geometry. ``effective_length`` is the span used for EA/L (Table 2.3)."""
+    """Ball screw geometry. ``effective_length`` is the span used for EA/L (Table 2.3).
 
-    diameter: quantity("m", "screw diameter", **LENGTH)
+    ``diameter`` is the nominal d0 (catalogue designation, DN value, nut stiffness
+    scaling, rotating inertia); the thread root (minor) diameter :attr:`root` is the
+    shaft's load-carrying section (buckling, critical speed, stress, EA/L, G Ip), given
+    as ``root_diameter`` or derived from d0 and the ball (:attr:`root_rule`).
+    """
+
+    diameter: quantity("m", "nominal screw diameter d0", **LENGTH)
     lead: quantity("m", "lead: slide travel per screw revolution", **LENGTH)
-    length: quantity("m", "total screw length", **LENGTH)
+    length: quantity("m", "total screw length (the bearing span)", **LENGTH)
     effective_length: quantity("m", "span used for EA/L", **LENGTH)
     supports: Supports = "fixed-supported"
     material: Material = Material()
+    root_diameter: (
+        quantity(
+            "m",
+            "thread root (minor) diameter d1 from the catalogue; default: d0 - 0.8 Dw",
+            **LENGTH,
+        )
+        | None
+    ) = None
+    ball_diameter: (
+        quantity("m", "ball diameter Dw; default: min(0.62 lead, 0.2 d0)", **LENGTH) | None
+    ) = None
+    unsupported_length: (
+        quantity(
+            "m",
+            "length for buckling and critical speed; default: length (the bearing span); "
+            "fixed-free: the fixed bearing to the nut at the far end of the travel",
+            **LENGTH,
+        )
+        | None
+    ) = None
+    efficiency: Annotated[float, Field(gt=0.0, le=1.0)] = 0.9  # THK: 0.9-0.95
+
+    @property
+    def ball(self) -> float:
+        """Ball diameter Dw [m]: ``ball_diameter`` or the lead rule (catalogue fit)."""
+        if self.ball_diameter is not None:
+            return self.ball_diameter
+        return float(cat.ball_diameter_from_lead(self.lead, self.diameter))
+
+    @property
+    def root(self) -> float:
+        """Thread root diameter d1 [m]: ``root_diameter`` or d0 - 0.8 Dw (:attr:`root_rule`)."""
+        if self.root_diameter is not None:
+            return self.root_diameter
+        return float(cat.root_diameter(self.diameter, self.ball))
+
+    @property
+    def root_rule(self) -> str:
+        """Where :attr:`root` comes from, one line (named in every report)."""
+        if self.root_diameter is not None:
+            return "given"
+        if self.ball_diameter is not None:
+            return f"{cat.ROOT_RULE}, Dw {self.ball * 1e3:.4g} mm given"
+        return f"{cat.ROOT_RULE}, {cat.BALL_RULE} = {self.ball * 1e3:.4g} mm"
+
+    @property
+    def span(self) -> float:
+        """Unsupported length for buckling and critical speed [m]."""
+        return self.length if self.unsupported_length is None else self.unsupported_length
 
     @model_validator(mode="after")
     def _geometry(self) -> Screw:
@@ -97,15 +153,58 @@ class Screw(_Frozen):
                 f"effective_length {self.effective_length:g} m exceeds the screw length "
                 f"{self.length:g} m"
             )
+        if self.unsupported_length is not None and self.unsupported_length > self.length:
+            raise ValueError(
+                f"unsupported_length {self.unsupported_length:g} m exceeds the screw length "
+                f"{self.length:g} m"
+            )
+        if self.ball > 0.5 * self.diameter:
+            raise ValueError(
+                f"ball_diameter {self.ball * 1e3:g} mm does not fit a {self.diameter * 1e3:g} "
+                f"mm screw; expected at most half the diameter"
+            )
+        if not 0.5 * self.diameter <= self.root < self.diameter:
+            raise ValueError(
+                f"root diameter {self.root * 1e3:.4g} mm ({self.root_rule}) is outside the "
+                f"thread of a {self.diameter * 1e3:g} mm screw; expected 0.5 d0 <= d1 < d0"
+            )
         return self
 
 
 class NutStiffness(_Frozen):
-    """Nut stiffness at a reference diameter; scales linearly with diameter (ch. 4 assumption 3)."""
+    """Axial nut stiffness, one of two models.
 
-    stiffness: quantity("N/m", "nut stiffness at the reference diameter", **STIFFNESS)
-    reference_diameter: quantity("m", "screw diameter the stiffness was given for", **LENGTH)
+    ``reference_diameter`` (default, the thesis's): ``stiffness`` at a reference
+    diameter, scaled linearly with the screw diameter (ch. 4 assumption 3).
+    ``catalogue``: ``stiffness`` is the catalogue's rigidity K of the nut (at 30 % Ca
+    axial load; a preloaded nut at 10 % Ca preload), and the real rigidity is
+    0.8 K (Fa / 0.3 Ca)^(1/3) or 0.8 K (Fp / 0.1 Ca)^(1/3) (THK "Studying the
+    Rigidity", :func:`slides.physics.catalogue.catalogue_nut_rigidity`) with the nut's
+    ``dynamic_load_rating`` and ``preload``; Fa is the axial force of the buckling load
+    case (gravity, acceleration, cutting).
+    """
+
+    stiffness: quantity(
+        "N/m", "nut stiffness at the reference diameter, or the catalogue's K", **STIFFNESS
+    )
+    reference_diameter: (
+        quantity("m", "screw diameter the stiffness was given for", **LENGTH) | None
+    ) = None
     scale_with_diameter: bool = True
+    model: Literal["reference_diameter", "catalogue"] = "reference_diameter"
+
+    @model_validator(mode="after")
+    def _reference(self) -> NutStiffness:
+        if (
+            self.model == "reference_diameter"
+            and self.scale_with_diameter
+            and self.reference_diameter is None
+        ):
+            raise ValueError(
+                "reference_diameter is missing; expected the screw diameter the stiffness "
+                "was given for (or scale_with_diameter: false, or model: catalogue)"
+            )
+        return self
 
 
 class StiffnessChain(_Frozen):
@@ -129,10 +228,116 @@ class Masses(_Frozen):
     slide: quantity("kg", "slide and attachments m2b", **MASS)
 
 
+TORQUE = {"gt": 0.0, "le": 1e6}  # N m
+
+
 class Motor(_Frozen):
+    """Servo motor: inertia and torque constant (the plant) and its ratings (the checks).
+
+    The ratings have no default: they are the motor's data sheet (continuous stall or
+    rated torque for the RMS check, peak torque, maximum speed).
+    """
+
     rotor_inertia: quantity("kg*m^2", "motor rotor inertia", **INERTIA)
     coupling_inertia: quantity("kg*m^2", "coupling inertia", ge=0.0, le=1e3) = 0.0
     torque_constant: quantity("N*m/A", "motor torque constant", ge=1e-6, le=1e4) = 1.0
+    rated_torque: quantity("N*m", "continuous (rated) torque, against the duty's RMS", **TORQUE)
+    peak_torque: quantity("N*m", "peak torque, against the acceleration case", **TORQUE)
+    max_speed: quantity("rad/s", "maximum motor speed", rotation=True, gt=0.0, le=1e5)
+
+    @model_validator(mode="after")
+    def _ratings(self) -> Motor:
+        if self.peak_torque < self.rated_torque:
+            raise ValueError(
+                f"peak_torque {self.peak_torque:g} N m is below rated_torque "
+                f"{self.rated_torque:g} N m; expected peak >= rated"
+            )
+        return self
+
+
+NutType = Literal["external_return", "external_deflector", "internal_return"]
+
+
+class Nut(_Frozen):
+    """Ball nut data for the life and DN checks (catalogue values, no thesis source).
+
+    ``dynamic_load_rating`` Ca has no default (it is the nut's catalogue entry).
+    ``dn_limit`` defaults to the nut ``type``'s (Thomson: 76 200 / 133 300 / 140 000
+    mm rpm, :data:`slides.physics.catalogue.DN_LIMITS_MM_RPM`); write it as e.g.
+    ``"140000 mm*rpm"`` (a bare number is SI, m rad/s).
+    """
+
+    dynamic_load_rating: quantity("N", "basic dynamic load rating Ca", ge=10.0, le=1e8)
+    type: NutType = "external_return"
+    dn_limit: (
+        quantity(
+            "m*rad/s",
+            "DN limit d0 n (e.g. 140000 mm*rpm); default: the nut type's",
+            rotation=False,
+            ge=1e3 * cat.MM_RPM,
+            le=1e6 * cat.MM_RPM,
+        )
+        | None
+    ) = None
+    preload: quantity("N", "preload Fp of a preloaded (double) nut; 0: none", ge=0.0, le=1e7) = 0.0
+
+    @property
+    def dn(self) -> float:
+        """The DN limit [m rad/s]: ``dn_limit`` or the type's."""
+        if self.dn_limit is not None:
+            return self.dn_limit
+        return cat.DN_LIMITS_MM_RPM[self.type] * cat.MM_RPM
+
+    @model_validator(mode="after")
+    def _preload(self) -> Nut:
+        if self.preload >= self.dynamic_load_rating:
+            raise ValueError(
+                f"preload {self.preload:g} N is not below the dynamic load rating "
+                f"{self.dynamic_load_rating:g} N; expected at most about 0.1 Ca"
+            )
+        return self
+
+
+class DutyStep(_Frozen):
+    """One step of a duty cycle: process force, slide speed, share of time, acceleration."""
+
+    name: Annotated[str, Field(max_length=40)] = ""
+    force: quantity(
+        "N", "axial process force on the slide (cutting, weight component)", ge=-1e7, le=1e7
+    )
+    speed: quantity("m/s", "slide speed (e.g. 10 m/min)", ge=0.0, le=100.0)
+    fraction: Annotated[float, Field(ge=0.0, le=1.0)]
+    acceleration: quantity("m/s^2", "slide acceleration in this step", ge=0.0, le=1e4) = 0.0
+
+
+#: A generic turning cycle (chosen, not from the thesis): rapid traverse, roughing at the
+#: buckling case's 2000 N, finishing.
+DEFAULT_DUTY_STEPS = (
+    DutyStep(name="rapid", force=0.0, speed=10.0 / 60, fraction=0.1),
+    DutyStep(name="roughing", force=2000.0, speed=0.5 / 60, fraction=0.4),
+    DutyStep(name="finishing", force=500.0, speed=0.2 / 60, fraction=0.5),
+)
+
+
+class Duty(_Frozen):
+    """Duty cycle for the nut life and the motor's RMS torque.
+
+    The nut load of a step is ``|force| + friction_force + m2 acceleration``; with a
+    preload it becomes the loaded half's (:func:`slides.physics.catalogue.preloaded_nut_load`).
+    The motor torque of a step is ``J_total 2 pi a / l + (|force| + friction_force) l /
+    (2 pi eta)``. The fractions sum to 1 (a dwell is a step at speed 0).
+    """
+
+    steps: Annotated[list[DutyStep], Field(min_length=1, max_length=20)] = list(DEFAULT_DUTY_STEPS)
+    load_factor: Annotated[float, Field(ge=1.0, le=3.0)] = 1.2  # fw, THK/NSK: 1.2-1.5 normal
+    friction_force: quantity("N", "guideway friction on the slide", ge=0.0, le=1e7) = 0.0
+
+    @model_validator(mode="after")
+    def _fractions(self) -> Duty:
+        total = sum(s.fraction for s in self.steps)
+        if abs(total - 1.0) > 1e-6:
+            raise ValueError(f"the step fractions sum to {total:g}; expected 1")
+        return self
 
 
 class CurrentLoop(_Frozen):
@@ -283,10 +488,34 @@ class CriticalSpeed(_Frozen):
     ) = 3000 * 2 * math.pi / 60
 
 
+class Stress(_Frozen):
+    """Permissible tensile/compressive stress of the shaft root section (THK eq. 6)."""
+
+    permissible_stress: quantity("Pa", "permissible stress sigma", ge=1e6, le=1e10) = (
+        cat.PERMISSIBLE_STRESS
+    )
+
+
+class Life(_Frozen):
+    """Required nut rating life (L10). 20 000 h: a machine-tool target of the rolling-
+    bearing and ball-screw selection guides (chosen, not from the thesis)."""
+
+    required: quantity("s", "required L10 life (e.g. 20000 h)", gt=0.0, le=1e10) = 20_000 * 3600.0
+
+
 class Constraints(_Frozen):
+    """The checks of :mod:`slides.stages.constraints` and their limits.
+
+    ``max_inertia_ratio``: load (coupling, screw, reflected slide) over rotor inertia;
+    10 is a common servo-sizing limit for positioning drives (chosen, not from the thesis).
+    """
+
     min_mass_ratio: Annotated[float, Field(ge=0, le=100)] = 0.1
     buckling: Buckling = Buckling()
     critical_speed: CriticalSpeed = CriticalSpeed()
+    stress: Stress = Stress()
+    life: Life = Life()
+    max_inertia_ratio: Annotated[float, Field(gt=0, le=1000)] = 10.0
 
 
 class Axis(_Frozen):
@@ -294,9 +523,22 @@ class Axis(_Frozen):
     stiffness: StiffnessChain
     masses: Masses
     motor: Motor
+    nut: Nut
+    duty: Duty = Duty()
     drive: Drive = Drive()
     controller: Gains | Literal["auto"] = "auto"
     constraints: Constraints = Constraints()
+
+    @model_validator(mode="after")
+    def _nut_rigidity(self) -> Axis:
+        if self.stiffness.nut.model == "catalogue" and self.nut.preload == 0.0:
+            b = self.constraints.buckling
+            if b.cutting_force == 0.0 and b.acceleration == 0.0 and b.incline == 0.0:
+                raise ValueError(
+                    "stiffness.nut.model catalogue needs an axial load for a nut without "
+                    "preload; expected nut.preload > 0 or a buckling load case"
+                )
+        return self
 
 
 class Tuning(_Frozen):

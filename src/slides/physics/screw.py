@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Euler buckling effective-length factor K per support arrangement (L_eff = K L).
+#: Euler buckling effective-length factor K per support arrangement (L_eff = K L): the
+#: catalogues' end-fixity eta1 = 1/K^2 = 0.25 / 1 / 2 / 4 (THK eq. 5, see
+#: :data:`slides.physics.catalogue.BUCKLING_COEFFICIENTS`). Fixed-supported is 1/sqrt(2)
+#: = 0.707 there; the exact fixed-pinned column has K = 0.699 (1.2 % more load).
 BUCKLING_LENGTH_FACTOR = {
     "fixed-free": 2.0,
     "supported-supported": 1.0,
-    "fixed-supported": 0.7,
+    "fixed-supported": 2.0**-0.5,
     "fixed-fixed": 0.5,
 }
 
@@ -48,7 +51,9 @@ def screw_inertia(diameter, length, density):
     Parameters
     ----------
     diameter : array_like
-        Screw diameter [m].
+        Screw diameter [m]: the nominal diameter d0, as the catalogues' driving-torque
+        sections do (THK "Studying the Driving Motor": ``J = pi gamma D^4 L / 32`` with
+        the shaft's outer diameter); it errs on the safe side for the motor sizing.
     length : array_like
         Screw length [m].
     density : array_like

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from slides.model.design import Axis
-from slides.physics import drive, screw
+from slides.physics import catalogue, drive, screw
+
+G = 9.80665
 
 
 @dataclass(frozen=True)
@@ -50,17 +53,56 @@ class AxisMechanics:
         return float(drive.rotation_per_translation(self.lead))
 
 
+def axial_force(axis: Axis) -> float:
+    """Axial screw force of the buckling load case [N] (eq. 4.1's F_axial).
+
+    Gravity along an inclined axis, the slide's acceleration, the cutting force and the
+    guideway friction: ``m2 (g |sin i| + a) + F_cut + F_friction``.
+    """
+    b = axis.constraints.buckling
+    m2 = axis.masses.nut + axis.masses.slide
+    return (
+        m2 * (G * abs(math.sin(b.incline)) + b.acceleration)
+        + b.cutting_force
+        + axis.duty.friction_force
+    )
+
+
+def nut_stiffness(axis: Axis) -> float:
+    """Axial nut stiffness [N/m]: reference-diameter scaling or the catalogue form.
+
+    ``reference_diameter`` (ch. 4 assumption 3): ``k d0 / d_ref`` (or ``k`` unscaled);
+    ``catalogue``: :func:`slides.physics.catalogue.catalogue_nut_rigidity` at the nut's
+    preload, or at :func:`axial_force` without preload.
+    """
+    nut, s = axis.stiffness.nut, axis.screw
+    if nut.model == "catalogue":
+        return float(
+            catalogue.catalogue_nut_rigidity(
+                nut.stiffness,
+                axis.nut.dynamic_load_rating,
+                axial_load=axial_force(axis),
+                preload=axis.nut.preload,
+            )
+        )
+    if not nut.scale_with_diameter:
+        return nut.stiffness
+    return nut.stiffness * s.diameter / nut.reference_diameter
+
+
 def axis_mechanics(axis: Axis) -> AxisMechanics:
-    """Lumped mechanics of ``axis`` (before effects)."""
+    """Lumped mechanics of ``axis`` (before effects).
+
+    The screw's EA/L uses the thread root diameter d1 (:attr:`slides.model.design.Screw.root`,
+    the catalogues' shaft rigidity ``K_s = A(d1) E / L``); its rotating inertia the
+    nominal d0 (:func:`slides.physics.screw.screw_inertia`).
+    """
     s = axis.screw
     mat = s.material
     j_screw = float(screw.screw_inertia(s.diameter, s.length, mat.density))
     inertia = axis.motor.rotor_inertia + axis.motor.coupling_inertia + j_screw
-    k_screw = float(screw.screw_axial_stiffness(mat.youngs_modulus, s.diameter, s.effective_length))
-    nut = axis.stiffness.nut
-    k_nut = nut.stiffness * (
-        s.diameter / nut.reference_diameter if nut.scale_with_diameter else 1.0
-    )
+    k_screw = float(screw.screw_axial_stiffness(mat.youngs_modulus, s.root, s.effective_length))
+    k_nut = nut_stiffness(axis)
     chain = axis.stiffness
     k = float(screw.series_stiffness(chain.side_plate, chain.bearings, k_screw, k_nut))
     return AxisMechanics(
