@@ -31,8 +31,23 @@ def test_run_json_fields(configs):
             "stable",
         ):
             assert key in ax
-        assert set(ax["constraints"]) == {"buckling", "critical_speed", "mass_ratio"}
-        assert "utilisation" in ax["constraints"]["buckling"]
+        # issue 13 "Done when": the nine checks, each with demand/capacity/utilisation/ok/reason
+        assert list(ax["constraints"]) == [
+            "buckling",
+            "critical_speed",
+            "stress",
+            "dn",
+            "life",
+            "motor_torque",
+            "motor_speed",
+            "inertia_ratio",
+            "mass_ratio",
+        ]
+        for c in ax["constraints"].values():
+            assert {"demand", "capacity", "utilisation", "ok", "reason", "margin", "unit"} <= set(c)
+            assert c["utilisation"] == pytest.approx(c["demand"] / c["capacity"], abs=1e-4)
+        assert ax["screw"]["root_diameter_rule"].startswith("d1 = d0 - 0.8 Dw")
+        assert {"revolutions", "km", "hours"} <= set(ax["life"])
     assert data["kxp_limiting_axis"] == "z"
 
 

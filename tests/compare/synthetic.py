@@ -46,17 +46,20 @@ from pathlib import Path
 
 import numpy as np
 
-# configs/hembrug100.yaml, axis z (thesis Table 2.3 and §2.1.3), SI
+# configs/hembrug100.yaml, axis z (thesis Table 2.3 and §2.1.3), SI; the thread root
+# diameter d1 = d0 - 0.8 x 0.62 lead (the design's derived value, issue 13) carries the
+# axial and torsional stiffness, the nominal d0 the inertia
 DESIGN_Z = {
     "diameter": 0.032,
+    "root_diameter": 0.032 - 0.8 * 0.62 * 0.006,
     "lead": 0.006,
     "length": 0.72,
     "effective_length": 0.5,
     "youngs_modulus": 210e9,
     "shear_modulus": 80e9,
     "density": 7850.0,
-    "side_plate": 3.45e9,
-    "bearings": 1.0e9,
+    "side_plate": 6.61e9,
+    "bearings": 2.0e9,
     "nut_stiffness": 5.0e8,
     "damping_per_nut_stiffness": 3.0e-5,
     "nut_mass": 1.0,
@@ -123,7 +126,7 @@ def _polar_moment(d):
 
 def _chain_stiffness(span, d=DESIGN_Z):
     """Side plate, bearings, screw EA/span and nut in series [N/m]."""
-    ea = d["youngs_modulus"] * np.pi * d["diameter"] ** 2 / 4.0
+    ea = d["youngs_modulus"] * np.pi * d["root_diameter"] ** 2 / 4.0
     k_screw = ea / span
     return 1.0 / (1 / d["side_plate"] + 1 / d["bearings"] + 1 / k_screw + 1 / d["nut_stiffness"])
 
@@ -163,7 +166,7 @@ def matrices(h: Hidden, slide_position: float, d=DESIGN_Z):
     else:
         n_el = ELEMENTS
         he = length / n_el
-        gip, rip = d["shear_modulus"] * ip, d["density"] * ip
+        gip, rip = d["shear_modulus"] * _polar_moment(d["root_diameter"]), d["density"] * ip
         nr = n_el + 2  # motor, screw nodes 0..N
         m_r = np.zeros((nr, nr))
         k_r = np.zeros((nr, nr))

@@ -69,10 +69,14 @@ def test_appendix_a_trend_with_one_parameter(axes):
 
     One parameter for all three positions, the span s0 at z = 0 (span = s0 - z: the nut
     approaches the thrust bearing as z grows); the rest of the chain is the design's
-    (Table 2.3 reproduced). The fit lands at s0 = 0.639 m, inside the 0.72 m screw, and
-    the frequencies within 0.3 % (the thesis prints whole Hz on a 3.9 Hz excitation
-    comb, §3.1); the slope -1 of span vs z is not fitted. The opposite arrangement
-    (span = s0 + z) predicts a falling frequency, contradicting the data.
+    (Table 2.3 reproduced). The fit lands at s0 = 0.678 m, inside the 0.72 m screw, and
+    the frequencies within 2.5 %; the slope -1 of span vs z is not fitted. The opposite
+    arrangement (span = s0 + z) predicts a falling frequency, contradicting the data.
+
+    Issue 13 put the thread root diameter d1 into EA/L: the screw is then 58 % of the
+    chain's compliance at the design span (47 % with d0), the mode moves faster with the
+    nut than measured, and the fit fell from 0.3 % (s0 = 0.639 m with d0) to 2.3 %; the
+    thesis prints whole Hz on a 3.9 Hz excitation comb (§3.1), so 2.3 % is ~1 comb step.
     """
     ax, mech, _ = axes["z"]
     z = np.array(list(APPENDIX_A_Z))
@@ -89,8 +93,8 @@ def test_appendix_a_trend_with_one_parameter(axes):
         )
 
     fit = least_squares(lambda p: model(p[0]) / f_meas - 1, [0.6], bounds=([0.49], [0.72]))
-    assert fit.x[0] == pytest.approx(0.639, abs=0.002)
-    assert model(fit.x[0]) == pytest.approx(f_meas, rel=3e-3)
+    assert fit.x[0] == pytest.approx(0.678, abs=0.002)
+    assert model(fit.x[0]) == pytest.approx(f_meas, rel=2.5e-2)
     away = model(0.1, sign=+1.0)
     assert np.all(np.diff(away) < 0)
 
@@ -103,8 +107,8 @@ def test_nut_outside_the_screw_is_an_error(axes):
         A.mechanics(AxisContext("z"), mech, A.Params(nut_position=0.3))
 
 
-def test_yaml_switches_it_on(design_yaml, baseline_result):
-    # z at position C of Table 3.2 (z = 480 mm): span 0.639 - 0.480 m
+def test_yaml_switches_it_on(design_yaml, baseline_result, axes):
+    # z at position C of Table 3.2 (z = 480 mm): span 0.678 - 0.480 m (the fit above)
     m = design_yaml(
         """
         effects:
@@ -112,7 +116,7 @@ def test_yaml_switches_it_on(design_yaml, baseline_result):
             name: axial_stiffness.nut_position.v1
             params:
               axes: [z]
-              nut_position: 159 mm
+              nut_position: 198 mm
               screw_length: 720 mm
               effective_length: 500 mm
               supports: fixed-supported
@@ -121,7 +125,13 @@ def test_yaml_switches_it_on(design_yaml, baseline_result):
     r = evaluate(m)
     assert r.stable
     z, z0 = r.axes["z"], baseline_result.axes["z"]
-    assert z.eigen.structural_resonance_frequency == pytest.approx(145.0, rel=5e-3)
+    ax, mech, _ = axes["z"]
+    direct = A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=0.198))
+    assert z.eigen.structural_resonance_frequency == pytest.approx(
+        structural_resonance(direct), rel=1e-12
+    )
+    # Appendix A's 145 Hz at C, within the one-parameter fit's 2.5 % (above)
+    assert z.eigen.structural_resonance_frequency == pytest.approx(145.0, rel=2.5e-2)
     assert z.eigen.locked_rotor_frequency > z0.eigen.locked_rotor_frequency
     # x untouched (axes: [z])
     assert r.axes["x"].mechanics.k == baseline_result.axes["x"].mechanics.k

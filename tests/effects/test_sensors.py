@@ -87,8 +87,8 @@ def test_all_effects_at_once(design_yaml):
           torsion:
             name: torsion.coupled_screw.v1
             params:
-              z: {coupling_stiffness: 16.5 kN*m/rad, screw_length: 720 mm}
-              x: {coupling_stiffness: 10.7 kN*m/rad, screw_length: 640 mm}
+              z: {coupling_stiffness: 23.9 kN*m/rad, screw_length: 720 mm}
+              x: {coupling_stiffness: 12.7 kN*m/rad, screw_length: 640 mm}
           tool_structure: {name: tool_structure.tool_mode.v1, params: {axes: [z]}}
           sensors: {name: sensors.delay.v1, params: {speed_delay: 62.5 us}}
           friction: {name: friction.viscous.v1, params: {b1: 500 N*s/m}}

@@ -20,6 +20,8 @@ from .conftest import hooked
 
 G, RHO, D = 80e9, 7850.0, 0.032  # steel and the 32 mm screws, thesis §2.1.3 / Table 2.3
 IP = float(tp.polar_moment(D))
+# the shaft twists on its thread root: d1 = d0 - 0.8 Dw, Dw = 0.62 x 6 mm (issue 13)
+IP_ROOT = float(tp.polar_moment(D - 0.8 * 0.62 * 0.006))
 
 # thesis Table 3.3 (measured torsional modes, Hz)
 TABLE_3_3 = {"z": (912.0, 1867.0), "x": (889.0, 2239.0)}
@@ -61,14 +63,14 @@ def test_fe_drive_matches_continuous_solution(axes, name):
     c = np.sqrt(t.torsional_rigidity / t.inertia_per_length)
     exact = tp.coupled_shaft_frequencies(*args, c, t.length, modes=2)
     # without the nut chain the FE model is the continuous one up to discretisation: the
-    # inertia-loaded driven end converges as h^2 (2e-4 for mode 2 at 16 elements, 4x
-    # less at 32), the uniform shaft as h^4
+    # inertia-loaded driven end converges as h^2 (3.7e-4 for mode 2 at 16 elements with
+    # the root-diameter rigidity, 4x less at 32), the uniform shaft as h^4
     errors = []
     for n in (16, 32):
         t_n = replace(t, elements=n)
         free = Plant(replace(pl.spec, k=1e-6, c=0.0, torsion=t_n))
         errors.append(T.torsional_frequencies(free, above=300.0)[:2] / exact - 1)
-    assert np.all(np.abs(errors[0]) < 3e-4)
+    assert np.all(np.abs(errors[0]) < 5e-4)
     assert np.all(np.abs(errors[1]) < 0.3 * np.abs(errors[0]))
     # the nut loads the screw with k (l/2pi)^2 = 146 N m/rad, ~1 % of the screw's
     # G Ip / L: the first mode rises by 0.1-0.3 %, not more
@@ -120,12 +122,14 @@ def test_table_3_3_with_one_parameter(axes, baseline, name):
     """Issue 5: fit the coupling stiffness to the first mode; the second is predicted.
 
     Thesis Table 3.3: z 912 / 1867 Hz, x 889 / 2239 Hz. The consistent model (the whole
-    screw as the shaft, half the coupling inertia on the screw side) fits the first mode
-    exactly and predicts the second at 2354 Hz (z, +26 %) and 2484 Hz (x, +11 %): the 5 %
-    goal is not met (see the report). Interlacing explains why no coupling stiffness or
-    motor inertia can: mode 2 of motor + coupling + screw lies above the first elastic
-    mode of the free screw with its hub, which is 2045 Hz for z, 9.5 % above the measured
-    1867 Hz. The predicted values are pinned as a regression guard (0.5 %).
+    screw as the shaft, twisting on its thread root d1, half the coupling inertia on the
+    screw side) fits the first mode exactly and predicts the second at 2171 Hz (z,
+    +16 %) and 2170 Hz (x, -3 %): the 5 % goal is met for x, not for z. Interlacing
+    bounds mode 2 of motor + coupling + screw from below by the first elastic mode of the
+    free screw with its hub: 1682 Hz for z with d1 (2045 Hz with d0, which put the
+    measured 1867 Hz out of reach). The predicted values are our model's, pinned as a
+    regression guard (0.5 %; they moved from 16.5e3 / 2354 Hz and 10.7e3 / 2484 Hz when
+    issue 13 put d1 into G Ip).
     """
     ax, mech, p0 = axes[name]
     f1, f2 = TABLE_3_3[name]
@@ -139,17 +143,17 @@ def test_table_3_3_with_one_parameter(axes, baseline, name):
         0.0, kc, t.screw_side_inertia, t.torsional_rigidity, c, t.length, modes=1
     )[0]
     assert f[1] > free_screw
-    if name == "z":
-        assert free_screw > 1.05 * f2
-    expected = {"z": (16.5e3, 2354.0), "x": (10.7e3, 2484.0)}[name]
+    expected = {"z": (23.89e3, 2171.1), "x": (12.67e3, 2169.6)}[name]
     assert kc == pytest.approx(expected[0], rel=0.01)
     assert f[1] == pytest.approx(expected[1], rel=5e-3)
 
 
 @pytest.mark.parametrize(
     ("name", "kc", "j_b"),
-    # two parameters per axis (least squares on both modes, see the report)
-    [("z", 13.70e3, 2.406e-4), ("x", 9.98e3, 1.175e-4)],
+    # two parameters per axis (least squares on both modes, see the report; refitted for
+    # the root-diameter rigidity of issue 13, before: z 13.70e3 / 2.406e-4, x 9.98e3 /
+    # 1.175e-4)
+    [("z", 19.86e3, 1.755e-4), ("x", 13.00e3, 3.033e-5)],
 )
 def test_both_modes_fit_with_screw_side_inertia(axes, name, kc, j_b):
     # the missing ingredient: inertia at the screw's driven end (hub, bearing inner rings,
@@ -177,10 +181,14 @@ def test_without_the_axis_the_screw_length_is_required(axes):
     with pytest.raises(EffectError, match="screw length"):
         hooked(axes, "z", (T, T.Params()), design=False)
     # given in params, the screw's polar moment follows from the design's screw inertia
+    # (the nominal d0: without the design there is no root diameter to twist on)
     pl = hooked(axes, "z", (T, T.Params(screw_length=0.72)), design=False)
     ref = hooked(axes, "z", (T, T.Params()))
     assert pl.spec.torsion.torsional_rigidity == pytest.approx(G * IP, rel=1e-12)
-    assert T.torsional_frequencies(pl) == pytest.approx(T.torsional_frequencies(ref), rel=1e-12)
+    assert pl.spec.torsion.inertia_per_length == pytest.approx(RHO * IP, rel=1e-12)
+    # with the design: G Ip(d1) twists, rho Ip(d0) rotates (issue 13)
+    assert ref.spec.torsion.torsional_rigidity == pytest.approx(G * IP_ROOT, rel=1e-12)
+    assert ref.spec.torsion.inertia_per_length == pytest.approx(RHO * IP, rel=1e-12)
 
 
 def test_frf_api(baseline):
@@ -206,8 +214,9 @@ def test_yaml_switches_it_on(design_yaml):
             name: torsion.coupled_screw.v1
             params:
               damping_ratio: 0.02
-              z: {coupling_stiffness: 16.5 kN*m/rad, screw_length: 720 mm}
-              x: {coupling_stiffness: 10.7 kN*m/rad, screw_length: 640 mm}
+              # the one-parameter fits of Table 3.3 (test_table_3_3_with_one_parameter)
+              z: {coupling_stiffness: 23.9 kN*m/rad, screw_length: 720 mm}
+              x: {coupling_stiffness: 12.7 kN*m/rad, screw_length: 640 mm}
         """
     )
     r = evaluate(m)

@@ -125,7 +125,9 @@ def test_issue10_item3_shipped_configs_load_to_the_same_si_numbers(configs):
 
     ``data/configs_si.json`` was written by the code of commit 92ff206 (before issue 10):
     each design's SI leaves, and for the study its case count and the distinct values of
-    every field it varies.
+    every field it varies. Issue 13 re-chose the baseline's bearings (2e9 N/m) and side
+    plates (6.61e9 / 6.29e8 N/m) so the chain stays 1.6e8 N/m with the root diameter in
+    EA/L; those 20 leaves were updated, nothing else.
     """
     snap = json.loads((DATA / "configs_si.json").read_text())
     assert sorted(snap) == sorted(p.name for p in configs.glob("*.yaml"))

@@ -6,6 +6,7 @@ import csv
 import io
 from pathlib import Path
 
+from slides.stages.constraints import NAMES as CONSTRAINTS
 from slides.sweep.ranking import Ranking, objective_value
 
 BASE_COLUMNS = [
@@ -34,12 +35,11 @@ BASE_COLUMNS = [
     "x_mass_ratio",
     "z_locked_rotor_hz",
     "x_locked_rotor_hz",
-    "z_buckling_utilisation",
-    "z_critical_speed_utilisation",
-    "z_mass_ratio_utilisation",
-    "x_buckling_utilisation",
-    "x_critical_speed_utilisation",
-    "x_mass_ratio_utilisation",
+    *(f"{a}_{c}_utilisation" for a in ("z", "x") for c in CONSTRAINTS),
+    "z_life_hours",
+    "x_life_hours",
+    "z_root_diameter_mm",
+    "x_root_diameter_mm",
     "compliance_peak_um_per_n",
     "z_compliance_peak_um_per_n",
     "x_compliance_peak_um_per_n",
@@ -108,19 +108,23 @@ def ranking_markdown(r: Ranking, *, title: str, top: int = 30) -> str:
             f"## Feasible designs by machine cut-off (top {len(shown)} of {len(r.feasible)})",
             "",
             "| # | name | design | machine cut-off (Hz) | z / x cut-off (Hz) | kxp (1/s), set by "
-            "| mass ratio z / x | max utilisation |",
+            "| mass ratio z / x | max utilisation (check) |",
             "| ---: | --- | --- | ---: | --- | --- | --- | ---: |",
         ]
         for i, rec in enumerate(shown, 1):
-            util = max(
-                (v for k, v in rec.items() if k.endswith("_utilisation") and v is not None),
-                default=float("nan"),
+            util, which = max(
+                (
+                    (v, k.removesuffix("_utilisation").replace("_", " ", 1))
+                    for k, v in rec.items()
+                    if k.endswith("_utilisation") and v is not None
+                ),
+                default=(float("nan"), "-"),
             )
             out.append(
                 f"| {i} | {rec['name']}{_aliases(rec)} | {_design(rec)} | {rec['cutoff_hz']:.1f} "
                 f"| {rec['z_cutoff_hz']:.1f} / {rec['x_cutoff_hz']:.1f} "
                 f"| {_fmt(rec.get('kxp_per_s'))} ({rec.get('kxp_limiting_axis') or '-'}) "
-                f"| {rec['z_mass_ratio']:.3f} / {rec['x_mass_ratio']:.3f} | {util:.2f} |"
+                f"| {rec['z_mass_ratio']:.3f} / {rec['x_mass_ratio']:.3f} | {util:.2f} ({which}) |"
             )
         out.append("")
         if r.pareto:

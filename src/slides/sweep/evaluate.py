@@ -66,6 +66,10 @@ def record(machine: Machine) -> dict[str, Any]:
         rec[f"{name}_smooth"] = None if cl is None else cl.smooth
         for c in a.constraints.checks:
             rec[f"{name}_{c.name}_utilisation"] = _r(c.utilisation, 4)
+        life = a.constraints.life
+        rec[f"{name}_root_diameter_mm"] = _r(a.constraints.root_diameter * 1e3, 4)
+        rec[f"{name}_life_hours"] = None if life is None else _r(life.hours, 1)
+        rec[f"{name}_life_km"] = None if life is None else _r(life.km, 1)
         rec[f"{name}_compliance_peak_um_per_n"] = _compliance_peak(a)
     peaks = [rec[f"{n}_compliance_peak_um_per_n"] for n in res.axes]
     rec["compliance_peak_um_per_n"] = None if None in peaks else max(peaks)

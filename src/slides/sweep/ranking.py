@@ -9,9 +9,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from slides.stages.constraints import NAMES as CONSTRAINTS
+
 DEFAULT_OBJECTIVE = "screw_diameter_sum_mm"
 
-#: per-axis numeric fields of a case record (``z_...`` and ``x_...``)
+#: per-axis numeric fields of a case record (``z_...`` and ``x_...``): the design, the
+#: closed loop, every constraint's utilisation (:data:`slides.stages.constraints.NAMES`)
+#: and the nut life
 _AXIS_FIELDS = (
     "diameter_mm",
     "lead_mm",
@@ -21,9 +25,10 @@ _AXIS_FIELDS = (
     "kxp_per_s",
     "kvp",
     "tn_ms",
-    "buckling_utilisation",
-    "critical_speed_utilisation",
-    "mass_ratio_utilisation",
+    *(f"{c}_utilisation" for c in CONSTRAINTS),
+    "root_diameter_mm",
+    "life_hours",
+    "life_km",
     "compliance_peak_um_per_n",
 )
 
