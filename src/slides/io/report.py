@@ -16,6 +16,12 @@ def _f(x, nd=4):
     return round(x, nd)
 
 
+def _g(x, digits=6):
+    """``x`` to ``digits`` significant digits (None if not finite)."""
+    x = _f(x, 300)
+    return None if x is None else float(f"{x:.{digits}g}")
+
+
 def axis_dict(a: AxisResult) -> dict:
     e, m, cl = a.eigen, a.mechanics, a.closed_loop
     out = {
@@ -64,8 +70,8 @@ def axis_dict(a: AxisResult) -> dict:
             "utilisation": _f(c.utilisation, 4),
             "margin": _f(c.margin, 4),
             "ok": c.ok,
-            "demand": _f(c.demand, 3),
-            "capacity": _f(c.capacity, 3),
+            "demand": _g(c.demand),
+            "capacity": _g(c.capacity),
             "unit": c.unit,
             "reason": c.reason,
         }
