@@ -51,6 +51,24 @@ def test_run_json_fields(configs):
     assert data["kxp_limiting_axis"] == "z"
 
 
+def test_issue13_run_text_lists_every_constraint(configs):
+    r = invoke("run", configs / "hembrug100.yaml")
+    assert r.exit_code == 0, r.output
+    for name in (
+        "buckling",
+        "critical_speed",
+        "stress",
+        "dn",
+        "life",
+        "motor_torque",
+        "motor_speed",
+        "inertia_ratio",
+        "mass_ratio",
+    ):
+        assert sum(line.split()[:1] == [name] for line in r.stdout.splitlines()) == 2, name
+    assert "root d1 29.02 mm (d1 = d0 - 0.8 Dw" in r.stdout
+
+
 def test_run_text_and_plot(configs, tmp_path):
     png = tmp_path / "bode.png"
     r = invoke("run", configs / "hembrug100.yaml", "--plot", png)

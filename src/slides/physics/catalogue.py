@@ -353,7 +353,7 @@ def preloaded_nut_load(force, preload):
     """
     f = np.abs(np.asarray(force, float))
     fp = np.asarray(preload, float)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         inside = fp * (1.0 + f / (PRELOAD_RELEASE * fp)) ** 1.5
     return np.where((fp > 0) & (f < PRELOAD_RELEASE * fp), inside, f)
 
