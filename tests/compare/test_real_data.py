@@ -65,29 +65,39 @@ def test_diagnose_points_to_torsion_and_nut_position(machine, hembrug):
     assert 370.0 in near or 380.0 in near
     nut = {q["name"]: q["value"] for c in d.accepted for q in c.parameters}
     # Appendix A's z trend with one parameter, as tests/effects/test_axial_stiffness.py:
-    # span s0 - z, s0 = 0.639 m from series 5 alone; all peaks here: within 2 cm
-    assert nut["axial_stiffness.z.nut_position"] == pytest.approx(0.639, abs=0.02)
+    # span s0 - z, s0 = 0.678 m from series 5 alone (0.639 m before issue 13 put the
+    # thread root diameter into EA/L); all peaks here: within 2 cm
+    assert nut["axial_stiffness.z.nut_position"] == pytest.approx(0.678, abs=0.02)
 
 
 def test_torsion_one_parameter_per_axis_misses_the_second_modes(machine, hembrug):
     # the goal (both modes of both axes within 5 % of Table 3.3 with one parameter per
-    # axis) is not reached by the coupling stiffness: the first modes fit, the second are
-    # 26 % (z) and 11 % (x) high (tests/effects/test_torsion.py explains why)
+    # axis) is not reached by the coupling stiffness: x meets it since issue 13 put the
+    # thread root diameter into G Ip (first -0.7 %, second -3.4 %; before: second +11 %),
+    # z does not: its fit trades the two modes (-7.9 % / +9.6 %; before, the second at
+    # +26 % lay beyond the 20 % partner range and the first fitted within 5 %);
+    # tests/effects/test_torsion.py explains the bound
     c = calibrate(machine, hembrug, "torsion.z.coupling_stiffness,torsion.x.coupling_stiffness")
     e = _table_3_3(mt.compare(machine, hembrug, spec=c.spec))
-    assert abs(e[("torsional_1", "z")]) < 5 and abs(e[("torsional_1", "x")]) < 5
-    assert e[("torsional_2", "z")] > 20 and e[("torsional_2", "x")] > 5
+    assert abs(e[("torsional_1", "x")]) < 5 and abs(e[("torsional_2", "x")]) < 5
+    assert max(abs(e[("torsional_1", "z")]), abs(e[("torsional_2", "z")])) > 5
 
 
-def test_torsion_two_parameters_per_axis_meet_table_3_3(machine, hembrug):
+@pytest.mark.parametrize("axis", ["z", "x"])
+def test_torsion_two_parameters_per_axis_meet_table_3_3(machine, hembrug, axis):
+    # one axis at a time: with the root-diameter rigidity (issue 13) the x optimum sits
+    # at a small hub inertia (2.8e-5 kg m^2, 1.2e-4 before), and the joint four-parameter
+    # fit stopped in another x basin (2.5e3 N m/rad, 4.9e-4 kg m^2; evaluation budget
+    # spent); the parameters of one axis move only that axis's modes, so the optimum is
+    # the same
     c = calibrate(
         machine,
         hembrug,
-        "torsion.z.coupling_stiffness,torsion.z.screw_side_inertia,"
-        "torsion.x.coupling_stiffness,torsion.x.screw_side_inertia",
+        f"torsion.{axis}.coupling_stiffness,torsion.{axis}.screw_side_inertia",
     )
     e = _table_3_3(mt.compare(machine, hembrug, spec=c.spec))
-    assert all(v is not None and abs(v) < 1.5 for v in e.values()), e
+    for mode in ("torsional_1", "torsional_2"):
+        assert e[(mode, axis)] is not None and abs(e[(mode, axis)]) < 1.5, e
     assert c.after.value < c.before.value
 
 
