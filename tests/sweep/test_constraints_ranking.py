@@ -7,7 +7,7 @@ import io
 
 import pytest
 
-from slides.io.results import ranking_csv, ranking_markdown
+from slides.io.writers.results import ranking_csv, ranking_markdown
 from slides.stages.constraints import NAMES
 from slides.sweep.evaluate import evaluate_payload
 from slides.sweep.ranking import OBJECTIVES, parse_objective, rank

@@ -2,7 +2,7 @@
 
 * :func:`overlay`: measured and model FRF (magnitude, phase) on one Bode plot;
 * :func:`residual`: magnitude error [dB] and phase error [deg] against frequency, the
-  failing bands shaded (limits of :class:`slides.compare.fitting.Options`);
+  failing bands shaded (limits of :class:`slides.compare.Options`);
 * :func:`peaks`: measured peak frequencies against the excited slide's position, with
   their model partners;
 * :func:`write_all`: all of them for a :class:`~slides.compare.metrics.CompareResult`
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slides.io.plots import pyplot, save_figure
+from slides.io.plots.figures import pyplot, save_figure
 
 
 def _safe(name: str) -> str:
