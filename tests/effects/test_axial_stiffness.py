@@ -108,9 +108,7 @@ def test_nut_beyond_the_screw_is_an_effective_span_and_no_span_an_error(axes):
     assert long.screw_span == pytest.approx(0.8)
     assert long.k_screw == pytest.approx(mech.k_screw * ax.screw.effective_length / 0.8)
     with pytest.raises(EffectError, match="no screw between"):
-        A.mechanics(
-            AxisContext("z", ax), mech, A.Params(nut_position=0.8, fixed_end="far_end")
-        )
+        A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=0.8, fixed_end="far_end"))
     with pytest.raises(EffectError, match="screw_length"):
         A.mechanics(AxisContext("z"), mech, A.Params(nut_position=0.3))
 
