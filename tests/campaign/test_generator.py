@@ -79,8 +79,11 @@ def test_lumped_and_distributed_truths_agree_at_low_frequency(torsion):
     f_top = 0.5 * d.axial_frequency() if torsion is None else 0.1 * lumped.torsional_frequency(0.2)
     f = np.geomspace(5.0, f_top, 40)
     a, b = lumped.receptances(0.2, f), dist.receptances(0.2, f)
+    # 1.5 %: the screw on its thread root (issue 13) holds 58 % of the chain's compliance
+    # at the design span (47 % with d0), and the lumped form's one mass share for the
+    # distributed screw mass is 1.25 % off at 86 Hz (0.7 x the axial mode; 0.7 % with d0)
     for k in a:
-        assert np.abs(np.log(a[k] / b[k])).max() < 0.01, k
+        assert np.abs(np.log(a[k] / b[k])).max() < 0.015, k
     # and they do differ where the structures differ (the distributed screw twists)
     if torsion is not None:
         g = np.geomspace(500.0, 3000.0, 60)
