@@ -47,6 +47,7 @@ def test_run_json_fields(configs):
             assert {"demand", "capacity", "utilisation", "ok", "reason", "margin", "unit"} <= set(c)
             assert c["utilisation"] == pytest.approx(c["demand"] / c["capacity"], abs=1e-4)
         assert ax["screw"]["root_diameter_rule"].startswith("d1 = d0 - 0.8 Dw")
+        assert ax["screw"]["unsupported_length_rule"] == "screw length, the bearing span"
         assert {"revolutions", "km", "hours"} <= set(ax["life"])
     assert data["kxp_limiting_axis"] == "z"
 

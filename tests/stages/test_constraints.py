@@ -151,9 +151,16 @@ def test_issue13_fixed_free_uses_the_bearing_to_nut_length(baseline):
     )
     w = 0.8 * 1.875**2 / 0.4**2 * d1 / 4 * math.sqrt(210e9 / 7850)
     assert r.get("critical_speed").capacity == pytest.approx(w, rel=1e-9)
-    # default: the whole screw (the bearing span)
+    assert r.span_rule == "unsupported_length given"
+    assert "l 0.4 m: unsupported_length given" in r.get("buckling").reason
+    # default: the whole screw, the nut at the free end: a safe bound, named as such
     r0 = checks(variant(baseline, **{"axes.z.screw.supports": "fixed-free"}))
     assert r0.span == 0.72 and r0.get("buckling").capacity < r.get("buckling").capacity
+    assert "nut at the free end, a safe bound; give unsupported_length" in r0.span_rule
+    for name in ("buckling", "critical_speed"):
+        assert f"l 0.72 m: {r0.span_rule}" in r0.get(name).reason
+    # the other mountings: the bearing span
+    assert checks(baseline).span_rule == "screw length, the bearing span"
     with pytest.raises(ValidationError, match="unsupported_length 0.8 m exceeds"):
         variant(baseline, **{"axes.z.screw.unsupported_length": 0.8})
 

@@ -54,4 +54,19 @@ def test_issue13_ranking_lists_every_constraint_and_names_the_violated_one(recor
         assert float(rows[0][f"{axis}_life_hours"]) == pytest.approx(79_316, rel=1e-3)
     md = ranking_markdown(r, title="t")
     assert "max utilisation (check)" in md and "(x mass_ratio)" in md
+    # every check's utilisation, z / x, per ranked design, and the nut life
+    table = md.split("### Constraint utilisation z / x", 1)[1].split("\n\n", 2)[1]
+    header, _, row = table.splitlines()[:3]
+    assert [h.strip() for h in header.strip("|").split("|")] == [
+        "#",
+        "name",
+        *NAMES,
+        "nut life z / x (h)",
+    ]
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    ok = records[0]
+    assert cells[1] == "ok"
+    for name, cell in zip(NAMES, cells[2:], strict=False):
+        assert cell == f"{ok[f'z_{name}_utilisation']:.2f} / {ok[f'x_{name}_utilisation']:.2f}"
+    assert cells[-1] == f"{ok['z_life_hours']:.3g} / {ok['x_life_hours']:.3g}"
     assert "weak-motor" in md and "motor_torque violated" in md

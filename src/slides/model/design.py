@@ -134,8 +134,22 @@ class Screw(_Frozen):
 
     @property
     def span(self) -> float:
-        """Unsupported length for buckling and critical speed [m]."""
+        """Unsupported length for buckling and critical speed [m] (:attr:`span_rule`)."""
         return self.length if self.unsupported_length is None else self.unsupported_length
+
+    @property
+    def span_rule(self) -> str:
+        """Where :attr:`span` comes from, one line (named in every report).
+
+        A fixed-free screw's unsupported length is the fixed bearing to the nut at the
+        far end of the travel; without ``unsupported_length`` the whole screw length
+        stands in for it, the nut at the free end: an upper bound, on the safe side.
+        """
+        if self.unsupported_length is not None:
+            return "unsupported_length given"
+        if self.supports == "fixed-free":
+            return "screw length = the nut at the free end, a safe bound; give unsupported_length"
+        return "screw length, the bearing span"
 
     @model_validator(mode="after")
     def _geometry(self) -> Screw:

@@ -124,6 +124,7 @@ class ConstraintsResult:
     root_rule: str = ""
     span: float = float("nan")
     life: Life | None = None
+    span_rule: str = ""
 
     @property
     def feasible(self) -> bool:
@@ -185,6 +186,7 @@ def constraints(axis: Axis, mech: AxisMechanics, mass_ratio: float) -> Constrain
     s, mat, cons = axis.screw, axis.screw.material, axis.constraints
     d1, span = s.root, s.span
     d1_text = f"d1 {d1 * 1e3:.4g} mm: {s.root_rule}"
+    l_text = f"l {span:g} m: {s.span_rule}"
     kb = cons.buckling.length_factor or cat.buckling_length_factor(s.supports)
     sf_b = cons.buckling.safety_factor
     p_perm = float(cat.permissible_buckling_load(mat.youngs_modulus, d1, span, kb, sf_b))
@@ -215,7 +217,7 @@ def constraints(axis: Axis, mech: AxisMechanics, mass_ratio: float) -> Constrain
             p_perm,
             "N",
             f"axial force {f_ax:.0f} N vs permissible {sf_b:g} x pi^2 E I(d1) / (K l)^2 = "
-            f"{p_perm:.0f} N ({d1_text}, l {span:g} m, K {kb:.3g}; eq. 4.1, THK eq. 5)",
+            f"{p_perm:.0f} N ({d1_text}; {l_text}; K {kb:.3g}; eq. 4.1, THK eq. 5)",
         ),
         Check(
             "critical_speed",
@@ -223,7 +225,7 @@ def constraints(axis: Axis, mech: AxisMechanics, mass_ratio: float) -> Constrain
             w_perm,
             "rad/s",
             f"screw speed {w_max / RPM:.0f} rpm vs permissible {sf_c:g} x critical "
-            f"{w_perm / sf_c / RPM:.0f} rpm = {w_perm / RPM:.0f} rpm (d1, l {span:g} m, "
+            f"{w_perm / sf_c / RPM:.0f} rpm = {w_perm / RPM:.0f} rpm (d1; {l_text}; "
             f"lambda1^2 {lam:.4g}; eq. 4.2, THK eq. 7)",
         ),
         Check(
@@ -287,4 +289,4 @@ def constraints(axis: Axis, mech: AxisMechanics, mass_ratio: float) -> Constrain
             f"mass ratio m2/m1 = {mass_ratio:.3f} vs minimum {cons.min_mass_ratio:g} (eq. 1.38)",
         ),
     )
-    return ConstraintsResult(checks, d1, s.root_rule, span, life)
+    return ConstraintsResult(checks, d1, s.root_rule, span, life, s.span_rule)

@@ -82,6 +82,7 @@ def axis_dict(a: AxisResult) -> dict:
         "root_diameter_mm": _f(cr.root_diameter * 1e3, 4),
         "root_diameter_rule": cr.root_rule,
         "unsupported_length_m": _f(cr.span, 4),
+        "unsupported_length_rule": cr.span_rule,
     }
     if cr.life is not None:
         out["life"] = {
@@ -156,7 +157,7 @@ def machine_text(r: MachineResult) -> str:
         d0 = r.machine.axis(name).screw.diameter
         lines.append(
             f"  screw d0 {d0 * 1e3:g} mm, root d1 {cr.root_diameter * 1e3:.4g} mm "
-            f"({cr.root_rule}), unsupported length {cr.span:g} m"
+            f"({cr.root_rule}), unsupported length {cr.span:g} m ({cr.span_rule})"
         )
         for c in a.constraints.checks:
             flag = "ok " if c.ok else "VIOLATED"
