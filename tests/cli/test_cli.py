@@ -1,6 +1,7 @@
 """CLI wiring and exit codes (physics is tested in the library)."""
 
 import json
+import math
 import shutil
 
 import pytest
@@ -50,6 +51,22 @@ def test_run_json_fields(configs):
         assert ax["screw"]["unsupported_length_rule"] == "screw length, the bearing span"
         assert {"revolutions", "km", "hours"} <= set(ax["life"])
     assert data["kxp_limiting_axis"] == "z"
+
+
+def test_issue13_run_json_capacities_are_the_permissible_values(configs):
+    # "Done when": buckling.capacity and critical_speed.capacity carry the safety factor.
+    # z of configs/hembrug100.yaml: steel E 210 GPa, rho 7850, fixed-supported over the
+    # 0.72 m span, d1 = 32 - 0.8 x 0.62 x 6 = 29.024 mm (derived)
+    r = invoke("run", configs / "hembrug100.yaml", "--json")
+    assert r.exit_code == 0, r.output
+    c = json.loads(r.stdout)["axes"]["z"]["constraints"]
+    d1, span, e, rho = 0.029024, 0.72, 210e9, 7850.0
+    inertia = math.pi * d1**4 / 64
+    euler = math.pi**2 * e * inertia / (span / math.sqrt(2)) ** 2
+    assert c["buckling"]["capacity"] == pytest.approx(0.5 * euler, rel=1e-5)
+    whirl = 3.927**2 / span**2 * math.sqrt(e * inertia / (rho * math.pi * d1**2 / 4))
+    assert c["critical_speed"]["capacity"] == pytest.approx(0.8 * whirl, rel=1e-5)
+    assert c["stress"]["capacity"] == pytest.approx(147e6 * math.pi * d1**2 / 4, rel=1e-5)
 
 
 def test_issue13_run_text_lists_every_constraint(configs):
