@@ -45,6 +45,9 @@ class AxisDesign:
     youngs_modulus: float = 210e9
     shear_modulus: float = 80e9
     density: float = 7850.0
+    #: thread root diameter d1 = d0 - 0.8 Dw, Dw = 0.62 lead (the design's derived value,
+    #: issue 13): it carries EA and G Ip; the nominal diameter the masses and inertias
+    root_diameter: float = 0.032 - 0.8 * 0.62 * 0.006
 
     # ---- derived design quantities (what the design's two-mass model holds) ---------
     @property
@@ -59,6 +62,16 @@ class AxisDesign:
     @property
     def polar_moment(self) -> float:
         return math.pi * self.diameter**4 / 32
+
+    @property
+    def root_area(self) -> float:
+        """Section of the thread root, for EA [m^2]."""
+        return math.pi * self.root_diameter**2 / 4
+
+    @property
+    def root_polar_moment(self) -> float:
+        """Polar moment of the thread root, for G Ip [m^4]."""
+        return math.pi * self.root_diameter**4 / 32
 
     @property
     def screw_inertia(self) -> float:
@@ -77,7 +90,7 @@ class AxisDesign:
 
     def screw_axial(self, span: float) -> float:
         """EA / span [N/m]."""
-        return self.youngs_modulus * self.area / span
+        return self.youngs_modulus * self.root_area / span
 
     def chain(self, span: float | None = None) -> float:
         """Side plate, bearings, screw EA/span and nut in series [N/m] (thesis §2.2)."""
@@ -138,8 +151,8 @@ Z = AxisDesign(
     lead=0.006,
     length=0.72,
     effective_length=0.5,
-    side_plate=3.45e9,
-    bearings=1.0e9,
+    side_plate=6.61e9,
+    bearings=2.0e9,
     nut_stiffness=5.0e8,
     damping_per_nut_stiffness=3.0e-5,
     nut_mass=1.0,
@@ -157,8 +170,8 @@ X = AxisDesign(
     lead=0.006,
     length=0.64,
     effective_length=0.3,
-    side_plate=6.79e8,
-    bearings=1.0e9,
+    side_plate=6.29e8,
+    bearings=2.0e9,
     nut_stiffness=5.0e8,
     damping_per_nut_stiffness=3.0e-5,
     nut_mass=1.0,

@@ -312,7 +312,7 @@ class Truth:
                 nodes = [b.dof(f"theta_{i}") for i in range(n + 1)]
                 b.mass(nodes[0], nodes[0], j_hub)
                 inertia = t.screw_inertia_factor * d.density * d.polar_moment
-                gj = t.gj_factor * d.shear_modulus * d.polar_moment
+                gj = t.gj_factor * d.shear_modulus * d.root_polar_moment
                 for i in range(n):
                     b.element("torsion", nodes[i], nodes[i + 1], gj / h, inertia * h)
                 b.spring("torsion", {motor: 1.0, nodes[0]: -1.0}, kc, c_coupling)
@@ -337,7 +337,7 @@ class Truth:
             n = self.axial_elements
             h = length / n
             nodes = [b.dof(f"u_{i}") for i in range(n + 1)]
-            ea = d.youngs_modulus * d.area
+            ea = d.youngs_modulus * d.root_area
             for i in range(n):
                 rho_a = self.axial_mass_factor * d.density * d.area
                 b.element("axial", nodes[i], nodes[i + 1], ea / h, rho_a * h)

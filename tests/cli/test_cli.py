@@ -1,6 +1,7 @@
 """CLI wiring and exit codes (physics is tested in the library)."""
 
 import json
+import math
 import shutil
 
 import pytest
@@ -31,9 +32,59 @@ def test_run_json_fields(configs):
             "stable",
         ):
             assert key in ax
-        assert set(ax["constraints"]) == {"buckling", "critical_speed", "mass_ratio"}
-        assert "utilisation" in ax["constraints"]["buckling"]
+        # issue 13 "Done when": the nine checks, each with demand/capacity/utilisation/ok/reason
+        assert list(ax["constraints"]) == [
+            "buckling",
+            "critical_speed",
+            "stress",
+            "dn",
+            "life",
+            "motor_torque",
+            "motor_speed",
+            "inertia_ratio",
+            "mass_ratio",
+        ]
+        for c in ax["constraints"].values():
+            assert {"demand", "capacity", "utilisation", "ok", "reason", "margin", "unit"} <= set(c)
+            assert c["utilisation"] == pytest.approx(c["demand"] / c["capacity"], abs=1e-4)
+        assert ax["screw"]["root_diameter_rule"].startswith("d1 = d0 - 0.8 Dw")
+        assert ax["screw"]["unsupported_length_rule"] == "screw length, the bearing span"
+        assert {"revolutions", "km", "hours"} <= set(ax["life"])
     assert data["kxp_limiting_axis"] == "z"
+
+
+def test_issue13_run_json_capacities_are_the_permissible_values(configs):
+    # "Done when": buckling.capacity and critical_speed.capacity carry the safety factor.
+    # z of configs/hembrug100.yaml: steel E 210 GPa, rho 7850, fixed-supported over the
+    # 0.72 m span, d1 = 32 - 0.8 x 0.62 x 6 = 29.024 mm (derived)
+    r = invoke("run", configs / "hembrug100.yaml", "--json")
+    assert r.exit_code == 0, r.output
+    c = json.loads(r.stdout)["axes"]["z"]["constraints"]
+    d1, span, e, rho = 0.029024, 0.72, 210e9, 7850.0
+    inertia = math.pi * d1**4 / 64
+    euler = math.pi**2 * e * inertia / (span / math.sqrt(2)) ** 2
+    assert c["buckling"]["capacity"] == pytest.approx(0.5 * euler, rel=1e-5)
+    whirl = 3.927**2 / span**2 * math.sqrt(e * inertia / (rho * math.pi * d1**2 / 4))
+    assert c["critical_speed"]["capacity"] == pytest.approx(0.8 * whirl, rel=1e-5)
+    assert c["stress"]["capacity"] == pytest.approx(147e6 * math.pi * d1**2 / 4, rel=1e-5)
+
+
+def test_issue13_run_text_lists_every_constraint(configs):
+    r = invoke("run", configs / "hembrug100.yaml")
+    assert r.exit_code == 0, r.output
+    for name in (
+        "buckling",
+        "critical_speed",
+        "stress",
+        "dn",
+        "life",
+        "motor_torque",
+        "motor_speed",
+        "inertia_ratio",
+        "mass_ratio",
+    ):
+        assert sum(line.split()[:1] == [name] for line in r.stdout.splitlines()) == 2, name
+    assert "root d1 29.02 mm (d1 = d0 - 0.8 Dw" in r.stdout
 
 
 def test_run_text_and_plot(configs, tmp_path):

@@ -16,6 +16,12 @@ def _f(x, nd=4):
     return round(x, nd)
 
 
+def _g(x, digits=6):
+    """``x`` to ``digits`` significant digits (None if not finite)."""
+    x = _f(x, 300)
+    return None if x is None else float(f"{x:.{digits}g}")
+
+
 def axis_dict(a: AxisResult) -> dict:
     e, m, cl = a.eigen, a.mechanics, a.closed_loop
     out = {
@@ -64,13 +70,28 @@ def axis_dict(a: AxisResult) -> dict:
             "utilisation": _f(c.utilisation, 4),
             "margin": _f(c.margin, 4),
             "ok": c.ok,
-            "demand": _f(c.demand, 3),
-            "capacity": _f(c.capacity, 3),
+            "demand": _g(c.demand),
+            "capacity": _g(c.capacity),
             "unit": c.unit,
             "reason": c.reason,
         }
         for c in a.constraints.checks
     }
+    cr = a.constraints
+    out["screw"] = {
+        "root_diameter_mm": _f(cr.root_diameter * 1e3, 4),
+        "root_diameter_rule": cr.root_rule,
+        "unsupported_length_m": _f(cr.span, 4),
+        "unsupported_length_rule": cr.span_rule,
+    }
+    if cr.life is not None:
+        out["life"] = {
+            "revolutions": _f(cr.life.revolutions, 0),
+            "km": _f(cr.life.km, 1),
+            "hours": _f(cr.life.hours, 1),
+            "mean_load_n": _f(cr.life.mean_load, 1),
+            "mean_speed_rpm": _f(cr.life.mean_speed * 60 / (2 * math.pi), 2),
+        }
     out["feasible"] = a.constraints.feasible
     return out
 
@@ -132,6 +153,12 @@ def machine_text(r: MachineResult) -> str:
                 f"  cut-off {cut}   peak {cl.peak_db:.2f} dB   smoothly declining "
                 f"{'yes' if cl.smooth else 'no'}   Nyquist {'stable' if cl.stable else 'UNSTABLE'}",
             ]
+        cr = a.constraints
+        d0 = r.machine.axis(name).screw.diameter
+        lines.append(
+            f"  screw d0 {d0 * 1e3:g} mm, root d1 {cr.root_diameter * 1e3:.4g} mm "
+            f"({cr.root_rule}), unsupported length {cr.span:g} m ({cr.span_rule})"
+        )
         for c in a.constraints.checks:
             flag = "ok " if c.ok else "VIOLATED"
             lines.append(f"  {c.name:15s} utilisation {c.utilisation:6.3f}  {flag}  {c.reason}")
