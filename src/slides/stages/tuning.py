@@ -16,6 +16,16 @@ Search (deterministic, vectorised over candidates):
 Limits (``Tuning`` in the design) are the same for every configuration, so cut-offs
 compare fairly. With ``kxp`` fixed (shared kxp, thesis ch. 4 assumption 7) only
 steps 1, 3 and 4 run, at that kxp.
+
+Batches: :func:`tune_machines` and :func:`tune_axes` tune many designs in one pass.
+Each design's search is a generator that yields the evaluations it needs; the steps
+of all the designs that share a search grid (speed clock), DSC and limits are served
+by one vectorised evaluation over (design x candidate x kxp point x frequency), in
+chunks within a memory budget (:data:`MEMORY_BUDGET`, :func:`batch_size`). Every row
+is computed with its own design's blocks by the same arithmetic, and each design's
+decisions (feasible candidates, the best ones, the kxp backed off) stay its own, so a
+batch gives exactly what one design alone gives; :func:`tune_machine` and
+:func:`tune_axis` are batches of one.
 """
 
 from __future__ import annotations
@@ -90,6 +100,13 @@ class Evaluator:
         self.pre = {k: v.astype(np.complex64) for k, v in blocks.precompute(self.s).items()}
         self.s = self.s.astype(np.complex64)
         self.n = 0
+        #: designs whose requests can share one vectorised evaluation: same search grid
+        #: (speed clock), same place of the position loop's hold (DSC), same limits
+        self.key = (blocks.speed_period, blocks.dsc, self.omega.size, limits)
+
+    def _pre(self, ndim: int) -> dict:
+        """The precomputed blocks shaped to broadcast against a ``ndim`` array of rows."""
+        return self.pre
 
     def speed_ok(self, kvp, tn):
         kvp, tn = np.asarray(kvp, np.float32), np.asarray(tn, np.float32)
@@ -108,7 +125,7 @@ class Evaluator:
 
     def position_v(self, v, kxp, *, with_cutoff=True):
         """(feasible, cutoff, detail) for speed stages ``v`` at their own ``kxp``."""
-        lp, tp = position_stage(self.b, self.pre, v, kxp)
+        lp, tp = position_stage(self.b, self._pre(np.ndim(v)), v, kxp)
         pm, gm, _ = margins(lp, self.omega)
         if with_cutoff:
             fc, peak = cutoff(tp, self.omega)
@@ -167,6 +184,190 @@ class Evaluator:
         return k[rows, j], score[rows, j], k, score
 
 
+class _Rows(Evaluator):
+    """An :class:`Evaluator` over candidate rows of several designs that share a key.
+
+    ``owner[i]`` is the design (index into ``evs``) of row ``i``; every row is evaluated
+    with its own design's precomputed blocks, so each row's arithmetic is the one its
+    design's own evaluator would do.
+    """
+
+    def __init__(self, evs: list[Evaluator], owner: np.ndarray, stacked: dict | None = None):
+        first = evs[0]
+        self.b, self.lim, self.omega, self.s, self.key = (
+            first.b,
+            first.lim,
+            first.omega,
+            first.s,
+            first.key,
+        )
+        stacked = stacked or {k: np.stack([e.pre[k] for e in evs]) for k in first.pre}
+        self.pre = {k: a[owner] for k, a in stacked.items()}
+        self.n = 0
+
+    def _pre(self, ndim: int) -> dict:
+        if ndim <= 2:
+            return self.pre
+        mid = (1,) * (ndim - 2)
+        return {k: a.reshape(a.shape[0], *mid, a.shape[-1]) for k, a in self.pre.items()}
+
+
+# --- batches: searches as generators of requests, served vectorised across designs --------
+#: default memory budget of one batch [bytes]: how many designs a batch holds
+#: (:func:`batch_size`) and how many candidate rows one vectorised evaluation takes
+MEMORY_BUDGET = 256 * 2**20
+#: working set of one search [bytes], measured (tracemalloc) on the shipped study: the
+#: stored speed stages, seeds and verification grids of a machine design's two axes
+DESIGN_BYTES = 1 * 2**20
+#: largest batch of designs the driver hands the tuner
+MAX_BATCH = 256
+#: bytes one candidate row costs per frequency point and kxp point in an evaluation
+#: (complex64 loops and the temporaries of the margins, cut-off and peak)
+_ROW_BYTES = 8 * 24
+
+
+def batch_size(memory_budget: int = MEMORY_BUDGET) -> int:
+    """Designs per tuning batch within ``memory_budget`` [bytes] (1 to :data:`MAX_BATCH`).
+
+    Half the budget holds the designs' searches (:data:`DESIGN_BYTES` each); the other
+    half bounds one vectorised evaluation (:func:`tune_machines` splits the candidate
+    rows of a step into chunks that fit), so the memory of a batch never grows with
+    the size of a study.
+    """
+    return int(min(MAX_BATCH, max(1, (memory_budget // 2) // DESIGN_BYTES)))
+
+
+@dataclass(frozen=True, eq=False)
+class _Req:
+    """One evaluator call a search needs before it can go on."""
+
+    kind: str  # an Evaluator method: speed_ok, speed_v, position_v, kxp_limit, best_kxp
+    ev: Evaluator
+    args: tuple  # arrays with one row per candidate (axis 0)
+    static: tuple = ()  # further arguments, part of the batch key
+
+    @property
+    def rows(self) -> int:
+        return len(self.args[0])
+
+    def batch_key(self):
+        return (self.kind, self.ev.key, self.static, self.args[0].shape[1:-1])
+
+    def call(self, ev: Evaluator, args):
+        if self.kind == "position_v":
+            return ev.position_v(*args, with_cutoff=self.static[0])
+        return getattr(ev, self.kind)(*args, *self.static)
+
+
+def _cat(parts):
+    """Concatenate results (arrays, tuples of them, None) along axis 0."""
+    first = parts[0]
+    if first is None:
+        return None
+    if isinstance(first, tuple):
+        return tuple(_cat([p[i] for p in parts]) for i in range(len(first)))
+    return np.concatenate(parts, axis=0)
+
+
+def _take(result, a: int, b: int):
+    if result is None:
+        return None
+    if isinstance(result, tuple):
+        return tuple(_take(r, a, b) for r in result)
+    return result[a:b]
+
+
+def _serve(reqs: list[_Req], memory_budget: int) -> list:
+    """The results of same-key requests, from one vectorised evaluation (in chunks)."""
+    first = reqs[0]
+    if len(reqs) == 1 or not any(r.rows for r in reqs):
+        return [r.call(r.ev, r.args) for r in reqs]
+    evs, index = [], {}
+    for r in reqs:
+        if id(r.ev) not in index:
+            index[id(r.ev)] = len(evs)
+            evs.append(r.ev)
+    rows = np.array([r.rows for r in reqs])
+    owner = np.repeat(np.array([index[id(r.ev)] for r in reqs]), rows)
+    args = tuple(np.concatenate([r.args[i] for r in reqs], axis=0) for i in range(len(first.args)))
+    per_row = max(1, int(np.prod(first.args[0].shape[1:])))
+    if first.kind == "kxp_limit":
+        per_row *= max(first.static[0])
+    elif first.kind == "best_kxp":
+        per_row *= KXP_FRACTIONS.size
+    chunk = max(1, (memory_budget // 2) // (per_row * _ROW_BYTES))
+    stacked = {k: np.stack([e.pre[k] for e in evs]) for k in first.ev.pre}
+    total = int(rows.sum())
+    outs, counted = [], 0
+    for a in range(0, total, chunk):
+        ev = _Rows(evs, owner[a : a + chunk], stacked)
+        outs.append(first.call(ev, tuple(x[a : a + chunk] for x in args)))
+        counted += ev.n
+    out = _cat(outs)
+    per = counted // total if total else 0  # evaluations per row: the same for every row
+    res, a = [], 0
+    for r, n in zip(reqs, rows.tolist(), strict=True):
+        res.append(_take(out, a, a + n))
+        r.ev.n += per * n
+        a += n
+    return res
+
+
+def _drive(gens: list, *, memory_budget: int = MEMORY_BUDGET, return_exceptions=False) -> list:
+    """Run search generators in lockstep: each step's requests of one key are served by
+    one vectorised evaluation; a search's own decisions stay its own.
+
+    A search that raises ends alone: with ``return_exceptions`` its exception is its
+    result (a batch of designs records a failure and goes on), otherwise it is raised.
+    A vectorised evaluation that raises is repeated request by request, so only the
+    searches whose own rows fail see the error.
+    """
+    out: list = [None] * len(gens)
+    pending: dict[int, _Req] = {}
+
+    def step(i, value=None, exc=None):
+        try:
+            req = gens[i].throw(exc) if exc is not None else gens[i].send(value)
+        except StopIteration as stop:
+            out[i] = stop.value
+            pending.pop(i, None)
+        except Exception as e:
+            if not return_exceptions:
+                raise
+            out[i] = e
+            pending.pop(i, None)
+        else:
+            pending[i] = req
+
+    for i in range(len(gens)):
+        step(i)
+    while pending:
+        groups: dict = {}
+        for i, req in pending.items():
+            groups.setdefault(req.batch_key(), []).append(i)
+        for idx in groups.values():
+            reqs = [pending[i] for i in idx]
+            try:
+                results = _serve(reqs, memory_budget)
+            except Exception as e:
+                if len(reqs) == 1:
+                    step(idx[0], exc=e)
+                    continue
+                results = None
+            if results is None:
+                for i, r in zip(idx, reqs, strict=True):
+                    try:
+                        value = r.call(r.ev, r.args)
+                    except Exception as e:
+                        step(i, exc=e)
+                    else:
+                        step(i, value)
+                continue
+            for i, value in zip(idx, results, strict=True):
+                step(i, value)
+    return out
+
+
 def speed_grid(j, fv, n_fc=14, n_tn=7):
     """Speed-loop candidates (kvp, Tn) for inertia ``j`` [kg m^2] and speed clock ``fv`` [Hz]."""
     fc = np.geomspace(15.0, min(0.25 * fv, 3000.0), n_fc)
@@ -184,7 +385,7 @@ def local_grid(kvp, tn, step_k, step_t, n=5):
     return kk.ravel(), tt.ravel()
 
 
-def _why_none(ev: Evaluator, kvp, tn, ok_v, pm_v, gm_v) -> str:
+def _why_none(ev: Evaluator, kvp, tn, ok_v, pm_v, gm_v):
     lim = ev.lim
     if not ok_v.any():
         return (
@@ -193,7 +394,8 @@ def _why_none(ev: Evaluator, kvp, tn, ok_v, pm_v, gm_v) -> str:
             f"(best found {np.nanmax(pm_v):.0f} deg, {np.nanmax(np.where(np.isfinite(gm_v), gm_v, -99)):.1f} dB)"
         )
     k, t = kvp[ok_v], tn[ok_v]
-    _, _, (pm, gm, peak) = ev.position(k, t, np.full(k.shape, KXP_MIN), with_cutoff=False)
+    v = yield _Req("speed_v", ev, (k, t))
+    _, _, (pm, gm, peak) = yield _Req("position_v", ev, (v, np.full(k.shape, KXP_MIN)), (False,))
     fails = []
     if not (pm >= lim.position_phase_margin_deg).any():
         fails.append(f"position phase margin >= {lim.position_phase_margin_deg:g} deg")
@@ -208,7 +410,10 @@ class _Search:
     """Candidate arrays of one axis search, so a coarse scan can be refined later.
 
     Modes: ``"free"`` maximises the cut-off over kvp, Tn and kxp; ``"fixed"``
-    maximises the cut-off at the given ``kxp``.
+    maximises the cut-off at the given ``kxp``. The steps that evaluate candidates
+    (:meth:`start`, :meth:`refine`, :meth:`at_kxp`, :meth:`result`) are generators:
+    they yield each evaluation they need as a request and go on with its result, so
+    :func:`_drive` can serve the same step of many designs' searches at once.
     """
 
     def __init__(
@@ -218,31 +423,36 @@ class _Search:
         *,
         mode: str = "free",
         kxp: float | None = None,
-        seeds=None,
         evaluator=None,
-        scan: bool = True,
     ):
         self.ev = evaluator or Evaluator(blocks, limits)
         self.blocks, self.mode, self.kxp = blocks, mode, kxp
-        j = rigid_inertia(blocks)
-        self.kvp0, self.tn0 = speed_grid(j, 1.0 / blocks.speed_period)
-        self.ok_v, self.pm_v, self.gm_v = self.ev.speed_ok(self.kvp0, self.tn0)
         empty = np.array([])
         self.k = self.t = self.kx = self.fc = self.lim = empty
         self.pairs: list = []  # every (kxp, cut-off) evaluated in free mode
         self.vs: list = []  # speed-stage V of every stored candidate, for at_kxp()
         self._pool = None
         self.refined = False
+
+    def start(self, *, seeds=None, scan: bool = True):
+        """The speed-loop grid; with ``scan`` its feasible candidates' kxp limits, and
+        ``seeds`` (speed-loop candidates another search found feasible) on the fine grid."""
+        j = rigid_inertia(self.blocks)
+        self.kvp0, self.tn0 = speed_grid(j, 1.0 / self.blocks.speed_period)
+        self.ok_v, self.pm_v, self.gm_v = yield _Req("speed_ok", self.ev, (self.kvp0, self.tn0))
         if scan and self.ok_v.any():
-            self._add(self.kvp0[self.ok_v], self.tn0[self.ok_v], KXP_GRID_COARSE, checked=True)
+            yield from self._add(
+                self.kvp0[self.ok_v], self.tn0[self.ok_v], KXP_GRID_COARSE, checked=True
+            )
         if seeds is not None and len(seeds[0]):
-            # speed-loop candidates another search already found feasible (shared kxp)
-            self._add(np.asarray(seeds[0]), np.asarray(seeds[1]), KXP_GRID_FINE, checked=True)
+            yield from self._add(
+                np.asarray(seeds[0]), np.asarray(seeds[1]), KXP_GRID_FINE, checked=True
+            )
 
     def _add(self, k, t, grid, checked=False):
         ev = self.ev
         if not checked:
-            okv, _, _ = ev.speed_ok(k, t)
+            okv, _, _ = yield _Req("speed_ok", ev, (k, t))
             k, t = k[okv], t[okv]
         if self.k.size:  # skip candidates already evaluated (refinement grids overlap)
             seen = set(zip(self.k.tolist(), self.t.tolist(), strict=True))
@@ -252,19 +462,19 @@ class _Search:
             k, t = k[new], t[new]
         if k.size == 0:
             return
-        v = ev.speed_v(k, t)
+        v = yield _Req("speed_v", ev, (k, t))
         if self.mode == "fixed":
             kx = np.full(k.shape, self.kxp, dtype=np.float32)
-            ok, fc, _ = ev.position_v(v, kx)
+            ok, fc, _ = yield _Req("position_v", ev, (v, kx), (True,))
             fc = np.where(ok & np.isfinite(fc), fc, -np.inf)
             lim = kx
         else:
-            lim = ev.kxp_limit(v, grid)
+            lim = yield _Req("kxp_limit", ev, (v,), (grid,))
             good = np.isfinite(lim)
             k, t, lim, v = k[good], t[good], lim[good], v[good]
             if k.size == 0:
                 return
-            kx, fc, kall, fall = ev.best_kxp(v, lim)
+            kx, fc, kall, fall = yield _Req("best_kxp", ev, (v, lim))
             self.pairs.append((kall.ravel(), fall.ravel()))
         self.k, self.t = np.r_[self.k, k], np.r_[self.t, t]
         self.kx, self.fc, self.lim = np.r_[self.kx, kx], np.r_[self.fc, fc], np.r_[self.lim, lim]
@@ -282,7 +492,9 @@ class _Search:
             idx = np.argsort(-self.fc)[:AT_KXP_POOL]
             self._pool = (len(self.vs), v[idx], idx)
         _, v, idx = self._pool
-        ok, fc, _ = self.ev.position_v(v, np.full(v.shape[0], kxp, dtype=np.float32))
+        ok, fc, _ = yield _Req(
+            "position_v", self.ev, (v, np.full(v.shape[0], kxp, dtype=np.float32)), (True,)
+        )
         fc = np.where(ok & np.isfinite(fc), fc, -np.inf)
         best = float(np.max(fc)) if fc.size else -np.inf
         if not top:
@@ -305,7 +517,7 @@ class _Search:
             if not picks:
                 break
             grids = [local_grid(self.k[i], self.t[i], step, step, n=3) for i in picks]
-            self._add(
+            yield from self._add(
                 np.concatenate([g[0] for g in grids]),
                 np.concatenate([g[1] for g in grids]),
                 KXP_GRID_FINE,
@@ -320,13 +532,13 @@ class _Search:
         best = np.max(f)
         return float(np.max(k[f >= (1.0 - USABLE_LOSS) * best]))
 
-    def result(self, *, verify: bool = True) -> AxisTuning:
+    def result(self, *, verify: bool = True):
         """The best candidate, verified: Nyquist-stable and within every limit on the
         dense grid of :func:`closed_loop` (kxp backed off in 2 % steps if the search
         grid was optimistic). ``verify=False`` returns the search's estimate."""
         ev = self.ev
         if not self.found:
-            reason = _why_none(ev, self.kvp0, self.tn0, self.ok_v, self.pm_v, self.gm_v)
+            reason = yield from _why_none(ev, self.kvp0, self.tn0, self.ok_v, self.pm_v, self.gm_v)
             return AxisTuning(None, None, None, reason, ev.n)
         order = np.argsort(-self.fc)
         if not verify:
@@ -378,13 +590,41 @@ def within_limits(cl, lim: Tuning) -> bool:
 REFINEMENT = ((3, np.log(1.5)), (1, np.log(1.22)), (1, np.log(1.1)))
 
 
+def _axis(blocks: LoopBlocks, limits: Tuning, kxp=None, seeds=None):
+    search = _Search(blocks, limits, mode="free" if kxp is None else "fixed", kxp=kxp)
+    yield from search.start(seeds=seeds)
+    yield from search.refine()
+    return (yield from search.result())
+
+
 def tune_axis(
     blocks: LoopBlocks, limits: Tuning, *, kxp: float | None = None, seeds=None
 ) -> AxisTuning:
-    """Tune one axis for the highest cut-off; with ``kxp`` given, at that kxp."""
-    search = _Search(blocks, limits, mode="free" if kxp is None else "fixed", kxp=kxp, seeds=seeds)
-    search.refine()
-    return search.result()
+    """Tune one axis for the highest cut-off; with ``kxp`` given, at that kxp.
+
+    A batch of one of :func:`tune_axes`: the same steps and the same arithmetic.
+    """
+    return _drive([_axis(blocks, limits, kxp, seeds)])[0]
+
+
+def tune_axes(
+    axes,
+    *,
+    memory_budget: int = MEMORY_BUDGET,
+    return_exceptions: bool = False,
+) -> list:
+    """Tune many axes in one vectorised pass: ``axes`` is a sequence of ``(blocks,
+    limits)`` (or ``(blocks, limits, kxp)``); the result of each equals :func:`tune_axis`.
+
+    Every search step (speed-loop grid, kxp brackets, cut-offs at the kxp fractions,
+    refinements) of all the axes that share a speed clock, DSC and limits is evaluated
+    as one array over (candidate x kxp point x frequency), in chunks within
+    ``memory_budget`` [bytes]; each axis's decisions (which candidates are feasible,
+    the best ones, which to refine) are its own. With ``return_exceptions`` an axis
+    whose evaluation fails gets its exception as its result.
+    """
+    gens = [_axis(a[0], a[1], a[2] if len(a) > 2 else None) for a in axes]
+    return _drive(gens, memory_budget=memory_budget, return_exceptions=return_exceptions)
 
 
 #: an axis's usable kxp limit costs it at most this fraction of its best cut-off
@@ -426,15 +666,41 @@ def tune_machine(blocks: dict[str, LoopBlocks], limits: Tuning) -> MachineTuning
     3. Both axes are tuned fully at the chosen kxp and verified (Nyquist).
 
     The cut-off is not monotone in kxp (the -180 deg and peak limits bind), so the
-    shared kxp trades one axis's bandwidth against the other's.
+    shared kxp trades one axis's bandwidth against the other's. A batch of one of
+    :func:`tune_machines`.
     """
+    return _drive([_machine(blocks, limits)])[0]
+
+
+def tune_machines(
+    machines,
+    *,
+    memory_budget: int = MEMORY_BUDGET,
+    return_exceptions: bool = False,
+) -> list[MachineTuning]:
+    """:func:`tune_machine` for many designs in one vectorised pass.
+
+    ``machines`` is a sequence of ``(blocks by axis, limits)``; the result of each
+    equals :func:`tune_machine` for it. The axes' searches, the shared-kxp scan and the
+    final fixed-kxp searches of all the designs run in lockstep (:func:`tune_axes`);
+    the memory of the pass is bounded by ``memory_budget`` [bytes] however many
+    designs it holds (hand it :func:`batch_size` designs at a time).
+    """
+    gens = [_machine(b, lim) for b, lim in machines]
+    return _drive(gens, memory_budget=memory_budget, return_exceptions=return_exceptions)
+
+
+def _machine(blocks: dict[str, LoopBlocks], limits: Tuning):
     shared = limits.shared_kxp and len(blocks) > 1
     searches = {n: _Search(b, limits, mode="free") for n, b in blocks.items()}
     for se in searches.values():
+        yield from se.start()
         # with a shared kxp these searches only locate the usable limits and seed the
         # final fixed-kxp searches, which refine again: two rounds suffice
-        se.refine(REFINEMENT[:2] if shared else None)
-    own = {n: se.result(verify=not shared) for n, se in searches.items()}
+        yield from se.refine(REFINEMENT[:2] if shared else None)
+    own = {}
+    for n, se in searches.items():
+        own[n] = yield from se.result(verify=not shared)
     if not limits.shared_kxp or len(blocks) == 1:
         return MachineTuning(own, own, {}, None, None, "independent kxp")
     bad = [n for n, t in own.items() if t.gains is None]
@@ -445,19 +711,20 @@ def tune_machine(blocks: dict[str, LoopBlocks], limits: Tuning) -> MachineTuning
     ks = [lo] if hi <= lo * 1.02 else list(np.geomspace(lo, hi, SHARED_POINTS))
     best_k, best_m = lo, -np.inf
     for k in ks:
-        m = min(se.at_kxp(k) for se in searches.values())
+        m = np.inf
+        for se in searches.values():
+            m = min(m, (yield from se.at_kxp(k)))
         if m > best_m + 1e-6:
             best_k, best_m = k, m
     for f in BACKOFF:  # the dense-grid verification may need a slightly lower kxp
         k = best_k * f
         out = {}
         for n, se in searches.items():
-            _, seeds = se.at_kxp(k, top=SEEDS)
-            fixed = _Search(
-                blocks[n], limits, mode="fixed", kxp=k, seeds=seeds, evaluator=se.ev, scan=False
-            )
-            fixed.refine()
-            out[n] = fixed.result()
+            _, seeds = yield from se.at_kxp(k, top=SEEDS)
+            fixed = _Search(blocks[n], limits, mode="fixed", kxp=k, evaluator=se.ev)
+            yield from fixed.start(seeds=seeds, scan=False)
+            yield from fixed.refine()
+            out[n] = yield from fixed.result()
         if all(t.gains is not None for t in out.values()):
             best_k = k
             break
