@@ -101,5 +101,7 @@ def sampled_hold(s, t_hold, t_sample):
     out = -np.expm1(-s * t_hold) / (n * np.where(near, 1.0, den))
     if np.any(near):
         i = np.arange(n) * t_sample
-        out = np.where(near, np.mean(np.exp(-np.multiply.outer(s, i)), axis=-1), out)
+        if s.ndim == 0:
+            return np.mean(np.exp(-np.multiply.outer(s, i)), axis=-1)
+        out[near] = np.mean(np.exp(-np.multiply.outer(s[near], i)), axis=-1)  # only there
     return out
