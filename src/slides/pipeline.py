@@ -7,7 +7,9 @@ validation); every hook gets an :class:`~slides.effects.base.AxisContext` with t
 design, the machine and both axes' mechanics after the mechanics hooks, and that axis's
 parameters (per-axis overrides merged).
 
-* :func:`evaluate` -- the whole machine (what ``slides run`` and the sweeps call);
+* :func:`evaluate` -- the whole machine (what ``slides run`` calls);
+  :func:`evaluate_many` the same for a batch of designs, their tuning vectorised across
+  them (what the sweeps call);
 * :func:`axis_model` -- one axis at a pair of slide positions with a set of effects
   (what the comparison with measurements calls), :func:`plant_frfs` its plant FRFs
   without the loop, :func:`other_axis_params` the other axis's axial mode.
@@ -433,6 +435,30 @@ def _check_finite(axis: str, stage: str, result) -> None:
             )
 
 
+def _model_error(exc: BaseException) -> BaseException:
+    """What :func:`evaluate` raises for an exception of a stage: arithmetic failures and
+    invalid intermediates become one-line :class:`ModelError`s, the rest stays as is."""
+    if isinstance(exc, (ArithmeticError, np.linalg.LinAlgError)):
+        out = ModelError(
+            f"the model cannot be evaluated for this design ({type(exc).__name__}: {exc}); "
+            "check extreme values"
+        )
+    elif isinstance(exc, PydanticValidationError):  # e.g. the tuner's gains beyond their range
+        err = exc.errors()[0]
+        where = ".".join(str(p) for p in err["loc"])
+        msg = str(err["msg"]).removeprefix("Value error, ")
+        out = ModelError(
+            f"the model produced invalid {exc.title} ({where}: {msg}); check extreme values"
+        )
+    else:
+        return exc
+    out.__cause__ = exc
+    return out
+
+
+_STAGE_ERRORS = (ArithmeticError, np.linalg.LinAlgError, PydanticValidationError)
+
+
 def evaluate(machine: Machine, *, omega=None) -> MachineResult:
     """Run the whole chain for ``machine``; returns a frozen :class:`MachineResult`.
 
@@ -443,22 +469,69 @@ def evaluate(machine: Machine, *, omega=None) -> MachineResult:
         failure in a stage: one line naming the axis, never a bare Python exception.
     """
     try:
-        return _evaluate(machine, omega=omega)
-    except (ArithmeticError, np.linalg.LinAlgError) as exc:
-        raise ModelError(
-            f"the model cannot be evaluated for this design ({type(exc).__name__}: {exc}); "
-            "check extreme values"
-        ) from exc
-    except PydanticValidationError as exc:  # e.g. the tuner's gains beyond their range
-        err = exc.errors()[0]
-        where = ".".join(str(p) for p in err["loc"])
-        msg = str(err["msg"]).removeprefix("Value error, ")
-        raise ModelError(
-            f"the model produced invalid {exc.title} ({where}: {msg}); check extreme values"
-        ) from exc
+        prepared = _prepare(machine)
+        mt = tn.tune_machine(*prepared.tuning) if prepared.auto else None
+        return _finish(prepared, mt, omega=omega)
+    except _STAGE_ERRORS as exc:
+        raise _model_error(exc) from exc
 
 
-def _evaluate(machine: Machine, *, omega=None) -> MachineResult:
+def evaluate_many(
+    machines, *, omega=None, memory_budget: int = tn.MEMORY_BUDGET
+) -> list[MachineResult | Exception]:
+    """:func:`evaluate` for many designs, their auto-tuning in one vectorised pass.
+
+    Each result equals :func:`evaluate` for that design; a design that fails gets the
+    exception :func:`evaluate` would raise as its result, and the others go on. The
+    tuning's memory is bounded by ``memory_budget`` [bytes]
+    (:func:`slides.stages.tuning.tune_machines`): pass designs in batches of
+    :func:`slides.stages.tuning.batch_size`.
+    """
+    prepared: list = []
+    for m in machines:
+        try:
+            prepared.append(_prepare(m))
+        except Exception as exc:
+            prepared.append(_model_error(exc))
+    todo = [i for i, p in enumerate(prepared) if isinstance(p, _Prepared) and p.auto]
+    tuned = tn.tune_machines(
+        [prepared[i].tuning for i in todo], memory_budget=memory_budget, return_exceptions=True
+    )
+    tunings = dict(zip(todo, tuned, strict=True))
+    out: list = []
+    for i, p in enumerate(prepared):
+        if not isinstance(p, _Prepared):
+            out.append(p)
+            continue
+        mt = tunings.get(i)
+        if isinstance(mt, Exception):
+            out.append(_model_error(mt))
+            continue
+        try:
+            out.append(_finish(p, mt, omega=omega))
+        except Exception as exc:
+            out.append(_model_error(exc))
+    return out
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """A design up to its loop blocks: what the tuner needs, and what comes after."""
+
+    machine: Machine
+    resolved: tuple
+    names: list
+    built: dict
+    eig: dict
+    auto: list
+
+    @property
+    def tuning(self) -> tuple[dict, object]:
+        """The tuner's problem: (loop blocks of the auto-tuned axes, limits)."""
+        return {n: self.built[n].blocks for n in self.auto}, self.machine.tuning
+
+
+def _prepare(machine: Machine) -> _Prepared:
     resolved = registry.check(machine.effects)
     chosen = tuple((e, p) for e, p in resolved if e.name != "none")
     names = [n for n, _ in machine.axes.items()]
@@ -468,14 +541,17 @@ def _evaluate(machine: Machine, *, omega=None) -> MachineResult:
         _check_finite(name, "mechanics", built[name].mechanics)
         eig[name] = eigen(machine.axis(name), built[name].mechanics)
         _check_finite(name, "eigen", eig[name])
-
     # a list in machine order (z, x), never a set: ties must break the same way in
     # every process (set order follows the per-process string hash seed)
     auto = [n for n in names if machine.axis(n).controller == "auto"]
+    return _Prepared(machine, resolved, names, built, eig, auto)
+
+
+def _finish(p: _Prepared, mt: tn.MachineTuning | None, *, omega=None) -> MachineResult:
+    machine, names, built, eig, auto = p.machine, p.names, p.built, p.eig, p.auto
     tunings: dict[str, tn.AxisTuning] = {}
     shared, limiting, note, alone = None, None, "gains given", {}
     if auto:
-        mt = tn.tune_machine({n: built[n].blocks for n in auto}, machine.tuning)
         tunings = mt.axes
         shared, limiting, note = mt.shared_kxp, mt.limiting_axis, mt.reason
         alone = {n: t.cutoff_hz for n, t in mt.own.items()}
@@ -501,5 +577,5 @@ def _evaluate(machine: Machine, *, omega=None) -> MachineResult:
             tuning=t,
             constraints=constraints(axis, a.mechanics, eig[name].mass_ratio),
         )
-    effects = tuple((e.slot, e.name, e.source) for e, _ in resolved)
+    effects = tuple((e.slot, e.name, e.source) for e, _ in p.resolved)
     return MachineResult(machine, axes, effects, shared, limiting, note, alone)

@@ -82,48 +82,55 @@ def margins(loop, omega):
     """
     loop = np.asarray(loop)
     shape = loop.shape[:-1]
-    re, im = loop.real, loop.imag
+    if not shape:
+        pm, gm, wc = margins(loop[None], omega)
+        return pm[0], gm[0], wc[0]
+    # rows x points, every crossing found by its flat index (one index array, not one
+    # per axis): the same values as per-axis indexing, with less work per crossing
+    n = loop.shape[-1]
+    flat = loop.reshape(-1, n)
+    rows = flat.shape[0]
+    re, im = flat.real, flat.imag
     m2 = np.maximum(re * re + im * im, np.finfo(loop.real.dtype).tiny)
     above = m2 >= 1.0
-    cross = above[..., :-1] != above[..., 1:]
-    pm = np.full(shape, np.inf)
-    wc = np.full(shape, np.nan)
-    idx = np.nonzero(cross)
-    if idx[0].size or (cross.ndim == 1 and cross.any()):
-        lead, i = idx[:-1], idx[-1]
-        a = np.log(m2[(*lead, i)])
-        b = np.log(m2[(*lead, i + 1)])
+    cross = above[:, :-1] != above[:, 1:]
+    pm = np.full(rows, np.inf)
+    wc = np.full(rows, np.nan)
+    at = np.flatnonzero(cross)
+    if at.size:
+        row, i = np.divmod(at, n - 1)
+        k = row * n + i  # flat index of the point before the crossing
+        m2f, lf = m2.ravel(), flat.ravel()
+        a = np.log(m2f[k])
+        b = np.log(m2f[k + 1])
         f = a / (a - b)
-        lc = loop[(*lead, i)] + f * (loop[(*lead, i + 1)] - loop[(*lead, i)])
+        l0 = lf[k]
+        lc = l0 + f * (lf[k + 1] - l0)
         d = np.pi - np.abs(np.angle(lc))
         w = omega[i] * (omega[i + 1] / omega[i]) ** f
-        if shape:
-            np.minimum.at(pm, lead, d)
-            # first crossover: the smallest frequency per row
-            wc_first = np.full(shape, np.inf)
-            np.minimum.at(wc_first, lead, w)
-            wc = np.where(np.isfinite(wc_first), wc_first, np.nan)
-        else:
-            pm = np.asarray(d.min())
-            wc = np.asarray(w.min())
+        np.minimum.at(pm, row, d)
+        # first crossover: the smallest frequency per row
+        wc_first = np.full(rows, np.inf)
+        np.minimum.at(wc_first, row, w)
+        wc = np.where(np.isfinite(wc_first), wc_first, np.nan)
     neg = re < 0
-    pc = (im[..., :-1] >= 0) != (im[..., 1:] >= 0)
-    pc &= neg[..., :-1] & neg[..., 1:]
-    worst = np.zeros(shape)
-    jdx = np.nonzero(pc)
-    if jdx[0].size:
-        lead, i = jdx[:-1], jdx[-1]
-        ia, ib = im[(*lead, i)], im[(*lead, i + 1)]
+    up = im >= 0
+    pc = up[:, :-1] != up[:, 1:]
+    pc &= neg[:, :-1] & neg[:, 1:]
+    worst = np.zeros(rows)
+    at = np.flatnonzero(pc)
+    if at.size:
+        row, i = np.divmod(at, n - 1)
+        k = row * n + i
+        lf, m2f = flat.ravel(), m2.ravel()
+        ia, ib = lf[k].imag, lf[k + 1].imag
         f = ia / (ia - ib)
-        la, lb = np.log(m2[(*lead, i)]), np.log(m2[(*lead, i + 1)])
+        la, lb = np.log(m2f[k]), np.log(m2f[k + 1])
         mag = np.exp(0.5 * (la + f * (lb - la)))
-        if shape:
-            np.maximum.at(worst, lead, mag)
-        else:
-            worst = np.asarray(mag.max())
+        np.maximum.at(worst, row, mag)
     with np.errstate(divide="ignore"):
         gm = -20 * np.log10(worst)
-    return np.degrees(pm), gm, wc / (2 * np.pi)
+    return np.degrees(pm).reshape(shape), gm.reshape(shape), (wc / (2 * np.pi)).reshape(shape)
 
 
 def peak_db(mag_db):

@@ -30,6 +30,7 @@ batch gives exactly what one design alone gives; :func:`tune_machine` and
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,7 +78,7 @@ def _grid(blocks: LoopBlocks, n: int = 80):
     read as an infinite phase margin.
     """
     fv = 1.0 / blocks.speed_period
-    return 2 * np.pi * np.geomspace(0.1, 0.5 * fv, n)
+    return 2 * np.pi * _geomspace(0.1, 0.5 * fv, n)
 
 
 def rigid_inertia(blocks: LoopBlocks) -> float:
@@ -368,19 +369,34 @@ def _drive(gens: list, *, memory_budget: int = MEMORY_BUDGET, return_exceptions=
     return out
 
 
+@functools.lru_cache(maxsize=64)
+def _geomspace(a: float, b: float, n: int) -> np.ndarray:
+    """``np.geomspace`` computed once per distinct grid (read-only: it is shared)."""
+    out = np.geomspace(a, b, n)
+    out.flags.writeable = False
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _log_steps(step: float, n: int) -> np.ndarray:
+    out = np.exp(np.linspace(-step, step, n))
+    out.flags.writeable = False
+    return out
+
+
 def speed_grid(j, fv, n_fc=14, n_tn=7):
     """Speed-loop candidates (kvp, Tn) for inertia ``j`` [kg m^2] and speed clock ``fv`` [Hz]."""
-    fc = np.geomspace(15.0, min(0.25 * fv, 3000.0), n_fc)
+    fc = _geomspace(15.0, min(0.25 * fv, 3000.0), n_fc)
     kvp = 2 * np.pi * fc * j
-    tn = np.geomspace(0.3e-3, 30e-3, n_tn)
+    tn = _geomspace(0.3e-3, 30e-3, n_tn)
     kk, tt = np.meshgrid(kvp, tn, indexing="ij")
     return kk.ravel(), tt.ravel()
 
 
 def local_grid(kvp, tn, step_k, step_t, n=5):
     """An ``n`` x ``n`` log grid around (kvp, Tn), +-``step_k`` / +-``step_t`` in log."""
-    fk = np.exp(np.linspace(-step_k, step_k, n))
-    ft = np.exp(np.linspace(-step_t, step_t, n))
+    fk = _log_steps(float(step_k), n)
+    ft = _log_steps(float(step_t), n)
     kk, tt = np.meshgrid(kvp * fk, tn * ft, indexing="ij")
     return kk.ravel(), tt.ravel()
 

@@ -2,7 +2,12 @@
 
 All three go through one ``submit batches -> as they complete -> store`` loop, so a
 case is recorded the moment its batch returns and results do not depend on the
-engine. Ctrl-C or SIGTERM stops submitting, cancels what is queued, stops the workers
+engine. A batch's designs are tuned in one vectorised pass
+(:func:`slides.sweep.evaluate.evaluate_batch`): each engine (in-process, every pool or
+Dask worker) gets batches of up to :func:`slides.stages.tuning.batch_size` designs,
+the size set by a memory budget (``memory_budget``, default
+:data:`slides.stages.tuning.MEMORY_BUDGET`, 256 MB; or the environment variable
+``SLIDES_MEMORY_BUDGET``, e.g. ``512MB``), never by the size of the study. Ctrl-C or SIGTERM stops submitting, cancels what is queued, stops the workers
 and leaves every finished case in the store (exit 130 or 143).
 
 Workers never outlive the sweep: a pool worker asks the kernel for SIGKILL when its
@@ -14,6 +19,8 @@ local workers exit with their parent by themselves (distributed's parent-alive p
 from __future__ import annotations
 
 import contextlib
+import functools
+import math
 import os
 import signal
 import sys
@@ -90,6 +97,45 @@ def check_scheduler(address: str, *, timeout: float = 5.0) -> None:
             source=address,
         ) from None
     client.close()
+
+
+#: batches per engine worker at least, so progress, interrupts and load balance stay fine
+BATCHES_PER_WORKER = 8
+
+
+def memory_budget_from_env(default: int | None = None) -> int | None:
+    """``SLIDES_MEMORY_BUDGET`` in bytes (``268435456``, ``256MB``, ``1 GiB``), else ``default``.
+
+    A malformed value is a :class:`SlidesError` naming the variable.
+    """
+    text = os.environ.get("SLIDES_MEMORY_BUDGET", "").strip()
+    if not text:
+        return default
+    units = {"": 1, "b": 1, "kb": 10**3, "mb": 10**6, "gb": 10**9}
+    units.update(kib=2**10, mib=2**20, gib=2**30)
+    num = text.rstrip("bBkKmMgGiI ")
+    unit = text[len(num) :].strip().lower()
+    try:
+        value = float(num) * units[unit]
+    except (ValueError, KeyError):
+        value = float("nan")
+    if not (math.isfinite(value) and value >= 2**20):
+        raise SlidesError(
+            f"expected a memory size of at least 1 MiB such as 256MB, got {text!r}",
+            field="SLIDES_MEMORY_BUDGET",
+        )
+    return int(value)
+
+
+def batch_for(todo: int, workers: int, memory_budget: int | None = None) -> int:
+    """Cases per submitted batch: the memory budget's tuning batch
+    (:func:`slides.stages.tuning.batch_size`), fewer when the study is small enough that
+    each worker would otherwise get fewer than :data:`BATCHES_PER_WORKER` batches."""
+    from slides.stages.tuning import MEMORY_BUDGET, batch_size
+
+    cap = batch_size(MEMORY_BUDGET if memory_budget is None else memory_budget)
+    want = math.ceil(todo / (BATCHES_PER_WORKER * max(1, workers)))
+    return max(1, min(cap, want))
 
 
 @dataclass(frozen=True)
@@ -234,8 +280,15 @@ def run_cases(
     batch: int | None = None,
     progress: bool = True,
     label: str = "",
+    memory_budget: int | None = None,
 ) -> RunStats:
-    """Evaluate every case not yet in ``store``; record each as it finishes."""
+    """Evaluate every case not yet in ``store``; record each batch as it finishes.
+
+    ``batch`` cases go to an engine at a time (default :func:`batch_for`); each batch's
+    tuning runs vectorised within ``memory_budget`` [bytes] (default
+    ``SLIDES_MEMORY_BUDGET`` or :data:`slides.stages.tuning.MEMORY_BUDGET`).
+    """
+    memory_budget = memory_budget or memory_budget_from_env()
     t0 = time.perf_counter()
     have = store.keys()
     seen: dict[str, str] = {}
@@ -260,9 +313,10 @@ def run_cases(
             meta[key]["aliases"] = ", ".join(filter(None, [meta[key].get("aliases"), alias]))
     payloads = [(c.key, c.label, c.machine.model_dump(mode="json")) for c in todo]
     if batch is None:
-        # in-process: every case is committed the moment it finishes; workers return
-        # small batches (a batch is recorded when it returns) to amortise scheduling
-        batch = 8 if (dask_workers or scheduler) else (4 if workers > 1 else 1)
+        # a batch is recorded when it returns: big enough to vectorise the tuning, small
+        # enough that every worker gets several (progress, interrupts, load balance)
+        n = (dask_workers or 2) if scheduler else (dask_workers or workers)
+        batch = batch_for(len(payloads), n, memory_budget)
     batches = [payloads[i : i + batch] for i in range(0, len(payloads), batch)]
     bar = None
     if progress and payloads:
@@ -277,6 +331,7 @@ def run_cases(
             dynamic_ncols=True,
             mininterval=0.5,
         )
+    task = functools.partial(evaluate_batch, memory_budget=memory_budget)
     evaluated = 0
     inflight: list = []
     stop = _Terminate()
@@ -292,7 +347,7 @@ def run_cases(
                 nxt = next(queue, None)
                 if nxt is None:
                     break
-                inflight.append(engine.submit(evaluate_batch, nxt))
+                inflight.append(engine.submit(task, nxt))
             if not inflight:
                 break
             if isinstance(engine, _Pool):

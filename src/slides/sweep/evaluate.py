@@ -43,6 +43,13 @@ def record(machine: Machine) -> dict[str, Any]:
 
     t0 = time.perf_counter()
     res = evaluate(machine)
+    rec = flatten(machine, res)
+    rec["seconds"] = round(time.perf_counter() - t0, 5)
+    return rec
+
+
+def flatten(machine: Machine, res) -> dict[str, Any]:
+    """The record of ``machine`` from its :class:`~slides.pipeline.MachineResult`."""
     rec: dict[str, Any] = {
         "name": machine.name,
         "cutoff_hz": _r(res.cutoff_hz, 3),
@@ -77,7 +84,6 @@ def record(machine: Machine) -> dict[str, Any]:
         status = "feasible"
     rec["status"] = status
     rec["reason"] = "; ".join(res.problems())
-    rec["seconds"] = round(time.perf_counter() - t0, 5)
     return rec
 
 
@@ -90,14 +96,56 @@ def evaluate_payload(payload: tuple[str, str, dict]) -> tuple[str, dict]:
     try:
         machine = Machine.model_validate(data)
         rec = record(machine)
-    except SlidesError as exc:
-        rec = {"name": label, "status": "failed", "reason": exc.line()}
-    except Exception as exc:  # a model bug must not end the sweep; keep its trace
-        tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
-        rec = {"name": label, "status": "failed", "reason": f"internal error: {tb}"}
+    except Exception as exc:
+        rec = _failed(label, exc)
     rec["name"] = label
     return key, rec
 
 
-def evaluate_batch(payloads: list) -> list[tuple[str, dict]]:
-    return [evaluate_payload(p) for p in payloads]
+def _failed(label: str, exc: BaseException) -> dict[str, Any]:
+    if isinstance(exc, SlidesError):
+        return {"name": label, "status": "failed", "reason": exc.line()}
+    # a model bug must not end the sweep; keep its trace
+    tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
+    return {"name": label, "status": "failed", "reason": f"internal error: {tb}"}
+
+
+def evaluate_batch(payloads: list, *, memory_budget: int | None = None) -> list[tuple[str, dict]]:
+    """Worker entry point for a batch (picklable): the records of :func:`evaluate_payload`,
+    the designs' tuning vectorised across the batch
+    (:func:`slides.pipeline.evaluate_many`); ``seconds`` is each case's share of the
+    batch's time. Split into tuning batches of
+    :func:`slides.stages.tuning.batch_size` designs within ``memory_budget`` [bytes].
+    """
+    from slides.pipeline import evaluate_many
+    from slides.stages.tuning import MEMORY_BUDGET, batch_size
+
+    budget = MEMORY_BUDGET if memory_budget is None else memory_budget
+    size = batch_size(budget)
+    out: list[tuple[str, dict]] = []
+    for a in range(0, len(payloads), size):
+        part = payloads[a : a + size]
+        t0 = time.perf_counter()
+        recs: dict[int, dict] = {}
+        machines = []
+        for i, (_, label, data) in enumerate(part):
+            try:
+                machines.append((i, Machine.model_validate(data)))
+            except Exception as exc:
+                recs[i] = _failed(label, exc)
+        results = evaluate_many([m for _, m in machines], memory_budget=budget)
+        for (i, m), res in zip(machines, results, strict=True):
+            try:
+                if isinstance(res, BaseException):
+                    raise res
+                recs[i] = flatten(m, res)
+            except Exception as exc:
+                recs[i] = _failed(part[i][1], exc)
+        share = round((time.perf_counter() - t0) / max(1, len(part)), 5)
+        for i, (key, label, _) in enumerate(part):
+            rec = recs[i]
+            if "status" in rec and rec["status"] != "failed":
+                rec["seconds"] = share
+            rec["name"] = label
+            out.append((key, rec))
+    return out
