@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -11,6 +12,15 @@ from slides.io.yaml_io import load_machine
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _parse_cache(tmp_path_factory):
+    """Quantities parsed by pint are kept in a cache of the test session, not the user's
+    (``SLIDES_CACHE_DIR``, issue 14); subprocesses inherit it."""
+    if "SLIDES_CACHE_DIR" not in os.environ:
+        os.environ["SLIDES_CACHE_DIR"] = str(tmp_path_factory.mktemp("slides-cache"))
+    yield
 
 
 @pytest.fixture(scope="session")

@@ -28,9 +28,13 @@ accepted, an angle per second is a wrong dimension.
 
 from __future__ import annotations
 
+import atexit
 import functools
+import json
 import math
+import os
 import re
+from pathlib import Path
 from typing import Annotated, Any
 
 import annotated_types
@@ -89,6 +93,45 @@ def _rotational_dims() -> tuple:
     return (ureg.Quantity(1.0, "1/s").dimensionality, ureg.Quantity(1.0, "rad/s").dimensionality)
 
 
+#: The kind of the SI units the models declare: ``"frequency"`` (1/time),
+#: ``"rotation"`` (angle/time) or None, so that defining a model needs no pint
+#: (tests/model/test_units.py checks every entry against pint).
+KNOWN_UNITS = {
+    "Hz": "frequency",
+    "1/s": "frequency",
+    "rad/s": "rotation",
+    **dict.fromkeys(
+        (
+            "m",
+            "s",
+            "kg",
+            "kg*m^2",
+            "N/m",
+            "Pa",
+            "N*s/m",
+            "kg/m^3",
+            "m/s^2",
+            "N*m/A",
+            "N*m*s/rad",
+            "N",
+            "rad",
+            "Pa*s",
+            "N*m/rad",
+        )
+    ),
+}
+
+
+def _unit_kind(unit: str) -> str | None:
+    if unit in KNOWN_UNITS:
+        return KNOWN_UNITS[unit]
+    ureg = registry()
+    dims = ureg.Quantity(1.0, unit).dimensionality
+    if dims == ureg.Quantity(1.0, "1/s").dimensionality:
+        return "frequency"
+    return "rotation" if dims in _rotational_dims() else None
+
+
 @functools.cache
 def is_rotational(unit: str) -> bool:
     """Whether ``unit`` is a frequency (1/time) or a rotation rate (angle/time).
@@ -96,7 +139,7 @@ def is_rotational(unit: str) -> bool:
     >>> is_rotational("Hz"), is_rotational("rad/s"), is_rotational("m")
     (True, True, False)
     """
-    return registry().Quantity(1.0, unit).dimensionality in _rotational_dims()
+    return _unit_kind(unit) is not None
 
 
 def _bounds_text(unit: str, gt=None, ge=None, lt=None, le=None) -> str:
@@ -213,13 +256,108 @@ class UnitTag:
         return to_si(value, self.unit, rotation=self.rotation, **(self.bounds if bounded else {}))
 
 
+#: Bump when the definitions built here change: the parse cache keys on it.
+DEFINITIONS_VERSION = 1
+#: Most entries the parse cache keeps (a study repeats a few hundred strings).
+CACHE_ENTRIES = 20000
+
+
+def cache_file() -> Path | None:
+    """The file of the parse cache, or None when ``SLIDES_CACHE_DIR`` is ``off``.
+
+    ``$SLIDES_CACHE_DIR``, else ``$XDG_CACHE_HOME/slides``, else ``~/.cache/slides``;
+    one file per pint version and :data:`DEFINITIONS_VERSION`.
+    """
+    folder = os.environ.get("SLIDES_CACHE_DIR")
+    if folder is not None and folder.strip().lower() in ("off", "0", "no", "false"):
+        return None
+    if not folder:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache")
+        folder = os.path.join(base, "slides")
+    from importlib.metadata import version
+
+    return Path(folder) / f"quantities-pint{version('pint')}-v{DEFINITIONS_VERSION}.json"
+
+
+class _ParseCache:
+    """Quantity strings already converted by pint, kept on disk between runs.
+
+    ``slides run`` on a design whose strings were seen before converts them without
+    importing pint or building its registry (most of its start-up time). Each value is
+    pint's own result for that text, SI unit and rotation rule, under that pint version
+    and these definitions; errors are never kept. New entries are written once, at exit,
+    to a temporary file renamed into place; an unreadable or foreign file is ignored.
+    """
+
+    def __init__(self):
+        self.path: Path | None = None
+        self.values: dict[str, float] | None = None
+        self.dirty = False
+
+    def _load(self) -> dict[str, float]:
+        if self.values is None:
+            self.values = {}
+            try:
+                self.path = cache_file()
+                if self.path is not None and self.path.is_file():
+                    data = json.loads(self.path.read_text(encoding="utf-8"))
+                    if isinstance(data, dict):
+                        self.values = {
+                            k: float(v)
+                            for k, v in data.items()
+                            if isinstance(k, str) and isinstance(v, int | float)
+                        }
+            except (OSError, ValueError, TypeError):
+                self.values = {}
+        return self.values
+
+    def get(self, key: str) -> float | None:
+        return self._load().get(key)
+
+    def put(self, key: str, value: float) -> None:
+        values = self._load()
+        if self.path is None or len(values) >= CACHE_ENTRIES or not math.isfinite(value):
+            return
+        values[key] = value
+        if not self.dirty:
+            self.dirty = True
+            atexit.register(self.write)
+
+    def write(self) -> None:
+        """Write the cache (at exit); a folder that cannot be written is left alone."""
+        if not (self.dirty and self.path is not None and self.values is not None):
+            return
+        try:
+            from slides.files import atomic_write
+
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write(self.path, json.dumps(self.values, sort_keys=True))
+            self.dirty = False
+        except Exception:  # never fail a run for its cache
+            pass
+
+
+_CACHE = _ParseCache()
+
+
 @functools.lru_cache(maxsize=4096)
 def _parse_text(text: str, unit: str, rotation: bool = False) -> float:
-    """String -> SI float, memoised: a study repeats the same few strings thousands of times."""
+    """String -> SI float, memoised: a study repeats the same few strings thousands of
+    times, and :class:`_ParseCache` keeps them between runs."""
     try:
         return float(text)
     except ValueError:
         pass
+    key = f"{unit}|{int(rotation)}|{text}"
+    hit = _CACHE.get(key)
+    if hit is not None:
+        return hit
+    value = _parse_with_pint(text, unit, rotation)
+    _CACHE.put(key, value)
+    return value
+
+
+def _parse_with_pint(text: str, unit: str, rotation: bool) -> float:
     ureg = registry()
     try:
         q = ureg.Quantity(text)
@@ -262,8 +400,7 @@ def _unit_text(unit: str, rotation: bool) -> str:
     """What a field's description says about its unit and the bare-number rule."""
     if not rotation:
         return f"[{unit}]"
-    ureg = registry()
-    if ureg.Quantity(1.0, unit).dimensionality == ureg.Quantity(1.0, "1/s").dimensionality:
+    if _unit_kind(unit) == "frequency":
         return (
             f"[{unit}; a frequency: also rpm or rad/s, 1 Hz = 1 rev/s = 60 rpm = 2 pi rad/s; "
             f"a bare number is {unit}]"
