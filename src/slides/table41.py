@@ -17,7 +17,7 @@ from pathlib import Path
 from slides.data import thesis_table
 from slides.io.yaml_io import load_machine
 from slides.model.design import Machine
-from slides.pipeline import evaluate
+from slides.pipeline import evaluate_many
 
 #: (axis, diameter mm, lead mm) -> machine config that holds that screw row
 MACHINES = {
@@ -76,19 +76,30 @@ def with_drive(machine: Machine, position_hz: float, speed_hz: float, dsc: bool)
 
 def compute(configs_dir: str | Path = "configs", *, transform=None) -> list[Row]:
     """All 40 cells; ``transform(machine) -> machine`` applies a global setting to
-    every machine (used by the calibration grid, never per cell)."""
+    every machine (used by the calibration grid, never per cell). The 24 machines
+    behind them are evaluated in one batch (:func:`slides.pipeline.evaluate_many`)."""
     cdir = Path(configs_dir)
-    cache: dict = {}
-    rows = []
-    for t in thesis_table("table_4_1_cutoff"):
+    table = thesis_table("table_4_1_cutoff")
+    machines: dict = {}
+    for t in table:
         key = (t["axis"], int(t["screw_diameter_mm"]), int(t["lead_mm"]))
         fp, fv = int(t["position_drive_hz"]), int(t["speed_drive_hz"])
         for dsc in (False, True):
             ck = (MACHINES[key], fp, fv, dsc)
-            if ck not in cache:
+            if ck not in machines:
                 m = with_drive(load_machine(cdir / MACHINES[key]), fp, fv, dsc)
-                cache[ck] = evaluate(transform(m) if transform else m)
-            res = cache[ck]
+                machines[ck] = transform(m) if transform else m
+    results = evaluate_many(list(machines.values()))
+    for res in results:
+        if isinstance(res, BaseException):
+            raise res
+    cache = dict(zip(machines, results, strict=True))
+    rows = []
+    for t in table:
+        key = (t["axis"], int(t["screw_diameter_mm"]), int(t["lead_mm"]))
+        fp, fv = int(t["position_drive_hz"]), int(t["speed_drive_hz"])
+        for dsc in (False, True):
+            res = cache[(MACHINES[key], fp, fv, dsc)]
             ax = res.axes[key[0]]
             cl = ax.closed_loop
             tag = "dsc" if dsc else "no_dsc"
