@@ -55,6 +55,8 @@ GUARD_DEG, GUARD_DB = 0.5, 0.05
 KXP_GRID_COARSE = (8, 5)  # global scan: ~10 % resolution in kxp
 KXP_GRID_FINE = (8, 6, 6)  # local refinement: ~3 % resolution, then KXP_FRACTIONS
 KXP_FRACTIONS = np.array([0.6, 0.75, 0.9, 1.0])
+#: candidate x kxp points from which a kxp bracket is scanned one column at a time
+COLUMNWISE_ROWS = 2000
 
 
 @dataclass(frozen=True)
@@ -103,7 +105,12 @@ class Evaluator:
         self.n = 0
         #: designs whose requests can share one vectorised evaluation: same search grid
         #: (speed clock), same place of the position loop's hold (DSC), same limits
-        self.key = (blocks.speed_period, blocks.dsc, self.omega.size, limits)
+        self.key = (
+            blocks.speed_period,
+            blocks.dsc,
+            self.omega.size,
+            tuple(limits.model_dump().values()),
+        )
 
     def _pre(self, ndim: int) -> dict:
         """The precomputed blocks shaped to broadcast against a ``ndim`` array of rows."""
@@ -159,12 +166,8 @@ class Evaluator:
         for level, npts in enumerate(grid):
             t = np.linspace(0.0, 1.0, npts)
             grid = lo[:, None] + t[None, :] * (hi - lo)[:, None]
-            ok, _, _ = self.position_v(
-                v[:, None, :], np.exp(grid).astype(np.float32), with_cutoff=False
-            )
             # first infeasible point: the limit lies just below it
-            bad = ~ok
-            first = np.where(bad.any(axis=1), np.argmax(bad, axis=1), npts)
+            first = self._first_infeasible(v, np.exp(grid).astype(np.float32))
             if level == 0:
                 ok_any = first > 0
                 all_ok = first == npts
@@ -173,6 +176,48 @@ class Evaluator:
             lo, hi = grid[rows, j - 1], np.where(first == npts, grid[:, -1], grid[rows, j])
         lim = np.where(all_ok, np.log(KXP_MAX), lo)
         return np.where(ok_any, np.exp(lim), np.nan)
+
+    def _first_infeasible(self, v, kxp):
+        """Per candidate row of ``v``, the index of the first infeasible point of its
+        ``kxp`` row (``kxp.shape[1]`` when all are feasible).
+
+        Many rows (a batch): the points are taken one column at a time and a row stops
+        at its first infeasible point, since the later ones cannot change the answer;
+        every point that is evaluated is computed exactly as in the one-shot form (the
+        same elementwise arithmetic), so the answer is the same. The evaluation count
+        stays that of the whole grid.
+        """
+        n, npts = kxp.shape
+        self.n += n * npts
+        if n * npts < COLUMNWISE_ROWS:
+            ok = self._position_ok(v[:, None, :], kxp)
+            bad = ~ok
+            return np.where(bad.any(axis=1), np.argmax(bad, axis=1), npts)
+        first = np.full(n, npts)
+        alive = np.arange(n)
+        for j in range(npts):
+            ok = self._subset(alive)._position_ok(v[alive], kxp[alive, j])
+            first[alive[~ok]] = j
+            alive = alive[ok]
+            if not alive.size:
+                break
+        return first
+
+    def _subset(self, rows) -> Evaluator:
+        """This evaluator for the candidate rows ``rows`` (one design: itself)."""
+        return self
+
+    def _position_ok(self, v, kxp):
+        """Feasibility of speed stages ``v`` at ``kxp`` (as :meth:`position_v`, uncounted)."""
+        lp, tp = position_stage(self.b, self._pre(np.ndim(v)), v, kxp)
+        pm, gm, _ = margins(lp, self.omega)
+        a = tp.real * tp.real + tp.imag * tp.imag
+        peak = peak_db(10 * np.log10(np.maximum(a, np.finfo(a.dtype).tiny)))
+        return (
+            (pm >= self.lim.position_phase_margin_deg + GUARD_DEG)
+            & (gm >= self.lim.gain_margin_db + GUARD_DB)
+            & (peak <= self.lim.max_peak_db - GUARD_DB)
+        )
 
     def best_kxp(self, v, limit):
         """Cut-offs at fractions of each candidate's kxp limit: (best kxp, best cut-off,
@@ -185,16 +230,43 @@ class Evaluator:
         return k[rows, j], score[rows, j], k, score
 
 
+class _RowBlocks(dict):
+    """The precomputed blocks of each row's design, gathered when first asked for."""
+
+    def __init__(self, stacked, owner, mid=()):
+        super().__init__()
+        self._stacked, self._owner, self._mid = stacked, owner, mid
+
+    def __missing__(self, key):
+        a = self._stacked[key][self._owner]
+        if self._mid:
+            a = a.reshape(a.shape[0], *self._mid, a.shape[-1])
+        self[key] = a
+        return a
+
+
+class _Stacked(dict):
+    """Every design's precomputed block ``key`` stacked (design x frequency), on demand."""
+
+    def __init__(self, evs):
+        super().__init__()
+        self._evs = evs
+
+    def __missing__(self, key):
+        a = np.stack([e.pre[key] for e in self._evs])
+        self[key] = a
+        return a
+
+
 class _Rows(Evaluator):
     """An :class:`Evaluator` over candidate rows of several designs that share a key.
 
-    ``owner[i]`` is the design (index into ``evs``) of row ``i``; every row is evaluated
-    with its own design's precomputed blocks, so each row's arithmetic is the one its
-    design's own evaluator would do.
+    ``owner[i]`` is the design (index into the designs of ``stacked``) of row ``i``;
+    every row is evaluated with its own design's precomputed blocks, so each row's
+    arithmetic is the one its design's own evaluator would do.
     """
 
-    def __init__(self, evs: list[Evaluator], owner: np.ndarray, stacked: dict | None = None):
-        first = evs[0]
+    def __init__(self, first: Evaluator, owner: np.ndarray, stacked: _Stacked):
         self.b, self.lim, self.omega, self.s, self.key = (
             first.b,
             first.lim,
@@ -202,15 +274,19 @@ class _Rows(Evaluator):
             first.s,
             first.key,
         )
-        stacked = stacked or {k: np.stack([e.pre[k] for e in evs]) for k in first.pre}
-        self.pre = {k: a[owner] for k, a in stacked.items()}
+        self._owner, self._stacked = owner, stacked
+        self._by_ndim: dict = {}
+        self.pre = self._pre(2)
         self.n = 0
 
+    def _subset(self, rows) -> Evaluator:
+        return _Rows(self, self._owner[rows], self._stacked)
+
     def _pre(self, ndim: int) -> dict:
-        if ndim <= 2:
-            return self.pre
-        mid = (1,) * (ndim - 2)
-        return {k: a.reshape(a.shape[0], *mid, a.shape[-1]) for k, a in self.pre.items()}
+        if ndim not in self._by_ndim:
+            mid = (1,) * max(0, ndim - 2)
+            self._by_ndim[ndim] = _RowBlocks(self._stacked, self._owner, mid)
+        return self._by_ndim[ndim]
 
 
 # --- batches: searches as generators of requests, served vectorised across designs --------
@@ -297,11 +373,11 @@ def _serve(reqs: list[_Req], memory_budget: int) -> list:
     elif first.kind == "best_kxp":
         per_row *= KXP_FRACTIONS.size
     chunk = max(1, (memory_budget // 2) // (per_row * _ROW_BYTES))
-    stacked = {k: np.stack([e.pre[k] for e in evs]) for k in first.ev.pre}
+    stacked = _Stacked(evs)
     total = int(rows.sum())
     outs, counted = [], 0
     for a in range(0, total, chunk):
-        ev = _Rows(evs, owner[a : a + chunk], stacked)
+        ev = _Rows(first.ev, owner[a : a + chunk], stacked)
         outs.append(first.call(ev, tuple(x[a : a + chunk] for x in args)))
         counted += ev.n
     out = _cat(outs)
