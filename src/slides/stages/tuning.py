@@ -465,16 +465,16 @@ def speed_grid(j, fv, n_fc=14, n_tn=7):
     fc = _geomspace(15.0, min(0.25 * fv, 3000.0), n_fc)
     kvp = 2 * np.pi * fc * j
     tn = _geomspace(0.3e-3, 30e-3, n_tn)
-    kk, tt = np.meshgrid(kvp, tn, indexing="ij")
-    return kk.ravel(), tt.ravel()
+    # np.meshgrid(kvp, tn, indexing="ij"), raveled
+    return np.repeat(kvp, tn.size), np.tile(tn, kvp.size)
 
 
 def local_grid(kvp, tn, step_k, step_t, n=5):
     """An ``n`` x ``n`` log grid around (kvp, Tn), +-``step_k`` / +-``step_t`` in log."""
     fk = _log_steps(float(step_k), n)
     ft = _log_steps(float(step_t), n)
-    kk, tt = np.meshgrid(kvp * fk, tn * ft, indexing="ij")
-    return kk.ravel(), tt.ravel()
+    # np.meshgrid(kvp * fk, tn * ft, indexing="ij"), raveled
+    return np.repeat(kvp * fk, n), np.tile(tn * ft, n)
 
 
 def _why_none(ev: Evaluator, kvp, tn, ok_v, pm_v, gm_v):
@@ -568,8 +568,9 @@ class _Search:
                 return
             kx, fc, kall, fall = yield _Req("best_kxp", ev, (v, lim))
             self.pairs.append((kall.ravel(), fall.ravel()))
-        self.k, self.t = np.r_[self.k, k], np.r_[self.t, t]
-        self.kx, self.fc, self.lim = np.r_[self.kx, kx], np.r_[self.fc, fc], np.r_[self.lim, lim]
+        cat = np.concatenate
+        self.k, self.t = cat((self.k, k)), cat((self.t, t))
+        self.kx, self.fc, self.lim = cat((self.kx, kx)), cat((self.fc, fc)), cat((self.lim, lim))
         self.vs.append(v)
 
     def at_kxp(self, kxp: float, top: int = 0):

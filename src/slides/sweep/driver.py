@@ -311,7 +311,8 @@ def run_cases(
         key = next((c.key for c in todo if c.label == first), None)
         if key is not None:
             meta[key]["aliases"] = ", ".join(filter(None, [meta[key].get("aliases"), alias]))
-    payloads = [(c.key, c.label, c.machine.model_dump(mode="json")) for c in todo]
+    # the validated design itself (a frozen model pickles as it is): no re-validation
+    payloads = [(c.key, c.label, c.machine) for c in todo]
     if batch is None:
         # a batch is recorded when it returns: big enough to vectorise the tuning, small
         # enough that every worker gets several (progress, interrupts, load balance)

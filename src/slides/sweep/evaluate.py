@@ -111,7 +111,8 @@ def _failed(label: str, exc: BaseException) -> dict[str, Any]:
 
 
 def evaluate_batch(payloads: list, *, memory_budget: int | None = None) -> list[tuple[str, dict]]:
-    """Worker entry point for a batch (picklable): the records of :func:`evaluate_payload`,
+    """Worker entry point for a batch (picklable): the records of :func:`evaluate_payload`
+    for ``(key, label, design)`` payloads (a design dict, or a validated ``Machine``),
     the designs' tuning vectorised across the batch
     (:func:`slides.pipeline.evaluate_many`); ``seconds`` is each case's share of the
     batch's time. Split into tuning batches of
@@ -130,7 +131,8 @@ def evaluate_batch(payloads: list, *, memory_budget: int | None = None) -> list[
         machines = []
         for i, (_, label, data) in enumerate(part):
             try:
-                machines.append((i, Machine.model_validate(data)))
+                m = data if isinstance(data, Machine) else Machine.model_validate(data)
+                machines.append((i, m))
             except Exception as exc:
                 recs[i] = _failed(label, exc)
         results = evaluate_many([m for _, m in machines], memory_budget=budget)
