@@ -14,7 +14,7 @@ It prints the machine's load, then
 * one tuned machine design in-process (``pipeline.evaluate``);
 * ``slides sweep`` of the shipped study (``run_cases``): designs per second serial and
   on 2 workers, batched, and serial one design at a time (``batch=1``);
-* Table 4.1 (``table41.compute``);
+* Table 4.1 (``slides.io.table41.compute_files``, what ``slides table`` computes);
 * ``slides run configs/hembrug100.yaml`` wall time against a bare
   ``python -c "import numpy, scipy.optimize, pydantic, yaml"``.
 
@@ -74,12 +74,14 @@ def _same(a, b) -> tuple[float, float, bool, bool]:
 
 
 def run(cases: int, repeats: int, sample: int) -> list[tuple[str, str]]:
-    from slides import pipeline, table41
-    from slides.io.yaml_io import load_machine
+    from slides import pipeline
+    from slides.io.readers.designs import load_machine
+    from slides.io.readers.study import load_study
+    from slides.io.table41 import compute_files
     from slides.stages import tuning as tn
     from slides.sweep.driver import run_cases
     from slides.sweep.store import CaseStore
-    from slides.sweep.study import generate, load_study
+    from slides.sweep.study import generate
 
     batched = hasattr(tn, "tune_machines")
     rows = [("machine", _load())]
@@ -167,8 +169,8 @@ def run(cases: int, repeats: int, sample: int) -> list[tuple[str, str]]:
 
     # 5. Table 4.1
     t0 = time.perf_counter()
-    table41.compute(ROOT / "configs")
-    rows.append(("table41.compute (slides table)", f"{time.perf_counter() - t0:.2f} s"))
+    compute_files(ROOT / "configs")
+    rows.append(("io.table41.compute_files (slides table)", f"{time.perf_counter() - t0:.2f} s"))
 
     # 6. slides run vs the bare import
     bare = [sys.executable, "-c", "import numpy, scipy.optimize, pydantic, yaml"]

@@ -19,7 +19,7 @@ from slides.model import units
 ROOT = Path(__file__).resolve().parents[2]
 
 _LOAD = (
-    "import sys; from slides.io.yaml_io import load_machine; "
+    "import sys; from slides.io.readers.designs import load_machine; "
     "m = load_machine(sys.argv[1]); print('pint' in sys.modules, m.axes.z.screw.diameter)"
 )
 

@@ -17,9 +17,10 @@ import numpy as np
 import pytest
 
 from slides import pipeline
+from slides.io.readers.study import load_study
 from slides.model.design import Machine
 from slides.stages import tuning as tn
-from slides.sweep.study import generate, load_study
+from slides.sweep.study import generate
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "configs" / "study-screw-lead.yaml"

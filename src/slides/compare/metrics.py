@@ -8,7 +8,7 @@ Definitions (``M`` model, ``H`` measured, at the measured frequencies):
   and 1 rad weigh the same) with the coherence ``gamma^2`` as weight (1 without one), in
   dB: one number per FRF, band or position;
 * a band **fails** when its RMS magnitude error exceeds ``magnitude_limit_db`` (2 dB)
-  or its RMS phase error ``phase_limit_deg`` (20 deg), :class:`~slides.compare.fitting.Options`;
+  or its RMS phase error ``phase_limit_deg`` (20 deg), :class:`~slides.compare.dataset.Options`;
 * bands: octave bands centred on ``1000 * 2^k`` Hz (IEC 61260 nominal edges
   ``f_c 2^(+-1/2)``) over the FRF's range, or the user's ``(lo, hi)`` pairs.
 
@@ -23,9 +23,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slides.compare import fitting as ft
+from slides.compare import dataset as ds
 from slides.compare import modes as md
-from slides.compare.fitting import NEPER_DB, Dataset, Evaluation, Options
+from slides.compare import residuals as rsd
+from slides.compare import spec as msp
+from slides.compare.dataset import Dataset, Options
+from slides.compare.residuals import NEPER_DB, Evaluation
 from slides.model.design import Machine
 
 
@@ -178,9 +181,9 @@ def _rms(x) -> float:
 
 
 def frf_error(
-    item: ft.FrfItem, model: np.ndarray, error: np.ndarray, options: Options = Options()
+    item: ds.FrfItem, model: np.ndarray, error: np.ndarray, options: Options = Options()
 ) -> FrfError:
-    """Errors of one prepared FRF (:class:`~slides.compare.fitting.FrfItem`) against ``model``."""
+    """Errors of one prepared FRF (:class:`~slides.compare.dataset.FrfItem`) against ``model``."""
     f = item.frequency
     mag = NEPER_DB * error.real
     ph = np.degrees(error.imag)
@@ -297,7 +300,7 @@ class CompareResult:
     design: str
     data: str
     effects: tuple[tuple[str, str, str], ...]
-    summary: ft.ErrorSummary
+    summary: rsd.ErrorSummary
     frfs: tuple[FrfError, ...]
     positions: tuple[PositionError, ...]
     modes: tuple[md.ModeMatch, ...]
@@ -324,7 +327,7 @@ class CompareResult:
 
 
 def picked_peaks(
-    data: Dataset, ev: Evaluation, objective: ft.Objective
+    data: Dataset, ev: Evaluation, objective: rsd.Objective
 ) -> tuple[md.ModeMatch, ...]:
     """Peaks picked from the measured acceleration/speed FRFs, matched with the model."""
     from slides.pipeline import axis_model
@@ -375,7 +378,7 @@ def compare(
     measurements,
     *,
     options: Options = Options(),
-    spec: ft.ModelSpec | None = None,
+    spec: msp.ModelSpec | None = None,
     data: Dataset | None = None,
 ) -> CompareResult:
     """Compare a design (with its effects) with measurements.
@@ -385,21 +388,21 @@ def compare(
     machine : Machine
         The design; its ``effects`` are on.
     measurements : MeasurementSet
-        From :func:`slides.io.measurements.load_measurements`.
+        From :func:`slides.io.readers.manifest.load_measurements`.
     options : Options
         Nut direction, coherence limit, failing-band limits, bands.
     spec : ModelSpec, optional
         Use these effect choices instead of the design's.
     data : Dataset, optional
-        Already prepared data (:func:`~slides.compare.fitting.build_dataset`).
+        Already prepared data (:func:`~slides.compare.dataset.build_dataset`).
 
     Returns
     -------
     CompareResult
     """
-    data = data or ft.build_dataset(measurements, machine, options)
-    spec = spec or ft.ModelSpec.from_machine(machine)
-    obj = ft.Objective(spec, (), data, options, amplitudes=True)
+    data = data or ds.build_dataset(measurements, machine, options)
+    spec = spec or msp.ModelSpec.from_machine(machine)
+    obj = rsd.Objective(spec, (), data, options, amplitudes=True)
     ev = obj.evaluate(())
     if ev.failed:
         from slides.errors import ModelError
