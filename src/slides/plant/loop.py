@@ -17,7 +17,10 @@ The gains and the loops built from these are :mod:`slides.stages.closed_loop`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections import OrderedDict
+from dataclasses import dataclass, fields
+
+import numpy as np
 
 from slides.model.design import Axis
 from slides.physics import control_blocks as cb
@@ -85,18 +88,50 @@ class LoopBlocks:
 
     def precompute(self, s):
         """Gain-independent factors on ``s``: (plant_v, slide_per_angle, fb, setpoint)."""
-        a = self.actuator(s) * self.angle(s)
-        tp = self.position_period
-        # the P output (or the NC setpoint) is held for Tp and re-sampled every Tv
-        hold_p = cb.delay(s, tp) * cb.sampled_hold(s, tp, self.speed_period)
+        act, sensor, hold_p, fb = self._loop_parts(s)
+        a = act * self.angle(s)
         return {
             "ap": a,  # torque setpoint -> angle
-            "apm": a * self.speed_sensor(s),  # torque setpoint -> measured speed
+            "apm": a * sensor,  # torque setpoint -> measured speed
             "slide": self.slide(s) * self.g,  # angle -> slide, per (rad/m)
-            "fb": cb.delay(s, self.position_feedback_delay),
+            "fb": fb,
             # no DSC: the P controller's own delay and hold; DSC: the NC setpoint's.
             "hold_p": hold_p,
         }
+
+    def _loop_parts(self, s):
+        """Actuator, speed sensor, position hold and encoder delay on ``s``: the blocks
+        that depend on the loop settings, not on the plant. The designs of a study share
+        their clocks, filters and delays, so on a grid of :data:`SHARED_GRID_POINTS` or
+        more they are computed once and shared (read-only)."""
+        s_arr = np.asarray(s)
+        key = None
+        if s_arr.size >= SHARED_GRID_POINTS:
+            settings = tuple(getattr(self, f.name) for f in fields(self) if f.name != "plant")
+            key = (type(self), settings, s_arr.dtype.str, s_arr.shape, s_arr.tobytes())
+            try:
+                hit = _SHARED.get(key)
+            except TypeError:  # a setting that is not hashable: not shared
+                key = hit = None
+            if hit is not None:
+                _SHARED.move_to_end(key)
+                return hit
+        tp = self.position_period
+        # the P output (or the NC setpoint) is held for Tp and re-sampled every Tv
+        parts = (
+            self.actuator(s),
+            self.speed_sensor(s),
+            cb.delay(s, tp) * cb.sampled_hold(s, tp, self.speed_period),
+            cb.delay(s, self.position_feedback_delay),
+        )
+        if key is not None:
+            for p in parts:
+                if isinstance(p, np.ndarray):
+                    p.flags.writeable = False
+            _SHARED[key] = parts
+            if len(_SHARED) > _SHARED_SIZE:
+                _SHARED.popitem(last=False)
+        return parts
 
     # --- where the position loop's hold sits -----------------------------------------
     def hold_in_loop(self, x, pre):
@@ -106,6 +141,12 @@ class LoopBlocks:
     def hold_on_setpoint(self, x, pre):
         """``x`` (a closed position loop) with the NC setpoint's hold when DSC is on."""
         return x * pre["hold_p"] if self.dsc else x
+
+
+#: grids of at least this many points share the loop settings' blocks across designs
+SHARED_GRID_POINTS = 64
+_SHARED_SIZE = 32
+_SHARED: OrderedDict = OrderedDict()
 
 
 def loop_blocks(axis: Axis, plant: Plant) -> LoopBlocks:
