@@ -38,12 +38,20 @@ def sweep(
     connect_timeout: float = typer.Option(
         5.0, "--connect-timeout", min=0.1, help="Seconds to wait for --scheduler to answer."
     ),
+    memory_budget: str | None = typer.Option(
+        None,
+        "--memory-budget",
+        help="Memory of one batch of designs tuned together, e.g. 512MB "
+        "(default: SLIDES_MEMORY_BUDGET, else 256 MiB).",
+    ),
 ):
     """Evaluate every design (resuming from each study's store) and rank by machine cut-off."""
     from slides.io.studies import sweep_paths
+    from slides.sweep.driver import memory_budget_from_env, parse_memory_budget
 
     n = workers or _default_workers()
     try:
+        budget = parse_memory_budget(memory_budget) if memory_budget else memory_budget_from_env()
         out = sweep_paths(
             files,
             results,
@@ -54,6 +62,7 @@ def sweep(
             scheduler=scheduler,
             progress=progress,
             connect_timeout=connect_timeout,
+            memory_budget=budget,
         )
     except SlidesError as exc:
         fail(exc)

@@ -158,10 +158,13 @@ def sweep_paths(
     fresh: bool = False,
     objective: str | None = None,
     connect_timeout: float = 5.0,
+    memory_budget: int | None = None,
 ) -> SweepOutcome:
     """Evaluate and rank every input; ``objective`` ("FIELD" or "FIELD:max") overrides
-    each study's Pareto objective. Nothing is evaluated or written unless every check
-    in the module docstring passes (a bad input file is reported and skipped)."""
+    each study's Pareto objective; ``memory_budget`` [bytes] bounds a batch of designs
+    tuned together (:func:`slides.sweep.driver.run_cases`). Nothing is evaluated or
+    written unless every check in the module docstring passes (a bad input file is
+    reported and skipped)."""
     override = objective_option(objective) if objective else None
     if scheduler:
         check_scheduler(scheduler, timeout=connect_timeout)
@@ -187,6 +190,7 @@ def sweep_paths(
                     dask_workers=dask_workers,
                     scheduler=scheduler,
                     progress=progress,
+                    memory_budget=memory_budget,
                 )
             )
     return SweepOutcome(tuple(outs), tuple(errors))

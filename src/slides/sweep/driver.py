@@ -5,10 +5,11 @@ case is recorded the moment its batch returns and results do not depend on the
 engine. A batch's designs are tuned in one vectorised pass
 (:func:`slides.sweep.evaluate.evaluate_batch`): each engine (in-process, every pool or
 Dask worker) gets batches of up to :func:`slides.stages.tuning.batch_size` designs,
-the size set by a memory budget (``memory_budget``, default
-:data:`slides.stages.tuning.MEMORY_BUDGET`, 256 MB; or the environment variable
-``SLIDES_MEMORY_BUDGET``, e.g. ``512MB``), never by the size of the study. Ctrl-C or SIGTERM stops submitting, cancels what is queued, stops the workers
-and leaves every finished case in the store (exit 130 or 143).
+the size set by a memory budget (``memory_budget``: ``slides sweep --memory-budget``,
+else the environment variable ``SLIDES_MEMORY_BUDGET``, e.g. ``512MB``, else
+:data:`slides.stages.tuning.MEMORY_BUDGET`, 256 MiB), never by the size of the study.
+Ctrl-C or SIGTERM stops submitting, cancels what is queued, stops the workers and
+leaves every finished case in the store (exit 130 or 143).
 
 Workers never outlive the sweep: a pool worker asks the kernel for SIGKILL when its
 parent dies (Linux ``prctl(PR_SET_PDEATHSIG)``) and also watches its parent's pid (any
@@ -103,16 +104,14 @@ def check_scheduler(address: str, *, timeout: float = 5.0) -> None:
 BATCHES_PER_WORKER = 8
 
 
-def memory_budget_from_env(default: int | None = None) -> int | None:
-    """``SLIDES_MEMORY_BUDGET`` in bytes (``268435456``, ``256MB``, ``1 GiB``), else ``default``.
+def parse_memory_budget(text: str, *, field: str = "--memory-budget") -> int:
+    """A memory size in bytes from ``268435456``, ``256MB``, ``256 MiB`` or ``1GB``.
 
-    A malformed value is a :class:`SlidesError` naming the variable.
+    At least 1 MiB; anything else is a :class:`SlidesError` naming ``field``.
     """
-    text = os.environ.get("SLIDES_MEMORY_BUDGET", "").strip()
-    if not text:
-        return default
     units = {"": 1, "b": 1, "kb": 10**3, "mb": 10**6, "gb": 10**9}
     units.update(kib=2**10, mib=2**20, gib=2**30)
+    text = str(text).strip()
     num = text.rstrip("bBkKmMgGiI ")
     unit = text[len(num) :].strip().lower()
     try:
@@ -122,9 +121,15 @@ def memory_budget_from_env(default: int | None = None) -> int | None:
     if not (math.isfinite(value) and value >= 2**20):
         raise SlidesError(
             f"expected a memory size of at least 1 MiB such as 256MB, got {text!r}",
-            field="SLIDES_MEMORY_BUDGET",
+            field=field,
         )
     return int(value)
+
+
+def memory_budget_from_env(default: int | None = None) -> int | None:
+    """``SLIDES_MEMORY_BUDGET`` (:func:`parse_memory_budget`), else ``default``."""
+    text = os.environ.get("SLIDES_MEMORY_BUDGET", "").strip()
+    return parse_memory_budget(text, field="SLIDES_MEMORY_BUDGET") if text else default
 
 
 def batch_for(todo: int, workers: int, memory_budget: int | None = None) -> int:
