@@ -22,6 +22,7 @@ PAGES = {
     "stages/tuning.py": "tuning.md",
     "model/units.py": "units.md",
     "sweep/store.py": "case-store.md",
+    "compare/diagnose/run.py": "diagnose.md",
 }
 #: the most lines a module docstring keeps once its derivation has a page
 MAX_LINES = 10

@@ -104,7 +104,9 @@ def test_two_hidden_effects_are_found_in_two_rounds(diagnosed):
         "torsion.coupled_screw.v1",
         "axial_stiffness.nut_position.v1",
     }
-    assert not any(c.accepted for c in d.rounds[-1])  # the third round stops
+    # then it stops: nothing beyond noise is left (no third round), or a third round
+    # accepts nothing
+    assert len(d.rounds) == 2 or not any(c.accepted for c in d.rounds[2])
     assert d.after.value <= 0.05 * d.before.value and d.after.rms_sigma < 1.5
     # the joint refit of the last round: one nut position (carried by the axial effect)
     final = {p.key: v for p, v in zip(d.free, d.values, strict=True)}

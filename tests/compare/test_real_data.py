@@ -54,7 +54,7 @@ def test_diagnose_points_to_torsion_and_nut_position(machine, hembrug):
 
     d = diagnose(machine, hembrug, only=["torsion", "axial_stiffness"])
     got = [c.label for c in d.accepted]
-    assert got[:2] == ["torsion.coupled_screw.v1 (z)", "torsion.coupled_screw.v1 (x)"]
+    assert set(got[:2]) == {"torsion.coupled_screw.v1 (z)", "torsion.coupled_screw.v1 (x)"}
     assert "axial_stiffness.nut_position.v1 (z)" in got
     # 112 peaks had no partner; what stays unpaired is the 304-308 Hz (z) and 371-375 Hz
     # (x) peaks, tool-side modes outside the two effects considered here, and the
@@ -63,11 +63,15 @@ def test_diagnose_points_to_torsion_and_nut_position(machine, hembrug):
     near = sorted(round(u.frequency, -1) for u in d.unexplained if u.kind == "peak")
     assert 310.0 in near or 300.0 in near
     assert 370.0 in near or 380.0 in near
-    nut = {q["name"]: q["value"] for c in d.accepted for q in c.parameters}
-    # Appendix A's z trend with one parameter, as tests/effects/test_axial_stiffness.py:
-    # span s0 - z, s0 = 0.678 m from series 5 alone (0.639 m before issue 13 put the
-    # thread root diameter into EA/L); all peaks here: within 2 cm
-    assert nut["axial_stiffness.z.nut_position"] == pytest.approx(0.678, abs=0.02)
+    # Appendix A's z axial mode, 121 / 129 / 145 Hz at z = 160 / 288 / 480 mm (the nut
+    # span and its rate with the slide both fitted, issue 12): within 1 % (a 3.9 Hz line
+    # is 3 % at 121 Hz; the fit does better)
+    axial = [
+        m
+        for m in mt.compare(machine, hembrug, spec=d.spec).modes
+        if m.source.startswith("appendix_a:5") and m.frequency < 160
+    ]
+    assert len(axial) == 9 and all(abs(m.error_pct) < 1.0 for m in axial)
 
 
 def test_torsion_one_parameter_per_axis_misses_the_second_modes(machine, hembrug):

@@ -76,7 +76,10 @@ def test_torsional_mode_is_missing_at_every_position(signature):
     _, _, sig = signature("torsion")
     tors = [f for f in sig.modes if 850 < f.frequency < 1050]
     assert tors and tors[0].seen == 3 and tors[0].near_model is None
-    assert tors[0].where["motor"] > 0.05  # the collocated FRF shows it
+    # the collocated FRF shows it (as a broad anti-resonance/resonance pair in ln(M/H),
+    # a small share of the squared strength beside the slide's sharp resonance)
+    assert tors[0].where["motor"] > 0.01
+    assert any("speed" in frf for frf in tors[0].frfs)
 
 
 def test_axial_mode_moving_with_position_is_a_misplaced_model_mode(signature):

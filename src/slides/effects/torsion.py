@@ -53,10 +53,12 @@ class Params(AxisParams):
     # Effective torsional rigidity of the screw as a multiple of its geometry's G Ip: a
     # real screw with a hardened case, a ball track and a journal of other diameters is
     # stiffer or softer in torsion than a plain shaft of its root diameter (Table 3.3's
-    # second modes are 20-29 % above eq. 2.2's plain-shaft estimate). 1e4 makes the screw
-    # rigid (its modes 100x higher, beyond any measured band), the effect's "off" state
-    # with a rigid coupling (:attr:`EFFECT.nulls`).
-    torsional_stiffness_factor: Annotated[float, Field(ge=0.1, le=1.0e4)] = 1.0
+    # second modes are 20-29 % above eq. 2.2's plain-shaft estimate). 1e5 makes the screw
+    # rigid (its modes 300x higher, beyond any measured band), the effect's "off" state
+    # with a rigid coupling (:attr:`EFFECT.nulls`). 0.3 (a thin-walled hollow screw)
+    # bounds real screws from below; softer, a fit to peak tables turns the screw into a
+    # comb of modes that pairs with every measured peak.
+    torsional_stiffness_factor: Annotated[float, Field(ge=0.3, le=1.0e5)] = 1.0
     # Effective rotating inertia of the screw as a multiple of rho Ip L (hollow screws,
     # journals, nut and bearing inner rings on it); the motor side gives up the
     # difference, so the total rotary inertia (m1, eq. 1.31) is the design's.
@@ -228,23 +230,23 @@ EFFECT = Effect(
         "stiffness",
     ),
     # core: the coupling and its damping set the first mode; the inertia at the screw's
-    # driven end places the second (thesis Table 3.3 needs both); then where the nut sits
-    # on the screw and how it moves with the slide (the mode shapes there reach the slide
-    # and the tool; the second mode moves with it); last the effective rigidity and
-    # inertia distribution where nominal geometry is wrong (fitted earlier, the rigidity
-    # factor absorbs a wrong nut position instead). A stage the data do not support is
-    # skipped, the next tried.
+    # driven end and the screw's effective torsional rigidity place the second (thesis
+    # Table 3.3; a grid over the pair: a screw softer than its geometry and a heavier hub
+    # trade off); then where the nut sits on the screw and how it moves with the slide
+    # (the mode shapes there reach the slide and the tool; the second mode moves with it,
+    # and the earlier stages are refitted with it); last the screw's effective inertia. A
+    # stage the data do not support is skipped, the next tried.
     fit=(
         ("coupling_stiffness", "damping_ratio"),
-        ("screw_side_inertia",),
+        ("screw_side_inertia", "torsional_stiffness_factor"),
         ("nut_position", "nut_rate"),
-        ("torsional_stiffness_factor", "screw_inertia_factor"),
+        ("screw_inertia_factor",),
     ),
     # "off": a rigid coupling and a rigid screw (the torsional modes beyond 20 kHz); the
     # other parameters at their defaults, where they then change nothing
     nulls=lambda axis: {
         "coupling_stiffness": 1.0e10,
-        "torsional_stiffness_factor": 1.0e4,
+        "torsional_stiffness_factor": 1.0e5,
         "damping_ratio": 0.02,
         "screw_side_inertia": 0.5 * axis.motor.coupling_inertia if axis else 5e-5,
         "screw_inertia_factor": 1.0,

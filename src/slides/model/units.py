@@ -98,6 +98,8 @@ KNOWN_UNITS = {
             "rad",
             "Pa*s",
             "N*m/rad",
+            "N*m",
+            "m/s",
         )
     ),
 }

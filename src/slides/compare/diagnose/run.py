@@ -1,38 +1,11 @@
 """Diagnosis: which library effect, switched on and fitted, explains the misfit -- and what none does.
 
-Procedure (forward selection in rounds, every choice recorded):
-
-0. **Signature** (:mod:`.signatures`, model-free): where the base model's misfit lives
-   -- phase slopes (dead times), and residual modes from a sparse modal fit of the
-   measured/model ratio (cvxpy) merged into features: frequency at each slide position,
-   damping, which signals show it (collocated motor FRF, linear encoder, tool), whether
-   a model mode sits near it.
-1. **Candidates** (:mod:`.units`): the newest version of every registered effect not yet
-   on, per axis the data cover; skipped, with the reason, when it cannot act on the data
-   (:mod:`.rules`), when its slot holds another effect, or when it has nothing to fit.
-2. **Coarse look**: each unit's core parameters scanned on thinned data from the
-   effect's null (:func:`~slides.compare.optimiser.coarse`; frequency parameters also
-   at the residual modes' frequencies). The ``full_fits`` units with the best scan (and
-   any whose scan already explains a feature) are fitted in full; the rest are reported
-   with their scan.
-3. **Fit** (:func:`fit_unit`): least squares from the scan, stage by stage (an effect's
-   effective parameters only when the data support them by BIC), parameters that return
-   to the effect's null dropped and the smaller unit refitted (nested units compared by
-   BIC), parameters the data do not determine held. Never worse than the null: a fit
-   that ends above the model without the unit is replaced by the null.
-4. **Verdict** (:mod:`.scoring`): accepted when ``delta_bic >= bic_threshold``, it
-   explains a feature (halves its excess in total and where it is strongest; peak-only
-   data: removes ``min_explained`` of the excess where it acts) and contradicts no
-   signal. Far-bound values are warnings naming the suspect design field, not vetoes.
-5. **Rounds**: the accepted unit with the best BIC is switched on, the parameters on its
-   axis refitted jointly, the signature recomputed; the rounds stop when none is
-   accepted.
-6. **Unexplained** (:mod:`.unexplained`): the final signature's features and residual
-   bands beyond noise, and unpaired peaks, each with "near N Hz" and where it is seen.
-
-Held-out validation (:func:`~.validation.validate`): for the model after each accepted
-unit, refit its parameters without one slide position at a time and report the error at
-that position.
+Forward selection in rounds: a model-free signature (:mod:`.signatures`), the candidate
+units (:mod:`.units`), a coarse scan of each from its null, full fits of the best stage by
+stage (:func:`fit_unit`), verdicts by BIC, explained features, removed misfit and
+contradictions (:mod:`.scoring`), the best switched on and the model refitted jointly;
+then what is left (:mod:`.unexplained`) and the held-out validation (:mod:`.validation`).
+The procedure, its thresholds and the campaign that tests it: slides/docs/diagnose.md.
 """
 
 from __future__ import annotations

@@ -462,7 +462,7 @@ def _merge(hits: list[ModeHit], data: Dataset, roots: dict) -> list[Feature]:
         hp = sorted((h for h in hits if h.position == p), key=lambda h: h.frequency)
         groups: list[list[ModeHit]] = []
         for h in hp:
-            if groups and h.frequency <= groups[-1][-1].frequency * (1 + MERGE_TOLERANCE):
+            if groups and _overlap(groups[-1][-1], h):
                 groups[-1].append(h)
             else:
                 groups.append([h])
@@ -488,6 +488,21 @@ def _merge(hits: list[ModeHit], data: Dataset, roots: dict) -> list[Feature]:
         features.append(_feature(members, len(positions), roots, data))
     features.sort(key=lambda f: -f.strength)
     return features
+
+
+#: Damping above which a residual mode's half-power band counts no wider when merging
+#: (a broad fit of the collocated FRF's anti-resonance/resonance pair is one mode, a
+#: fit at the largest damping is a shape, not a band).
+MERGE_DAMPING = 0.15
+
+
+def _overlap(a: ModeHit, b: ModeHit) -> bool:
+    """Whether two residual modes (``a`` below ``b``) are one: within MERGE_TOLERANCE, or
+    their half-power bands (+- zeta f) overlap."""
+    if b.frequency <= a.frequency * (1 + MERGE_TOLERANCE):
+        return True
+    za, zb = min(a.damping, MERGE_DAMPING), min(b.damping, MERGE_DAMPING)
+    return b.frequency - a.frequency <= za * a.frequency + zb * b.frequency
 
 
 def _centre(g: list[ModeHit]) -> float:
