@@ -134,6 +134,19 @@ def _halton(k: int, lo, hi, n: int) -> list[np.ndarray]:
     return list(lo + h * (hi - lo))
 
 
+def _nothing_to_fit(objective: Objective) -> FitResult:
+    return FitResult((), np.zeros(0), np.zeros(0), objective.evaluate(()), 1, "nothing to fit")
+
+
+def _box(objective: Objective) -> tuple[np.ndarray, np.ndarray]:
+    """The parameters' bounds in fit coordinates."""
+    free = objective.free
+    return (
+        objective.coordinates([p.lower for p in free]),
+        objective.coordinates([p.upper for p in free]),
+    )
+
+
 def coarse(objective: Objective, *, extra: list | None = None, per_line: int = 8, keep: int = 3):
     """The global look at a unit: a scan on thinned data, its best distinct points.
 
@@ -156,8 +169,7 @@ def coarse(objective: Objective, *, extra: list | None = None, per_line: int = 8
     fast = objective.with_data(objective.data.thinned(objective.options.fast_points))
     if k == 0:
         return [np.zeros(0)], _cost(fast, np.zeros(0)), 1
-    lo = objective.coordinates([p.lower for p in free])
-    hi = objective.coordinates([p.upper for p in free])
+    lo, hi = _box(objective)
     u0 = np.clip(objective.coordinates([p.start for p in free]), lo, hi)
     pts = [u0, *_lines(free, u0, lo, hi, per_line, per_decade=3), *_halton(k, lo, hi, 3 * k)]
     for v in extra or ():
@@ -196,10 +208,8 @@ def local(objective: Objective, starts, *, thin_iterations: int = 10, full_itera
     free = objective.free
     k = len(free)
     if k == 0:
-        ev = objective.evaluate(())
-        return FitResult((), np.zeros(0), np.zeros(0), ev, 1, "nothing to fit")
-    lo = objective.coordinates([p.lower for p in free])
-    hi = objective.coordinates([p.upper for p in free])
+        return _nothing_to_fit(objective)
+    lo, hi = _box(objective)
     eps = 1e-9 * (hi - lo)
     fast = objective.with_data(objective.data.thinned(objective.options.fast_points))
 
@@ -284,10 +294,8 @@ def fit(
     free = objective.free
     k = len(free)
     if k == 0:
-        ev = objective.evaluate(())
-        return FitResult((), np.zeros(0), np.zeros(0), ev, 1, "nothing to fit")
-    lo = objective.coordinates([p.lower for p in free])
-    hi = objective.coordinates([p.upper for p in free])
+        return _nothing_to_fit(objective)
+    lo, hi = _box(objective)
     x0 = np.array([p.start for p in free], float) if start is None else np.asarray(start, float)
     u0 = np.clip(objective.coordinates(x0), lo, hi)
     budget = max_nfev or 15 * (k + 1)
