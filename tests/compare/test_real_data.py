@@ -68,7 +68,7 @@ def test_diagnose_points_to_torsion_and_nut_position(machine, hembrug):
     # is 3 % at 121 Hz; the fit does better)
     axial = [
         m
-        for m in mt.compare(machine, hembrug, spec=d.spec).modes
+        for m in mt.compare(machine, hembrug, spec=d.spec.with_values(d.free, d.values)).modes
         if m.source.startswith("appendix_a:5") and m.frequency < 160
     ]
     assert len(axial) == 9 and all(abs(m.error_pct) < 1.0 for m in axial)

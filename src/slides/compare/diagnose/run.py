@@ -244,6 +244,47 @@ def fit_unit(
     return best
 
 
+#: The design fields a "the nominal values are off" alternative refits per axis: the
+#: axial chain's softest member (the nut) and the moving mass -- what moves an existing
+#: mode or mass line by a few per cent, which a flexible effect can also do.
+DESIGN_ALTERNATIVE = ("stiffness.nut.stiffness", "masses.slide")
+
+
+def design_alternative(spec, free, values, axis, machine, data, options, current):
+    """The model with the design's axial stiffness and slide mass of ``axis`` refitted
+    (no effect added): ``(FitResult, bic)``, or ``(None, inf)`` when it cannot be fitted."""
+    from slides.compare.parameters import design_parameter
+
+    try:
+        new = tuple(design_parameter(spec.machine, f"axes.{axis}.{p}") for p in DESIGN_ALTERNATIVE)
+    except Exception:  # a design without these fields: no alternative to test
+        return None, math.inf
+    fixed = spec.with_values(free, values)
+    obj = rsd.Objective(fixed, new, data, options)
+    r = opt.local(obj, [np.array([p.start for p in new])], thin_iterations=10, full_iterations=5)
+    if r.evaluation.failed:
+        return None, math.inf
+    return r, opt.bic(r.chi2, current.n, len(free) + len(new))
+
+
+def _design_suspects(r) -> tuple[Suspect, ...]:
+    out = []
+    for q, p in zip(r.parameters(), r.free, strict=True):
+        ratio = q["value"] / p.start
+        if abs(ratio - 1) < 0.01:
+            continue
+        out.append(
+            Suspect(
+                p.key,
+                f"the data want {p.key} {100 * (ratio - 1):+.1f} % off the design's "
+                f"({p.start:.4g} -> {q['value']:.4g}): the nominal values, not a missing "
+                "effect, explain this misfit as well; check the axial chain (nut, bearings, "
+                "side plate) and the moving mass",
+            )
+        )
+    return tuple(out)
+
+
 def _explained_features(features, data, before, after, halving):
     yes, why = [], []
     for f in features:
@@ -372,6 +413,7 @@ def diagnose(
     rounds, accepted, steps = [], [], []
     skipped_all: dict = {}
     last_round: list = []
+    design_eval = None  # the design alternative of the last round, when it won
     for rnd in range(1, options.max_rounds + 1):
         units, skipped = un.candidate_units(spec, data, only)
         for s in skipped:
@@ -447,6 +489,33 @@ def diagnose(
             ok = (not t.scanned_only) and d >= options.bic_threshold and supported and not contra
             scored.append((t, d, yes, why, contra, expl, ok, share))
         scored.sort(key=lambda s: (not s[6], s[0].bic))
+        # an effect that only moves an existing mode could be a wrong design value: the
+        # best unit must beat the design's nominal values refitted by the BIC threshold
+        design_note = {}
+        design_eval = None
+        if scored and scored[0][6]:
+            axis = scored[0][0].axis
+            say(f"diagnose: round {rnd}: the design's nominal values on {axis}, refitted")
+            alt, alt_bic = design_alternative(
+                spec, free, values, axis, machine, data, fit_options, current
+            )
+            if alt is not None:
+                for i, row in enumerate(scored):
+                    t = row[0]
+                    if row[6] and t.axis == axis and not (t.bic < alt_bic - options.bic_threshold):
+                        why_d = (
+                            f"the design's nominal values refitted explain the data as well "
+                            f"(BIC {t.bic - alt_bic:+.0f} against them; "
+                            + ", ".join(
+                                f"{p.field} x{v / p.start:.3f}"
+                                for p, v in zip(alt.free, alt.values, strict=True)
+                            )
+                            + "): a design value is off, not an effect missing"
+                        )
+                        scored[i] = (*row[:4], [*row[4], why_d], row[5], False, row[7])
+                        design_note[id(t)] = _design_suspects(alt)
+                        design_eval = alt.evaluation
+            scored.sort(key=lambda s: (not s[6], s[0].bic))
         cands, evs = [], []
         pick = None
         for rank, (t, d, yes, why, contra, expl, ok, share) in enumerate(scored, 1):
@@ -476,7 +545,8 @@ def diagnose(
                 accepted=first,
                 signature=t.effect.signature,
                 note=note,
-                suspects=_suspects(t, machine, data) if not t.scanned_only else (),
+                suspects=(_suspects(t, machine, data) if not t.scanned_only else ())
+                + design_note.get(id(t), ()),
                 scanned_only=t.scanned_only,
                 fit=t.fit,
             )
@@ -516,7 +586,7 @@ def diagnose(
         sig = signature_of(spec, free, values, data, fit_options, current, sparse=options.sparse)
     after = current.summary()
     say("diagnose: what is left unexplained")
-    unexplained = find_unexplained(data, current, sig, last_round, options)
+    unexplained = find_unexplained(data, current, sig, last_round, options, design_eval)
     validation: list[HeldOut] = []
     if validate_positions:
         for label, sp, fr, vals in steps:
@@ -524,6 +594,14 @@ def diagnose(
                 validate(sp, fr, vals, data, fit_options, label=f"+ {label}", base=base_spec)
             )
     suspects = tuple(s for c in accepted for s in c.suspects)
+    if last_round:  # the last round's "a design value is off" findings
+        seen = {s.field for s in suspects}
+        for c, _ in last_round:
+            for s in c.suspects:
+                if s.field.startswith("axes.") and "nominal values" in s.message:
+                    if s.field not in seen:
+                        suspects += (s,)
+                        seen.add(s.field)
     return Diagnosis(
         design=machine.name,
         data=data.name,

@@ -60,8 +60,10 @@ def features_left(
     signature: sg.Signature,
     last_round,
     opts: DiagnoseOptions,
+    design: Evaluation | None = None,
 ) -> list[Unexplained]:
-    """The final signature's features beyond noise (module docstring)."""
+    """The final signature's features beyond noise (module docstring); those the design's
+    nominal values refitted (``design``) halve are a design value off, not listed."""
     out = []
     for feat in signature.features:
         exc = sg.feature_excess(feat, data, final)
@@ -76,6 +78,8 @@ def features_left(
             after = sum(sg.feature_excess(feat, data, ev).values())
             return 1.0 - after / total if total > 0 else 0.0
 
+        if design is not None and not design.failed and share(design) >= 0.5:
+            continue
         reduced = _reducer(last_round, share, opts)
         tail = (
             "no library effect reduces it"
@@ -94,7 +98,12 @@ def features_left(
 
 
 def bands_left(
-    data: Dataset, final: Evaluation, last_round, opts: DiagnoseOptions, covered=()
+    data: Dataset,
+    final: Evaluation,
+    last_round,
+    opts: DiagnoseOptions,
+    covered=(),
+    design: Evaluation | None = None,
 ) -> list[Unexplained]:
     """1/3-octave bands of an FRF pair beyond ``unexplained_sigma`` and ``unexplained_db``
     that no feature in ``covered`` (``(lo, hi)`` bands) already names."""
@@ -170,6 +179,8 @@ def bands_left(
                     after += float(np.sum((np.abs(ev.frf_error[i][sel]) / item.sigma[sel]) ** 2))
                 return 1.0 - after / chi_here if chi_here > 0 else 0.0
 
+            if design is not None and not design.failed and share(design) >= 0.5:
+                continue  # a design value off (suspect fields)
             reduced = _reducer(last_round, share, opts)
             ids = [data.frfs[i].frf.id for i in idx]
             tail = (
@@ -260,14 +271,15 @@ def unexplained(
     signature: sg.Signature | None,
     last_round,
     opts: DiagnoseOptions,
+    design: Evaluation | None = None,
 ) -> tuple[Unexplained, ...]:
     """Everything left (module docstring), strongest features first, then bands and peaks."""
     if final.failed:
         return ()
     out = []
     if signature is not None:
-        out += features_left(data, final, signature, last_round, opts)
+        out += features_left(data, final, signature, last_round, opts, design)
     covered = [u.band for u in out]
-    out += bands_left(data, final, last_round, opts, covered)
+    out += bands_left(data, final, last_round, opts, covered, design)
     out += peaks_left(data, final, last_round, opts)
     return tuple(out)
