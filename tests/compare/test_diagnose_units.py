@@ -86,3 +86,30 @@ def test_suspect_fields_name_the_design_value_and_by_how_much(machine):
     out = dict(nut.suspects(ax, {"nut_position": 0.95, "nut_rate": -1.0}, np.array([0.0, 0.2])))
     assert "span of 0.95 m" in out["screw.length"] and "0.72 m long" in out["screw.length"]
     assert not nut.suspects(ax, {"nut_position": 0.6, "nut_rate": -1.0}, np.array([0.1, 0.4]))
+
+
+@pytest.mark.slow
+def test_a_wrong_design_value_is_not_an_effect(dataset, design_path, tmp_path):
+    # independent sets (issue 12): with the design's values a few % off, flexible effects
+    # (a nut span that does not move, a cross-axis coupling) could move the axial mode to
+    # where the data have it; the design's own values refitted do that as well, so
+    # nothing is switched on, the field is named, and nothing is left "unexplained"
+    from slides.compare.diagnose import diagnose
+    from slides.io.readers.designs import load_machine
+
+    _, ms = dataset("none", kinds=("speed", "slide"))
+    wrong = tmp_path / "wrong.yaml"
+    wrong.write_text(
+        f"extends: {design_path}\nname: nut-10pct-stiff\n"
+        "axes: {z: {stiffness: {nut: {stiffness: 5.5e8 N/m}}}}\n",
+        encoding="utf-8",
+    )
+    d = diagnose(load_machine(wrong), ms)
+    assert d.before.frf_db > 0.3  # the axial mode is off (10 % on the nut: ~3 % on k)
+    assert not d.accepted
+    assert not d.unexplained
+    fields = {s.field: s.message for s in d.suspects}
+    assert set(fields) & {"axes.z.stiffness.nut.stiffness", "axes.z.masses.slide"}, fields
+    assert any("a design value is off" in c.note for c in d.rounds[0]), [
+        c.note for c in d.rounds[0]
+    ]
