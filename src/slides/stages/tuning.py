@@ -24,6 +24,7 @@ from slides.stages.closed_loop import (
     cutoff,
     margins,
     peak_db,
+    position_loops,
     position_stage,
     speed_open_loop,
     speed_stage,
@@ -817,3 +818,200 @@ def evaluate_tuned(blocks: LoopBlocks, tuning: AxisTuning, *, omega=None):
     if tuning.closed is not None and omega is None:
         return tuning.closed
     return closed_loop(blocks, tuning.gains, omega=omega, verified=tuning.verified)
+
+
+# --- which limit binds at the tuned gains (what ``slides explain`` reports) ---------------
+def kxp_resolution() -> float:
+    """Relative step of the tuner's finest kxp grid (about 3.3 %): the kxp limits it
+    finds lie on a fixed log grid from :data:`KXP_MIN` to :data:`KXP_MAX`, so a design
+    change that moves an axis's true limit by less than a step may leave kxp unchanged
+    (the cut-off is a staircase in the design fields at this resolution)."""
+    steps = np.prod([n - 1 for n in KXP_GRID_FINE])
+    return float(np.expm1(np.log(KXP_MAX / KXP_MIN) / steps))
+
+
+#: the tuner's robustness limits, in the order of :func:`within_limits`
+LIMIT_NAMES = (
+    "speed_phase_margin",
+    "speed_gain_margin",
+    "position_phase_margin",
+    "position_gain_margin",
+    "peak",
+)
+#: largest gain factor :func:`binding_limits` pushes to; its resolution (0.5 %)
+PUSH_MAX, PUSH_POINTS = 2.0, 140
+
+
+@dataclass(frozen=True)
+class LimitValue:
+    """One robustness limit at given gains on the dense grid.
+
+    ``value`` and ``limit`` in ``unit`` (deg or dB); ``frequency_hz`` where the value is
+    read: the gain crossover of a phase margin, the phase crossover of a gain margin,
+    the closed-loop maximum of the peak. ``slack`` >= 0 when the limit holds.
+    """
+
+    name: str
+    loop: str
+    value: float
+    limit: float
+    unit: str
+    frequency_hz: float
+
+    @property
+    def slack(self) -> float:
+        return self.limit - self.value if self.name == "peak" else self.value - self.limit
+
+    @property
+    def ok(self) -> bool:
+        return self.slack >= 0.0
+
+    @property
+    def text(self) -> str:
+        """``position-loop peak 0.50 dB (limit <= 0.5 dB) at 61.2 Hz``."""
+        what = {
+            "speed_phase_margin": "speed-loop phase margin",
+            "speed_gain_margin": "speed-loop gain margin",
+            "position_phase_margin": "position-loop phase margin",
+            "position_gain_margin": "position-loop gain margin",
+            "peak": "closed-loop peak",
+        }[self.name]
+        rel = "<=" if self.name == "peak" else ">="
+        return (
+            f"{what} {self.value:.2f} {self.unit} (limit {rel} {self.limit:g} {self.unit}) "
+            f"at {self.frequency_hz:.1f} Hz"
+        )
+
+
+@dataclass(frozen=True)
+class Binding:
+    """The limit that binds an axis's tuning at its gains (:func:`binding_limits`).
+
+    ``values``: every limit of :data:`LIMIT_NAMES` at the gains. ``kxp``: the limit that
+    fails first as kxp rises (the tuner's kxp limit is the first infeasible kxp,
+    :meth:`Evaluator.kxp_limit`), at the factor ``kxp_headroom`` (inf: none fails up to
+    :data:`PUSH_MAX` or :data:`KXP_MAX`); ``kvp``/``kvp_headroom`` the same for the
+    speed gain at this kxp. ``cutoff_criterion``: ``"-3 dB"`` or ``"-180 deg"``, the
+    crossing that defines the cut-off (thesis §4.1).
+    """
+
+    values: tuple[LimitValue, ...]
+    kxp: LimitValue | None
+    kxp_headroom: float
+    kvp: LimitValue | None
+    kvp_headroom: float
+    cutoff_criterion: str
+
+    def get(self, name: str) -> LimitValue:
+        return next(v for v in self.values if v.name == name)
+
+
+def _crossing_frequencies(loop, omega):
+    """(gain-crossover frequency of the smallest phase margin, phase-crossover frequency
+    of the smallest gain margin) [Hz] of one open loop; NaN where there is none."""
+    loop = np.asarray(loop)
+    mag = np.abs(loop)
+    above = mag >= 1.0
+    i = np.flatnonzero(above[:-1] != above[1:])
+    f_pm = np.nan
+    if i.size:
+        d = np.pi - np.abs(np.angle(loop[i]))
+        f_pm = float(omega[i[np.argmin(d)]] / (2 * np.pi))
+    up = loop.imag >= 0
+    neg = loop.real < 0
+    j = np.flatnonzero((up[:-1] != up[1:]) & neg[:-1] & neg[1:])
+    f_gm = np.nan
+    if j.size:
+        f_gm = float(omega[j[np.argmax(mag[j])]] / (2 * np.pi))
+    return f_pm, f_gm
+
+
+def _limit_rows(blocks: LoopBlocks, lim: Tuning, omega, kvp, tn, kxp):
+    """(speed PM, speed GM, position PM, position GM, peak) for arrays of gains."""
+    s = 1j * omega
+    pre = blocks.precompute(s)
+    lv, _, lp, tp = position_loops(blocks, pre, s, kvp, tn, kxp)
+    pm_v, gm_v, _ = margins(lv, omega)
+    pm_p, gm_p, _ = margins(lp, omega)
+    _, peak = cutoff(tp, omega)
+    return np.stack(np.broadcast_arrays(pm_v, gm_v, pm_p, gm_p, peak)), (lv, lp, tp)
+
+
+def _limits_of(lim: Tuning) -> np.ndarray:
+    return np.array(
+        [
+            lim.speed_phase_margin_deg,
+            lim.gain_margin_db,
+            lim.position_phase_margin_deg,
+            lim.gain_margin_db,
+            lim.max_peak_db,
+        ]
+    )
+
+
+def _slack(rows, limits):
+    """Slack of each limit (rows of :func:`_limit_rows`), >= 0 when met."""
+    s = rows - limits[(...,) + (None,) * (rows.ndim - 1)]
+    s[4] = -s[4]  # the peak is an upper limit
+    return s
+
+
+def binding_limits(blocks: LoopBlocks, gains: Gains, lim: Tuning, *, omega=None) -> Binding:
+    """Which of the tuner's limits binds at ``gains``: each limit's value on the dense
+    grid of :func:`closed_loop` (``omega`` [rad/s], default
+    :func:`~slides.stages.closed_loop.default_omega`), and the first one to fail as kxp
+    (then kvp) rises in 0.5 % steps up to :data:`PUSH_MAX` times its value.
+
+    The tuner maximises the cut-off subject to these limits and takes kxp just below
+    the first infeasible value (:meth:`Evaluator.kxp_limit`), so the limit that fails
+    first when kxp rises is the one that set it; an axis whose kxp was set by the other
+    axis (shared kxp) shows headroom.
+    """
+    from slides.stages.closed_loop import default_omega
+
+    omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
+    limits = _limits_of(lim)
+    rows, (lv, lp, tp) = _limit_rows(blocks, lim, omega, gains.kvp, gains.tn, gains.kxp)
+    f_pm_v, f_gm_v = _crossing_frequencies(lv, omega)
+    f_pm_p, f_gm_p = _crossing_frequencies(lp, omega)
+    mag = np.abs(tp)
+    f_peak = float(omega[np.argmax(mag)] / (2 * np.pi))
+    freqs = (f_pm_v, f_gm_v, f_pm_p, f_gm_p, f_peak)
+    loops = ("speed", "speed", "position", "position", "position")
+    units = ("deg", "dB", "deg", "dB", "dB")
+    values = tuple(
+        LimitValue(n, lo, float(v), float(li), u, float(f))
+        for n, lo, v, li, u, f in zip(LIMIT_NAMES, loops, rows, limits, units, freqs, strict=True)
+    )
+    mag_db = 20 * np.log10(np.maximum(mag, 1e-300))
+    ph = np.unwrap(np.angle(tp))
+    bad = (mag_db < -3.0) | (ph < -np.pi)
+    first = int(np.argmax(bad)) if bad.any() else -1
+    criterion = "none" if first < 0 else ("-3 dB" if mag_db[first] < -3.0 else "-180 deg")
+
+    def push(kvp, kxp, which: str):
+        f = np.geomspace(1.0, PUSH_MAX, PUSH_POINTS)
+        k_vp = kvp * f if which == "kvp" else np.full_like(f, kvp)
+        k_xp = kxp * f if which == "kxp" else np.full_like(f, kxp)
+        if which == "kxp":
+            keep = k_xp <= KXP_MAX
+            f, k_vp, k_xp = f[keep], k_vp[keep], k_xp[keep]
+        r, (lv_, lp_, tp_) = _limit_rows(blocks, lim, omega, k_vp, gains.tn, k_xp)
+        sl = _slack(r, limits)
+        fails = (sl < 0).any(axis=0)
+        fails[0] = False  # the gains themselves (verified by the tuner)
+        if not fails.any():
+            return None, float("inf")
+        j = int(np.argmax(fails))
+        i = int(np.argmin(sl[:, j]))
+        lj = {0: lv_, 1: lv_, 2: lp_, 3: lp_}.get(i)
+        if lj is not None:
+            fr = _crossing_frequencies(lj[j], omega)[i % 2]
+        else:
+            fr = float(omega[np.argmax(np.abs(tp_[j]))] / (2 * np.pi))
+        v = LimitValue(LIMIT_NAMES[i], loops[i], float(r[i, j]), float(limits[i]), units[i], fr)
+        return v, float(f[j])
+
+    kxp_v, kxp_h = push(gains.kvp, gains.kxp, "kxp")
+    kvp_v, kvp_h = push(gains.kvp, gains.kxp, "kvp")
+    return Binding(values, kxp_v, kxp_h, kvp_v, kvp_h, criterion)

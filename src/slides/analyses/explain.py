@@ -1,0 +1,760 @@
+"""Explain a design: what limits its cut-off, which fields move it, what to change.
+
+* :func:`limited_by` -- per axis the tuning limit that binds at the optimum
+  (:func:`slides.stages.tuning.binding_limits`: the limit that fails first as kxp, then
+  kvp, rises), the dynamics that dominate the open loop near that limit's frequency
+  (axial or torsional mode, the clocks' delay and hold, the encoder delay, the current
+  loop), and which axis sets the shared kxp; each as one sentence with numbers.
+* :func:`sensitivities` -- for every numeric design field (or those matching a glob),
+  the elasticity d ln f_c / d ln p of the machine cut-off by central differences
+  (+-``step``, default 5 %) through the whole pipeline with re-tuning
+  (:func:`slides.pipeline.evaluate_many`, one vectorised batch), and the change of
+  every constraint utilisation per +10 %. Integer, choice, unset and zero-valued fields
+  cannot take a relative step and are listed as not movable; a field whose +- designs
+  switch the machine's cut-off axis, its kxp axis or the binding limit is flagged as
+  not smooth (the cut-off has a kink inside the step).
+* :func:`suggestions` -- the changes of +-10 % with the largest predicted gain
+  (elasticity x 10 %) whose exact re-evaluation keeps every constraint satisfied, with
+  the predicted and the actual cut-off. Requirements (the tuner's limits ``tuning.*``,
+  the constraint limits ``axes.*.constraints.*``, the duty cycle ``axes.*.duty.*``) are
+  in the sensitivities but never suggested: relaxing a requirement is not a design change.
+* :func:`explain` -- all three.
+
+Everything is SI; the results are frozen dataclasses.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import BaseModel
+
+from slides.effects.registry import machine_from_data
+from slides.errors import SlidesError
+from slides.model.design import Machine
+from slides.model.units import UnitTag
+from slides.physics import control_blocks as cb
+from slides.pipeline import AXES, MachineResult, evaluate_many
+from slides.stages import tuning as tn
+from slides.stages.closed_loop import speed_stage
+
+#: relative step of the central differences
+STEP = 0.05
+#: relative change the suggestions make
+SUGGESTION_STEP = 0.10
+#: how many suggestions; how many candidates are re-evaluated exactly to find them
+SUGGESTIONS, CANDIDATES = 3, 12
+#: field globs that are requirements, not design choices: never suggested
+REQUIREMENTS = ("tuning.*", "axes.*.constraints.*", "axes.*.duty.*")
+#: a mode within this relative distance of the binding frequency dominates a gain
+#: margin or a peak
+MODE_BAND = 0.25
+
+
+# --------------------------------------------------------------------------- limited_by
+#: how a sentence names each limit of :data:`slides.stages.tuning.LIMIT_NAMES`
+LIMIT_TEXT = {
+    "speed_phase_margin": "speed-loop phase margin",
+    "speed_gain_margin": "speed-loop gain margin",
+    "position_phase_margin": "position-loop phase margin",
+    "position_gain_margin": "position-loop gain margin",
+    "peak": "closed-loop peak",
+    "kxp_max": "largest kxp the tuner tries",
+}
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """What dominates the open loop near ``frequency_hz``.
+
+    ``kind``: ``"axial mode"``, ``"torsional mode"``, ``"structural mode"``,
+    ``"delay/hold"``, ``"encoder delay"``, ``"current loop"``, ``"filters"``,
+    ``"speed measurement"``; ``lags_deg``: each block's phase lag there [deg];
+    ``mode_hz``: the nearest mode of the plant [Hz] (NaN: none).
+    """
+
+    kind: str
+    frequency_hz: float
+    lags_deg: tuple[tuple[str, float], ...]
+    mode_hz: float
+    mode_kind: str
+    text: str
+
+
+@dataclass(frozen=True)
+class AxisLimit:
+    """Why one axis's cut-off is what it is.
+
+    ``binding``: the tuner's limit that fails first as kxp rises
+    (:class:`slides.stages.tuning.Binding`), None for given gains or no tuning.
+    """
+
+    axis: str
+    cutoff_hz: float | None
+    kxp: float | None
+    binding: tn.Binding | None
+    dynamics: Dynamics | None
+    sentence: str
+
+    @property
+    def limit_name(self) -> str | None:
+        """The name of the limit that binds kxp (``"kxp_max"``: none up to KXP_MAX)."""
+        if self.binding is None:
+            return None
+        return self.binding.kxp.name if self.binding.kxp is not None else "kxp_max"
+
+
+@dataclass(frozen=True)
+class LimitedBy:
+    """The machine's answer: the cut-off axis, the kxp axis and each axis's limit."""
+
+    machine_cutoff_hz: float | None
+    cutoff_axis: str | None
+    kxp_axis: str | None
+    shared_kxp: float | None
+    axes: dict
+    sentence: str
+
+    @property
+    def label(self) -> str | None:
+        """Short form for a table: ``"z:peak"``, the axis and the limit that bind the
+        machine (the kxp axis's with a shared kxp, else the cut-off axis's)."""
+        axis = self.kxp_axis or self.cutoff_axis
+        if axis is None or axis not in self.axes:
+            return None
+        a = self.axes[axis]
+        return "gains given" if a.binding is None else f"{axis}:{a.limit_name}"
+
+    def as_dict(self) -> dict:
+        return {
+            "sentence": self.sentence,
+            "label": self.label,
+            "cutoff_axis": self.cutoff_axis,
+            "kxp_axis": self.kxp_axis,
+            "shared_kxp_per_s": self.shared_kxp,
+            "axes": {n: _axis_dict(a) for n, a in self.axes.items()},
+        }
+
+
+def _limit_dict(v: tn.LimitValue | None) -> dict | None:
+    if v is None:
+        return None
+    return {
+        "name": v.name,
+        "loop": v.loop,
+        "value": v.value,
+        "limit": v.limit,
+        "unit": v.unit,
+        "frequency_hz": v.frequency_hz,
+    }
+
+
+def _axis_dict(a: AxisLimit) -> dict:
+    b = a.binding
+    out = {"sentence": a.sentence, "cutoff_hz": a.cutoff_hz, "kxp_per_s": a.kxp}
+    if b is not None:
+        out.update(
+            limit=_limit_dict(b.kxp),
+            kxp_headroom=None if math.isinf(b.kxp_headroom) else b.kxp_headroom,
+            speed_limit=_limit_dict(b.kvp),
+            kvp_headroom=None if math.isinf(b.kvp_headroom) else b.kvp_headroom,
+            cutoff_criterion=b.cutoff_criterion,
+            limits={v.name: _limit_dict(v) for v in b.values},
+        )
+    if a.dynamics is not None:
+        out["dynamics"] = {
+            "kind": a.dynamics.kind,
+            "frequency_hz": a.dynamics.frequency_hz,
+            "mode_hz": None if math.isnan(a.dynamics.mode_hz) else a.dynamics.mode_hz,
+            "lags_deg": dict(a.dynamics.lags_deg),
+        }
+    return out
+
+
+def _lag(x) -> float:
+    """Phase lag of a complex gain [deg] (positive = lagging)."""
+    return float(-np.degrees(np.angle(x)))
+
+
+def _mode(result_axis, f: float) -> tuple[float, str]:
+    """The plant mode nearest ``f`` [Hz] and its kind."""
+    plant = result_axis.plant
+    modes = plant.modal_frequencies()
+    if not len(modes):
+        return float("nan"), ""
+    fm = float(modes[np.argmin(np.abs(np.log(modes / f)))])
+    axial = result_axis.eigen.structural_resonance_frequency
+    if abs(fm / axial - 1.0) < 0.05:
+        return fm, "axial mode"
+    spec = plant.spec
+    kind = "torsional mode" if spec.torsion is not None else "structural mode"
+    return fm, kind
+
+
+def dynamics(result_axis, limit: tn.LimitValue) -> Dynamics:
+    """The dominant dynamics of the loop of ``limit`` near its frequency.
+
+    The open loop's phase lag at that frequency, split into its blocks: for the
+    position loop the position clock's delay and hold (no DSC), the encoder delay and
+    the closed speed loop (itself split into the speed clock's delay and hold, the
+    current loop, the current-setpoint filters, the speed measurement and the mechanics'
+    deviation from a rigid body); for the speed loop those blocks directly. A gain margin
+    or a peak within :data:`MODE_BAND` of a plant mode is that mode's; otherwise the
+    block with the largest lag dominates.
+    """
+    b = result_axis.blocks
+    g = result_axis.closed_loop.gains
+    f = limit.frequency_hz if np.isfinite(limit.frequency_hz) else 1.0
+    s = np.array([2j * np.pi * f])
+    pre = b.precompute(s)
+    tv = b.speed_period
+    clock = cb.delay(s, tv) * cb.zoh(s, tv)
+    current = b.current_loop(s)
+    filters = b.actuator(s) / (clock * current)
+    sensor = b.speed_sensor(s) / s  # the backward difference's lag beyond d/dt
+    j = tn.rigid_inertia(b)
+    mech = b.angle(s) * j * s**2 * pre["slide"]  # torque -> slide vs a rigid body
+    inner = [
+        ("speed-clock delay and hold", _lag(clock[0])),
+        ("current loop", _lag(current[0])),
+        ("current-setpoint filters", _lag(filters[0])),
+        ("speed measurement", _lag(sensor[0])),
+        ("mechanics", _lag(mech[0])),
+    ]
+    kind_of = {
+        "speed-clock delay and hold": "delay/hold",
+        "position-clock delay and hold": "delay/hold",
+        "encoder delay": "encoder delay",
+        "current loop": "current loop",
+        "current-setpoint filters": "filters",
+        "speed measurement": "delay/hold",
+        "mechanics": "mechanics",
+    }
+    if limit.loop == "position":
+        v = speed_stage(b, pre, s, g.kvp, g.tn)[2]
+        lags = [
+            ("position-clock delay and hold", 0.0 if b.dsc else _lag(pre["hold_p"][0])),
+            ("encoder delay", _lag(pre["fb"][0])),
+            ("closed speed loop", _lag((s * v)[0])),
+        ]
+    else:
+        lags = inner
+    fm, mkind = _mode(result_axis, f)
+    mech_db = float(20 * np.log10(abs(mech[0])))
+    near = np.isfinite(fm) and abs(fm / f - 1.0) < MODE_BAND
+    if limit.name in ("speed_gain_margin", "position_gain_margin", "peak") and near:
+        kind = mkind
+    else:
+        top = max(lags, key=lambda x: x[1])[0]
+        if top == "closed speed loop":
+            top = max(inner, key=lambda x: x[1])[0]
+        kind = kind_of[top]
+        if kind == "mechanics":
+            kind = mkind or "structural mode"
+    shown = sorted(lags, key=lambda x: -x[1])[:3]
+    parts = ", ".join(f"{n} {x:.0f} deg" for n, x in shown)
+    if limit.loop == "position" and max(lags, key=lambda x: x[1])[0] == "closed speed loop":
+        top3 = sorted(inner, key=lambda x: -x[1])[:2]
+        parts += " (in it " + ", ".join(f"{n} {x:.0f} deg" for n, x in top3) + ")"
+    mode_text = (
+        f"; nearest mode: {mkind} at {fm:.0f} Hz ({mech_db:+.1f} dB vs rigid there)"
+        if np.isfinite(fm)
+        else ""
+    )
+    text = f"at {f:.1f} Hz {kind} dominates (phase lag: {parts}){mode_text}"
+    return Dynamics(
+        kind, f, tuple(lags + (inner if limit.loop == "position" else [])), fm, mkind, text
+    )
+
+
+def _axis_limit(res: MachineResult, name: str) -> AxisLimit:
+    a = res.axes[name]
+    cl = a.closed_loop
+    if cl is None or a.cutoff_hz is None:
+        why = a.tuning.reason if a.tuning is not None else "unstable at the given gains"
+        return AxisLimit(name, None, None, None, None, f"{name}: no cut-off ({why})")
+    gains = cl.gains
+    if a.tuning is None:
+        s = (
+            f"{name}: cut-off {a.cutoff_hz:.1f} Hz at the given gains (kxp {gains.kxp:.1f} 1/s); "
+            "no tuning limit applies"
+        )
+        return AxisLimit(name, a.cutoff_hz, gains.kxp, None, None, s)
+    lim = res.machine.tuning
+    b = tn.binding_limits(a.blocks, gains, lim, omega=cl.omega)
+    shared_by = res.limiting_axis if res.shared_kxp is not None else None
+    head = f"{name}: cut-off {a.cutoff_hz:.1f} Hz (the {b.cutoff_criterion} crossing) at kxp "
+    if shared_by is not None and shared_by != name:
+        head += f"{gains.kxp:.1f} 1/s, the shared kxp set by axis {shared_by}; "
+    else:
+        head += f"{gains.kxp:.1f} 1/s; "
+    if b.kxp is None:
+        body = f"no limit fails up to {min(tn.PUSH_MAX, tn.KXP_MAX / gains.kxp):.2g} x kxp"
+        dyn = None
+    else:
+        pct = (b.kxp_headroom - 1.0) * 100
+        now = b.get(b.kxp.name)
+        rel = "<=" if b.kxp.name == "peak" else ">="
+        body = (
+            f"kxp is bound by the {LIMIT_TEXT[now.name]}: "
+            f"{now.value:.2f} {now.unit} now, the limit {rel} {now.limit:g} {now.unit} is "
+            f"crossed at +{pct:.1f} % kxp ({b.kxp.frequency_hz:.1f} Hz)"
+        )
+        dyn = dynamics(a, b.kxp)
+        body += f"; {dyn.text}"
+    if b.kvp is not None:
+        body += (
+            f"; kvp {gains.kvp:.3g} N m s/rad would cross the {LIMIT_TEXT[b.kvp.name]} "
+            f"limit at +{(b.kvp_headroom - 1) * 100:.1f} %"
+        )
+    return AxisLimit(name, a.cutoff_hz, gains.kxp, b, dyn, head + body)
+
+
+def limited_by(res: MachineResult) -> LimitedBy:
+    """What limits the cut-off of an evaluated design (module docstring)."""
+    axes = {n: _axis_limit(res, n) for n in res.axes}
+    mc = res.cutoff_hz
+    if mc is None:
+        sentence = "machine: no cut-off (" + "; ".join(res.problems()) + ")"
+        return LimitedBy(None, None, None, res.shared_kxp, axes, sentence)
+    ca = res.cutoff_axis
+    others = ", ".join(f"{n} {a.cutoff_hz:.1f} Hz" for n, a in res.axes.items() if n != ca)
+    sentence = f"machine cut-off {mc:.1f} Hz set by axis {ca}" + (f" ({others})" if others else "")
+    kxp_axis = res.limiting_axis if res.shared_kxp is not None else None
+    if kxp_axis is not None:
+        a = axes[kxp_axis]
+        what = LIMIT_TEXT[a.limit_name] if a.limit_name else "its limits"
+        alone = res.standalone_cutoff_hz.get(ca)
+        sentence += (
+            f"; the shared kxp {res.shared_kxp:.1f} 1/s is set by axis {kxp_axis} (the lower "
+            f"usable kxp), bound there by the {what}; kxp lies on the tuner's grid of "
+            f"{tn.kxp_resolution():.1%} steps"
+        )
+        if alone is not None and ca != kxp_axis:
+            sentence += f"; with its own kxp axis {ca} would reach {alone:.1f} Hz"
+    elif axes[ca].binding is not None:
+        sentence += f", bound by its {LIMIT_TEXT[axes[ca].limit_name]}"
+    return LimitedBy(mc, ca, kxp_axis, res.shared_kxp, axes, sentence)
+
+
+# --------------------------------------------------------------------------- fields
+@dataclass(frozen=True)
+class DesignField:
+    """One leaf of the design: ``path`` (dotted), SI ``value``, ``unit`` and whether it
+    can take a relative step (``movable``; else ``why`` says why not)."""
+
+    path: str
+    value: object
+    unit: str
+    movable: bool
+    why: str = ""
+
+
+def _unit(info) -> str:
+    for m in info.metadata:
+        if isinstance(m, UnitTag):
+            return m.unit
+    for a in getattr(info.annotation, "__metadata__", ()):
+        if isinstance(a, UnitTag):
+            return a.unit
+    for arg in getattr(info.annotation, "__args__", ()) or ():
+        for a in getattr(arg, "__metadata__", ()):
+            if isinstance(a, UnitTag):
+                return a.unit
+    return "-"
+
+
+def _walk(obj: BaseModel, prefix: str):
+    for name, info in type(obj).model_fields.items():
+        v = getattr(obj, name)
+        path = f"{prefix}{name}"
+        if isinstance(v, BaseModel):
+            yield from _walk(v, path + ".")
+        elif isinstance(v, list | tuple) and v and all(isinstance(x, BaseModel) for x in v):
+            for i, x in enumerate(v):
+                yield from _walk(x, f"{path}.{i}.")
+        else:
+            yield path, info, v
+
+
+def design_fields(machine: Machine, pattern: str | None = None) -> list[DesignField]:
+    """Every leaf field of ``machine`` (matching the glob ``pattern``), in model order.
+
+    ``name``, ``description`` and the effects' parameter mappings are not design
+    quantities and are left out.
+    """
+    out = []
+    for path, info, v in _walk(machine, ""):
+        if path in ("name", "description") or isinstance(v, dict):
+            continue
+        if pattern is not None and not fnmatch.fnmatchcase(path, pattern):
+            continue
+        unit = _unit(info)
+        if isinstance(v, bool):
+            out.append(DesignField(path, v, unit, False, "a choice (yes/no)"))
+        elif isinstance(v, int):
+            out.append(DesignField(path, v, unit, False, "an integer"))
+        elif isinstance(v, float):
+            if v == 0.0 or not math.isfinite(v):
+                out.append(DesignField(path, v, unit, False, "zero: a relative step is undefined"))
+            else:
+                out.append(DesignField(path, v, unit, True))
+        elif v is None:
+            out.append(DesignField(path, v, unit, False, "not set (its default is derived)"))
+        else:
+            out.append(DesignField(path, v, unit, False, "a choice"))
+    return out
+
+
+def _set(data: dict, path: str, value) -> None:
+    node = data
+    parts = path.split(".")
+    for p in parts[:-1]:
+        node = node[int(p)] if isinstance(node, list) else node[p]
+    last = parts[-1]
+    if isinstance(node, list):
+        node[int(last)] = value
+    else:
+        node[last] = value
+
+
+def with_field(machine: Machine, path: str, value) -> Machine:
+    """``machine`` with the field at ``path`` set to ``value`` (SI), validated."""
+    data = machine.model_dump()
+    _set(data, path, value)
+    return machine_from_data(data, source=f"{machine.name}: {path}")
+
+
+# --------------------------------------------------------------------------- sensitivities
+@dataclass(frozen=True)
+class Sensitivity:
+    """The machine cut-off's response to one field.
+
+    ``elasticity`` d ln f_c / d ln p (central difference); ``cutoff_change_hz_per_10pct``
+    = elasticity x 0.1 x f_c; ``constraints``: per ``"axis.check"`` the change of its
+    utilisation per +10 % (central difference); ``smooth`` False when the +- designs
+    differ in cut-off axis, kxp axis or an axis's binding limit, or when the design's
+    own cut-off lies outside the two steps' by more than :data:`OUTSIDE` (a step of the
+    tuner's kxp grid inside the interval); ``kink`` says which. ``resolved`` False when
+    the cut-off changes across the interval by less than one step of the tuner's kxp
+    grid (:func:`slides.stages.tuning.kxp_resolution`): such an elasticity is within
+    the tuner's resolution. ``cutoff_minus_hz``/``cutoff_plus_hz``: the two evaluations.
+    """
+
+    field: str
+    value: float
+    unit: str
+    step: float
+    elasticity: float | None
+    cutoff_change_hz_per_10pct: float | None
+    constraints: dict
+    smooth: bool
+    cutoff_minus_hz: float | None
+    cutoff_plus_hz: float | None
+    kink: str = ""
+    note: str = ""
+    resolved: bool = True
+
+    def as_dict(self) -> dict:
+        return {
+            "field": self.field,
+            "movable": True,
+            "value": self.value,
+            "unit": self.unit,
+            "elasticity": self.elasticity,
+            "cutoff_change_hz_per_10pct": self.cutoff_change_hz_per_10pct,
+            "constraints": dict(self.constraints),
+            "smooth": self.smooth,
+            "step": self.step,
+            "cutoff_minus_hz": self.cutoff_minus_hz,
+            "cutoff_plus_hz": self.cutoff_plus_hz,
+            "kink": self.kink,
+            "resolved": self.resolved,
+            "note": self.note,
+        }
+
+
+def _utilisations(res: MachineResult) -> dict:
+    return {
+        f"{n}.{c.name}": c.utilisation for n, a in res.axes.items() for c in a.constraints.checks
+    }
+
+
+#: relative distance of the design's cut-off outside its two steps' that is a kink
+OUTSIDE = 1e-3
+
+
+def _signature(lb: LimitedBy) -> tuple:
+    return (lb.cutoff_axis, lb.kxp_axis, tuple(a.limit_name for a in lb.axes.values()))
+
+
+def _evaluate(machines: list, memory_budget: int) -> list:
+    size = tn.batch_size(memory_budget)
+    out: list = []
+    for a in range(0, len(machines), size):
+        out.extend(evaluate_many(machines[a : a + size], memory_budget=memory_budget))
+    return out
+
+
+def sensitivities(
+    machine: Machine,
+    *,
+    base: MachineResult | None = None,
+    pattern: str | None = None,
+    step: float = STEP,
+    memory_budget: int = tn.MEMORY_BUDGET,
+) -> tuple[list[Sensitivity], list[DesignField]]:
+    """Elasticities of the machine cut-off to every movable field (module docstring).
+
+    Returns the sensitivities (largest ``|elasticity|`` first, fields whose +- design
+    cannot be built or evaluated last with their reason) and the fields that cannot
+    move. ``base`` is the evaluated ``machine`` (computed if not given).
+    """
+    if not 0.0 < step < 0.5:
+        raise ValueError(f"step must be in (0, 0.5), got {step}")
+    base = base if base is not None else evaluate_many([machine])[0]
+    if isinstance(base, Exception):
+        raise base
+    fields = design_fields(machine, pattern)
+    fixed = [f for f in fields if not f.movable]
+    todo, designs, notes = [], [], {}
+    for f in (f for f in fields if f.movable):
+        try:
+            pair = [with_field(machine, f.path, f.value * (1.0 + k * step)) for k in (-1, 1)]
+        except SlidesError as exc:
+            notes[f.path] = f"a +-{step:.0%} step is not a valid design ({exc.message})"
+            continue
+        todo.append(f)
+        designs.extend(pair)
+    results = _evaluate(designs, memory_budget)
+    fc0 = base.cutoff_hz
+    u0 = _utilisations(base)
+    out = []
+    dlnp = math.log((1 + step) / (1 - step))
+    res = tn.kxp_resolution()
+    for i, f in enumerate(todo):
+        lo, hi = results[2 * i], results[2 * i + 1]
+        if isinstance(lo, Exception) or isinstance(hi, Exception):
+            bad = lo if isinstance(lo, Exception) else hi
+            msg = bad.line() if isinstance(bad, SlidesError) else str(bad)
+            notes[f.path] = f"the model cannot evaluate a +-{step:.0%} step ({msg})"
+            continue
+        flo, fhi = lo.cutoff_hz, hi.cutoff_hz
+        sig_lo, sig_hi = _signature(limited_by(lo)), _signature(limited_by(hi))
+        smooth = sig_lo == sig_hi
+        kink = (
+            "" if smooth else f"-{step:.0%}: {_sig_text(sig_lo)}; +{step:.0%}: {_sig_text(sig_hi)}"
+        )
+        resolved = True
+        if fc0 is None or flo is None or fhi is None:
+            e = d10 = None
+            note = "no cut-off at one of the steps"
+        else:
+            e = (math.log(fhi) - math.log(flo)) / dlnp
+            d10 = e * 0.1 * fc0
+            note = ""
+            resolved = abs(math.log(fhi / flo)) >= math.log1p(res)
+            a, b = min(flo, fhi), max(flo, fhi)
+            if smooth and not (a * (1 - OUTSIDE) <= fc0 <= b * (1 + OUTSIDE)):
+                smooth = False
+                kink = (
+                    f"the design's cut-off {fc0:.2f} Hz lies outside the steps' {flo:.2f} / "
+                    f"{fhi:.2f} Hz (a step of the tuner's kxp grid inside the interval)"
+                )
+        ulo, uhi = _utilisations(lo), _utilisations(hi)
+        cons = {k: (uhi[k] - ulo[k]) / (2 * step) * 0.1 for k in u0}
+        out.append(
+            Sensitivity(
+                f.path,
+                float(f.value),
+                f.unit,
+                step,
+                e,
+                d10,
+                cons,
+                smooth,
+                flo,
+                fhi,
+                kink,
+                note,
+                resolved,
+            )
+        )
+    out.sort(key=lambda s: -abs(s.elasticity) if s.elasticity is not None else 1.0)
+    for path, why in notes.items():
+        f = next(x for x in fields if x.path == path)
+        fixed.append(DesignField(f.path, f.value, f.unit, False, why))
+    return out, fixed
+
+
+def _sig_text(sig: tuple) -> str:
+    cut, kxp, names = sig
+    return f"cut-off axis {cut}, kxp axis {kxp}, limits {'/'.join(map(str, names))}"
+
+
+# --------------------------------------------------------------------------- suggestions
+@dataclass(frozen=True)
+class Suggestion:
+    """One change: ``field`` from ``value`` to ``new_value`` (SI), the cut-off the
+    elasticity predicts and the one the exact re-evaluation gives, its constraints'
+    worst utilisation ``max_utilisation`` (<= 1: all satisfied)."""
+
+    field: str
+    unit: str
+    value: float
+    new_value: float
+    change: float
+    predicted_cutoff_hz: float
+    actual_cutoff_hz: float
+    max_utilisation: float
+    worst_constraint: str
+    limited_by: str | None
+
+    def as_dict(self) -> dict:
+        return {
+            "field": self.field,
+            "unit": self.unit,
+            "value": self.value,
+            "new_value": self.new_value,
+            "change": self.change,
+            "predicted_cutoff_hz": self.predicted_cutoff_hz,
+            "actual_cutoff_hz": self.actual_cutoff_hz,
+            "max_utilisation": self.max_utilisation,
+            "worst_constraint": self.worst_constraint,
+            "limited_by": self.limited_by,
+        }
+
+
+def _is_requirement(path: str) -> bool:
+    return any(fnmatch.fnmatchcase(path, g) for g in REQUIREMENTS)
+
+
+def suggestions(
+    machine: Machine,
+    sens: list[Sensitivity],
+    base: MachineResult,
+    *,
+    step: float = SUGGESTION_STEP,
+    count: int = SUGGESTIONS,
+    memory_budget: int = tn.MEMORY_BUDGET,
+) -> list[Suggestion]:
+    """The ``count`` changes of ``step`` (in the direction that raises the cut-off) with
+    the largest predicted gain whose exact evaluation is stable and meets every
+    constraint; requirement fields (:data:`REQUIREMENTS`) are never suggested."""
+    fc0 = base.cutoff_hz
+    if fc0 is None:
+        return []
+    cands = [
+        s
+        for s in sens
+        if s.elasticity is not None and s.elasticity != 0.0 and not _is_requirement(s.field)
+    ]
+    cands.sort(key=lambda s: -abs(s.elasticity))
+    picked, designs = [], []
+    for s in cands[:CANDIDATES]:
+        k = 1.0 + math.copysign(step, s.elasticity)
+        try:
+            designs.append(with_field(machine, s.field, s.value * k))
+        except SlidesError:
+            continue
+        picked.append((s, k))
+    results = _evaluate(designs, memory_budget)
+    out = []
+    for (s, k), res in zip(picked, results, strict=True):
+        if isinstance(res, Exception) or not res.feasible or res.cutoff_hz is None:
+            continue
+        u = _utilisations(res)
+        worst = max(u, key=u.get)
+        out.append(
+            Suggestion(
+                s.field,
+                s.unit,
+                s.value,
+                s.value * k,
+                k - 1.0,
+                fc0 * (1.0 + s.elasticity * math.log(k)),
+                res.cutoff_hz,
+                u[worst],
+                worst,
+                limited_by(res).label,
+            )
+        )
+        if len(out) == count:
+            break
+    return out
+
+
+# --------------------------------------------------------------------------- explain
+@dataclass(frozen=True)
+class Explanation:
+    """:func:`explain`'s result: the evaluated design, its limits, its sensitivities
+    (largest first), the fields that cannot move and the suggestions."""
+
+    machine: Machine
+    result: MachineResult
+    limited_by: LimitedBy
+    sensitivities: tuple[Sensitivity, ...]
+    fixed: tuple[DesignField, ...]
+    suggestions: tuple[Suggestion, ...]
+    step: float
+
+    @property
+    def machine_cutoff_hz(self) -> float | None:
+        return self.result.cutoff_hz
+
+    def as_dict(self) -> dict:
+        return {
+            "machine_cutoff_hz": self.machine_cutoff_hz,
+            "limited_by": self.limited_by.as_dict(),
+            "sensitivities": [s.as_dict() for s in self.sensitivities],
+            "not_movable": [
+                {"field": f.path, "value": f.value, "unit": f.unit, "why": f.why}
+                for f in self.fixed
+            ],
+            "suggestions": [s.as_dict() for s in self.suggestions],
+        }
+
+
+def explain(
+    machine: Machine,
+    *,
+    fields: str | None = None,
+    step: float = STEP,
+    memory_budget: int = tn.MEMORY_BUDGET,
+) -> Explanation:
+    """Evaluate ``machine`` and explain its cut-off (module docstring).
+
+    ``fields`` is a glob over the dotted field paths (``axes.*.screw.*``); None: all.
+    """
+    base = evaluate_many([machine], memory_budget=memory_budget)[0]
+    if isinstance(base, Exception):
+        raise base
+    sens, fixed = sensitivities(
+        machine, base=base, pattern=fields, step=step, memory_budget=memory_budget
+    )
+    sugg = suggestions(machine, sens, base, memory_budget=memory_budget)
+    return Explanation(
+        machine, base, limited_by(base), tuple(sens), tuple(fixed), tuple(sugg), step
+    )
+
+
+__all__ = [
+    "AXES",
+    "AxisLimit",
+    "DesignField",
+    "Dynamics",
+    "Explanation",
+    "LimitedBy",
+    "Sensitivity",
+    "Suggestion",
+    "design_fields",
+    "dynamics",
+    "explain",
+    "limited_by",
+    "sensitivities",
+    "suggestions",
+    "with_field",
+]
