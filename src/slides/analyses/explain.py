@@ -33,7 +33,7 @@ import numpy as np
 from pydantic import BaseModel
 
 from slides.effects.registry import machine_from_data
-from slides.errors import SlidesError
+from slides.errors import SlidesError, ValidationError
 from slides.model.design import Machine
 from slides.model.units import UnitTag
 from slides.physics import control_blocks as cb
@@ -439,9 +439,10 @@ class Sensitivity:
     differ in cut-off axis, kxp axis or an axis's binding limit, or when the design's
     own cut-off lies outside the two steps' by more than :data:`OUTSIDE` (a step of the
     tuner's kxp grid inside the interval); ``kink`` says which. ``resolved`` False when
-    the cut-off changes across the interval by less than one step of the tuner's kxp
-    grid (:func:`slides.stages.tuning.kxp_resolution`): such an elasticity is within
-    the tuner's resolution. ``cutoff_minus_hz``/``cutoff_plus_hz``: the two evaluations.
+    kxp moved between the two steps by one grid step of the tuner's kxp grid
+    (:func:`slides.stages.tuning.kxp_resolution`) and the cut-off by less than two such
+    steps: the elasticity then measures one step of that staircase, not the slope (with kxp unchanged the cut-off moves
+    continuously with the plant and the speed loop's gains). ``cutoff_minus_hz``/``cutoff_plus_hz``: the two evaluations.
     """
 
     field: str
@@ -519,6 +520,12 @@ def sensitivities(
     if isinstance(base, Exception):
         raise base
     fields = design_fields(machine, pattern)
+    if pattern is not None and not fields:
+        raise ValidationError(
+            f"no design field matches {pattern!r}; expected a glob over dotted paths such "
+            "as axes.*.screw.* or axes.z.masses.slide",
+            field="--fields",
+        )
     fixed = [f for f in fields if not f.movable]
     todo, designs, notes = [], [], {}
     for f in (f for f in fields if f.movable):
@@ -556,7 +563,11 @@ def sensitivities(
             e = (math.log(fhi) - math.log(flo)) / dlnp
             d10 = e * 0.1 * fc0
             note = ""
-            resolved = abs(math.log(fhi / flo)) >= math.log1p(res)
+            k_lo, k_hi = _kxp(lo), _kxp(hi)
+            if k_lo and k_hi:
+                steps = abs(math.log(k_hi / k_lo)) / math.log1p(res)
+                big = abs(math.log(fhi / flo)) >= 2 * math.log1p(res)
+                resolved = steps < 0.5 or steps >= 2.0 or big
             a, b = min(flo, fhi), max(flo, fhi)
             if smooth and not (a * (1 - OUTSIDE) <= fc0 <= b * (1 + OUTSIDE)):
                 smooth = False
@@ -588,6 +599,14 @@ def sensitivities(
         f = next(x for x in fields if x.path == path)
         fixed.append(DesignField(f.path, f.value, f.unit, False, why))
     return out, fixed
+
+
+def _kxp(res: MachineResult) -> float | None:
+    """The machine's kxp: the shared one, else the cut-off axis's."""
+    if res.shared_kxp is not None:
+        return res.shared_kxp
+    ca = res.cutoff_axis
+    return None if ca is None else res.axes[ca].closed_loop.gains.kxp
 
 
 def _sig_text(sig: tuple) -> str:
@@ -709,9 +728,19 @@ class Explanation:
         return {
             "machine_cutoff_hz": self.machine_cutoff_hz,
             "limited_by": self.limited_by.as_dict(),
-            "sensitivities": [s.as_dict() for s in self.sensitivities],
-            "not_movable": [
-                {"field": f.path, "value": f.value, "unit": f.unit, "why": f.why}
+            "sensitivities": [s.as_dict() for s in self.sensitivities]
+            + [
+                {
+                    "field": f.path,
+                    "movable": False,
+                    "value": f.value,
+                    "unit": f.unit,
+                    "elasticity": None,
+                    "cutoff_change_hz_per_10pct": None,
+                    "constraints": {},
+                    "smooth": None,
+                    "note": f.why,
+                }
                 for f in self.fixed
             ],
             "suggestions": [s.as_dict() for s in self.suggestions],

@@ -47,6 +47,7 @@ def _register():
         compare,
         diagnose,
         disturbance,
+        explain,
         export_frf,
         lobes,
         run,
