@@ -1,0 +1,134 @@
+"""Issue 15: explain a design (slides.analyses.explain, slides.stages.tuning.binding_limits)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from slides.analyses.explain import design_fields, explain, limited_by, with_field
+from slides.model.design import Gains, Machine
+from slides.pipeline import evaluate
+from slides.stages import tuning as tn
+from slides.stages.closed_loop import closed_loop
+
+
+@pytest.fixture(scope="module")
+def explained(baseline):
+    return explain(baseline)
+
+
+def _value(cl, name: str) -> float:
+    return {
+        "speed_phase_margin": cl.speed_margins.phase_margin_deg,
+        "speed_gain_margin": cl.speed_margins.gain_margin_db,
+        "position_phase_margin": cl.position_margins.phase_margin_deg,
+        "position_gain_margin": cl.position_margins.gain_margin_db,
+        "peak": cl.peak_db,
+    }[name]
+
+
+def test_issue15_limited_by_names_a_real_limit_for_the_baseline(baseline, baseline_result):
+    """The binding limit of each tuned axis is one of the tuner's limits; it holds at the
+    tuned gains and fails at the reported kxp headroom, checked independently on the
+    dense grid by closed_loop (not by binding_limits' own arithmetic)."""
+    lb = limited_by(baseline_result)
+    lim = baseline.tuning
+    assert lb.cutoff_axis == baseline_result.cutoff_axis
+    assert lb.kxp_axis == baseline_result.limiting_axis
+    for name, a in lb.axes.items():
+        b = a.binding
+        assert b is not None and b.kxp is not None, a.sentence
+        assert b.kxp.name in tn.LIMIT_NAMES
+        assert all(v.ok for v in b.values)  # the tuned gains meet every limit
+        ar = baseline_result.axes[name]
+        g = ar.closed_loop.gains
+        limit = {v.name: v.limit for v in b.values}[b.kxp.name]
+        sign = -1.0 if b.kxp.name == "peak" else 1.0
+        at = closed_loop(ar.blocks, g, omega=ar.closed_loop.omega)
+        assert sign * (_value(at, b.kxp.name) - limit) >= 0
+        pushed = Gains(kxp=g.kxp * b.kxp_headroom, kvp=g.kvp, tn=g.tn)
+        over = closed_loop(ar.blocks, pushed, omega=ar.closed_loop.omega)
+        assert sign * (_value(over, b.kxp.name) - limit) < 0
+        assert not tn.within_limits(over, lim)
+        assert f"{a.cutoff_hz:.1f} Hz" in a.sentence and name in a.sentence
+        assert a.dynamics is not None and a.dynamics.kind
+    assert lb.label == f"{lb.kxp_axis}:{lb.axes[lb.kxp_axis].limit_name}"
+    assert f"{baseline_result.cutoff_hz:.1f} Hz" in lb.sentence
+
+
+def test_issue15_top_elasticity_matches_an_independent_rerun(baseline, explained):
+    """The top elasticity predicts the cut-off of the +10 % design, evaluated on its own
+    (pipeline.evaluate of a design built from the model dump, not through explain).
+
+    Tolerance: the elasticity is a secant over +-5 %, so a +10 % step adds curvature
+    (20 % of the prediction), and every evaluation's kxp lies on the tuner's log grid
+    (tuning.kxp_resolution, 3.3 %), which moves the cut-off by up to that fraction.
+    """
+    top = explained.sensitivities[0]
+    assert top.elasticity is not None and top.elasticity != 0.0
+    assert all(
+        abs(s.elasticity) <= abs(top.elasticity)
+        for s in explained.sensitivities
+        if s.elasticity is not None
+    )
+    data = baseline.model_dump()
+    node = data
+    *parents, last = top.field.split(".")
+    for p in parents:
+        node = node[int(p)] if isinstance(node, list) else node[p]
+    node[last] = top.value * 1.10
+    fc0 = evaluate(baseline).cutoff_hz
+    fc = evaluate(Machine.model_validate(data)).cutoff_hz
+    predicted = top.elasticity * 0.10 * fc0
+    assert top.cutoff_change_hz_per_10pct == pytest.approx(predicted)
+    tol = 0.2 * abs(predicted) + tn.kxp_resolution() * fc0
+    assert abs((fc - fc0) - predicted) <= tol, (top.field, fc - fc0, predicted, tol)
+    assert math.copysign(1, fc - fc0) == math.copysign(1, predicted)
+
+
+def test_issue15_sensitivities_cover_every_numeric_field(baseline, explained):
+    movable = {f.path for f in design_fields(baseline) if f.movable}
+    listed = {s.field for s in explained.sensitivities}
+    fixed = {f.path: f.why for f in explained.fixed}
+    assert movable == listed | {p for p in fixed if p in movable}
+    # a duty fraction alone breaks the sum of the fractions: listed, with the reason
+    assert "sum to" in fixed["axes.z.duty.steps.0.fraction"]
+    assert fixed["axes.z.drive.dsc"].startswith("a choice")
+    assert fixed["tuning.shared_kxp"].startswith("a choice")
+    s = next(s for s in explained.sensitivities if s.field == "axes.x.screw.diameter")
+    assert s.value == pytest.approx(0.032) and s.unit == "m"  # SI
+    # every constraint of both axes has its change; a thicker x screw changes x's
+    assert len(s.constraints) == 18 and s.constraints["x.buckling"] < 0
+    assert s.constraints["z.buckling"] == 0.0
+    # the peak torque (the worse motor check here) does not enter the loop
+    rated = next(s for s in explained.sensitivities if s.field == "axes.x.motor.peak_torque")
+    assert rated.elasticity == 0.0 and rated.constraints["x.motor_torque"] < 0
+
+
+def test_issue15_non_smooth_fields_are_flagged(explained):
+    """A field whose +- designs switch an axis's binding limit is not smooth, and the
+    kink names both sides."""
+    for s in explained.sensitivities:
+        if s.kink.startswith("-"):
+            assert not s.smooth and "+5%" in s.kink
+    flagged = [s for s in explained.sensitivities if not s.smooth]
+    assert flagged, "the baseline has fields at a kink (tuning.position_phase_margin_deg)"
+
+
+def test_issue15_suggestions_are_feasible_and_re_evaluated(baseline, explained):
+    assert 1 <= len(explained.suggestions) <= 3
+    fc0 = explained.machine_cutoff_hz
+    for g in explained.suggestions:
+        assert not g.field.startswith(("tuning.", "axes.z.constraints", "axes.x.constraints"))
+        res = evaluate(with_field(baseline, g.field, g.new_value))
+        assert res.feasible
+        assert res.cutoff_hz == pytest.approx(g.actual_cutoff_hz)
+        assert g.max_utilisation <= 1.0 + 1e-9
+        assert abs(g.new_value / g.value - 1.0) == pytest.approx(0.10)
+        assert g.predicted_cutoff_hz > fc0
+
+
+def test_issue15_fields_glob(baseline):
+    ex = explain(baseline, fields="axes.x.screw.*")
+    assert ex.sensitivities and all(s.field.startswith("axes.x.screw.") for s in ex.sensitivities)
