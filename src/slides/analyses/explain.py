@@ -139,6 +139,20 @@ class LimitedBy:
         }
 
 
+def limit_label(res: MachineResult) -> str | None:
+    """:attr:`LimitedBy.label` of ``res`` without the rest of :func:`limited_by` (one
+    axis's kxp push): what a sweep records per case."""
+    axis = res.limiting_axis if res.shared_kxp is not None else res.cutoff_axis
+    if axis is None or res.cutoff_hz is None:
+        return None
+    a = res.axes[axis]
+    if a.tuning is None:
+        return "gains given"
+    cl = a.closed_loop
+    b = tn.binding_limits(a.blocks, cl.gains, res.machine.tuning, omega=cl.omega, push_kvp=False)
+    return f"{axis}:{b.kxp.name if b.kxp is not None else 'kxp_max'}"
+
+
 def _limit_dict(v: tn.LimitValue | None) -> dict | None:
     if v is None:
         return None
@@ -782,6 +796,7 @@ __all__ = [
     "design_fields",
     "dynamics",
     "explain",
+    "limit_label",
     "limited_by",
     "sensitivities",
     "suggestions",

@@ -956,7 +956,9 @@ def _slack(rows, limits):
     return s
 
 
-def binding_limits(blocks: LoopBlocks, gains: Gains, lim: Tuning, *, omega=None) -> Binding:
+def binding_limits(
+    blocks: LoopBlocks, gains: Gains, lim: Tuning, *, omega=None, push_kvp: bool = True
+) -> Binding:
     """Which of the tuner's limits binds at ``gains``: each limit's value on the dense
     grid of :func:`closed_loop` (``omega`` [rad/s], default
     :func:`~slides.stages.closed_loop.default_omega`), and the first one to fail as kxp
@@ -965,7 +967,8 @@ def binding_limits(blocks: LoopBlocks, gains: Gains, lim: Tuning, *, omega=None)
     The tuner maximises the cut-off subject to these limits and takes kxp just below
     the first infeasible value (:meth:`Evaluator.kxp_limit`), so the limit that fails
     first when kxp rises is the one that set it; an axis whose kxp was set by the other
-    axis (shared kxp) shows headroom.
+    axis (shared kxp) shows headroom. ``push_kvp=False`` skips the kvp push (``kvp``
+    None, ``kvp_headroom`` NaN).
     """
     from slides.stages.closed_loop import default_omega
 
@@ -1013,5 +1016,5 @@ def binding_limits(blocks: LoopBlocks, gains: Gains, lim: Tuning, *, omega=None)
         return v, float(f[j])
 
     kxp_v, kxp_h = push(gains.kvp, gains.kxp, "kxp")
-    kvp_v, kvp_h = push(gains.kvp, gains.kxp, "kvp")
+    kvp_v, kvp_h = push(gains.kvp, gains.kxp, "kvp") if push_kvp else (None, float("nan"))
     return Binding(values, kxp_v, kxp_h, kvp_v, kvp_h, criterion)

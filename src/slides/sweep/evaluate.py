@@ -49,13 +49,18 @@ def record(machine: Machine) -> dict[str, Any]:
 
 
 def flatten(machine: Machine, res) -> dict[str, Any]:
-    """The record of ``machine`` from its :class:`~slides.pipeline.MachineResult`."""
+    """The record of ``machine`` from its :class:`~slides.pipeline.MachineResult`;
+    ``limited_by`` is the axis and tuning limit that bind the machine
+    (:func:`slides.analyses.explain.limit_label`, e.g. ``z:peak``)."""
+    from slides.analyses.explain import limit_label
+
     rec: dict[str, Any] = {
         "name": machine.name,
         "cutoff_hz": _r(res.cutoff_hz, 3),
         "cutoff_axis": res.cutoff_axis,
         "kxp_per_s": _r(res.shared_kxp, 3),
         "kxp_limiting_axis": res.limiting_axis,
+        "limited_by": limit_label(res),
     }
     z = machine.axes.z.drive
     rec.update(position_clock_hz=z.position_clock, speed_clock_hz=z.speed_clock, dsc=z.dsc)

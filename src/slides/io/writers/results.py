@@ -20,6 +20,7 @@ BASE_COLUMNS = [
     "x_cutoff_hz",
     "kxp_per_s",
     "kxp_limiting_axis",
+    "limited_by",
     "z_diameter_mm",
     "z_lead_mm",
     "x_diameter_mm",
@@ -134,8 +135,8 @@ def ranking_markdown(r: Ranking, *, title: str, top: int = 30) -> str:
             f"## Feasible designs by machine cut-off (top {len(shown)} of {len(r.feasible)})",
             "",
             "| # | name | design | machine cut-off (Hz) | z / x cut-off (Hz) | kxp (1/s), set by "
-            "| mass ratio z / x | max utilisation (check) |",
-            "| ---: | --- | --- | ---: | --- | --- | --- | ---: |",
+            "| limited by | mass ratio z / x | max utilisation (check) |",
+            "| ---: | --- | --- | ---: | --- | --- | --- | --- | ---: |",
         ]
         for i, rec in enumerate(shown, 1):
             util, which = max(
@@ -150,6 +151,7 @@ def ranking_markdown(r: Ranking, *, title: str, top: int = 30) -> str:
                 f"| {i} | {rec['name']}{_aliases(rec)} | {_design(rec)} | {rec['cutoff_hz']:.1f} "
                 f"| {rec['z_cutoff_hz']:.1f} / {rec['x_cutoff_hz']:.1f} "
                 f"| {_fmt(rec.get('kxp_per_s'))} ({rec.get('kxp_limiting_axis') or '-'}) "
+                f"| {rec.get('limited_by') or '-'} "
                 f"| {rec['z_mass_ratio']:.3f} / {rec['x_mass_ratio']:.3f} | {util:.2f} ({which}) |"
             )
         out.append("")
