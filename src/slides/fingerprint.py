@@ -7,7 +7,15 @@ import hashlib
 from pathlib import Path
 
 #: the parts of the package whose code decides a case's result
-MODEL_PARTS = ("model", "physics", "stages", "effects", "pipeline.py", "sweep/evaluate.py")
+MODEL_PARTS = (
+    "model",
+    "physics",
+    "stages",
+    "effects",
+    "pipeline.py",
+    "sweep/evaluate.py",
+    "analyses/explain.py",  # the records' limited_by (issue 15)
+)
 
 
 @functools.cache

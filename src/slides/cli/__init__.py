@@ -50,6 +50,7 @@ def _register():
         explain,
         export_frf,
         lobes,
+        report,
         run,
         schema,
         search,

@@ -1,0 +1,428 @@
+"""``slides report``: one self-contained HTML file a colleague can open (issue 15).
+
+For a study folder (``results/<study>``, its ``ranking.csv``) or one design file: the
+ranking (sortable, a few lines of inline JavaScript), the Pareto front, the best
+designs' Bode plots and constraint utilisations, the explain summary of the best
+design (:func:`slides.analyses.explain.explain`), the study definition (or the design
+file) and the model version. Images are PNG (matplotlib) embedded as base64; no server,
+no file beside it.
+
+The best designs of a study are re-evaluated: their designs are found by the case key
+of ``ranking.csv`` among the cases of the study file (``--study``, else the study of
+that name in ``configs/``) or, for the ``designs`` group, among the design files there.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from slides.errors import InputFileError, SlidesError
+from slides.files import read_text
+
+#: ranking columns the HTML table shows (all rows of ranking.csv)
+COLUMNS = (
+    ("rank", "#"),
+    ("name", "name"),
+    ("status", "status"),
+    ("cutoff_hz", "cut-off [Hz]"),
+    ("cutoff_axis", "cut-off axis"),
+    ("z_cutoff_hz", "z [Hz]"),
+    ("x_cutoff_hz", "x [Hz]"),
+    ("kxp_per_s", "kxp [1/s]"),
+    ("kxp_limiting_axis", "kxp set by"),
+    ("limited_by", "limited by"),
+    ("z_diameter_mm", "z d0 [mm]"),
+    ("z_lead_mm", "z lead [mm]"),
+    ("x_diameter_mm", "x d0 [mm]"),
+    ("x_lead_mm", "x lead [mm]"),
+    ("position_clock_hz", "Tp clock [Hz]"),
+    ("speed_clock_hz", "Tv clock [Hz]"),
+    ("dsc", "DSC"),
+    ("max_utilisation", "max utilisation"),
+)
+#: best designs shown with Bode plots and utilisations
+TOP = 3
+#: sensitivities listed in the explain summary
+SENSITIVITIES = 10
+
+STYLE = """
+body{font-family:system-ui,sans-serif;margin:2em;max-width:1300px;color:#222}
+table{border-collapse:collapse;font-size:13px;margin:.5em 0 1.5em}
+th,td{border:1px solid #ccc;padding:2px 6px;text-align:right}
+td.t,th.t{text-align:left;white-space:nowrap}
+.scroll{max-height:480px;overflow:auto;display:inline-block;border:1px solid #ccc}
+table.sortable th{cursor:pointer;background:#eef}
+.bar{display:inline-block;height:9px;background:#4a8;margin-right:4px;vertical-align:middle}
+.bad{background:#d44}
+pre{background:#f6f6f6;padding:1em;overflow:auto;font-size:12px}
+#js-errors{color:#b00;white-space:pre}
+img{max-width:100%}
+"""
+
+ERROR_HOOK = """window.onerror=function(msg,src,line){var e=document.getElementById('js-errors');
+if(e){e.hidden=false;e.textContent+=msg+' (line '+line+')\\n';}
+document.documentElement.setAttribute('data-js-error','1');};"""
+
+SORT_JS = """document.querySelectorAll('table.sortable').forEach(function(t){
+t.querySelectorAll('th').forEach(function(th,i){th.addEventListener('click',function(){
+var b=t.tBodies[0],rows=Array.from(b.rows),asc=th.getAttribute('data-asc')!=='1';
+th.setAttribute('data-asc',asc?'1':'0');
+rows.sort(function(a,c){var x=a.cells[i].textContent,y=c.cells[i].textContent,
+nx=parseFloat(x),ny=parseFloat(y),r=(isNaN(nx)||isNaN(ny))?x.localeCompare(y):nx-ny;
+return asc?r:-r;});rows.forEach(function(r){b.appendChild(r);});});});});
+document.body.setAttribute('data-ready','1');"""
+
+
+@dataclass(frozen=True)
+class Source:
+    """What a report is made from."""
+
+    title: str
+    kind: str  # "study" or "design"
+    records: list
+    definition_name: str
+    definition_text: str
+    machines: dict  # case key -> Machine (the designs the report can re-evaluate)
+    objective: str
+    sense: str
+    inputs: tuple
+
+
+def _esc(x) -> str:
+    return html.escape("" if x is None else str(x))
+
+
+def _png(data: bytes, alt: str) -> str:
+    return f'<img alt="{_esc(alt)}" src="data:image/png;base64,{base64.b64encode(data).decode()}">'
+
+
+def _value(text: str):
+    if text == "":
+        return None
+    if text in ("yes", "no"):
+        return text == "yes"
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def read_ranking(folder: Path) -> list[dict]:
+    """The records of ``folder/ranking.csv`` (numbers as floats, yes/no as booleans)."""
+    path = folder / "ranking.csv"
+    if not path.is_file():
+        raise InputFileError(
+            "no ranking.csv here; expected a study folder written by slides sweep "
+            "(results/<study>) or a design file",
+            source=str(folder),
+        )
+    rows = list(csv.DictReader(read_text(path).splitlines()))
+    if not rows or "cutoff_hz" not in rows[0]:
+        raise InputFileError("not a slides ranking (no cutoff_hz column)", source=str(path))
+    return [{k: _value(v) for k, v in r.items()} for r in rows]
+
+
+def _find_study(folder: Path, study: Path | None) -> Path | None:
+    from slides.io.readers.yaml_files import read_yaml
+
+    if study is not None:
+        return study
+    for d in (folder.resolve().parent.parent / "configs", Path("configs")):
+        for p in sorted(d.glob("*.yaml")) if d.is_dir() else []:
+            try:
+                data = read_yaml(p)
+            except SlidesError:
+                continue
+            if data.get("kind") == "study" and data.get("name") == folder.name:
+                return p
+    return None
+
+
+def _design_files(folder: Path) -> dict:
+    from slides.io.readers.designs import load_machine
+    from slides.io.readers.yaml_files import read_yaml
+    from slides.sweep.cases import design_key
+
+    out = {}
+    for d in (folder.resolve().parent.parent / "configs", Path("configs")):
+        for p in sorted(d.glob("*.yaml")) if d.is_dir() else []:
+            try:
+                if read_yaml(p).get("kind") == "study":
+                    continue
+                m = load_machine(p)
+            except SlidesError:
+                continue
+            out.setdefault(design_key(m), m)
+    return out
+
+
+def study_source(folder: Path, *, study: Path | None = None) -> Source:
+    """A results folder, its study file (found or given) and the designs of its cases."""
+    from slides.io.readers.study import load_study
+    from slides.sweep.ranking import DEFAULT_OBJECTIVE
+    from slides.sweep.study import generate
+
+    folder = Path(folder)
+    records = read_ranking(folder)
+    path = _find_study(folder, study)
+    objective, sense = DEFAULT_OBJECTIVE, "min"
+    inputs = [folder / "ranking.csv"]
+    if path is not None:
+        st, base = load_study(path)
+        machines = {c.key: c.machine for c in generate(st, base, source=str(path)) if c.machine}
+        objective, sense = st.pareto.objective, st.pareto.sense
+        title = st.description or f"Study {st.name}"
+        text = read_text(path)
+        name = str(path)
+        inputs.append(path)
+    else:
+        machines = _design_files(folder) if folder.name == "designs" else {}
+        title = "Design files ranked by machine cut-off" if machines else f"Study {folder.name}"
+        name = "design files" if machines else "(study file not found; give --study)"
+        text = "\n".join(f"{m.name}" for m in machines.values())
+    return Source(title, "study", records, name, text, machines, objective, sense, tuple(inputs))
+
+
+def design_source(path: Path) -> Source:
+    """One design file: its record, its text and the machine."""
+    from slides.io.outputs import design_inputs
+    from slides.io.readers.designs import load_machine
+    from slides.io.readers.yaml_files import read_yaml
+    from slides.pipeline import evaluate
+    from slides.sweep.cases import design_key
+    from slides.sweep.evaluate import flatten
+    from slides.sweep.ranking import DEFAULT_OBJECTIVE
+
+    path = Path(path)
+    if read_yaml(path).get("kind") == "study":
+        raise InputFileError(
+            "this is a study file; run slides sweep on it and report its results folder",
+            source=str(path),
+        )
+    m = load_machine(path)
+    key = design_key(m)
+    rec = flatten(m, evaluate(m)) | {"key": key, "rank": 1}
+    text = "\n\n".join(f"# {p}\n{read_text(p)}" for p in design_inputs(path))
+    return Source(
+        f"Design {m.name}",
+        "design",
+        [rec],
+        str(path),
+        text,
+        {key: m},
+        DEFAULT_OBJECTIVE,
+        "min",
+        tuple(design_inputs(path)),
+    )
+
+
+def _max_util(rec: dict):
+    vals = [(v, k) for k, v in rec.items() if k.endswith("_utilisation") and v is not None]
+    if not vals:
+        return None
+    v, k = max(vals)
+    return f"{v:.2f} ({k.removesuffix('_utilisation').replace('_', ' ', 1)})"
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def ranking_table(records: list[dict]) -> str:
+    head = "".join(
+        f'<th class="{"t" if k in ("name", "status", "limited_by") else ""}">{_esc(t)}</th>'
+        for k, t in COLUMNS
+    )
+    rows = []
+    for r in records:
+        cells = []
+        for k, _ in COLUMNS:
+            v = _max_util(r) if k == "max_utilisation" else r.get(k)
+            cls = ' class="t"' if k in ("name", "status", "limited_by") else ""
+            cells.append(f"<td{cls}>{_esc(_fmt(v))}</td>")
+        rows.append("<tr>" + "".join(cells) + "</tr>")
+    return (
+        f'<div class="scroll"><table class="sortable" id="ranking"><thead><tr>{head}</tr>'
+        "</thead><tbody>" + "\n".join(rows) + "</tbody></table></div>"
+    )
+
+
+def _ranking(records: list[dict], objective: str, sense: str):
+    from slides.sweep.ranking import rank
+
+    return rank(records, objective=objective, sense=sense)
+
+
+def _plot_bytes(draw, name: str) -> bytes:
+    with tempfile.TemporaryDirectory(prefix="slides-report-") as tmp:
+        return draw(Path(tmp) / name).read_bytes()
+
+
+def pareto_png(ranking, title: str) -> bytes:
+    from slides.io.plots.pareto import pareto_plot
+
+    return _plot_bytes(lambda p: pareto_plot(ranking, p, title=title), "pareto.png")
+
+
+def bode_png(result) -> bytes:
+    from slides.io.plots.bode import bode_machine
+
+    return _plot_bytes(lambda p: bode_machine(result, p), "bode.png")
+
+
+def utilisation_table(result) -> str:
+    from slides.stages.constraints import NAMES
+
+    head = "<th class='t'>check</th>" + "".join(f"<th>{_esc(n)}</th>" for n in result.axes)
+    rows = []
+    for name in NAMES:
+        cells = []
+        for a in result.axes.values():
+            c = a.constraints.get(name)
+            u = c.utilisation
+            w = max(0, min(100, round(u * 100)))
+            cls = "bar" if c.ok else "bar bad"
+            cells.append(f'<td><span class="{cls}" style="width:{w}px"></span>{u:.3f}</td>')
+        rows.append(f"<tr><td class='t'>{_esc(name)}</td>{''.join(cells)}</tr>")
+    return f"<table class='utilisation'><tr>{head}</tr>{''.join(rows)}</table>"
+
+
+def explain_section(ex) -> str:
+    lb = ex.limited_by
+    parts = [f"<p id='limited-by'>{_esc(lb.sentence)}</p><ul>"]
+    parts += [f"<li>{_esc(a.sentence)}</li>" for a in lb.axes.values()]
+    parts.append("</ul>")
+    sens = [s for s in ex.sensitivities if s.elasticity is not None][:SENSITIVITIES]
+    parts.append(
+        f"<h3>Sensitivities (+-{ex.step:.0%}, re-tuned; top {len(sens)})</h3>"
+        "<table class='sortable' id='sensitivities'><thead><tr><th class='t'>field</th>"
+        "<th>value (SI)</th><th class='t'>unit</th><th>elasticity</th><th>Hz per +10 %</th>"
+        "<th class='t'>smooth</th></tr></thead><tbody>"
+    )
+    for s in sens:
+        parts.append(
+            f"<tr><td class='t'>{_esc(s.field)}</td><td>{s.value:.4g}</td>"
+            f"<td class='t'>{_esc(s.unit)}</td><td>{s.elasticity:+.3f}</td>"
+            f"<td>{s.cutoff_change_hz_per_10pct:+.2f}</td>"
+            f"<td class='t'>{'yes' if s.smooth else 'no'}</td></tr>"
+        )
+    parts.append("</tbody></table><h3>Suggestions (re-evaluated exactly)</h3><ol>")
+    for g in ex.suggestions:
+        parts.append(
+            f"<li>{_esc(g.field)} {g.value:.4g} &rarr; {g.new_value:.4g} {_esc(g.unit)} "
+            f"({g.change:+.0%}): predicted {g.predicted_cutoff_hz:.2f} Hz, actual "
+            f"{g.actual_cutoff_hz:.2f} Hz; worst constraint {_esc(g.worst_constraint)} "
+            f"{g.max_utilisation:.2f}</li>"
+        )
+    if not ex.suggestions:
+        parts.append("<li>none keeps every constraint</li>")
+    parts.append("</ol>")
+    return "\n".join(parts)
+
+
+def render(src: Source, *, top: int = TOP, fields: str | None = None) -> str:
+    """The HTML document of ``src``; ``fields``: the explain summary's field glob."""
+    import slides
+    from slides.analyses.explain import explain
+    from slides.fingerprint import model_fingerprint
+    from slides.pipeline import evaluate
+
+    ranking = _ranking(src.records, src.objective, src.sense)
+    body = [
+        f"<h1>{_esc(src.title)}</h1>",
+        f"<p id='model-version'>slides {_esc(slides.__version__)}, model "
+        f"{_esc(model_fingerprint())}; {len(src.records)} case(s): "
+        f"{len(ranking.feasible)} feasible, {len(ranking.infeasible)} infeasible, "
+        f"{len(ranking.unstable)} without a stable tuning, {len(ranking.failed)} failed. "
+        "Click a column head to sort.</p>",
+        "<h2 id='ranking-h'>Ranking</h2>",
+        ranking_table([*ranking.feasible, *ranking.infeasible, *ranking.unstable, *ranking.failed]),
+        "<h2 id='pareto-h'>Pareto front</h2>",
+    ]
+    if src.kind == "study":
+        body.append(_png(pareto_png(ranking, src.title), "Pareto front"))
+    else:
+        body.append("<p>One design: no Pareto front.</p>")
+    body.append("<h2 id='best-h'>Best designs</h2>")
+    best = [r for r in ranking.feasible if r.get("key") in src.machines][:top]
+    if not best:
+        best = [r for r in src.records if r.get("key") in src.machines][:1]
+    if not best:
+        body.append("<p>The designs of this ranking were not found (give --study).</p>")
+    results = []
+    for r in best:
+        res = evaluate(src.machines[r["key"]])
+        results.append(res)
+        body += [
+            f"<h3 class='best'>{_esc(r.get('name'))}: machine cut-off "
+            f"{_esc(_fmt(r.get('cutoff_hz')))} Hz</h3>",
+            _png(bode_png(res), f"Bode plot of {r.get('name')}"),
+            utilisation_table(res),
+        ]
+    body.append("<h2 id='explain-h'>Explain: the best design</h2>")
+    if best:
+        body.append(explain_section(explain(src.machines[best[0]["key"]], fields=fields)))
+    body += [
+        "<h2 id='definition-h'>Study definition</h2>"
+        if src.kind == "study"
+        else "<h2 id='definition-h'>Design file</h2>",
+        f"<p>{_esc(src.definition_name)}</p><pre id='definition'>{_esc(src.definition_text)}</pre>",
+    ]
+    return (
+        "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
+        f"<title>{_esc(src.title)}</title><script>{ERROR_HOOK}</script>"
+        f"<style>{STYLE}</style></head><body>"
+        "<div id='js-errors' hidden></div>\n"
+        + "\n".join(body)
+        + f"\n<script>{SORT_JS}</script></body></html>\n"
+    )
+
+
+def report_target_inputs(target: Path, *, study: Path | None = None) -> list[Path]:
+    """The files a report of ``target`` reads (never a valid ``--out``)."""
+    from slides.io.outputs import design_inputs
+
+    target = Path(target)
+    if target.is_dir():
+        out = [target / "ranking.csv"]
+        found = _find_study(target, study)
+        return out + ([found] if found is not None else [])
+    return design_inputs(target)
+
+
+def write_report(
+    target: Path, out: Path, *, study: Path | None = None, fields: str | None = None
+) -> Path:
+    """Check ``out`` (``.html``, not an input), build the report of ``target`` (a results
+    folder or a design file) and write it atomically; ``fields`` limits the explain
+    summary's sensitivities to a glob."""
+    from slides.files import atomic_write, check_output
+
+    check_output(
+        out,
+        what="--out",
+        inputs=report_target_inputs(target, study=study),
+        suffixes=(".html",),
+    )
+    target = Path(target)
+    if target.is_dir():
+        src = study_source(target, study=study)
+    elif target.is_file():
+        src = design_source(target)
+    else:
+        raise InputFileError(
+            "not found; expected a results folder (results/<study>) or a design file",
+            source=str(target),
+        )
+    return atomic_write(out, render(src, fields=fields))
