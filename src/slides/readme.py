@@ -95,6 +95,13 @@ EXAMPLES: tuple[Example, ...] = (
         ("spindle", "configs/hembrug100.yaml", "--interruptions", "4", "--force", "15N"),
     ),
     Example("lobes", ("lobes", "configs/hembrug100.yaml", "--axis", "x")),
+    Example("explain", ("explain", "configs/hembrug100.yaml")),
+    Example(
+        "report",
+        ("report", "results/designs", "--out", "report.html", "--fields", "axes.*.screw.*"),
+        before=(("sweep", "configs/hembrug100*.yaml", *QUIET),),
+        outputs=("report.html",),
+    ),
     Example(
         "calibrate",
         (
@@ -143,7 +150,7 @@ def example_text(ex: Example, *, root: str | Path, results: str | Path) -> str:
                 out.append(str(results))
             elif a in ex.outputs:
                 out.append(str(Path(results).parent / a))
-            elif "*" in a:  # as a shell expands it (sorted, C locale)
+            elif "*" in a and "/" in a:  # a path: as a shell expands it (sorted, C locale)
                 out += sorted(str(p) for p in Path().glob(a))
             else:
                 out.append(a)
@@ -157,14 +164,16 @@ def example_text(ex: Example, *, root: str | Path, results: str | Path) -> str:
             if code not in (0, 3):
                 raise RuntimeError(f"example {ex.name}: slides {' '.join(cmd)} exited {code}")
         args = fill(ex.shown)
-        if ex.shown[0] == "show":  # the README's results/... is the temporary folder
-            args = [args[0], str(Path(results) / Path(ex.shown[1]).relative_to("results"))]
+        if ex.shown[0] in ("show", "report"):  # the README's results/... is the temporary one
+            rel = Path(ex.shown[1]).relative_to("results")
+            args = [args[0], str(Path(results) / rel), *args[2:]]
         code, out = _invoke(args + fill(ex.hidden))
     finally:
         os.chdir(old)
     if code not in (0, 3):
         raise RuntimeError(f"example {ex.name}: slides {' '.join(ex.shown)} exited {code}")
     out = out.replace(str(results) + os.sep, "results/")
+    out = out.replace(str(Path(results).parent) + os.sep, "")  # the outputs' folder
     return _abridge(out, ex.keep)
 
 

@@ -30,7 +30,7 @@ def report(
     from slides.io.report_html import write_report
 
     try:
-        path = write_report(target, out, study=study, fields=fields)
+        done = write_report(target, out, study=study, fields=fields)
     except SlidesError as exc:
         fail(exc)
-    typer.echo(f"wrote {path}")
+    typer.echo(done.line)

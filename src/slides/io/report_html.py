@@ -331,8 +331,31 @@ def explain_section(ex) -> str:
     return "\n".join(parts)
 
 
+@dataclass(frozen=True)
+class Report:
+    """What :func:`write_report` wrote: the file, the cases ranked, the best designs
+    shown (names) and the design explained."""
+
+    path: Path
+    cases: int
+    best: tuple[str, ...]
+    explained: str | None
+
+    @property
+    def line(self) -> str:
+        what = f"explain of {self.explained}" if self.explained else "no design found to explain"
+        return (
+            f"wrote {self.path}: ranking of {self.cases} case(s), {len(self.best)} best "
+            f"design(s) with Bode plots and utilisations, {what}"
+        )
+
+
 def render(src: Source, *, top: int = TOP, fields: str | None = None) -> str:
     """The HTML document of ``src``; ``fields``: the explain summary's field glob."""
+    return _render(src, top=top, fields=fields)[0]
+
+
+def _render(src: Source, *, top: int, fields: str | None) -> tuple[str, list[dict]]:
     import slides
     from slides.analyses.explain import explain
     from slides.fingerprint import model_fingerprint
@@ -379,7 +402,7 @@ def render(src: Source, *, top: int = TOP, fields: str | None = None) -> str:
         else "<h2 id='definition-h'>Design file</h2>",
         f"<p>{_esc(src.definition_name)}</p><pre id='definition'>{_esc(src.definition_text)}</pre>",
     ]
-    return (
+    page = (
         "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
         f"<title>{_esc(src.title)}</title><script>{ERROR_HOOK}</script>"
         f"<style>{STYLE}</style></head><body>"
@@ -387,6 +410,7 @@ def render(src: Source, *, top: int = TOP, fields: str | None = None) -> str:
         + "\n".join(body)
         + f"\n<script>{SORT_JS}</script></body></html>\n"
     )
+    return page, best
 
 
 def report_target_inputs(target: Path, *, study: Path | None = None) -> list[Path]:
@@ -403,7 +427,7 @@ def report_target_inputs(target: Path, *, study: Path | None = None) -> list[Pat
 
 def write_report(
     target: Path, out: Path, *, study: Path | None = None, fields: str | None = None
-) -> Path:
+) -> Report:
     """Check ``out`` (``.html``, not an input), build the report of ``target`` (a results
     folder or a design file) and write it atomically; ``fields`` limits the explain
     summary's sensitivities to a glob."""
@@ -425,4 +449,7 @@ def write_report(
             "not found; expected a results folder (results/<study>) or a design file",
             source=str(target),
         )
-    return atomic_write(out, render(src, fields=fields))
+    page, best = _render(src, top=TOP, fields=fields)
+    path = atomic_write(out, page)
+    names = tuple(str(r.get("name")) for r in best)
+    return Report(path, len(src.records), names, names[0] if names else None)
