@@ -200,9 +200,14 @@ def bands_left(
 
 
 def peaks_left(
-    data: Dataset, final: Evaluation, last_round, opts: DiagnoseOptions
+    data: Dataset,
+    final: Evaluation,
+    last_round,
+    opts: DiagnoseOptions,
+    design: Evaluation | None = None,
 ) -> list[Unexplained]:
-    """Measured peaks and mode rows without a model partner within ``peak_tolerance_pct``."""
+    """Measured peaks and mode rows without a model partner within ``peak_tolerance_pct``
+    (those the design's values refitted halve: a design value off, not listed)."""
     out: list[Unexplained] = []
     items = [*data.peaks, *data.modes]
     if not items or final.failed:
@@ -235,6 +240,8 @@ def peaks_left(
             after = float(np.sum(ev.peak_residuals()[idx] ** 2))
             return 1.0 - after / chi_here if chi_here > 0 else 0.0
 
+        if design is not None and not design.failed and share(design) >= 0.5:
+            continue
         reduced = _reducer(last_round, share, opts)
         unpaired = sum(b[3] is None for b in cl)
         f0 = float(np.median(f))
@@ -281,5 +288,5 @@ def unexplained(
         out += features_left(data, final, signature, last_round, opts, design)
     covered = [u.band for u in out]
     out += bands_left(data, final, last_round, opts, covered, design)
-    out += peaks_left(data, final, last_round, opts)
+    out += peaks_left(data, final, last_round, opts, design)
     return tuple(out)
