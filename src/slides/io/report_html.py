@@ -23,6 +23,7 @@ from pathlib import Path
 
 from slides.errors import InputFileError, SlidesError
 from slides.files import read_text
+from slides.io.writers.results import cell
 
 #: ranking columns the HTML table shows (all rows of ranking.csv)
 COLUMNS = (
@@ -229,16 +230,6 @@ def _max_util(rec: dict):
     return f"{v:.2f} ({k.removesuffix('_utilisation').replace('_', ' ', 1)})"
 
 
-def _fmt(v) -> str:
-    if v is None:
-        return ""
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return str(v)
-
-
 def ranking_table(records: list[dict]) -> str:
     head = "".join(
         f'<th class="{"t" if k in ("name", "status", "limited_by") else ""}">{_esc(t)}</th>'
@@ -250,7 +241,7 @@ def ranking_table(records: list[dict]) -> str:
         for k, _ in COLUMNS:
             v = _max_util(r) if k == "max_utilisation" else r.get(k)
             cls = ' class="t"' if k in ("name", "status", "limited_by") else ""
-            cells.append(f"<td{cls}>{_esc(_fmt(v))}</td>")
+            cells.append(f"<td{cls}>{_esc(cell(v))}</td>")
         rows.append("<tr>" + "".join(cells) + "</tr>")
     return (
         f'<div class="scroll"><table class="sortable" id="ranking"><thead><tr>{head}</tr>'
@@ -389,7 +380,7 @@ def _render(src: Source, *, top: int, fields: str | None) -> tuple[str, list[dic
         results.append(res)
         body += [
             f"<h3 class='best'>{_esc(r.get('name'))}: machine cut-off "
-            f"{_esc(_fmt(r.get('cutoff_hz')))} Hz</h3>",
+            f"{_esc(cell(r.get('cutoff_hz')))} Hz</h3>",
             _png(bode_png(res), f"Bode plot of {r.get('name')}"),
             utilisation_table(res),
         ]

@@ -55,7 +55,8 @@ def _rows(r: Ranking):
             yield "", rec
 
 
-def _fmt(v):
+def cell(v) -> str:
+    """A record value as a table cell: blank, yes/no, 6 significant digits, text."""
     if v is None:
         return ""
     if isinstance(v, bool):
@@ -72,7 +73,7 @@ def ranking_csv(r: Ranking) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
     for rank, rec in _rows(r):
-        w.writerow([rank if c == "rank" else _fmt(rec.get(c)) for c in cols])
+        w.writerow([rank if c == "rank" else cell(rec.get(c)) for c in cols])
     return buf.getvalue()
 
 
@@ -150,7 +151,7 @@ def ranking_markdown(r: Ranking, *, title: str, top: int = 30) -> str:
             out.append(
                 f"| {i} | {rec['name']}{_aliases(rec)} | {_design(rec)} | {rec['cutoff_hz']:.1f} "
                 f"| {rec['z_cutoff_hz']:.1f} / {rec['x_cutoff_hz']:.1f} "
-                f"| {_fmt(rec.get('kxp_per_s'))} ({rec.get('kxp_limiting_axis') or '-'}) "
+                f"| {cell(rec.get('kxp_per_s'))} ({rec.get('kxp_limiting_axis') or '-'}) "
                 f"| {rec.get('limited_by') or '-'} "
                 f"| {rec['z_mass_ratio']:.3f} / {rec['x_mass_ratio']:.3f} | {util:.2f} ({which}) |"
             )
@@ -166,7 +167,7 @@ def ranking_markdown(r: Ranking, *, title: str, top: int = 30) -> str:
             for rec in r.pareto:
                 out.append(
                     f"| {rec['name']} | {_design(rec)} | {rec['cutoff_hz']:.1f} "
-                    f"| {_fmt(objective_value(rec, r.objective))} |"
+                    f"| {cell(objective_value(rec, r.objective))} |"
                 )
             out.append("")
     for title_, group in (
