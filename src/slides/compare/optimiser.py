@@ -203,27 +203,16 @@ def local(objective: Objective, starts, *, thin_iterations: int = 10, full_itera
     -------
     FitResult
     """
-    from scipy.optimize import least_squares
 
     free = objective.free
     k = len(free)
     if k == 0:
         return _nothing_to_fit(objective)
     lo, hi = _box(objective)
-    eps = 1e-9 * (hi - lo)
     fast = objective.with_data(objective.data.thinned(objective.options.fast_points))
 
     def run(obj, u_start, n_max):
-        u_start = np.clip(u_start, lo + eps, hi - eps)
-        return least_squares(
-            obj.residuals,
-            u_start,
-            bounds=(lo, hi),
-            method="trf",
-            x_scale="jac",
-            diff_step=1e-6,
-            max_nfev=n_max,
-        )
+        return _trf(obj, u_start, lo, hi, n_max)
 
     nfev, best = 0, None
     for v in starts:
@@ -233,11 +222,7 @@ def local(objective: Objective, starts, *, thin_iterations: int = 10, full_itera
             best = r
     final = run(objective, best.x, full_iterations) if full_iterations > 0 else best
     nfev += final.nfev * (k + 1) if full_iterations > 0 else 0
-    values = objective.values(final.x)
-    ev = objective.evaluate(values)
-    logs = np.array([p.scale == "log" for p in free])
-    sigma = _sigma(final.jac, ev.residuals, np.where(logs, values, 1.0))
-    return FitResult(free, values, sigma, ev, nfev, final.message)
+    return _result(objective, final, nfev)
 
 
 def fit(
@@ -289,7 +274,6 @@ def fit(
     -------
     FitResult
     """
-    from scipy.optimize import least_squares
 
     free = objective.free
     k = len(free)
@@ -362,19 +346,9 @@ def fit(
             budget = 5 * (k + 1)
         if progress is not None:
             progress(f"scan: {len(pts)} points, best chi2 {costs[order[0]]:.4g}")
-    eps = 1e-9 * (hi - lo)
 
     def run(obj, u_start, n_max):
-        u_start = np.clip(u_start, lo + eps, hi - eps)
-        return least_squares(
-            obj.residuals,
-            u_start,
-            bounds=(lo, hi),
-            method="trf",
-            x_scale="jac",
-            diff_step=1e-6,
-            max_nfev=n_max,
-        )
+        return _trf(obj, u_start, lo, hi, n_max)
 
     best = None
     for j, u in enumerate(candidates, 1):
@@ -388,6 +362,29 @@ def fit(
         progress("least squares on the full data")
     final = run(objective, best.x, max(10 * (k + 1), budget // 2))
     nfev += final.nfev * (k + 1)
+    return _result(objective, final, nfev)
+
+
+def _trf(obj: Objective, u_start, lo, hi, n_max: int):
+    """``scipy.optimize.least_squares`` (trust-region reflective) in the box, from just
+    inside it."""
+    from scipy.optimize import least_squares
+
+    eps = 1e-9 * (hi - lo)
+    return least_squares(
+        obj.residuals,
+        np.clip(u_start, lo + eps, hi - eps),
+        bounds=(lo, hi),
+        method="trf",
+        x_scale="jac",
+        diff_step=1e-6,
+        max_nfev=n_max,
+    )
+
+
+def _result(objective: Objective, final, nfev: int) -> FitResult:
+    """The fit at ``final`` (a least-squares result): values, evaluation, sigma."""
+    free = objective.free
     values = objective.values(final.x)
     ev = objective.evaluate(values)
     logs = np.array([p.scale == "log" for p in free])

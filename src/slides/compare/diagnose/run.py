@@ -257,7 +257,7 @@ def design_alternative(spec, free, values, axis, machine, data, options, current
 
     try:
         new = tuple(design_parameter(spec.machine, f"axes.{axis}.{p}") for p in DESIGN_ALTERNATIVE)
-    except Exception:  # a design without these fields: no alternative to test
+    except ValidationError:  # a design without these fields: no alternative to test
         return None, math.inf
     fixed = spec.with_values(free, values)
     obj = rsd.Objective(fixed, new, data, options)
