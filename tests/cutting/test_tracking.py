@@ -235,14 +235,16 @@ def test_table_4_3_angle_and_roundness_orders_are_design_properties(delay_runs):
     # Table 4.3's midpoint-angle and roundness orderings hold for every tuning (cut-off
     # with the machine's shared kxp or the axis's own, --tune-for with either objective)
     # and every position feedback delay 0-1.5 ms (the one calibrated constant that sets
-    # the phase at 30 Hz). One exception, a tie: the "profile" objective at 1.5 ms detunes
-    # configuration 1 to a 32 Hz cut-off, and both roundness errors are 0.265 um.
+    # the phase at 30 Hz). One exception, a near-tie: the "profile" objective at 1.5 ms
+    # detunes configuration 1 to a 32 Hz cut-off, and the two roundness errors are within a
+    # few per cent (0.279 and 0.267 um; 0.265 um both before the peak reading stopped
+    # extrapolating flat tops): configuration 2 may not be worse by more than 1 %.
     assert len(delay_runs) == 16
     for (delay, tuning), (r1, r2) in delay_runs.items():
         e1, e2 = _errors(r1), _errors(r2)
         assert e2["midpoint_angle"] < e1["midpoint_angle"] - 20.0, (delay, tuning)
         if (delay, tuning) == (1.5e-3, "profile"):
-            assert e2["roundness"] == pytest.approx(e1["roundness"], rel=0.01)
+            assert e2["roundness"] < 1.01 * e1["roundness"], (delay, tuning)
         else:
             assert e2["roundness"] < e1["roundness"], (delay, tuning)
 
@@ -267,10 +269,20 @@ def test_table_4_3_eccentricity_order_depends_on_the_tuning(delay_runs):
     "(only its phase lag, 94-105 deg, is worse), so both eccentricity errors are < 5 um "
     "and their order is not the thesis's",
 )
-@pytest.mark.parametrize("runs", ["default_runs", "tuned_runs"])
-def test_table_4_3_eccentricity_order(request, runs):
-    r = request.getfixturevalue(runs)
-    assert _errors(r[2])["eccentricity"] < _errors(r[1])["eccentricity"]
+def test_table_4_3_eccentricity_order(default_runs):
+    assert _errors(default_runs[2])["eccentricity"] < _errors(default_runs[1])["eccentricity"]
+
+
+def test_table_4_3_eccentricity_is_not_the_thesis_size(default_runs, tuned_runs):
+    # Table 4.3's 85.82 um for configuration 1 is |T(j 188)| = 0.86; in this model both
+    # configurations reach |T| = 1.00 at 30 Hz within the robustness limits, so under
+    # either tuning both eccentricity errors stay below 5 um (of a 100 um eccentricity)
+    # and their order is the tuning's (both orders occur over the delays, test above):
+    # with --tune-for 30 Hz configuration 2 is the better one (0.88 vs 1.11 um), as in
+    # the thesis; with the cut-off tuning it is not (4.99 vs 1.58 um, the xfail above).
+    for runs in (default_runs, tuned_runs):
+        for i in (1, 2):
+            assert _errors(runs[i])["eccentricity"] < 5.0, i
 
 
 def test_tuning_for_30_hz_improves_its_objective(table_4_2, default_runs, tuned_runs):

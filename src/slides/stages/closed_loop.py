@@ -10,6 +10,7 @@ signal chain: ``slides/docs/closed-loop.md``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,12 +29,23 @@ def speed_open_loop(blocks: LoopBlocks, pre, s, kvp, tn):
     return c, c * pre["apm"]
 
 
-def speed_stage(blocks: LoopBlocks, pre, s, kvp, tn):
-    """Speed loop pieces: ``(L_v, T_v, V)``; V maps a linear speed setpoint to the slide."""
+def _over(x, den):
+    """``x / den`` for complex arrays as ``x conj(den) / |den|^2``: a complex product and
+    a real reciprocal, several times faster than numpy's complex division."""
+    out = x * den.conj()
+    out *= 1.0 / (den.real * den.real + den.imag * den.imag)
+    return out
+
+
+def speed_stage(blocks: LoopBlocks, pre, s, kvp, tn, *, with_tv: bool = True):
+    """Speed loop pieces: ``(L_v, T_v, V)``; V maps a linear speed setpoint to the slide
+    (``with_tv=False``: T_v is None, not computed)."""
     c, lv = speed_open_loop(blocks, pre, s, kvp, tn)
+    cap = c * pre["ap"]
     one_lv = 1.0 + lv
-    tv = c * pre["ap"] * s / one_lv  # speed setpoint [rad/s] -> motor speed
-    v = c * pre["ap"] * pre["slide"] / one_lv  # linear speed setpoint [m/s] -> slide [m]
+    # linear speed setpoint [m/s] -> slide [m]
+    v = _over(cap * pre["slide"], one_lv)
+    tv = _over(cap * s, one_lv) if with_tv else None  # speed setpoint [rad/s] -> motor speed
     return lv, tv, v
 
 
@@ -41,8 +53,22 @@ def position_stage(blocks: LoopBlocks, pre, v, kxp):
     """Open and closed position loop ``(L_p, T_p)`` from the speed stage's ``V``."""
     fwd = blocks.hold_in_loop(np.asarray(kxp)[..., None] * v, pre)
     lp = fwd * pre["fb"]
-    tp = blocks.hold_on_setpoint(fwd / (1.0 + lp), pre)
+    tp = blocks.hold_on_setpoint(_over(fwd, 1.0 + lp), pre)
     return lp, tp
+
+
+def position_stage_m2(blocks: LoopBlocks, pre, v, kxp):
+    """``(L_p, |T_p|^2)``: :func:`position_stage` where only the closed loop's magnitude
+    is needed (no complex quotient)."""
+    fwd = blocks.hold_in_loop(np.asarray(kxp)[..., None] * v, pre)
+    lp = fwd * pre["fb"]
+    den = 1.0 + lp
+    m2 = fwd.real * fwd.real + fwd.imag * fwd.imag
+    m2 /= den.real * den.real + den.imag * den.imag
+    if blocks.dsc:  # the NC setpoint's hold, outside the loop
+        h = pre["hold_p"]
+        m2 *= h.real * h.real + h.imag * h.imag
+    return lp, m2
 
 
 def position_loops(blocks: LoopBlocks, pre, s, kvp, tn, kxp):
@@ -76,7 +102,8 @@ def margins(loop, omega):
     flat = loop.reshape(-1, n)
     rows = flat.shape[0]
     re, im = flat.real, flat.imag
-    m2 = np.maximum(re * re + im * im, np.finfo(loop.real.dtype).tiny)
+    m2 = re * re + im * im
+    tiny = np.finfo(loop.real.dtype).tiny  # for the logarithms at the crossings
     above = m2 >= 1.0
     cross = above[:, :-1] != above[:, 1:]
     pm = np.full(rows, np.inf)
@@ -86,18 +113,18 @@ def margins(loop, omega):
         row, i = np.divmod(at, n - 1)
         k = row * n + i  # flat index of the point before the crossing
         m2f, lf = m2.ravel(), flat.ravel()
-        a = np.log(m2f[k])
-        b = np.log(m2f[k + 1])
+        a = np.log(np.maximum(m2f[k], tiny))
+        b = np.log(np.maximum(m2f[k + 1], tiny))
         f = a / (a - b)
         l0 = lf[k]
         lc = l0 + f * (lf[k + 1] - l0)
         d = np.pi - np.abs(np.angle(lc))
         w = omega[i] * (omega[i + 1] / omega[i]) ** f
-        np.minimum.at(pm, row, d)
+        # the crossings come row by row (flat order): one reduction per row's run
+        first, start = _runs(row)
+        pm[first] = np.minimum.reduceat(d, start)
         # first crossover: the smallest frequency per row
-        wc_first = np.full(rows, np.inf)
-        np.minimum.at(wc_first, row, w)
-        wc = np.where(np.isfinite(wc_first), wc_first, np.nan)
+        wc[first] = np.minimum.reduceat(w, start)
     neg = re < 0
     up = im >= 0
     pc = up[:, :-1] != up[:, 1:]
@@ -110,12 +137,24 @@ def margins(loop, omega):
         lf, m2f = flat.ravel(), m2.ravel()
         ia, ib = lf[k].imag, lf[k + 1].imag
         f = ia / (ia - ib)
-        la, lb = np.log(m2f[k]), np.log(m2f[k + 1])
+        la, lb = np.log(np.maximum(m2f[k], tiny)), np.log(np.maximum(m2f[k + 1], tiny))
         mag = np.exp(0.5 * (la + f * (lb - la)))
-        np.maximum.at(worst, row, mag)
+        first, start = _runs(row)
+        worst[first] = np.maximum(0.0, np.maximum.reduceat(mag, start))
     with np.errstate(divide="ignore"):
         gm = -20 * np.log10(worst)
     return np.degrees(pm).reshape(shape), gm.reshape(shape), (wc / (2 * np.pi)).reshape(shape)
+
+
+_ZERO = np.zeros(1, np.intp)
+
+
+def _runs(row):
+    """(row of each run, start of each run) of a sorted index array ``row``."""
+    start = np.flatnonzero(row[1:] != row[:-1])
+    start += 1
+    start = np.concatenate((_ZERO, start))
+    return row[start], start
 
 
 def peak_db(mag_db):
@@ -124,30 +163,92 @@ def peak_db(mag_db):
     resonance between two grid points is not under-read."""
     mag_db = np.asarray(mag_db)
     n = mag_db.shape[-1]
-    i = np.clip(np.argmax(mag_db, axis=-1), 1, n - 2)[..., None]
-    y0 = np.take_along_axis(mag_db, i - 1, -1)[..., 0]
-    y1 = np.take_along_axis(mag_db, i, -1)[..., 0]
-    y2 = np.take_along_axis(mag_db, i + 1, -1)[..., 0]
+    j = np.argmax(mag_db, axis=-1)[..., None]
+    i = np.clip(j, 1, n - 2)
+    y = np.take_along_axis(mag_db, np.concatenate((i - 1, i, i + 1, j), -1), -1)
+    return _vertex(y)
+
+
+def _vertex(y):
+    """max(y[3], the vertex of the parabola through y[0], y[1], y[2]) where the vertex
+    lies between y[0] and y[2]; a vertex outside (a curvature that is rounding noise on
+    a flat top, or a maximum at the end of the grid) is not an interpolation."""
+    y0, y1, y2, top = y[..., 0], y[..., 1], y[..., 2], y[..., 3]
     curv = y0 - 2 * y1 + y2
+    inside = (curv < 0) & (np.abs(y0 - y2) <= -2 * curv)
     with np.errstate(divide="ignore", invalid="ignore"):
-        vertex = np.where(curv < 0, y1 - (y0 - y2) ** 2 / (8 * curv), y1)
-    return np.maximum(mag_db.max(axis=-1), np.where(np.isfinite(vertex), vertex, y1))
+        vertex = np.where(inside, y1 - (y0 - y2) ** 2 / (8 * curv), y1)
+    return np.maximum(top, np.where(np.isfinite(vertex), vertex, y1))
+
+
+def peak_m2(m2):
+    """:func:`peak_db` of ``10 log10(m2)`` for squared magnitudes ``m2`` (the logarithm
+    taken only at each row's maximum and its neighbours)."""
+    m2 = np.asarray(m2)
+    n = m2.shape[-1]
+    j = np.argmax(m2, axis=-1)[..., None]
+    i = np.clip(j, 1, n - 2)
+    tiny = np.finfo(m2.dtype).tiny
+    y = 10 * np.log10(
+        np.maximum(np.take_along_axis(m2, np.concatenate((i - 1, i, i + 1, j), -1), -1), tiny)
+    )
+    return _vertex(y)
+
+
+#: |T|^2 at -3 dB
+_M2_3DB = 10.0 ** (-0.3)
+
+
+def unwrapped_below(z):
+    """Branch index ``k`` of the unwrapped phase of ``z`` along the last axis (the
+    unwrapped phase is ``angle(z) + 2 pi k``), without an arctangent per point.
+
+    Consecutive points are joined the short way round (the rule of ``np.unwrap``): a
+    step that turns clockwise from the lower to the upper half-plane passes -180 deg
+    (k falls by one), a counter-clockwise step from the upper to the lower half-plane
+    passes +180 deg (k rises by one).
+    """
+    re, im = z.real, z.imag
+    up = im >= 0
+    turn = re[..., :-1] * im[..., 1:] - im[..., :-1] * re[..., 1:]
+    down = ~up[..., :-1] & up[..., 1:] & (turn < 0)
+    rise = up[..., :-1] & ~up[..., 1:] & (turn > 0)
+    k = np.zeros(z.shape, np.int16)
+    np.cumsum(rise.astype(np.int16) - down, axis=-1, out=k[..., 1:])
+    return k
 
 
 def cutoff(closed, omega):
     """Cut-off [Hz]: first crossing of -3 dB or -180 deg (thesis §4.1); NaN if none.
 
-    Also returns the peak magnitude [dB] over ``omega``.
+    Also returns the peak magnitude [dB] over ``omega``. The phase is unwrapped from
+    DC (:func:`unwrapped_below`); logarithms and angles are taken only at the two
+    points around each crossing and around the peak.
     """
-    mag = 20 * np.log10(np.abs(closed))
-    ph = np.unwrap(np.angle(closed), axis=-1)
-    bad = (mag < -3.0) | (ph < -np.pi)
+    closed = np.asarray(closed)
+    m2 = closed.real * closed.real + closed.imag * closed.imag
+    return cutoff_frequency(closed, omega, m2), peak_m2(m2)
+
+
+def cutoff_frequency(closed, omega, m2=None):
+    """The cut-off [Hz] of :func:`cutoff` alone (``m2``: ``|closed|^2`` if computed)."""
+    closed = np.asarray(closed)
+    if m2 is None:
+        m2 = closed.real * closed.real + closed.imag * closed.imag
+    k = unwrapped_below(closed)
+    # below -180 deg: k <= -1 (the principal angle is at most +180 deg)
+    bad = (m2 < _M2_3DB) | (k < 0)
     idx = np.argmax(bad, axis=-1)
     has = bad.any(axis=-1) & (idx > 0)
     i1 = np.clip(idx, 1, None)[..., None]
     i0 = i1 - 1
-    m0, m1 = np.take_along_axis(mag, i0, -1)[..., 0], np.take_along_axis(mag, i1, -1)[..., 0]
-    p0, p1 = np.take_along_axis(ph, i0, -1)[..., 0], np.take_along_axis(ph, i1, -1)[..., 0]
+    both = np.concatenate((i0, i1), -1)
+    zz = np.take_along_axis(closed, both, -1)
+    kk = np.take_along_axis(k, both, -1)
+    tiny = np.finfo(m2.dtype).tiny
+    mag = 10 * np.log10(np.maximum(np.take_along_axis(m2, both, -1), tiny))
+    ph = np.angle(zz) + 2 * np.pi * kk
+    m0, m1, p0, p1 = mag[..., 0], mag[..., 1], ph[..., 0], ph[..., 1]
     lw = np.log(omega)
     w0, w1 = lw[i0[..., 0]], lw[i1[..., 0]]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -155,7 +256,7 @@ def cutoff(closed, omega):
         fp = np.where(p1 < -np.pi, (p0 + np.pi) / (p0 - p1), np.inf)
     f = np.clip(np.minimum(fm, fp), 0.0, 1.0)
     wcut = np.exp(w0 + f * (w1 - w0))
-    return np.where(has, wcut / (2 * np.pi), np.nan), peak_db(mag)
+    return np.where(has, wcut / (2 * np.pi), np.nan)
 
 
 #: A closed-loop magnitude is "smoothly declining" when, from DC up to half the
@@ -175,9 +276,19 @@ def nyquist_contour(omega_max, extra_omega=(), n=1000):
     """Upper half of the Nyquist contour: a quarter circle of radius 2 pi 1e-3 rad/s
     around s = 0 (indented to the right), then the imaginary axis to ``omega_max``."""
     eps = 2 * np.pi * 1e-3
-    theta = np.linspace(0.0, np.pi / 2, 64)
-    w = np.unique(np.r_[np.geomspace(eps, omega_max, n), np.asarray(extra_omega, float)])
-    return np.r_[eps * np.exp(1j * theta), 1j * w[1:]]
+    arc, base = _contour_parts(eps, float(omega_max), n)
+    w = np.unique(np.r_[base, np.asarray(extra_omega, float)])
+    return np.r_[arc, 1j * w[1:]]
+
+
+@functools.lru_cache(maxsize=32)
+def _contour_parts(eps: float, omega_max: float, n: int):
+    """The indentation (a quarter circle of radius ``eps``) and the log grid of the
+    imaginary axis of :func:`nyquist_contour`, computed once per contour (read-only)."""
+    arc = eps * np.exp(1j * np.linspace(0.0, np.pi / 2, 64))
+    base = np.geomspace(eps, omega_max, n)
+    arc.flags.writeable = base.flags.writeable = False
+    return arc, base
 
 
 def winding(loop_values):
@@ -193,8 +304,10 @@ def winding(loop_values):
         return False, np.nan
     if np.abs(f[-1] - 1.0) > 0.5:
         return False, np.nan  # the loop has not rolled off: the closing arc matters
-    ph = np.unwrap(np.angle(f))
-    n_enc = int(np.rint(2 * (ph[-1] - ph[0]) / (2 * np.pi)))
+    # the phase change along the contour, unwrapped (the short way between points)
+    k = unwrapped_below(f)
+    turn = np.angle(f[-1]) - np.angle(f[0]) + 2 * np.pi * (int(k[-1]) - int(k[0]))
+    n_enc = int(np.rint(2 * turn / (2 * np.pi)))
     return n_enc == 0, n_enc
 
 
@@ -242,8 +355,16 @@ class ClosedLoopResult:
 
 
 def default_omega(blocks: LoopBlocks, n: int = 600):
-    """Log grid from 0.5 Hz to half the speed clock [rad/s]."""
-    return 2 * np.pi * np.geomspace(0.5, 0.5 / blocks.speed_period, n)
+    """Log grid from 0.5 Hz to half the speed clock [rad/s] (read-only, shared)."""
+    return _log_grid(0.5, 0.5 / blocks.speed_period, n)
+
+
+@functools.lru_cache(maxsize=32)
+def _log_grid(f0: float, f1: float, n: int) -> np.ndarray:
+    """``2 pi geomspace(f0, f1, n)`` [rad/s], computed once per grid (read-only)."""
+    out = 2 * np.pi * np.geomspace(f0, f1, n)
+    out.flags.writeable = False
+    return out
 
 
 def verify_stability(blocks: LoopBlocks, kvp, tn, kxp):

@@ -12,6 +12,7 @@ search and the batches: ``slides/docs/tuning.md``.
 
 from __future__ import annotations
 
+import copy
 import functools
 from dataclasses import dataclass
 
@@ -22,10 +23,12 @@ from slides.plant.loop import LoopBlocks
 from slides.stages.closed_loop import (
     closed_loop,
     cutoff,
+    cutoff_frequency,
     margins,
-    peak_db,
+    peak_m2,
     position_loops,
     position_stage,
+    position_stage_m2,
     speed_open_loop,
     speed_stage,
     verify_stability,
@@ -99,6 +102,13 @@ class Evaluator:
         """The precomputed blocks shaped to broadcast against a ``ndim`` array of rows."""
         return self.pre
 
+    def fingerprint(self):
+        """What an unverified search on this evaluator depends on: the key, the rigid
+        inertia (the speed grid) and every precomputed block on the search grid, bit for
+        bit. Two axes with the same fingerprint get the same search."""
+        blocks = tuple((k, self.pre[k].tobytes()) for k in sorted(self.pre))
+        return (self.key, rigid_inertia(self.b), blocks)
+
     def speed_ok(self, kvp, tn):
         kvp, tn = np.asarray(kvp, np.float32), np.asarray(tn, np.float32)
         _, lv = speed_open_loop(self.b, self.pre, self.s, kvp, tn)
@@ -112,23 +122,29 @@ class Evaluator:
     def speed_v(self, kvp, tn):
         """The speed stage's V for candidates (computed once, reused for every kxp)."""
         kvp, tn = np.asarray(kvp, np.float32), np.asarray(tn, np.float32)
-        return speed_stage(self.b, self.pre, self.s, kvp, tn)[2]
+        return speed_stage(self.b, self.pre, self.s, kvp, tn, with_tv=False)[2]
 
     def position_v(self, v, kxp, *, with_cutoff=True):
-        """(feasible, cutoff, detail) for speed stages ``v`` at their own ``kxp``."""
-        lp, tp = position_stage(self.b, self._pre(np.ndim(v)), v, kxp)
-        pm, gm, _ = margins(lp, self.omega)
+        """(feasible, cutoff, detail) for speed stages ``v`` at their own ``kxp``; the
+        cut-off only where feasible (NaN elsewhere: an infeasible candidate has none)."""
         if with_cutoff:
-            fc, peak = cutoff(tp, self.omega)
-        else:
+            lp, tp = position_stage(self.b, self._pre(np.ndim(v)), v, kxp)
             a = tp.real * tp.real + tp.imag * tp.imag
-            fc, peak = None, peak_db(10 * np.log10(np.maximum(a, np.finfo(a.dtype).tiny)))
+        else:
+            lp, a = position_stage_m2(self.b, self._pre(np.ndim(v)), v, kxp)
+        peak = peak_m2(a)
+        pm, gm, _ = margins(lp, self.omega)
         self.n += np.size(pm)
         ok = (
             (pm >= self.lim.position_phase_margin_deg + GUARD_DEG)
             & (gm >= self.lim.gain_margin_db + GUARD_DB)
             & (peak <= self.lim.max_peak_db - GUARD_DB)
         )
+        fc = None
+        if with_cutoff:
+            fc = np.full(ok.shape, np.nan)
+            if ok.any():
+                fc[ok] = cutoff_frequency(tp[ok], self.omega, a[ok])
         return ok, fc, (pm, gm, peak)
 
     def position(self, kvp, tn, kxp, *, with_cutoff=True):
@@ -192,10 +208,9 @@ class Evaluator:
 
     def _position_ok(self, v, kxp):
         """Feasibility of speed stages ``v`` at ``kxp`` (as :meth:`position_v`, uncounted)."""
-        lp, tp = position_stage(self.b, self._pre(np.ndim(v)), v, kxp)
+        lp, a = position_stage_m2(self.b, self._pre(np.ndim(v)), v, kxp)
         pm, gm, _ = margins(lp, self.omega)
-        a = tp.real * tp.real + tp.imag * tp.imag
-        peak = peak_db(10 * np.log10(np.maximum(a, np.finfo(a.dtype).tiny)))
+        peak = peak_m2(a)
         return (
             (pm >= self.lim.position_phase_margin_deg + GUARD_DEG)
             & (gm >= self.lim.gain_margin_db + GUARD_DB)
@@ -506,6 +521,7 @@ class _Search:
         self.k = self.t = self.kx = self.fc = self.lim = empty
         self.pairs: list = []  # every (kxp, cut-off) evaluated in free mode
         self.vs: list = []  # speed-stage V of every stored candidate, for at_kxp()
+        self._seen: set = set()  # the (kvp, Tn) of the stored candidates
         self._pool = None
         self.refined = False
 
@@ -529,8 +545,8 @@ class _Search:
         if not checked:
             okv, _, _ = yield _Req("speed_ok", ev, (k, t))
             k, t = k[okv], t[okv]
-        if self.k.size:  # skip candidates already evaluated (refinement grids overlap)
-            seen = set(zip(self.k.tolist(), self.t.tolist(), strict=True))
+        if self._seen:  # skip candidates already evaluated (refinement grids overlap)
+            seen = self._seen
             new = np.array(
                 [(a, b) not in seen for a, b in zip(k.tolist(), t.tolist(), strict=True)]
             )
@@ -552,14 +568,16 @@ class _Search:
             kx, fc, kall, fall = yield _Req("best_kxp", ev, (v, lim))
             self.pairs.append((kall.ravel(), fall.ravel()))
         cat = np.concatenate
+        self._seen.update(zip(k.tolist(), t.tolist(), strict=True))
         self.k, self.t = cat((self.k, k)), cat((self.t, t))
         self.kx, self.fc, self.lim = cat((self.kx, kx)), cat((self.fc, fc)), cat((self.lim, lim))
         self.vs.append(v)
 
-    def at_kxp(self, kxp: float, top: int = 0):
+    def at_kxp(self, kxp: float, top: int = 0, ev: Evaluator | None = None):
         """Best cut-off over the stored candidates at a fixed ``kxp`` (cached speed stages).
 
-        With ``top`` > 0 also returns the (kvp, Tn) of the ``top`` best candidates.
+        With ``top`` > 0 also returns the (kvp, Tn) of the ``top`` best candidates. ``ev``:
+        the evaluator that counts the evaluations (default this search's own).
         """
         if self._pool is None or self._pool[0] != len(self.vs):
             # the AT_KXP_POOL best candidates of this search: the speed loops worth
@@ -569,7 +587,7 @@ class _Search:
             self._pool = (len(self.vs), v[idx], idx)
         _, v, idx = self._pool
         ok, fc, _ = yield _Req(
-            "position_v", self.ev, (v, np.full(v.shape[0], kxp, dtype=np.float32)), (True,)
+            "position_v", ev or self.ev, (v, np.full(v.shape[0], kxp, dtype=np.float32)), (True,)
         )
         fc = np.where(ok & np.isfinite(fc), fc, -np.inf)
         best = float(np.max(fc)) if fc.size else -np.inf
@@ -745,7 +763,7 @@ def tune_machine(blocks: dict[str, LoopBlocks], limits: Tuning) -> MachineTuning
     shared kxp trades one axis's bandwidth against the other's. A batch of one of
     :func:`tune_machines`.
     """
-    return _drive([_machine(blocks, limits)])[0]
+    return tune_machines([(blocks, limits)])[0]
 
 
 def tune_machines(
@@ -762,21 +780,74 @@ def tune_machines(
     the memory of the pass is bounded by ``memory_budget`` [bytes] however many
     designs it holds (hand it :func:`batch_size` designs at a time).
     """
-    gens = [_machine(b, lim) for b, lim in machines]
+    machines = list(machines)
+    # 1. with a shared kxp, each axis's own search (unverified: it locates the usable kxp
+    # limit and seeds the final searches) depends only on the axis's loop on the search
+    # grid and the limits: the designs of a study share axes (a study that varies x
+    # leaves z alone), so each distinct axis is searched once, all in one lockstep pass
+    free: list[dict | None] = []
+    distinct: dict = {}
+    for blocks, lim in machines:
+        if not (lim.shared_kxp and len(blocks) > 1):
+            free.append(None)
+            continue
+        mine = {}
+        for n, b in blocks.items():
+            try:
+                ev = Evaluator(b, lim)
+                key = ev.fingerprint()
+            except Exception as e:  # the design's own pass raises it, alone
+                mine = None
+                if not return_exceptions:
+                    raise
+                free.append(e)
+                break
+            mine[n] = distinct.setdefault(key, (len(distinct), b, lim, ev))[0]
+        if mine is not None:
+            free.append(mine)
+    gens = [_own_search(b, lim, True, ev) for _, b, lim, ev in distinct.values()]
+    done = _drive(gens, memory_budget=memory_budget, return_exceptions=True)
+    # 2. each design: the shared-kxp scan and the final fixed-kxp searches
+    gens = []
+    for (blocks, lim), f in zip(machines, free, strict=True):
+        if isinstance(f, Exception):
+            gens.append(_raise(f))
+        elif f is None:
+            gens.append(_machine(blocks, lim))
+        else:
+            gens.append(_machine(blocks, lim, {n: done[i] for n, i in f.items()}))
     return _drive(gens, memory_budget=memory_budget, return_exceptions=return_exceptions)
 
 
-def _machine(blocks: dict[str, LoopBlocks], limits: Tuning):
+def _raise(exc):
+    raise exc
+    yield  # a generator that raises ``exc`` when started
+
+
+def _own_search(blocks: LoopBlocks, limits: Tuning, shared: bool, ev=None):
+    """One axis's own (free-kxp) search: ``(search, its AxisTuning)``."""
+    se = _Search(blocks, limits, mode="free", evaluator=ev)
+    yield from se.start()
+    # with a shared kxp these searches only locate the usable limits and seed the
+    # final fixed-kxp searches, which refine again: two rounds suffice
+    yield from se.refine(REFINEMENT[:2] if shared else None)
+    own = yield from se.result(verify=not shared)
+    return se, own
+
+
+def _machine(blocks: dict[str, LoopBlocks], limits: Tuning, free: dict | None = None):
+    """One design's tuning; ``free``: its axes' own searches (:func:`_own_search`),
+    done already (shared kxp) or, when None, run here."""
     shared = limits.shared_kxp and len(blocks) > 1
-    searches = {n: _Search(b, limits, mode="free") for n, b in blocks.items()}
-    for se in searches.values():
-        yield from se.start()
-        # with a shared kxp these searches only locate the usable limits and seed the
-        # final fixed-kxp searches, which refine again: two rounds suffice
-        yield from se.refine(REFINEMENT[:2] if shared else None)
-    own = {}
-    for n, se in searches.items():
-        own[n] = yield from se.result(verify=not shared)
+    if free is None:
+        free = {}
+        for n, b in blocks.items():
+            free[n] = yield from _own_search(b, limits, shared)
+    for f in free.values():
+        if isinstance(f, Exception):
+            raise f
+    searches = {n: f[0] for n, f in free.items()}
+    own = {n: f[1] for n, f in free.items()}
     if not limits.shared_kxp or len(blocks) == 1:
         return MachineTuning(own, own, {}, None, None, "independent kxp")
     bad = [n for n, t in own.items() if t.gains is None]
@@ -785,19 +856,22 @@ def _machine(blocks: dict[str, LoopBlocks], limits: Tuning):
     usable = {n: max(se.usable_kxp(), own[n].gains.kxp) for n, se in searches.items()}
     lo, hi = min(usable.values()), max(usable.values())
     ks = [lo] if hi <= lo * 1.02 else list(np.geomspace(lo, hi, SHARED_POINTS))
+    # this design's count of evaluations goes on from its axes' own searches (which
+    # other designs may share): a copy of each search's evaluator, the same blocks
+    evs = {n: copy.copy(se.ev) for n, se in searches.items()}
     best_k, best_m = lo, -np.inf
     for k in ks:
         m = np.inf
-        for se in searches.values():
-            m = min(m, (yield from se.at_kxp(k)))
+        for n, se in searches.items():
+            m = min(m, (yield from se.at_kxp(k, ev=evs[n])))
         if m > best_m + 1e-6:
             best_k, best_m = k, m
     for f in BACKOFF:  # the dense-grid verification may need a slightly lower kxp
         k = best_k * f
         out = {}
         for n, se in searches.items():
-            _, seeds = yield from se.at_kxp(k, top=SEEDS)
-            fixed = _Search(blocks[n], limits, mode="fixed", kxp=k, evaluator=se.ev)
+            _, seeds = yield from se.at_kxp(k, top=SEEDS, ev=evs[n])
+            fixed = _Search(blocks[n], limits, mode="fixed", kxp=k, evaluator=evs[n])
             yield from fixed.start(seeds=seeds, scan=False)
             yield from fixed.refine()
             out[n] = yield from fixed.result()
@@ -840,6 +914,8 @@ LIMIT_NAMES = (
 )
 #: largest gain factor :func:`binding_limits` pushes to; its resolution (0.5 %)
 PUSH_MAX, PUSH_POINTS = 2.0, 140
+#: push steps evaluated at once (the tuner's kxp limit lies within a few steps)
+PUSH_CHUNK = 12
 
 
 @dataclass(frozen=True)
@@ -926,10 +1002,11 @@ def _crossing_frequencies(loop, omega):
     return f_pm, f_gm
 
 
-def _limit_rows(blocks: LoopBlocks, lim: Tuning, omega, kvp, tn, kxp):
-    """(speed PM, speed GM, position PM, position GM, peak) for arrays of gains."""
+def _limit_rows(blocks: LoopBlocks, lim: Tuning, omega, kvp, tn, kxp, pre=None):
+    """(speed PM, speed GM, position PM, position GM, peak) for arrays of gains
+    (``pre``: ``blocks.precompute(1j * omega)``, computed here when not given)."""
     s = 1j * omega
-    pre = blocks.precompute(s)
+    pre = blocks.precompute(s) if pre is None else pre
     lv, _, lp, tp = position_loops(blocks, pre, s, kvp, tn, kxp)
     pm_v, gm_v, _ = margins(lv, omega)
     pm_p, gm_p, _ = margins(lp, omega)
@@ -974,7 +1051,8 @@ def binding_limits(
 
     omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
     limits = _limits_of(lim)
-    rows, (lv, lp, tp) = _limit_rows(blocks, lim, omega, gains.kvp, gains.tn, gains.kxp)
+    pre = blocks.precompute(1j * omega)
+    rows, (lv, lp, tp) = _limit_rows(blocks, lim, omega, gains.kvp, gains.tn, gains.kxp, pre)
     f_pm_v, f_gm_v = _crossing_frequencies(lv, omega)
     f_pm_p, f_gm_p = _crossing_frequencies(lp, omega)
     mag = np.abs(tp)
@@ -993,27 +1071,33 @@ def binding_limits(
     criterion = "none" if first < 0 else ("-3 dB" if mag_db[first] < -3.0 else "-180 deg")
 
     def push(kvp, kxp, which: str):
-        f = np.geomspace(1.0, PUSH_MAX, PUSH_POINTS)
-        k_vp = kvp * f if which == "kvp" else np.full_like(f, kvp)
-        k_xp = kxp * f if which == "kxp" else np.full_like(f, kxp)
+        f_all = np.geomspace(1.0, PUSH_MAX, PUSH_POINTS)
         if which == "kxp":
-            keep = k_xp <= KXP_MAX
-            f, k_vp, k_xp = f[keep], k_vp[keep], k_xp[keep]
-        r, (lv_, lp_, tp_) = _limit_rows(blocks, lim, omega, k_vp, gains.tn, k_xp)
-        sl = _slack(r, limits)
-        fails = (sl < 0).any(axis=0)
-        fails[0] = False  # the gains themselves (verified by the tuner)
-        if not fails.any():
-            return None, float("inf")
-        j = int(np.argmax(fails))
-        i = int(np.argmin(sl[:, j]))
-        lj = {0: lv_, 1: lv_, 2: lp_, 3: lp_}.get(i)
-        if lj is not None:
-            fr = _crossing_frequencies(lj[j], omega)[i % 2]
-        else:
-            fr = float(omega[np.argmax(np.abs(tp_[j]))] / (2 * np.pi))
-        v = LimitValue(LIMIT_NAMES[i], loops[i], float(r[i, j]), float(limits[i]), units[i], fr)
-        return v, float(f[j])
+            f_all = f_all[kxp * f_all <= KXP_MAX]
+        # the steps in order, PUSH_CHUNK at a time, until one fails: the first failing
+        # step is the one a scan of all the steps finds. Pushing kxp, the speed loop
+        # (kvp, Tn fixed) is computed once for every step.
+        for a in range(0, f_all.size, PUSH_CHUNK):
+            f = f_all[a : a + PUSH_CHUNK]
+            k_vp = kvp * f if which == "kvp" else kvp
+            k_xp = kxp * f if which == "kxp" else np.full_like(f, kxp)
+            r, (lv_, lp_, tp_) = _limit_rows(blocks, lim, omega, k_vp, gains.tn, k_xp, pre)
+            sl = _slack(r, limits)
+            fails = (sl < 0).any(axis=0)
+            if a == 0:
+                fails[0] = False  # the gains themselves (verified by the tuner)
+            if not fails.any():
+                continue
+            j = int(np.argmax(fails))
+            i = int(np.argmin(sl[:, j]))
+            lj = {0: lv_, 1: lv_, 2: lp_, 3: lp_}.get(i)
+            if lj is not None:
+                fr = _crossing_frequencies(np.broadcast_to(lj, lp_.shape)[j], omega)[i % 2]
+            else:
+                fr = float(omega[np.argmax(np.abs(tp_[j]))] / (2 * np.pi))
+            v = LimitValue(LIMIT_NAMES[i], loops[i], float(r[i, j]), float(limits[i]), units[i], fr)
+            return v, float(f[j])
+        return None, float("inf")
 
     kxp_v, kxp_h = push(gains.kvp, gains.kxp, "kxp")
     kvp_v, kvp_h = push(gains.kvp, gains.kxp, "kvp") if push_kvp else (None, float("nan"))
