@@ -299,16 +299,24 @@ def winding(loop_values):
     the contour excludes). By conjugate symmetry the encirclements are twice the
     phase change of ``1 + L`` along the upper half.
     """
-    f = 1.0 + loop_values
-    if not np.all(np.isfinite(f)):
-        return False, np.nan
-    if np.abs(f[-1] - 1.0) > 0.5:
-        return False, np.nan  # the loop has not rolled off: the closing arc matters
+    stable, n_enc = winding_rows(np.asarray(loop_values)[None])
+    return bool(stable[0]), (int(n_enc[0]) if np.isfinite(n_enc[0]) else np.nan)
+
+
+def winding_rows(loops):
+    """:func:`winding` of each row of ``loops`` (contours along the last axis; a row
+    padded by repeating its last point winds the same): (stable, encirclements, NaN
+    where the loop is not finite or has not rolled off)."""
+    f = 1.0 + np.asarray(loops)
+    finite = np.isfinite(f).all(axis=-1)
+    # the loop must have rolled off at the end of the contour: the closing arc matters
+    rolled = np.abs(f[..., -1] - 1.0) <= 0.5
     # the phase change along the contour, unwrapped (the short way between points)
-    k = unwrapped_below(f)
-    turn = np.angle(f[-1]) - np.angle(f[0]) + 2 * np.pi * (int(k[-1]) - int(k[0]))
-    n_enc = int(np.rint(2 * turn / (2 * np.pi)))
-    return n_enc == 0, n_enc
+    k = unwrapped_below(f).astype(np.int64)
+    turn = np.angle(f[..., -1]) - np.angle(f[..., 0]) + 2 * np.pi * (k[..., -1] - k[..., 0])
+    with np.errstate(invalid="ignore"):
+        n_enc = np.where(finite & rolled, np.rint(2 * turn / (2 * np.pi)), np.nan)
+    return finite & rolled & (n_enc == 0), n_enc
 
 
 def nyquist_stable(loop_fn, *, omega_max, origin_poles, extra_omega=(), n=1000):
@@ -369,16 +377,46 @@ def _log_grid(f0: float, f1: float, n: int) -> np.ndarray:
 
 def verify_stability(blocks: LoopBlocks, kvp, tn, kxp):
     """Nyquist verdicts (speed, position) on one dense contour."""
+    sv, sp = verify_stability_many([blocks], [kvp], [tn], [kxp])
+    return bool(sv[0]), bool(sp[0])
+
+
+def _contour(blocks: LoopBlocks):
+    """The Nyquist contour of ``blocks``: to 4x the speed clock, with extra points
+    around every resonance of the plant."""
     wmax = 2 * np.pi * 4.0 / blocks.speed_period
     extra = [np.geomspace(w * 0.8, w * 1.25, 80) for w in blocks.plant.resonances()]
-    s = nyquist_contour(wmax, np.concatenate(extra) if extra else ())
-    pre = blocks.precompute(s)
-    lv, _, lp, _ = position_loops(blocks, pre, s, kvp, tn, kxp)
-    sv, _ = winding(lv)
-    if not sv:
-        return False, False
-    sp, _ = winding(lp)
-    return sv, sp
+    return nyquist_contour(wmax, np.concatenate(extra) if extra else ())
+
+
+def _stacked(blocks_list, grids):
+    """(s, precomputed blocks) of several designs on their own grids, stacked as rows;
+    a shorter grid is padded with its last point (every block repeats its last value)."""
+    n = max(g.size for g in grids)
+    pres = [b.precompute(g) for b, g in zip(blocks_list, grids, strict=True)]
+
+    def pad(a, size):
+        a = np.broadcast_to(a, (size,)) if np.ndim(a) == 0 else a
+        return a if a.size == n else np.concatenate((a, np.repeat(a[-1:], n - a.size)))
+
+    s = np.stack([pad(g, g.size) for g in grids])
+    pre = {
+        k: np.stack([pad(p[k], g.size) for p, g in zip(pres, grids, strict=True)]) for k in pres[0]
+    }
+    return s, pre
+
+
+def verify_stability_many(blocks_list, kvp, tn, kxp):
+    """:func:`verify_stability` for several designs at once (their loop settings alike:
+    one speed clock and DSC), each on its own contour: (speed, position) verdict arrays."""
+    b0 = blocks_list[0]
+    s, pre = _stacked(blocks_list, [_contour(b) for b in blocks_list])
+    kvp, tn, kxp = (np.asarray(x, float) for x in (kvp, tn, kxp))
+    lv, _, v = speed_stage(b0, pre, s, kvp, tn, with_tv=False)
+    lp, _ = position_stage(b0, pre, v, kxp)
+    sv, _ = winding_rows(lv)
+    sp, _ = winding_rows(lp)
+    return sv, sv & sp
 
 
 def closed_loop(blocks: LoopBlocks, gains: Gains, *, omega=None, verified=None) -> ClosedLoopResult:
@@ -386,31 +424,56 @@ def closed_loop(blocks: LoopBlocks, gains: Gains, *, omega=None, verified=None) 
 
     ``verified`` passes Nyquist verdicts already computed for these gains (by the tuner).
     """
-    omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
+    return closed_loops([blocks], [gains], omega=omega, verified=verified and [verified])[0]
+
+
+def closed_loops(blocks_list, gains_list, *, omega=None, verified=None) -> list[ClosedLoopResult]:
+    """:func:`closed_loop` of several designs at once, one row each (their loop settings
+    alike: one speed clock, position clock and DSC); ``verified``: a (speed, position)
+    verdict per design, or None to compute them (:func:`verify_stability_many`)."""
+    b0 = blocks_list[0]
+    omega = default_omega(b0) if omega is None else np.asarray(omega, float)
     s = 1j * omega
-    pre = blocks.precompute(s)
-    lv, tv, lp, tp = position_loops(blocks, pre, s, gains.kvp, gains.tn, gains.kxp)
+    pres = [b.precompute(s) for b in blocks_list]
+    pre = {k: np.stack([np.broadcast_to(p[k], s.shape) for p in pres]) for k in pres[0]}
+    kvp = np.array([g.kvp for g in gains_list], float)
+    tn = np.array([g.tn for g in gains_list], float)
+    kxp = np.array([g.kxp for g in gains_list], float)
+    lv, tv, lp, tp = position_loops(b0, pre, s, kvp, tn, kxp)
     pm_v, gm_v, wc_v = margins(lv, omega)
     pm_p, gm_p, wc_p = margins(lp, omega)
-    sv, sp = verified or verify_stability(blocks, gains.kvp, gains.tn, gains.kxp)
+    if verified is None:
+        sv, sp = verify_stability_many(blocks_list, kvp, tn, kxp)
+    else:
+        sv, sp = (np.array(x, bool) for x in zip(*verified, strict=True))
     fc, peak = cutoff(tp, omega)
-    smooth = smoothly_declining(tp, omega, 0.5 / blocks.position_period)
-    stable = sv and sp
-    return ClosedLoopResult(
-        gains=gains,
-        omega=omega,
-        position_frf=tp,
-        speed_frf=tv,
-        speed_open=lv,
-        position_open=lp,
-        speed_margins=Margins(float(pm_v), float(gm_v), float(wc_v)),
-        position_margins=Margins(float(pm_p), float(gm_p), float(wc_p)),
-        stable_speed=bool(sv),
-        stable_position=bool(sp),
-        cutoff_hz=float(fc) if stable and np.isfinite(fc) else None,
-        peak_db=float(peak),
-        smooth=bool(smooth),
-    )
+    # smoothly declining up to half of each design's own position clock
+    periods = np.array([b.position_period for b in blocks_list])
+    smooth = np.empty(len(blocks_list), bool)
+    for tp_clock in np.unique(periods):
+        rows = periods == tp_clock
+        smooth[rows] = smoothly_declining(tp[rows], omega, 0.5 / tp_clock)
+    out = []
+    for i, g in enumerate(gains_list):
+        stable = bool(sv[i] and sp[i])
+        out.append(
+            ClosedLoopResult(
+                gains=g,
+                omega=omega,
+                position_frf=tp[i].copy(),
+                speed_frf=tv[i].copy(),
+                speed_open=lv[i].copy(),
+                position_open=lp[i].copy(),
+                speed_margins=Margins(float(pm_v[i]), float(gm_v[i]), float(wc_v[i])),
+                position_margins=Margins(float(pm_p[i]), float(gm_p[i]), float(wc_p[i])),
+                stable_speed=bool(sv[i]),
+                stable_position=bool(sp[i]),
+                cutoff_hz=float(fc[i]) if stable and np.isfinite(fc[i]) else None,
+                peak_db=float(peak[i]),
+                smooth=bool(smooth[i]),
+            )
+        )
+    return out
 
 
 # --- the force input: a force at the slide or the tool against the loop -------------------

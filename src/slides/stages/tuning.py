@@ -22,6 +22,7 @@ from slides.model.design import Gains, Tuning
 from slides.plant.loop import LoopBlocks
 from slides.stages.closed_loop import (
     closed_loop,
+    closed_loops,
     cutoff,
     cutoff_frequency,
     margins,
@@ -31,7 +32,7 @@ from slides.stages.closed_loop import (
     position_stage_m2,
     speed_open_loop,
     speed_stage,
-    verify_stability,
+    verify_stability_many,
 )
 
 KXP_MIN, KXP_MAX = 5.0, 1500.0
@@ -217,6 +218,23 @@ class Evaluator:
             & (peak <= self.lim.max_peak_db - GUARD_DB)
         )
 
+    def _blocks(self, rows: int) -> list:
+        """The loop blocks of each of ``rows`` candidate rows (one design: its own)."""
+        return [self.b] * rows
+
+    def verify(self, kvp, tn, kxp):
+        """Nyquist verdicts and the closed loop on the dense grid (:func:`closed_loops`)
+        of candidate gains, one row each: (speed verdicts, position verdicts, results)."""
+        blocks = self._blocks(len(kvp))
+        sv, sp = verify_stability_many(blocks, kvp, tn, kxp)
+        gains = [
+            Gains(kxp=float(x), kvp=float(k), tn=float(t))
+            for k, t, x in zip(kvp, tn, kxp, strict=True)
+        ]
+        res = np.empty(len(gains), object)
+        res[:] = closed_loops(blocks, gains, verified=list(zip(sv, sp, strict=True)))
+        return sv, sp, res
+
     def best_kxp(self, v, limit):
         """Cut-offs at fractions of each candidate's kxp limit: (best kxp, best cut-off,
         all kxp, all cut-offs) per candidate."""
@@ -279,6 +297,10 @@ class _Rows(Evaluator):
 
     def _subset(self, rows) -> Evaluator:
         return _Rows(self, self._owner[rows], self._stacked)
+
+    def _blocks(self, rows: int) -> list:
+        evs = self._stacked._evs
+        return [evs[o].b for o in self._owner[:rows]]
 
     def _pre(self, ndim: int) -> dict:
         if ndim not in self._by_ndim:
@@ -646,14 +668,15 @@ class _Search:
             k, t = float(self.k[i]), float(self.t[i])
             for f in backoff:
                 kx = (self.kxp if self.mode == "fixed" else float(self.kx[i])) * f
-                sv, sp = verify_stability(self.blocks, k, t, kx)
+                sv, sp, cl = yield _Req(
+                    "verify", ev, (np.array([k]), np.array([t]), np.array([kx]))
+                )
+                sv, sp, cl = bool(sv[0]), bool(sp[0]), cl[0]
                 if not (sv and sp):
                     break
-                g = Gains(kxp=kx, kvp=k, tn=t)
-                cl = closed_loop(self.blocks, g, verified=(sv, sp))
                 if within_limits(cl, ev.lim):
                     return AxisTuning(
-                        g, cl.cutoff_hz, float(self.lim[i]), "tuned", ev.n, (sv, sp), cl
+                        cl.gains, cl.cutoff_hz, float(self.lim[i]), "tuned", ev.n, (sv, sp), cl
                     )
         return AxisTuning(
             None,
