@@ -37,6 +37,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _median(fn, repeats: int) -> float:
+    fn()  # warm-up: caches, lazy imports, the CPU's clock
     out = []
     for _ in range(repeats):
         t0 = time.perf_counter()

@@ -124,3 +124,102 @@ def test_tuner_near_brute_force_optimum(baseline_result):
         best = max(best, float(np.max(np.where(ok & np.isfinite(fc), fc, -np.inf))))
     tuned = tn.tune_axis(blocks, lim)
     assert tuned.cutoff_hz >= 0.98 * best
+
+
+# --- issue 14: the faster arithmetic gives the textbook answers ---------------------------
+def _loops_of(baseline_result, rng):
+    """Open and closed position loops of the baseline at gains spread 0.3-3x around its
+    tuned ones, on the tuner's 80-point search grid (single precision) and on the dense
+    grid (double): smooth, lightly damped, wrapping several times."""
+    from slides.stages.closed_loop import position_loops
+
+    out = []
+    for a in baseline_result.axes.values():
+        g = a.closed_loop.gains
+        kv = g.kvp * rng.uniform(0.3, 3.0, 40)
+        kx = g.kxp * rng.uniform(0.3, 3.0, 40)
+        for omega, dtype in ((tn._grid(a.blocks), np.complex64), (a.closed_loop.omega, complex)):
+            s = (1j * omega).astype(dtype)
+            pre = {k: v.astype(dtype) for k, v in a.blocks.precompute(s).items()}
+            lv, _, lp, tp = position_loops(a.blocks, pre, s, kv, g.tn, kx)
+            out += [(lv, omega), (lp, omega), (tp, omega)]
+    return out
+
+
+def test_branch_count_is_numpy_unwrap(baseline_result):
+    # angle + 2 pi k (unwrapped_below) is np.unwrap's phase (the short way between
+    # points), to the rounding of the precision: 1e-4 rad in single, 1e-9 in double
+    from slides.stages.closed_loop import unwrapped_below
+
+    rng = np.random.default_rng(14)
+    for z, _ in _loops_of(baseline_result, rng):
+        ours = np.angle(z) + 2 * np.pi * unwrapped_below(z)
+        ref = np.unwrap(np.angle(z), axis=-1)
+        tol = 1e-4 if z.dtype == np.complex64 else 1e-9
+        np.testing.assert_allclose(ours - ours[..., :1], ref - ref[..., :1], atol=tol)
+
+
+def test_cutoff_by_branch_count_equals_the_unwrapped_phase(baseline_result):
+    # the cut-off read with np.unwrap and 20 log10 |T| at every point (the definition,
+    # thesis §4.1) and the cut-off of cutoff(): the same crossing, to float rounding
+    rng = np.random.default_rng(15)
+    for z, omega in _loops_of(baseline_result, rng)[2::3]:
+        mag = 20 * np.log10(np.abs(z))
+        ph = np.unwrap(np.angle(z), axis=-1)
+        bad = (mag < -3.0) | (ph < -np.pi)
+        i = np.argmax(bad, axis=-1)
+        assert np.all(bad.any(axis=-1) & (i > 0))  # every row crosses on the grid
+        fc, _ = cutoff(z, omega)
+        w_cut = 2 * np.pi * fc
+        inside = (w_cut >= omega[i - 1] * (1 - 1e-6)) & (w_cut <= omega[i] * (1 + 1e-6))
+        assert inside.all(), np.flatnonzero(~inside)
+
+
+def test_winding_of_padded_rows(baseline_result):
+    # a contour padded with its last point winds the same; the rows' verdicts are the
+    # single verdicts, and an unstable loop (3x the critical gain) is found
+    from slides.stages.closed_loop import winding, winding_rows
+
+    t, tau = 0.01, 0.02
+    s = 1j * np.geomspace(1e-3, 1e5, 3000)
+    rows = [k * np.exp(-s * t) / (s * (tau * s + 1)) for k in (5.0, 20.0, 150.0)]
+    padded = np.stack([np.r_[r, np.repeat(r[-1:], 7)] for r in rows])
+    stable, n = winding_rows(padded)
+    assert list(stable) == [winding(r)[0] for r in rows] == [True, True, False]
+    assert n[2] != 0
+
+
+def test_peak_reading_does_not_extrapolate_a_flat_top():
+    # |T| falling monotonically from DC: the peak is the first point, not a parabola
+    # extrapolated beyond the grid from the rounding of a flat top; a resonance between
+    # grid points: the parabola's vertex (exact for a parabola in dB)
+    from slides.stages.closed_loop import peak_m2
+
+    x = np.arange(80, dtype=float)
+    falling = -1e-6 * x - 2e-9 * x**2  # dB: nearly flat, curvature near rounding
+    assert peak_m2(10 ** (falling / 10)) == pytest.approx(0.0, abs=1e-9)
+    xv = 40.3
+    parabola = 2.0 - 0.01 * (x - xv) ** 2
+    assert peak_m2(10 ** (parabola / 10)) == pytest.approx(2.0, abs=1e-9)
+
+
+def test_closed_loops_are_each_designs_closed_loop(baseline_result):
+    # one vectorised pass over designs with different position clocks (the smoothness
+    # check runs to half of each one's own) equals each design alone
+    from slides.stages.closed_loop import closed_loop, closed_loops, verify_stability
+
+    a = baseline_result.axes["z"]
+    other = a.blocks.__class__(**{**a.blocks.__dict__, "position_period": 1e-3})
+    blocks = [a.blocks, other, baseline_result.axes["x"].blocks]
+    gains = [a.closed_loop.gains, a.closed_loop.gains, baseline_result.axes["x"].closed_loop.gains]
+    together = closed_loops(blocks, gains)
+    for b, g, t in zip(blocks, gains, together, strict=True):
+        alone = closed_loop(b, g)
+        assert (t.cutoff_hz, t.peak_db, t.smooth, t.stable) == (
+            alone.cutoff_hz,
+            alone.peak_db,
+            alone.smooth,
+            alone.stable,
+        )
+        np.testing.assert_array_equal(t.position_frf, alone.position_frf)
+        assert (t.stable_speed, t.stable_position) == verify_stability(b, g.kvp, g.tn, g.kxp)

@@ -85,8 +85,17 @@ def _check_same(single: tn.MachineTuning, batch: tn.MachineTuning, where: str) -
 
 
 def test_batch_tuning_equals_one_at_a_time_over_a_study(study_machines, problems):
-    single = [tn.tune_machine(b, lim) for b, lim in problems]
+    # each from scratch: no own search kept from an earlier batch (or design)
+    single = []
+    for b, lim in problems:
+        tn.clear_cache()
+        single.append(tn.tune_machine(b, lim))
+    tn.clear_cache()
     batch = tn.tune_machines(problems)
+    # and again, every own search now taken from the cache of this process
+    again = tn.tune_machines(problems)
+    for m, s, b in zip(study_machines, single, again, strict=True):
+        _check_same(s, b, f"{m.name} (cached)")
     assert len(batch) == len(single) == 72
     for m, s, b in zip(study_machines, single, batch, strict=True):
         _check_same(s, b, m.name)
@@ -159,3 +168,26 @@ def test_evaluate_many_equals_evaluate(study_machines):
     many = pipeline.evaluate_many(machines)
     for m, got in zip(machines, many, strict=True):
         assert flatten(m, got) == flatten(m, pipeline.evaluate(m)), m.name
+
+
+def test_designs_that_share_an_axis_share_its_search():
+    # the study varies the x screw with z unchanged: the z axes' loops on the search grid
+    # are bit for bit the same (one own-kxp search per batch), the x axes' are not
+    study, base = load_study(STUDY)
+    cases = [c for c in generate(study, base) if c.machine is not None]
+    by = {}
+    for c in cases[:200]:
+        z = c.machine.axes.z
+        key = (z.screw.diameter, z.screw.lead, z.drive.speed_clock, z.drive.dsc)
+        by.setdefault(key, []).append(c.machine)
+    group = next(g for g in by.values() if len({m.axes.x.screw.diameter for m in g}) > 1)
+    a, b = (
+        group[0],
+        next(m for m in group if m.axes.x.screw.diameter != group[0].axes.x.screw.diameter),
+    )
+
+    def fp(m, n):
+        return tn.Evaluator(pipeline.axis_model(m, n).blocks, m.tuning).fingerprint()
+
+    assert fp(a, "z") == fp(b, "z")
+    assert fp(a, "x") != fp(b, "x")

@@ -99,9 +99,14 @@ def margins(loop, omega):
     # rows x points, every crossing found by its flat index (one index array, not one
     # per axis): the same values as per-axis indexing, with less work per crossing
     n = loop.shape[-1]
-    flat = loop.reshape(-1, n)
+    flat = np.ascontiguousarray(loop.reshape(-1, n))
     rows = flat.shape[0]
-    re, im = flat.real, flat.imag
+    # the real and imaginary parts as contiguous arrays: one copy, then every
+    # comparison below runs on contiguous memory (several times faster than on the
+    # strided views .real and .imag)
+    re, im = np.ascontiguousarray(
+        np.moveaxis(flat.view(flat.real.dtype).reshape(rows, n, 2), -1, 0)
+    )
     m2 = re * re + im * im
     tiny = np.finfo(loop.real.dtype).tiny  # for the logarithms at the crossings
     above = m2 >= 1.0

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import copy
 import functools
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +25,6 @@ from slides.plant.loop import LoopBlocks
 from slides.stages.closed_loop import (
     closed_loop,
     closed_loops,
-    cutoff,
     cutoff_frequency,
     margins,
     peak_m2,
@@ -808,28 +809,35 @@ def tune_machines(
     # limit and seeds the final searches) depends only on the axis's loop on the search
     # grid and the limits: the designs of a study share axes (a study that varies x
     # leaves z alone), so each distinct axis is searched once, all in one lockstep pass
-    free: list[dict | None] = []
+    free: list[dict | Exception | None] = []
     distinct: dict = {}
     for blocks, lim in machines:
         if not (lim.shared_kxp and len(blocks) > 1):
             free.append(None)
             continue
-        mine = {}
+        mine: dict | Exception = {}
         for n, b in blocks.items():
             try:
                 ev = Evaluator(b, lim)
-                key = ev.fingerprint()
+                key = (ev.fingerprint(), _SEARCH_SETTINGS)
             except Exception as e:  # the design's own pass raises it, alone
-                mine = None
                 if not return_exceptions:
                     raise
-                free.append(e)
+                mine = e
                 break
-            mine[n] = distinct.setdefault(key, (len(distinct), b, lim, ev))[0]
-        if mine is not None:
-            free.append(mine)
-    gens = [_own_search(b, lim, True, ev) for _, b, lim, ev in distinct.values()]
-    done = _drive(gens, memory_budget=memory_budget, return_exceptions=True)
+            mine[n] = key
+            distinct.setdefault(key, (b, lim, ev))
+        free.append(mine)
+    # searches done before in this process (an earlier batch of the same study) are
+    # taken from the cache; the rest run now
+    done = {k: hit for k in distinct if (hit := _own_cache_get(k)) is not None}
+    todo = [k for k in distinct if k not in done]
+    gens = [_own_search(*distinct[k], shared=True) for k in todo]
+    ran = _drive(gens, memory_budget=memory_budget, return_exceptions=True)
+    for k, result in zip(todo, ran, strict=True):
+        done[k] = result
+        if not isinstance(result, Exception):
+            _own_cache_put(k, result, memory_budget)
     # 2. each design: the shared-kxp scan and the final fixed-kxp searches
     gens = []
     for (blocks, lim), f in zip(machines, free, strict=True):
@@ -838,8 +846,51 @@ def tune_machines(
         elif f is None:
             gens.append(_machine(blocks, lim))
         else:
-            gens.append(_machine(blocks, lim, {n: done[i] for n, i in f.items()}))
+            gens.append(_machine(blocks, lim, {n: done[k] for n, k in f.items()}))
     return _drive(gens, memory_budget=memory_budget, return_exceptions=return_exceptions)
+
+
+#: the module's search settings: part of an own search's cache key
+_SEARCH_SETTINGS = (
+    KXP_MIN,
+    KXP_MAX,
+    GUARD_DEG,
+    GUARD_DB,
+    KXP_GRID_COARSE,
+    KXP_GRID_FINE,
+    tuple(KXP_FRACTIONS.tolist()),
+)
+#: bytes one finished own search holds (its candidates' speed stages, the at-kxp pool)
+SEARCH_BYTES = 128 * 2**10
+_OWN_CACHE: OrderedDict = OrderedDict()
+_OWN_LOCK = threading.Lock()
+
+
+def clear_cache() -> None:
+    """Forget the own searches kept for later batches (:func:`tune_machines`)."""
+    with _OWN_LOCK:
+        _OWN_CACHE.clear()
+
+
+def _own_cache_get(key):
+    with _OWN_LOCK:
+        hit = _OWN_CACHE.get(key)
+        if hit is not None:
+            _OWN_CACHE.move_to_end(key)
+        return hit
+
+
+def _own_cache_put(key, value, memory_budget: int) -> None:
+    """Keep a finished own search for later batches of this process: at most an eighth
+    of ``memory_budget`` (:data:`SEARCH_BYTES` each), the least recently used dropped."""
+    size = (memory_budget // 8) // SEARCH_BYTES
+    with _OWN_LOCK:
+        if size < 1:
+            return
+        _OWN_CACHE[key] = value
+        _OWN_CACHE.move_to_end(key)
+        while len(_OWN_CACHE) > size:
+            _OWN_CACHE.popitem(last=False)
 
 
 def _raise(exc):
@@ -847,7 +898,7 @@ def _raise(exc):
     yield  # a generator that raises ``exc`` when started
 
 
-def _own_search(blocks: LoopBlocks, limits: Tuning, shared: bool, ev=None):
+def _own_search(blocks: LoopBlocks, limits: Tuning, ev=None, *, shared: bool):
     """One axis's own (free-kxp) search: ``(search, its AxisTuning)``."""
     se = _Search(blocks, limits, mode="free", evaluator=ev)
     yield from se.start()
@@ -865,7 +916,7 @@ def _machine(blocks: dict[str, LoopBlocks], limits: Tuning, free: dict | None = 
     if free is None:
         free = {}
         for n, b in blocks.items():
-            free[n] = yield from _own_search(b, limits, shared)
+            free[n] = yield from _own_search(b, limits, shared=shared)
     for f in free.values():
         if isinstance(f, Exception):
             raise f
@@ -882,6 +933,8 @@ def _machine(blocks: dict[str, LoopBlocks], limits: Tuning, free: dict | None = 
     # this design's count of evaluations goes on from its axes' own searches (which
     # other designs may share): a copy of each search's evaluator, the same blocks
     evs = {n: copy.copy(se.ev) for n, se in searches.items()}
+    for n, ev in evs.items():
+        ev.b = blocks[n]  # the design's own blocks for the dense-grid verification
     best_k, best_m = lo, -np.inf
     for k in ks:
         m = np.inf
@@ -1033,7 +1086,7 @@ def _limit_rows(blocks: LoopBlocks, lim: Tuning, omega, kvp, tn, kxp, pre=None):
     lv, _, lp, tp = position_loops(blocks, pre, s, kvp, tn, kxp)
     pm_v, gm_v, _ = margins(lv, omega)
     pm_p, gm_p, _ = margins(lp, omega)
-    _, peak = cutoff(tp, omega)
+    peak = peak_m2(tp.real * tp.real + tp.imag * tp.imag)  # the peak of cutoff(tp)
     return np.stack(np.broadcast_arrays(pm_v, gm_v, pm_p, gm_p, peak)), (lv, lp, tp)
 
 
