@@ -13,7 +13,9 @@ It prints the machine's load, then
   feasibility, bit-identical designs);
 * one tuned machine design in-process (``pipeline.evaluate``);
 * ``slides sweep`` of the shipped study (``run_cases``): designs per second serial and
-  on 2 workers, batched, and serial one design at a time (``batch=1``);
+  on 2 workers, batched (own searches kept between batches, from a cold cache), and
+  serial one design at a time (``batch=1``, nothing kept between designs: the tuner
+  before batches);
 * Table 4.1 (``slides.io.table41.compute_files``, what ``slides table`` computes);
 * ``slides run configs/hembrug100.yaml`` wall time against a bare
   ``python -c "import numpy, scipy.optimize, pydantic, yaml"``.
@@ -25,6 +27,7 @@ one-at-a-time figures are printed. Importing this file does nothing.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import statistics
 import subprocess
@@ -50,6 +53,26 @@ def _wall(cmd, env=None) -> float:
     t0 = time.perf_counter()
     subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, check=False)
     return time.perf_counter() - t0
+
+
+def _clear(tn) -> None:
+    if hasattr(tn, "clear_cache"):
+        tn.clear_cache()
+
+
+@contextlib.contextmanager
+def _no_cache(tn):
+    """The one-at-a-time tuner: no own search kept from one design for the next."""
+    put = getattr(tn, "_own_cache_put", None)
+    _clear(tn)
+    if put is not None:
+        tn._own_cache_put = lambda *a, **k: None
+    try:
+        yield
+    finally:
+        if put is not None:
+            tn._own_cache_put = put
+        _clear(tn)
 
 
 def _load() -> str:
@@ -104,7 +127,9 @@ def run(cases: int, repeats: int, sample: int) -> list[tuple[str, str]]:
         m = c.machine
         probs.append(({n: pipeline.axis_model(m, n).blocks for n in ("z", "x")}, m.tuning))
     t0 = time.perf_counter()
-    alone = [tn.tune_machine(b, lim) for b, lim in probs]
+    # one at a time: the tuner before batches, no own search kept between designs
+    with _no_cache(tn):
+        alone = [tn.tune_machine(b, lim) for b, lim in probs]
     t_alone = time.perf_counter() - t0
     axes = [(b["z"], lim) for b, lim in probs]
     t0 = time.perf_counter()
@@ -131,6 +156,7 @@ def run(cases: int, repeats: int, sample: int) -> list[tuple[str, str]]:
             )
         )
         t0 = time.perf_counter()
+        _clear(tn)  # the batch from a cold cache
         together = tn.tune_machines(probs)
         t_batch = time.perf_counter() - t0
         rows.append(
@@ -150,7 +176,8 @@ def run(cases: int, repeats: int, sample: int) -> list[tuple[str, str]]:
         )
 
     # 3. one tuned machine design in-process
-    t = _median(lambda: pipeline.evaluate(base), repeats)
+    with _no_cache(tn):  # as `slides run` does it: a new process, nothing kept
+        t = _median(lambda: pipeline.evaluate(base), repeats)
     rows.append(("pipeline.evaluate(baseline), one design", f"{t * 1e3:.1f} ms"))
 
     # 4. the sweep of the shipped study
@@ -159,8 +186,13 @@ def run(cases: int, repeats: int, sample: int) -> list[tuple[str, str]]:
     engines.append(("serial, one design at a time", {"workers": 1, "batch": 1}))
     with tempfile.TemporaryDirectory() as tmp:
         for i, (label, kw) in enumerate(engines):
+            _clear(tn)
             with CaseStore(Path(tmp) / f"{i}.sqlite", "bench") as store:
-                st = run_cases(todo, store, progress=False, **kw)
+                if kw.get("batch") == 1:
+                    with _no_cache(tn):
+                        st = run_cases(todo, store, progress=False, **kw)
+                else:
+                    st = run_cases(todo, store, progress=False, **kw)
             rows.append(
                 (
                     f"sweep {len(todo)} cases, {label}",

@@ -149,7 +149,9 @@ def limit_label(res: MachineResult) -> str | None:
     if a.tuning is None:
         return "gains given"
     cl = a.closed_loop
-    b = tn.binding_limits(a.blocks, cl.gains, res.machine.tuning, omega=cl.omega, push_kvp=False)
+    b = tn.binding_limits(
+        a.blocks, cl.gains, res.machine.tuning, omega=cl.omega, push_kvp=False, closed=cl
+    )
     return f"{axis}:{b.kxp.name if b.kxp is not None else 'kxp_max'}"
 
 
@@ -298,7 +300,7 @@ def _axis_limit(res: MachineResult, name: str) -> AxisLimit:
         )
         return AxisLimit(name, a.cutoff_hz, gains.kxp, None, None, s)
     lim = res.machine.tuning
-    b = tn.binding_limits(a.blocks, gains, lim, omega=cl.omega)
+    b = tn.binding_limits(a.blocks, gains, lim, omega=cl.omega, closed=cl)
     shared_by = res.limiting_axis if res.shared_kxp is not None else None
     head = f"{name}: cut-off {a.cutoff_hz:.1f} Hz (the {b.cutoff_criterion} crossing) at kxp "
     if shared_by is not None and shared_by != name:

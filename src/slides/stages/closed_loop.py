@@ -387,18 +387,50 @@ def verify_stability(blocks: LoopBlocks, kvp, tn, kxp):
 
 
 def _contour(blocks: LoopBlocks):
-    """The Nyquist contour of ``blocks``: to 4x the speed clock, with extra points
-    around every resonance of the plant."""
+    """The Nyquist contour of ``blocks`` and its precomputed blocks: to 4x the speed
+    clock, with 80 extra points around every resonance of the plant.
+
+    The same as ``nyquist_contour(...)`` and ``blocks.precompute`` on it, point for
+    point (every block is a function of each point alone), evaluated as the contour's
+    common part (the indentation and the log grid: the loop settings' blocks are shared
+    by every design with these clocks) and the design's own resonance points, then
+    merged in the contour's order.
+    """
+    eps = 2 * np.pi * 1e-3
     wmax = 2 * np.pi * 4.0 / blocks.speed_period
-    extra = [np.geomspace(w * 0.8, w * 1.25, 80) for w in blocks.plant.resonances()]
-    return nyquist_contour(wmax, np.concatenate(extra) if extra else ())
+    arc, base = _contour_parts(eps, float(wmax), 1000)
+    res = blocks.plant.resonances()
+    extra = (
+        np.concatenate([np.geomspace(w * 0.8, w * 1.25, 80) for w in res]) if len(res) else base[:0]
+    )
+    cat = np.concatenate
+    w, first = np.unique(cat((base, extra)), return_index=True)
+    order = first[1:]  # the contour drops the grid's first point (the arc ends there)
+    s = cat((arc, 1j * w[1:]))
+    common = blocks.precompute(_common_contour(eps, float(wmax), 1000))
+    own = blocks.precompute(1j * extra) if extra.size else None
+    na = arc.size
+    pre = {}
+    for k, c in common.items():
+        c = np.broadcast_to(c, (na + base.size,))
+        line = c[na:] if own is None else cat((c[na:], np.broadcast_to(own[k], extra.shape)))
+        pre[k] = cat((c[:na], line[order]))
+    return s, pre
 
 
-def _stacked(blocks_list, grids):
+@functools.lru_cache(maxsize=32)
+def _common_contour(eps: float, omega_max: float, n: int) -> np.ndarray:
+    """The indentation and the whole log grid of :func:`nyquist_contour` (read-only)."""
+    arc, base = _contour_parts(eps, omega_max, n)
+    out = np.r_[arc, 1j * base]
+    out.flags.writeable = False
+    return out
+
+
+def _stacked(grids, pres):
     """(s, precomputed blocks) of several designs on their own grids, stacked as rows;
     a shorter grid is padded with its last point (every block repeats its last value)."""
     n = max(g.size for g in grids)
-    pres = [b.precompute(g) for b, g in zip(blocks_list, grids, strict=True)]
 
     def pad(a, size):
         a = np.broadcast_to(a, (size,)) if np.ndim(a) == 0 else a
@@ -415,7 +447,7 @@ def verify_stability_many(blocks_list, kvp, tn, kxp):
     """:func:`verify_stability` for several designs at once (their loop settings alike:
     one speed clock and DSC), each on its own contour: (speed, position) verdict arrays."""
     b0 = blocks_list[0]
-    s, pre = _stacked(blocks_list, [_contour(b) for b in blocks_list])
+    s, pre = _stacked(*zip(*(_contour(b) for b in blocks_list), strict=True))
     kvp, tn, kxp = (np.asarray(x, float) for x in (kvp, tn, kxp))
     lv, _, v = speed_stage(b0, pre, s, kvp, tn, with_tv=False)
     lp, _ = position_stage(b0, pre, v, kxp)

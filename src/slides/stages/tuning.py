@@ -1110,7 +1110,13 @@ def _slack(rows, limits):
 
 
 def binding_limits(
-    blocks: LoopBlocks, gains: Gains, lim: Tuning, *, omega=None, push_kvp: bool = True
+    blocks: LoopBlocks,
+    gains: Gains,
+    lim: Tuning,
+    *,
+    omega=None,
+    push_kvp: bool = True,
+    closed=None,
 ) -> Binding:
     """Which of the tuner's limits binds at ``gains``: each limit's value on the dense
     grid of :func:`closed_loop` (``omega`` [rad/s], default
@@ -1121,14 +1127,32 @@ def binding_limits(
     the first infeasible value (:meth:`Evaluator.kxp_limit`), so the limit that fails
     first when kxp rises is the one that set it; an axis whose kxp was set by the other
     axis (shared kxp) shows headroom. ``push_kvp=False`` skips the kvp push (``kvp``
-    None, ``kvp_headroom`` NaN).
+    None, ``kvp_headroom`` NaN). ``closed``: the :class:`ClosedLoopResult` at ``gains``
+    on ``omega`` when it is at hand (its loops and margins are used, not recomputed).
+
+    The open position loop is linear in kxp, so the kxp push scales the loops at
+    ``gains``: ``L(f kxp) = f L`` and ``T(f kxp) = f T (1 + L) / (1 + f L)``.
     """
     from slides.stages.closed_loop import default_omega
 
     omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
     limits = _limits_of(lim)
-    pre = blocks.precompute(1j * omega)
-    rows, (lv, lp, tp) = _limit_rows(blocks, lim, omega, gains.kvp, gains.tn, gains.kxp, pre)
+    pre = None
+    if closed is not None and closed.gains == gains and np.array_equal(closed.omega, omega):
+        lv, lp, tp = closed.speed_open, closed.position_open, closed.position_frf
+        sm, pm = closed.speed_margins, closed.position_margins
+        rows = np.array(
+            [
+                sm.phase_margin_deg,
+                sm.gain_margin_db,
+                pm.phase_margin_deg,
+                pm.gain_margin_db,
+                closed.peak_db,
+            ]
+        )
+    else:
+        pre = blocks.precompute(1j * omega)
+        rows, (lv, lp, tp) = _limit_rows(blocks, lim, omega, gains.kvp, gains.tn, gains.kxp, pre)
     f_pm_v, f_gm_v = _crossing_frequencies(lv, omega)
     f_pm_p, f_gm_p = _crossing_frequencies(lp, omega)
     mag = np.abs(tp)
@@ -1155,9 +1179,17 @@ def binding_limits(
         # (kvp, Tn fixed) is computed once for every step.
         for a in range(0, f_all.size, PUSH_CHUNK):
             f = f_all[a : a + PUSH_CHUNK]
-            k_vp = kvp * f if which == "kvp" else kvp
-            k_xp = kxp * f if which == "kxp" else np.full_like(f, kxp)
-            r, (lv_, lp_, tp_) = _limit_rows(blocks, lim, omega, k_vp, gains.tn, k_xp, pre)
+            if which == "kxp":
+                lp_ = f[:, None] * lp
+                tp_ = f[:, None] * tp * ((1.0 + lp) / (1.0 + lp_))
+                lv_ = lv
+                pm_p, gm_p, _ = margins(lp_, omega)
+                peak = peak_m2(tp_.real * tp_.real + tp_.imag * tp_.imag)
+                r = np.stack(np.broadcast_arrays(rows[0], rows[1], pm_p, gm_p, peak))
+            else:
+                r, (lv_, lp_, tp_) = _limit_rows(
+                    blocks, lim, omega, kvp * f, gains.tn, np.full_like(f, kxp), pre
+                )
             sl = _slack(r, limits)
             fails = (sl < 0).any(axis=0)
             if a == 0:
@@ -1176,5 +1208,7 @@ def binding_limits(
         return None, float("inf")
 
     kxp_v, kxp_h = push(gains.kvp, gains.kxp, "kxp")
+    if push_kvp and pre is None:
+        pre = blocks.precompute(1j * omega)
     kvp_v, kvp_h = push(gains.kvp, gains.kxp, "kvp") if push_kvp else (None, float("nan"))
     return Binding(values, kxp_v, kxp_h, kvp_v, kvp_h, criterion)

@@ -101,7 +101,8 @@ def check_scheduler(address: str, *, timeout: float = 5.0) -> None:
 
 
 #: batches per engine worker at least, so progress, interrupts and load balance stay fine
-BATCHES_PER_WORKER = 8
+#: (4: a batch is big enough that designs sharing an axis share its search, issue 14)
+BATCHES_PER_WORKER = 4
 
 
 def parse_memory_budget(text: str, *, field: str = "--memory-budget") -> int:
