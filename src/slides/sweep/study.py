@@ -421,8 +421,28 @@ def _qmc(study: Study) -> list[list[Any]]:
     return rows
 
 
+def _own_path(data: dict, path: str) -> None:
+    """Give ``data`` its own copy of every mapping on ``path`` (the mappings beside the
+    path stay shared with the base: nothing below writes into them)."""
+    node = data
+    for p in path.split(".")[:-1]:
+        child = node.get(p)
+        if not isinstance(child, dict):
+            return  # _set puts a new mapping here
+        child = dict(child)
+        node[p] = child
+        node = child
+
+
 def apply(study: Study, base: dict, values: list[Any]) -> dict:
-    data = copy.deepcopy(base)
+    """The design of one case: ``base`` with the case's values set. Copy on write: only
+    the mappings on the set fields' paths are copied, so a case costs what it changes,
+    not a deep copy of the whole design (``base`` is never modified)."""
+    data = dict(base)
+    for f in [f for v in study.variables for f in v.fields] + [
+        f for c in study.couplings for f in c.equal[1:]
+    ]:
+        _own_path(data, f)
     for v, val in zip(study.variables, values, strict=True):
         for f in v.fields:
             _set(data, f, val)
