@@ -191,3 +191,16 @@ def test_designs_that_share_an_axis_share_its_search():
 
     assert fp(a, "z") == fp(b, "z")
     assert fp(a, "x") != fp(b, "x")
+
+
+def test_designs_with_the_same_axis_at_the_same_kxp_share_the_final_search(problems):
+    # the same design twice in one batch: each axis's own search and final search are
+    # done once (one kept entry per axis) and both designs get the one-at-a-time result
+    tn.clear_cache()
+    blocks, lim = problems[0]
+    alone = tn.tune_machine(blocks, lim)
+    tn.clear_cache()
+    twice = tn.tune_machines([(blocks, lim), (dict(blocks), lim)])
+    assert len(tn._FINAL_CACHE) == len(blocks) == len(tn._OWN_CACHE)
+    for got in twice:
+        _check_same(alone, got, "shared final search")

@@ -13,6 +13,7 @@ search and the batches: ``slides/docs/tuning.md``.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import functools
 import threading
 from collections import OrderedDict
@@ -218,6 +219,10 @@ class Evaluator:
             & (gm >= self.lim.gain_margin_db + GUARD_DB)
             & (peak <= self.lim.max_peak_db - GUARD_DB)
         )
+
+    def wait(self, _rows):
+        """Nothing: a search that waits for another design's identical search."""
+        return None
 
     def _blocks(self, rows: int) -> list:
         """The loop blocks of each of ``rows`` candidate rows (one design: its own)."""
@@ -839,6 +844,9 @@ def tune_machines(
         if not isinstance(result, Exception):
             _own_cache_put(k, result, memory_budget)
     # 2. each design: the shared-kxp scan and the final fixed-kxp searches
+    # (designs that share an axis and land on the same kxp share its final search: the
+    # first computes it, the others of this call wait for it or take it from the cache)
+    shared_final = _Finals(memory_budget)
     gens = []
     for (blocks, lim), f in zip(machines, free, strict=True):
         if isinstance(f, Exception):
@@ -846,8 +854,68 @@ def tune_machines(
         elif f is None:
             gens.append(_machine(blocks, lim))
         else:
-            gens.append(_machine(blocks, lim, {n: done[k] for n, k in f.items()}))
+            own = {n: done[k] for n, k in f.items()}
+            gens.append(_machine(blocks, lim, own, keys=f, finals=shared_final))
     return _drive(gens, memory_budget=memory_budget, return_exceptions=return_exceptions)
+
+
+#: bytes one kept final search holds (its verified closed loop on the dense grid)
+FINAL_BYTES = 64 * 2**10
+_FINAL_CACHE: OrderedDict = OrderedDict()
+
+
+class _Finals:
+    """The final fixed-kxp searches of one :func:`tune_machines` call, shared between
+    designs whose axis is the same (the same own search and the same blocks: plant spec
+    and loop settings, so the dense-grid verification is the same too) at the same kxp:
+    the first design computes it, the others wait for it (``pending``) or find it kept
+    from an earlier call (least recently used first out, within an eighth of the memory
+    budget at :data:`FINAL_BYTES` each)."""
+
+    def __init__(self, memory_budget: int):
+        self._pending: set = set()
+        self._size = (memory_budget // 8) // FINAL_BYTES
+
+    @staticmethod
+    def key(own_key, blocks, kxp: float):
+        plant = getattr(blocks, "plant", None)
+        spec = getattr(plant, "spec", None)
+        if spec is None or not dataclasses.is_dataclass(blocks):
+            return None
+        settings = tuple(
+            getattr(blocks, f.name) for f in dataclasses.fields(blocks) if f.name != "plant"
+        )
+        key = (own_key, type(blocks), settings, type(plant), spec, float(kxp))
+        try:
+            hash(key)
+        except TypeError:
+            return None
+        return key
+
+    def get(self, key):
+        with _OWN_LOCK:
+            hit = _FINAL_CACHE.get(key)
+            if hit is not None:
+                _FINAL_CACHE.move_to_end(key)
+            return hit
+
+    def put(self, key, value) -> None:
+        with _OWN_LOCK:
+            if self._size < 1:
+                return
+            _FINAL_CACHE[key] = value
+            _FINAL_CACHE.move_to_end(key)
+            while len(_FINAL_CACHE) > self._size:
+                _FINAL_CACHE.popitem(last=False)
+
+    def pending(self, key) -> bool:
+        return key in self._pending
+
+    def start(self, key) -> None:
+        self._pending.add(key)
+
+    def done(self, key) -> None:
+        self._pending.discard(key)
 
 
 #: the module's search settings: part of an own search's cache key
@@ -870,6 +938,7 @@ def clear_cache() -> None:
     """Forget the own searches kept for later batches (:func:`tune_machines`)."""
     with _OWN_LOCK:
         _OWN_CACHE.clear()
+        _FINAL_CACHE.clear()
 
 
 def _own_cache_get(key):
@@ -909,9 +978,17 @@ def _own_search(blocks: LoopBlocks, limits: Tuning, ev=None, *, shared: bool):
     return se, own
 
 
-def _machine(blocks: dict[str, LoopBlocks], limits: Tuning, free: dict | None = None):
+def _machine(
+    blocks: dict[str, LoopBlocks],
+    limits: Tuning,
+    free: dict | None = None,
+    *,
+    keys: dict | None = None,
+    finals: _Finals | None = None,
+):
     """One design's tuning; ``free``: its axes' own searches (:func:`_own_search`),
-    done already (shared kxp) or, when None, run here."""
+    done already (shared kxp) or, when None, run here; ``keys``: their cache keys, with
+    which ``finals`` shares the final fixed-kxp searches between designs."""
     shared = limits.shared_kxp and len(blocks) > 1
     if free is None:
         free = {}
@@ -946,11 +1023,32 @@ def _machine(blocks: dict[str, LoopBlocks], limits: Tuning, free: dict | None = 
         k = best_k * f
         out = {}
         for n, se in searches.items():
-            _, seeds = yield from se.at_kxp(k, top=SEEDS, ev=evs[n])
-            fixed = _Search(blocks[n], limits, mode="fixed", kxp=k, evaluator=evs[n])
-            yield from fixed.start(seeds=seeds, scan=False)
-            yield from fixed.refine()
-            out[n] = yield from fixed.result()
+            key = None if finals is None or keys is None else finals.key(keys[n], blocks[n], k)
+            hit = None
+            if key is not None:
+                hit = finals.get(key)
+                while hit is None and finals.pending(key):
+                    yield _Req("wait", evs[n], (np.empty(0),))
+                    hit = finals.get(key)
+            if hit is not None:  # the same search another design did: its count added
+                tuning, count = hit
+                evs[n].n += count
+                out[n] = dataclasses.replace(tuning, evaluations=evs[n].n)
+                continue
+            if key is not None:
+                finals.start(key)
+            try:
+                n0 = evs[n].n
+                _, seeds = yield from se.at_kxp(k, top=SEEDS, ev=evs[n])
+                fixed = _Search(blocks[n], limits, mode="fixed", kxp=k, evaluator=evs[n])
+                yield from fixed.start(seeds=seeds, scan=False)
+                yield from fixed.refine()
+                out[n] = yield from fixed.result()
+                if key is not None:
+                    finals.put(key, (out[n], evs[n].n - n0))
+            finally:
+                if key is not None:
+                    finals.done(key)
         if all(t.gains is not None for t in out.values()):
             best_k = k
             break
