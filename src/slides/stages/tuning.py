@@ -6,8 +6,10 @@ A deterministic search vectorised over candidates: a grid of speed-loop gains (k
 verified by Nyquist. With ``kxp`` fixed (shared kxp, thesis ch. 4 assumption 7) only the
 speed-loop steps run. :func:`tune_machines` and :func:`tune_axes` tune many designs in
 one vectorised pass (within :data:`MEMORY_BUDGET`, :func:`batch_size`) with exactly the
-results of :func:`tune_machine` and :func:`tune_axis`, which are batches of one. The
-search and the batches: ``slides/docs/tuning.md``.
+results of :func:`tune_machine` and :func:`tune_axis`, which are batches of one. Designs
+that share an axis share its own search and, at the same kxp, its final search; both are
+kept for later batches of the process within the memory budget (:func:`clear_cache`).
+The search and the batches: ``slides/docs/tuning.md``.
 """
 
 from __future__ import annotations
