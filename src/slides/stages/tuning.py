@@ -1,15 +1,13 @@
 """Automatic P-PI tuning: maximise the position cut-off under fixed robustness limits.
 
-A deterministic search vectorised over candidates: a grid of speed-loop gains (kvp
-[N m s/rad], Tn [s]) checked against the speed-loop margins, then the largest
-``kxp`` [1/s] meeting the position-loop margins and peak limit, refined, and the winner
-verified by Nyquist. With ``kxp`` fixed (shared kxp, thesis ch. 4 assumption 7) only the
-speed-loop steps run. :func:`tune_machines` and :func:`tune_axes` tune many designs in
-one vectorised pass (within :data:`MEMORY_BUDGET`, :func:`batch_size`) with exactly the
-results of :func:`tune_machine` and :func:`tune_axis`, which are batches of one. Designs
-that share an axis share its own search and, at the same kxp, its final search; both are
-kept for later batches of the process within the memory budget (:func:`clear_cache`).
-The search and the batches: ``slides/docs/tuning.md``.
+A deterministic search vectorised over candidates: a speed-loop grid (kvp [N m s/rad],
+Tn [s]) checked against the speed-loop margins, the largest ``kxp`` [1/s] meeting the
+position-loop margins and peak limit, refined, the winner verified by Nyquist; with a
+shared kxp (thesis ch. 4 assumption 7) the speed-loop steps at that kxp.
+:func:`tune_machines` tunes many designs in one vectorised pass (within
+:data:`MEMORY_BUDGET`), sharing the searches of axes they share (:func:`clear_cache`),
+with exactly the results of :func:`tune_machine`; the search and the batches:
+``slides/docs/tuning.md``.
 """
 
 from __future__ import annotations
