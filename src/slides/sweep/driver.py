@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import json
 import math
 import os
 import signal
@@ -317,8 +318,10 @@ def run_cases(
         key = next((c.key for c in todo if c.label == first), None)
         if key is not None:
             meta[key]["aliases"] = ", ".join(filter(None, [meta[key].get("aliases"), alias]))
-    # the validated design itself (a frozen model pickles as it is): no re-validation
-    payloads = [(c.key, c.label, c.machine) for c in todo]
+    # the validated design itself (a frozen model pickles as it is): no re-validation;
+    # designs that share an axis go to the same batch, where they share its searches
+    # (slides.stages.tuning.tune_machines): the order of evaluation, never a result
+    payloads = [(c.key, c.label, c.machine) for c in sorted(todo, key=_sharing_key)]
     if batch is None:
         # a batch is recorded when it returns: big enough to vectorise the tuning, small
         # enough that every worker gets several (progress, interrupts, load balance)
@@ -393,6 +396,16 @@ def run_cases(
     return RunStats(
         len(seen), from_store, evaluated, invalid, time.perf_counter() - t0, tuple(dups)
     )
+
+
+def _sharing_key(c: Case) -> tuple:
+    """Cases with equal limits, effects and axes (the last axis first, then the others)
+    sort together: a study that varies both axes is grouped by one and then the other."""
+    m = c.machine
+    dump = m.model_dump(mode="json", exclude={"name", "description"})
+    axes = dump.pop("axes")
+    head = json.dumps(dump, sort_keys=True)
+    return (head, *(json.dumps(axes[n], sort_keys=True) for n in reversed(list(axes))))
 
 
 def _vars(c: Case) -> dict:
