@@ -62,16 +62,18 @@ def _clear(tn) -> None:
 
 @contextlib.contextmanager
 def _no_cache(tn):
-    """The one-at-a-time tuner: no own search kept from one design for the next."""
-    put = getattr(tn, "_own_cache_put", None)
+    """The one-at-a-time tuner: no own or final search kept from one design for the next
+    (within a call to ``tune_machine`` there is only one design to share with)."""
+    kept = getattr(tn, "_Kept", None)
     _clear(tn)
-    if put is not None:
-        tn._own_cache_put = lambda *a, **k: None
+    put = kept.put if kept is not None else None
+    if kept is not None:
+        kept.put = lambda self, *a, **k: None
     try:
         yield
     finally:
-        if put is not None:
-            tn._own_cache_put = put
+        if kept is not None:
+            kept.put = put
         _clear(tn)
 
 

@@ -835,14 +835,15 @@ def tune_machines(
         free.append(mine)
     # searches done before in this process (an earlier batch of the same study) are
     # taken from the cache; the rest run now
-    done = {k: hit for k in distinct if (hit := _own_cache_get(k)) is not None}
+    done = {k: hit for k in distinct if (hit := _OWN_CACHE.get(k)) is not None}
     todo = [k for k in distinct if k not in done]
     gens = [_own_search(*distinct[k], shared=True) for k in todo]
     ran = _drive(gens, memory_budget=memory_budget, return_exceptions=True)
     for k, result in zip(todo, ran, strict=True):
         done[k] = result
         if not isinstance(result, Exception):
-            _own_cache_put(k, result, memory_budget)
+            # kept within an eighth of the memory budget
+            _OWN_CACHE.put(k, result, (memory_budget // 8) // SEARCH_BYTES)
     # 2. each design: the shared-kxp scan and the final fixed-kxp searches
     # (designs that share an axis and land on the same kxp share its final search: the
     # first computes it, the others of this call wait for it or take it from the cache)
@@ -859,9 +860,50 @@ def tune_machines(
     return _drive(gens, memory_budget=memory_budget, return_exceptions=return_exceptions)
 
 
+class _Kept:
+    """Finished searches kept for later calls in this process: least recently used first
+    out, at most ``size`` entries (thread-safe: Dask workers may run tasks in threads)."""
+
+    def __init__(self):
+        self._d: OrderedDict = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._d)
+
+    def get(self, key):
+        with _LOCK:
+            hit = self._d.get(key)
+            if hit is not None:
+                self._d.move_to_end(key)
+            return hit
+
+    def put(self, key, value, size: int) -> None:
+        with _LOCK:
+            if size < 1:
+                return
+            self._d[key] = value
+            self._d.move_to_end(key)
+            while len(self._d) > size:
+                self._d.popitem(last=False)
+
+    def clear(self) -> None:
+        with _LOCK:
+            self._d.clear()
+
+
+_LOCK = threading.Lock()
+#: bytes one finished own search holds (its candidates' speed stages, the at-kxp pool)
+SEARCH_BYTES = 128 * 2**10
 #: bytes one kept final search holds (its verified closed loop on the dense grid)
 FINAL_BYTES = 64 * 2**10
-_FINAL_CACHE: OrderedDict = OrderedDict()
+_OWN_CACHE = _Kept()
+_FINAL_CACHE = _Kept()
+
+
+def clear_cache() -> None:
+    """Forget the own and final searches kept for later batches (:func:`tune_machines`)."""
+    _OWN_CACHE.clear()
+    _FINAL_CACHE.clear()
 
 
 class _Finals:
@@ -893,20 +935,10 @@ class _Finals:
         return key
 
     def get(self, key):
-        with _OWN_LOCK:
-            hit = _FINAL_CACHE.get(key)
-            if hit is not None:
-                _FINAL_CACHE.move_to_end(key)
-            return hit
+        return _FINAL_CACHE.get(key)
 
     def put(self, key, value) -> None:
-        with _OWN_LOCK:
-            if self._size < 1:
-                return
-            _FINAL_CACHE[key] = value
-            _FINAL_CACHE.move_to_end(key)
-            while len(_FINAL_CACHE) > self._size:
-                _FINAL_CACHE.popitem(last=False)
+        _FINAL_CACHE.put(key, value, self._size)
 
     def pending(self, key) -> bool:
         return key in self._pending
@@ -928,38 +960,6 @@ _SEARCH_SETTINGS = (
     KXP_GRID_FINE,
     tuple(KXP_FRACTIONS.tolist()),
 )
-#: bytes one finished own search holds (its candidates' speed stages, the at-kxp pool)
-SEARCH_BYTES = 128 * 2**10
-_OWN_CACHE: OrderedDict = OrderedDict()
-_OWN_LOCK = threading.Lock()
-
-
-def clear_cache() -> None:
-    """Forget the own searches kept for later batches (:func:`tune_machines`)."""
-    with _OWN_LOCK:
-        _OWN_CACHE.clear()
-        _FINAL_CACHE.clear()
-
-
-def _own_cache_get(key):
-    with _OWN_LOCK:
-        hit = _OWN_CACHE.get(key)
-        if hit is not None:
-            _OWN_CACHE.move_to_end(key)
-        return hit
-
-
-def _own_cache_put(key, value, memory_budget: int) -> None:
-    """Keep a finished own search for later batches of this process: at most an eighth
-    of ``memory_budget`` (:data:`SEARCH_BYTES` each), the least recently used dropped."""
-    size = (memory_budget // 8) // SEARCH_BYTES
-    with _OWN_LOCK:
-        if size < 1:
-            return
-        _OWN_CACHE[key] = value
-        _OWN_CACHE.move_to_end(key)
-        while len(_OWN_CACHE) > size:
-            _OWN_CACHE.popitem(last=False)
 
 
 def _raise(exc):
@@ -1273,8 +1273,8 @@ def binding_limits(
         if which == "kxp":
             f_all = f_all[kxp * f_all <= KXP_MAX]
         # the steps in order, PUSH_CHUNK at a time, until one fails: the first failing
-        # step is the one a scan of all the steps finds. Pushing kxp, the speed loop
-        # (kvp, Tn fixed) is computed once for every step.
+        # step is the one a scan of all the steps finds. Pushing kxp scales the loops at
+        # the gains; pushing kvp evaluates the cascade.
         for a in range(0, f_all.size, PUSH_CHUNK):
             f = f_all[a : a + PUSH_CHUNK]
             if which == "kxp":
