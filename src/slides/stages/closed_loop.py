@@ -49,10 +49,15 @@ def speed_stage(blocks: LoopBlocks, pre, s, kvp, tn, *, with_tv: bool = True):
     return lv, tv, v
 
 
+def _position_open(blocks: LoopBlocks, pre, v, kxp):
+    """(forward path through the P controller, open position loop ``L_p``)."""
+    fwd = blocks.hold_in_loop(np.asarray(kxp)[..., None] * v, pre)
+    return fwd, fwd * pre["fb"]
+
+
 def position_stage(blocks: LoopBlocks, pre, v, kxp):
     """Open and closed position loop ``(L_p, T_p)`` from the speed stage's ``V``."""
-    fwd = blocks.hold_in_loop(np.asarray(kxp)[..., None] * v, pre)
-    lp = fwd * pre["fb"]
+    fwd, lp = _position_open(blocks, pre, v, kxp)
     tp = blocks.hold_on_setpoint(_over(fwd, 1.0 + lp), pre)
     return lp, tp
 
@@ -60,8 +65,7 @@ def position_stage(blocks: LoopBlocks, pre, v, kxp):
 def position_stage_m2(blocks: LoopBlocks, pre, v, kxp):
     """``(L_p, |T_p|^2)``: :func:`position_stage` where only the closed loop's magnitude
     is needed (no complex quotient)."""
-    fwd = blocks.hold_in_loop(np.asarray(kxp)[..., None] * v, pre)
-    lp = fwd * pre["fb"]
+    fwd, lp = _position_open(blocks, pre, v, kxp)
     den = 1.0 + lp
     m2 = fwd.real * fwd.real + fwd.imag * fwd.imag
     m2 /= den.real * den.real + den.imag * den.imag
@@ -166,12 +170,15 @@ def peak_db(mag_db):
     """Largest magnitude [dB] along the last axis, refined by a parabola through the
     maximum and its neighbours (the grids are uniform in log frequency), so a sharp
     resonance between two grid points is not under-read."""
-    mag_db = np.asarray(mag_db)
-    n = mag_db.shape[-1]
-    j = np.argmax(mag_db, axis=-1)[..., None]
-    i = np.clip(j, 1, n - 2)
-    y = np.take_along_axis(mag_db, np.concatenate((i - 1, i, i + 1, j), -1), -1)
-    return _vertex(y)
+    return _vertex(_around_max(np.asarray(mag_db)))
+
+
+def _around_max(a):
+    """Along the last axis: the neighbours of the maximum and the maximum, ``(a[i-1],
+    a[i], a[i+1], a[j])`` with ``j`` the argmax and ``i`` it kept off the ends."""
+    j = np.argmax(a, axis=-1)[..., None]
+    i = np.clip(j, 1, a.shape[-1] - 2)
+    return np.take_along_axis(a, np.concatenate((i - 1, i, i + 1, j), -1), -1)
 
 
 def _vertex(y):
@@ -190,14 +197,8 @@ def peak_m2(m2):
     """:func:`peak_db` of ``10 log10(m2)`` for squared magnitudes ``m2`` (the logarithm
     taken only at each row's maximum and its neighbours)."""
     m2 = np.asarray(m2)
-    n = m2.shape[-1]
-    j = np.argmax(m2, axis=-1)[..., None]
-    i = np.clip(j, 1, n - 2)
     tiny = np.finfo(m2.dtype).tiny
-    y = 10 * np.log10(
-        np.maximum(np.take_along_axis(m2, np.concatenate((i - 1, i, i + 1, j), -1), -1), tiny)
-    )
-    return _vertex(y)
+    return _vertex(10 * np.log10(np.maximum(_around_max(m2), tiny)))
 
 
 #: |T|^2 at -3 dB
@@ -280,10 +281,22 @@ def smoothly_declining(closed, omega, f_max):
 def nyquist_contour(omega_max, extra_omega=(), n=1000):
     """Upper half of the Nyquist contour: a quarter circle of radius 2 pi 1e-3 rad/s
     around s = 0 (indented to the right), then the imaginary axis to ``omega_max``."""
-    eps = 2 * np.pi * 1e-3
-    arc, base = _contour_parts(eps, float(omega_max), n)
-    w = np.unique(np.r_[base, np.asarray(extra_omega, float)])
-    return np.r_[arc, 1j * w[1:]]
+    arc, _, w, _ = _contour_points(float(omega_max), np.asarray(extra_omega, float), n)
+    return np.concatenate((arc, 1j * w[1:]))
+
+
+def _contour_points(omega_max: float, extra, n: int):
+    """``(arc, base, w, first)`` of :func:`nyquist_contour`: the indentation, the log
+    grid of the imaginary axis, the merged and sorted points on it (``w[0]``, where the
+    arc ends, is not on the contour) and, per point of ``w``, its index in ``base``
+    followed by ``extra``."""
+    arc, base = _contour_parts(_EPS, omega_max, n)
+    w, first = np.unique(np.concatenate((base, extra)), return_index=True)
+    return arc, base, w, first
+
+
+#: radius of the contour's indentation around s = 0 [rad/s]
+_EPS = 2 * np.pi * 1e-3
 
 
 @functools.lru_cache(maxsize=32)
@@ -396,18 +409,18 @@ def _contour(blocks: LoopBlocks):
     by every design with these clocks) and the design's own resonance points, then
     merged in the contour's order.
     """
-    eps = 2 * np.pi * 1e-3
-    wmax = 2 * np.pi * 4.0 / blocks.speed_period
-    arc, base = _contour_parts(eps, float(wmax), 1000)
+    wmax = float(2 * np.pi * 4.0 / blocks.speed_period)
     res = blocks.plant.resonances()
     extra = (
-        np.concatenate([np.geomspace(w * 0.8, w * 1.25, 80) for w in res]) if len(res) else base[:0]
+        np.concatenate([np.geomspace(w * 0.8, w * 1.25, 80) for w in res])
+        if len(res)
+        else np.empty(0)
     )
     cat = np.concatenate
-    w, first = np.unique(cat((base, extra)), return_index=True)
+    arc, base, w, first = _contour_points(wmax, extra, 1000)
     order = first[1:]  # the contour drops the grid's first point (the arc ends there)
     s = cat((arc, 1j * w[1:]))
-    common = blocks.precompute(_common_contour(eps, float(wmax), 1000))
+    common = blocks.precompute(_common_contour(_EPS, wmax, 1000))
     own = blocks.precompute(1j * extra) if extra.size else None
     na = arc.size
     pre = {}
