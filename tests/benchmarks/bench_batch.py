@@ -69,12 +69,28 @@ def _no_cache(tn):
     put = kept.put if kept is not None else None
     if kept is not None:
         kept.put = lambda self, *a, **k: None
+    # nor an axis's blocks, contour or plant columns kept for the next design (the loop
+    # settings' parts stay shared, as they were before batches)
+    axes = _axis_kept()
+    for k in axes:
+        k.put = lambda *a, **kw: None
     try:
         yield
     finally:
         if kept is not None:
             kept.put = put
+        for k in axes:
+            del k.put
         _clear(tn)
+
+
+def _axis_kept() -> list:
+    """The kept-blocks stores of whole axes (none in an older ``slides``)."""
+    from slides.plant import loop
+    from slides.stages import closed_loop
+
+    names = ((loop, "_PRECOMPUTED"), (closed_loop, "_CONTOURS"), (closed_loop, "_COLUMNS"))
+    return [getattr(m, n) for m, n in names if hasattr(m, n)]
 
 
 def _load() -> str:
@@ -117,7 +133,8 @@ def run(cases: int, repeats: int, sample: int) -> list[tuple[str, str]]:
     # 1. one axis alone
     for n in ("z", "x"):
         b = res.axes[n].blocks
-        t = _median(lambda b=b: tn.tune_axis(b, base.tuning), repeats)
+        with _no_cache(tn):  # alone: nothing kept from the previous repeat
+            t = _median(lambda b=b: tn.tune_axis(b, base.tuning), repeats)
         rows.append((f"tune_axis {n} alone (baseline)", f"{t * 1e3:.2f} ms"))
 
     # 2. machine designs of the study: one at a time vs one batch, and their equality
@@ -135,8 +152,9 @@ def run(cases: int, repeats: int, sample: int) -> list[tuple[str, str]]:
     t_alone = time.perf_counter() - t0
     axes = [(b["z"], lim) for b, lim in probs]
     t0 = time.perf_counter()
-    for b, lim in axes:
-        tn.tune_axis(b, lim)
+    with _no_cache(tn):
+        for b, lim in axes:
+            tn.tune_axis(b, lim)
     t_axes_alone = (time.perf_counter() - t0) / len(axes)
     rows.append(
         (f"tune_axis, {len(axes)} study z axes one at a time", f"{t_axes_alone * 1e3:.2f} ms/axis")

@@ -17,6 +17,7 @@ The gains and the loops built from these are :mod:`slides.stages.closed_loop`.
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass, fields
 
@@ -87,10 +88,19 @@ class LoopBlocks:
         return self.plant.slide(s)
 
     def precompute(self, s):
-        """Gain-independent factors on ``s``: (plant_v, slide_per_angle, fb, setpoint)."""
-        act, sensor, hold_p, fb = self._loop_parts(s)
+        """Gain-independent factors on ``s``: (plant_v, slide_per_angle, fb, setpoint).
+
+        On a grid of :data:`SHARED_GRID_POINTS` or more the result is kept (read-only
+        arrays, a new dict per call) for every axis with the same plant spec and loop
+        settings: the designs of a study repeat their axes, and one design's tuning,
+        verification and record evaluate its axis on the same grids more than once."""
+        key = self._grid_key(s, plant=True)
+        hit = _PRECOMPUTED.get(key)
+        if hit is not None:
+            return dict(hit)
+        act, sensor, hold_p, fb = self.loop_parts(s)
         a = act * self.angle(s)
-        return {
+        out = {
             "ap": a,  # torque setpoint -> angle
             "apm": a * sensor,  # torque setpoint -> measured speed
             "slide": self.slide(s) * self.g,  # angle -> slide, per (rad/m)
@@ -98,24 +108,46 @@ class LoopBlocks:
             # no DSC: the P controller's own delay and hold; DSC: the NC setpoint's.
             "hold_p": hold_p,
         }
+        _PRECOMPUTED.put(key, out)
+        return dict(out)
 
-    def _loop_parts(self, s):
+    def identity(self, *, plant: bool = True):
+        """What this axis's blocks depend on: the loop settings and (``plant``) the plant's
+        type and spec; two axes with the same identity have the same blocks on any grid.
+        None when a setting or the spec is not hashable."""
+        settings = tuple(getattr(self, f.name) for f in fields(self) if f.name != "plant")
+        key = (type(self), settings)
+        if plant:
+            spec = getattr(self.plant, "spec", None)
+            if spec is None:
+                return None
+            key = (type(self.plant), spec, *key)
+        try:
+            hash(key)
+        except TypeError:
+            return None
+        return key
+
+    def _grid_key(self, s, *, plant: bool):
+        """:meth:`identity` and the grid ``s`` bit for bit; None: not kept (a grid of
+        fewer than :data:`SHARED_GRID_POINTS`, or no identity)."""
+        s_arr = np.asarray(s)
+        if s_arr.size < SHARED_GRID_POINTS:
+            return None
+        ident = self.identity(plant=plant)
+        if ident is None:
+            return None
+        return (*ident, s_arr.dtype.str, s_arr.shape, s_arr.tobytes())
+
+    def loop_parts(self, s):
         """Actuator, speed sensor, position hold and encoder delay on ``s``: the blocks
         that depend on the loop settings, not on the plant. The designs of a study share
         their clocks, filters and delays, so on a grid of :data:`SHARED_GRID_POINTS` or
         more they are computed once and shared (read-only)."""
-        s_arr = np.asarray(s)
-        key = None
-        if s_arr.size >= SHARED_GRID_POINTS:
-            settings = tuple(getattr(self, f.name) for f in fields(self) if f.name != "plant")
-            key = (type(self), settings, s_arr.dtype.str, s_arr.shape, s_arr.tobytes())
-            try:
-                hit = _SHARED.get(key)
-            except TypeError:  # a setting that is not hashable: not shared
-                key = hit = None
-            if hit is not None:
-                _SHARED.move_to_end(key)
-                return hit
+        key = self._grid_key(s, plant=False)
+        hit = _LOOP_PARTS.get(key)
+        if hit is not None:
+            return hit
         tp = self.position_period
         # the P output (or the NC setpoint) is held for Tp and re-sampled every Tv
         parts = (
@@ -124,13 +156,7 @@ class LoopBlocks:
             cb.delay(s, tp) * cb.sampled_hold(s, tp, self.speed_period),
             cb.delay(s, self.position_feedback_delay),
         )
-        if key is not None:
-            for p in parts:
-                if isinstance(p, np.ndarray):
-                    p.flags.writeable = False
-            _SHARED[key] = parts
-            if len(_SHARED) > _SHARED_SIZE:
-                _SHARED.popitem(last=False)
+        _LOOP_PARTS.put(key, parts)
         return parts
 
     # --- where the position loop's hold sits -----------------------------------------
@@ -143,10 +169,72 @@ class LoopBlocks:
         return x * pre["hold_p"] if self.dsc else x
 
 
-#: grids of at least this many points share the loop settings' blocks across designs
+class Kept:
+    """Blocks kept for later calls: least recently used first out, at most ``limit``
+    bytes of arrays (thread-safe: Dask workers may run tasks in threads). The arrays
+    are made read-only when kept."""
+
+    def __init__(self, limit: int):
+        self.limit = limit
+        self._d: OrderedDict = OrderedDict()
+        self._bytes = 0
+        self._lock = threading.Lock()
+
+    @staticmethod
+    def _arrays(value) -> list:
+        """The arrays of ``value``: an array, or a dict / tuple of them (nested)."""
+        if isinstance(value, np.ndarray):
+            return [value]
+        items = value.values() if isinstance(value, dict) else value
+        if not isinstance(items, tuple | list | type({}.values())):
+            return []
+        return [a for v in items for a in Kept._arrays(v)]
+
+    def get(self, key):
+        if key is None:
+            return None
+        with self._lock:
+            hit = self._d.get(key)
+            if hit is not None:
+                self._d.move_to_end(key)
+            return hit
+
+    def put(self, key, value) -> None:
+        if key is None:
+            return
+        arrays = self._arrays(value)
+        for a in arrays:
+            a.flags.writeable = False
+        size = sum(a.nbytes for a in arrays)
+        with self._lock:
+            if key in self._d or size > self.limit:
+                return
+            self._d[key] = value
+            self._bytes += size
+            while self._bytes > self.limit:
+                _, old = self._d.popitem(last=False)
+                self._bytes -= sum(a.nbytes for a in self._arrays(old))
+
+    def clear(self) -> None:
+        with self._lock:
+            self._d.clear()
+            self._bytes = 0
+
+
+#: grids of at least this many points keep their blocks for later calls
 SHARED_GRID_POINTS = 64
-_SHARED_SIZE = 32
-_SHARED: OrderedDict = OrderedDict()
+#: bytes of blocks kept: the loop settings' parts (shared by every design with these
+#: clocks and filters) and whole axes' blocks (a plant spec with its loop settings);
+#: an axis on its search grid, Nyquist contour and default grid holds about 0.2 MiB
+KEPT_BYTES = 32 * 2**20
+_LOOP_PARTS = Kept(KEPT_BYTES // 4)
+_PRECOMPUTED = Kept(KEPT_BYTES - KEPT_BYTES // 4)
+
+
+def clear_kept() -> None:
+    """Forget the blocks kept for later calls (:meth:`LoopBlocks.precompute`)."""
+    _LOOP_PARTS.clear()
+    _PRECOMPUTED.clear()
 
 
 def loop_blocks(axis: Axis, plant: Plant) -> LoopBlocks:

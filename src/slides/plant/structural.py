@@ -10,6 +10,7 @@ joined by dynamic substructuring (eq. 2.5). Conventions and the evaluation:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -61,8 +62,21 @@ def two_mass(spec: DriveSpec) -> TwoMass:
     """The two-mass rationals of ``spec`` (eq. 1.32 / 1.37 with b1, b2).
 
     Exact for a two-mass spec; for a structural one, its low-frequency two-mass model
-    (same masses, chain and friction, no torsion, tool or slide parts).
+    (same masses, chain and friction, no torsion, tool or slide parts). Kept per spec
+    (the designs of a study repeat their axes; the rationals are never changed).
     """
+    try:
+        return _two_mass_kept(spec)
+    except TypeError:  # a spec that is not hashable: not kept
+        return _two_mass(spec)
+
+
+@functools.lru_cache(maxsize=1024)
+def _two_mass_kept(spec: DriveSpec) -> TwoMass:
+    return _two_mass(spec)
+
+
+def _two_mass(spec: DriveSpec) -> TwoMass:
     g = spec.g
     n1, n2, den = drive.two_mass_polynomials(spec.m1, spec.m2, spec.k, spec.c, spec.b1, spec.b2)
     f2x1 = Rational(n1, den)
@@ -74,6 +88,11 @@ def two_mass(spec: DriveSpec) -> TwoMass:
         angle_to_slide=x1x2 * (1.0 / g),
         torque_to_slide=Rational(n2 * g, den),
     )
+
+
+@functools.lru_cache(maxsize=1024)
+def _resonances_kept(spec: DriveSpec) -> np.ndarray:
+    return Plant(spec)._resonances()
 
 
 def _key(s: np.ndarray) -> tuple:
@@ -331,9 +350,18 @@ class Plant:
         return st.state_space_poles(a["mass"], a["damping"], a["stiffness"])
 
     def resonances(self) -> np.ndarray:
-        """|pole| and |zero| frequencies [rad/s] where a Nyquist contour needs more points."""
+        """|pole| and |zero| frequencies [rad/s] where a Nyquist contour needs more points
+        (read-only; kept per spec)."""
         if "resonances" in self._cache:
             return self._cache["resonances"]
+        try:
+            out = _resonances_kept(self.spec)
+        except TypeError:  # a spec that is not hashable: not kept
+            out = self._resonances()
+        self._cache["resonances"] = out
+        return out
+
+    def _resonances(self) -> np.ndarray:
         if self.is_two_mass:
             t2a = self.two_mass.torque_to_angle
             w = np.abs(np.r_[t2a.poles(), t2a.zeros()])
@@ -349,7 +377,7 @@ class Plant:
             ]
             w = np.abs(roots)
             out = np.unique(w[np.isfinite(w) & (w > 1e-6 * max(w.max(), 1.0))])
-        self._cache["resonances"] = out
+        out.flags.writeable = False
         return out
 
     def modal_frequencies(self) -> np.ndarray:

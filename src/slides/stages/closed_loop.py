@@ -17,7 +17,8 @@ import numpy as np
 
 from slides.model.design import Gains
 from slides.physics import control_blocks as cb
-from slides.plant.loop import LoopBlocks
+from slides.plant.loop import SHARED_GRID_POINTS, Kept, LoopBlocks
+from slides.plant.loop import clear_kept as clear_loop_blocks
 
 
 # --- loops, broadcasting over gains -----------------------------------------------------
@@ -401,7 +402,8 @@ def verify_stability(blocks: LoopBlocks, kvp, tn, kxp):
 
 def _contour(blocks: LoopBlocks):
     """The Nyquist contour of ``blocks`` and its precomputed blocks: to 4x the speed
-    clock, with 80 extra points around every resonance of the plant.
+    clock, with 80 extra points around every resonance of the plant (read-only, kept
+    per axis identity: the final searches of an axis at several kxp verify on it).
 
     The same as ``nyquist_contour(...)`` and ``blocks.precompute`` on it, point for
     point (every block is a function of each point alone), evaluated as the contour's
@@ -409,6 +411,10 @@ def _contour(blocks: LoopBlocks):
     by every design with these clocks) and the design's own resonance points, then
     merged in the contour's order.
     """
+    key = blocks.identity()
+    hit = _CONTOURS.get(key)
+    if hit is not None:
+        return hit
     wmax = float(2 * np.pi * 4.0 / blocks.speed_period)
     res = blocks.plant.resonances()
     extra = (
@@ -428,7 +434,13 @@ def _contour(blocks: LoopBlocks):
         c = np.broadcast_to(c, (na + base.size,))
         line = c[na:] if own is None else cat((c[na:], np.broadcast_to(own[k], extra.shape)))
         pre[k] = cat((c[:na], line[order]))
+    _CONTOURS.put(key, (s, pre))
     return s, pre
+
+
+#: bytes of Nyquist contours kept (about 0.1 MiB an axis)
+CONTOUR_BYTES = 16 * 2**20
+_CONTOURS = Kept(CONTOUR_BYTES)
 
 
 @functools.lru_cache(maxsize=32)
@@ -549,13 +561,17 @@ def plant_columns(plant, s, *, point: str = "slide") -> dict:
     if point not in ("slide", "tool"):
         raise ValueError(f"point must be 'slide' or 'tool', got {point!r}")
     s = np.asarray(s, complex)
+    key = _columns_key(plant, s, point)
+    hit = _COLUMNS.get(key)
+    if hit is not None:
+        return dict(hit)
     phi_t = plant.angle(s)
     x_t = phi_t * plant.slide(s)
     at_tool = point == "tool" and plant.has_tool_dof
     f = plant.response(s, "tool_force" if at_tool else "slide_force")
     y_t = plant.response(s)["tool_position"] if at_tool else x_t
     y_f = f["tool_position"] if at_tool else f["slide_position"]
-    return {
+    out = {
         "phi_T": phi_t,
         "x_T": x_t,
         "y_T": y_t,
@@ -563,6 +579,34 @@ def plant_columns(plant, s, *, point: str = "slide") -> dict:
         "x_F": f["slide_position"],
         "y_F": y_f,
     }
+    _COLUMNS.put(key, {k: v.copy() for k, v in out.items()})
+    return out
+
+
+def _columns_key(plant, s, point: str):
+    """What :func:`plant_columns` depends on: the plant's type and spec, the load point
+    and the grid (of :data:`slides.plant.loop.SHARED_GRID_POINTS` or more) bit for bit."""
+    spec = getattr(plant, "spec", None)
+    if spec is None or s.size < SHARED_GRID_POINTS:
+        return None
+    key = (type(plant), spec, point, s.shape, s.tobytes())
+    try:
+        hash(key)
+    except TypeError:
+        return None
+    return key
+
+
+#: bytes of plant columns kept (6 arrays per axis and grid)
+COLUMN_BYTES = 8 * 2**20
+_COLUMNS = Kept(COLUMN_BYTES)
+
+
+def clear_kept() -> None:
+    """Forget every axis's blocks, contours and plant columns kept for later calls."""
+    clear_loop_blocks()
+    _CONTOURS.clear()
+    _COLUMNS.clear()
 
 
 def loop_operators(blocks: LoopBlocks, gains: Gains, s) -> tuple[np.ndarray, np.ndarray]:
@@ -587,8 +631,9 @@ def loop_operators(blocks: LoopBlocks, gains: Gains, s) -> tuple[np.ndarray, np.
     """
     s = np.asarray(s, complex)
     pre = blocks.precompute(s)
-    acv = blocks.actuator(s) * cb.discrete_pi(s, gains.kvp, gains.tn, blocks.speed_period)
-    k_phi = acv * blocks.speed_sensor(s)
+    act, sensor, _, _ = blocks.loop_parts(s)
+    acv = act * cb.discrete_pi(s, gains.kvp, gains.tn, blocks.speed_period)
+    k_phi = acv * sensor
     k_x = blocks.hold_in_loop(acv * blocks.g * gains.kxp * pre["fb"], pre)
     return k_phi, k_x
 

@@ -24,6 +24,7 @@ import numpy as np
 from slides.model.design import Gains, Tuning
 from slides.plant.loop import LoopBlocks
 from slides.stages.closed_loop import (
+    clear_kept,
     closed_loop,
     closed_loops,
     cutoff_frequency,
@@ -901,9 +902,11 @@ _FINAL_CACHE = _Kept()
 
 
 def clear_cache() -> None:
-    """Forget the own and final searches kept for later batches (:func:`tune_machines`)."""
+    """Forget the own and final searches kept for later batches (:func:`tune_machines`)
+    and the axes' blocks kept for later calls (:func:`slides.stages.closed_loop.clear_kept`)."""
     _OWN_CACHE.clear()
     _FINAL_CACHE.clear()
+    clear_kept()
 
 
 class _Finals:
@@ -920,19 +923,9 @@ class _Finals:
 
     @staticmethod
     def key(own_key, blocks, kxp: float):
-        plant = getattr(blocks, "plant", None)
-        spec = getattr(plant, "spec", None)
-        if spec is None or not dataclasses.is_dataclass(blocks):
-            return None
-        settings = tuple(
-            getattr(blocks, f.name) for f in dataclasses.fields(blocks) if f.name != "plant"
-        )
-        key = (own_key, type(blocks), settings, type(plant), spec, float(kxp))
-        try:
-            hash(key)
-        except TypeError:
-            return None
-        return key
+        identity = getattr(blocks, "identity", None)
+        ident = None if identity is None else identity()
+        return None if ident is None else (own_key, ident, float(kxp))
 
     def get(self, key):
         return _FINAL_CACHE.get(key)

@@ -1,0 +1,78 @@
+"""Blocks kept between calls (issue 14): an axis's precomputed blocks, its plant
+columns and Nyquist contour are kept per identity (plant spec + loop settings) and are
+the same values as computed afresh, read-only, and never shared between different axes."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from slides import pipeline
+from slides.plant import loop as lp
+from slides.plant.structural import Plant
+from slides.stages import closed_loop as cl
+
+
+@pytest.fixture
+def z_blocks(baseline):
+    return pipeline.axis_model(baseline, "z").blocks
+
+
+def _twin(blocks):
+    """The same axis built again: a new Plant of an equal spec, equal settings."""
+    spec = dataclasses.replace(blocks.plant.spec)
+    return dataclasses.replace(blocks, plant=Plant(spec))
+
+
+def test_kept_precompute_is_the_fresh_one_read_only(z_blocks):
+    s = 1j * cl.default_omega(z_blocks)
+    lp.clear_kept()
+    fresh = z_blocks.precompute(s)
+    kept = _twin(z_blocks).precompute(s)  # another Plant instance, the same identity
+    assert kept is not fresh  # a new dict each call
+    for k, v in fresh.items():
+        assert np.array_equal(kept[k], v)
+        assert not kept[k].flags.writeable
+    kept["ap"] = None  # the caller's dict is its own: the kept one is unchanged
+    assert z_blocks.precompute(s)["ap"] is not None
+
+
+def test_another_axis_is_not_served_the_kept_blocks(z_blocks):
+    s = 1j * cl.default_omega(z_blocks)
+    a = z_blocks.precompute(s)
+    stiffer = dataclasses.replace(
+        z_blocks, plant=Plant(dataclasses.replace(z_blocks.plant.spec, k=2 * z_blocks.plant.spec.k))
+    )
+    slower = dataclasses.replace(z_blocks, speed_feedback_delay=1e-4)
+    assert not np.array_equal(stiffer.precompute(s)["ap"], a["ap"])
+    assert not np.array_equal(slower.precompute(s)["apm"], a["apm"])
+    # a small grid is never kept: its blocks are computed each time (writeable)
+    assert z_blocks.precompute(s[:8])["ap"].flags.writeable
+
+
+def test_kept_contour_and_columns_equal_the_fresh_ones(z_blocks):
+    lp.clear_kept()
+    cl._CONTOURS.clear()
+    cl._COLUMNS.clear()
+    s0, pre0 = cl._contour(z_blocks)
+    s1, pre1 = cl._contour(_twin(z_blocks))
+    assert s1 is s0  # taken from the kept contours
+    cl._CONTOURS.clear()
+    s2, pre2 = cl._contour(z_blocks)
+    assert np.array_equal(s2, s0)
+    assert all(np.array_equal(pre2[k], pre0[k]) for k in pre0)
+    s = 1j * cl.default_omega(z_blocks)
+    first = cl.plant_columns(z_blocks.plant, s)
+    again = cl.plant_columns(_twin(z_blocks).plant, s)
+    assert all(np.array_equal(again[k], first[k]) for k in first)
+    assert not again["y_F"].flags.writeable
+
+
+def test_kept_bytes_stay_within_the_limit():
+    kept = lp.Kept(limit=3 * 800)
+    for i in range(10):
+        kept.put(i, {"a": np.zeros(100)})  # 800 bytes each
+    assert kept._bytes <= kept.limit
+    assert kept.get(9) is not None and kept.get(0) is None  # least recently used out
+    kept.put("big", np.zeros(1000))  # larger than the limit: not kept
+    assert kept.get("big") is None
