@@ -817,12 +817,21 @@ def tune_machines(
     # leaves z alone), so each distinct axis is searched once, all in one lockstep pass
     free: list[dict | Exception | None] = []
     distinct: dict = {}
+    # an axis's fingerprint follows from its identity (plant spec and loop settings)
+    # and the limits: an axis met before in this call is not evaluated again for it
+    fingerprints: dict = {}
     for blocks, lim in machines:
         if not (lim.shared_kxp and len(blocks) > 1):
             free.append(None)
             continue
         mine: dict | Exception = {}
         for n, b in blocks.items():
+            identity = getattr(b, "identity", None)
+            ident = None if identity is None else identity()
+            seen = None if ident is None else (ident, tuple(lim.model_dump().values()))
+            if seen is not None and seen in fingerprints:
+                mine[n] = fingerprints[seen]
+                continue
             try:
                 ev = Evaluator(b, lim)
                 key = (ev.fingerprint(), _SEARCH_SETTINGS)
@@ -832,6 +841,8 @@ def tune_machines(
                 mine = e
                 break
             mine[n] = key
+            if seen is not None:
+                fingerprints[seen] = key
             distinct.setdefault(key, (b, lim, ev))
         free.append(mine)
     # searches done before in this process (an earlier batch of the same study) are
@@ -1261,6 +1272,11 @@ def binding_limits(
     first = int(np.argmax(bad)) if bad.any() else -1
     criterion = "none" if first < 0 else ("-3 dB" if mag_db[first] < -3.0 else "-180 deg")
 
+    # |T|^2 |1 + L|^2 at the gains, for the kxp push's closed loops:
+    # |T(f kxp)|^2 = f^2 |T|^2 |1 + L|^2 / |1 + f L|^2 (real arithmetic only)
+    one = 1.0 + lp
+    t_m2 = (tp.real * tp.real + tp.imag * tp.imag) * (one.real * one.real + one.imag * one.imag)
+
     def push(kvp, kxp, which: str):
         f_all = np.geomspace(1.0, PUSH_MAX, PUSH_POINTS)
         if which == "kxp":
@@ -1272,10 +1288,13 @@ def binding_limits(
             f = f_all[a : a + PUSH_CHUNK]
             if which == "kxp":
                 lp_ = f[:, None] * lp
-                tp_ = f[:, None] * tp * ((1.0 + lp) / (1.0 + lp_))
+                tp_ = None  # the closed loops' magnitudes suffice
                 lv_ = lv
                 pm_p, gm_p, _ = margins(lp_, omega)
-                peak = peak_m2(tp_.real * tp_.real + tp_.imag * tp_.imag)
+                den = 1.0 + lp_
+                m2 = (f * f)[:, None] * t_m2
+                m2 /= den.real * den.real + den.imag * den.imag
+                peak = peak_m2(m2)
                 r = np.stack(np.broadcast_arrays(rows[0], rows[1], pm_p, gm_p, peak))
             else:
                 r, (lv_, lp_, tp_) = _limit_rows(
@@ -1292,6 +1311,8 @@ def binding_limits(
             lj = {0: lv_, 1: lv_, 2: lp_, 3: lp_}.get(i)
             if lj is not None:
                 fr = _crossing_frequencies(np.broadcast_to(lj, lp_.shape)[j], omega)[i % 2]
+            elif tp_ is None:
+                fr = float(omega[np.argmax(m2[j])] / (2 * np.pi))
             else:
                 fr = float(omega[np.argmax(np.abs(tp_[j]))] / (2 * np.pi))
             v = LimitValue(LIMIT_NAMES[i], loops[i], float(r[i, j]), float(limits[i]), units[i], fr)
