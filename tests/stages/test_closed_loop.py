@@ -7,7 +7,13 @@ import pytest
 from slides.model.design import Machine, Tuning
 from slides.physics import control_blocks as cb
 from slides.stages import tuning as tn
-from slides.stages.closed_loop import cutoff, margins, nyquist_stable, smoothly_declining
+from slides.stages.closed_loop import (
+    cutoff,
+    cutoff_criterion,
+    margins,
+    nyquist_stable,
+    smoothly_declining,
+)
 
 W = 2 * np.pi * np.geomspace(0.01, 100, 4000)
 
@@ -173,6 +179,26 @@ def test_cutoff_by_branch_count_equals_the_unwrapped_phase(baseline_result):
         w_cut = 2 * np.pi * fc
         inside = (w_cut >= omega[i - 1] * (1 - 1e-6)) & (w_cut <= omega[i] * (1 + 1e-6))
         assert inside.all(), np.flatnonzero(~inside)
+
+
+def test_cutoff_criterion_is_the_definitions(baseline_result):
+    # which criterion crosses first, read with np.unwrap and 20 log10 |T| (thesis §4.1),
+    # equals cutoff_criterion on real closed loops; a first-order lag crosses -3 dB
+    # first, a pure delay (|T| = 1) -180 deg, a flat 0 dB loop neither
+    rng = np.random.default_rng(16)
+    seen = set()
+    for z, _ in _loops_of(baseline_result, rng)[2::3]:
+        for row in z.reshape(-1, z.shape[-1])[::7]:
+            mag = 20 * np.log10(np.abs(row))
+            ph = np.unwrap(np.angle(row))
+            bad = (mag < -3.0) | (ph < -np.pi)
+            want = "-3 dB" if mag[np.argmax(bad)] < -3.0 else "-180 deg"
+            assert cutoff_criterion(row) == want
+            seen.add(want)
+    assert seen  # real loops were checked
+    assert cutoff_criterion(1.0 / (1j * W / (2 * np.pi * 10.0) + 1)) == "-3 dB"
+    assert cutoff_criterion(np.exp(-1j * W * 0.01)) == "-180 deg"
+    assert cutoff_criterion(np.ones(W.size, complex)) == "none"
 
 
 def test_winding_of_padded_rows(baseline_result):

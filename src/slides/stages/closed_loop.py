@@ -242,9 +242,7 @@ def cutoff_frequency(closed, omega, m2=None):
     closed = np.asarray(closed)
     if m2 is None:
         m2 = closed.real * closed.real + closed.imag * closed.imag
-    k = unwrapped_below(closed)
-    # below -180 deg: k <= -1 (the principal angle is at most +180 deg)
-    bad = (m2 < _M2_3DB) | (k < 0)
+    bad, k = _past_cutoff(closed, m2)
     idx = np.argmax(bad, axis=-1)
     has = bad.any(axis=-1) & (idx > 0)
     i1 = np.clip(idx, 1, None)[..., None]
@@ -264,6 +262,25 @@ def cutoff_frequency(closed, omega, m2=None):
     f = np.clip(np.minimum(fm, fp), 0.0, 1.0)
     wcut = np.exp(w0 + f * (w1 - w0))
     return np.where(has, wcut / (2 * np.pi), np.nan)
+
+
+def _past_cutoff(closed, m2):
+    """(where a cut-off criterion holds: below -3 dB or below -180 deg, the branch
+    index of :func:`unwrapped_below`)."""
+    k = unwrapped_below(closed)
+    # below -180 deg: k <= -1 (the principal angle is at most +180 deg)
+    return (m2 < _M2_3DB) | (k < 0), k
+
+
+def cutoff_criterion(closed) -> str:
+    """Which criterion of :func:`cutoff` one closed loop meets first along its grid:
+    ``"-3 dB"`` (also when both hold at that point), ``"-180 deg"``, or ``"none"``."""
+    closed = np.asarray(closed)
+    m2 = closed.real * closed.real + closed.imag * closed.imag
+    bad, _ = _past_cutoff(closed, m2)
+    if not bad.any():
+        return "none"
+    return "-3 dB" if m2[int(np.argmax(bad))] < _M2_3DB else "-180 deg"
 
 
 #: A closed-loop magnitude is "smoothly declining" when, from DC up to half the

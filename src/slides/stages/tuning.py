@@ -27,6 +27,7 @@ from slides.stages.closed_loop import (
     clear_kept,
     closed_loop,
     closed_loops,
+    cutoff_criterion,
     cutoff_frequency,
     margins,
     peak_m2,
@@ -1266,11 +1267,7 @@ def binding_limits(
         LimitValue(n, lo, float(v), float(li), u, float(f))
         for n, lo, v, li, u, f in zip(LIMIT_NAMES, loops, rows, limits, units, freqs, strict=True)
     )
-    mag_db = 20 * np.log10(np.maximum(mag, 1e-300))
-    ph = np.unwrap(np.angle(tp))
-    bad = (mag_db < -3.0) | (ph < -np.pi)
-    first = int(np.argmax(bad)) if bad.any() else -1
-    criterion = "none" if first < 0 else ("-3 dB" if mag_db[first] < -3.0 else "-180 deg")
+    criterion = cutoff_criterion(tp)
 
     # |T|^2 |1 + L|^2 at the gains, for the kxp push's closed loops:
     # |T(f kxp)|^2 = f^2 |T|^2 |1 + L|^2 / |1 + f L|^2 (real arithmetic only)
