@@ -555,12 +555,19 @@ class _Search:
         self._pool = None
         self.refined = False
 
-    def start(self, *, seeds=None, scan: bool = True):
+    def start(self, *, seeds=None, scan: bool = True, like=None):
         """The speed-loop grid; with ``scan`` its feasible candidates' kxp limits, and
-        ``seeds`` (speed-loop candidates another search found feasible) on the fine grid."""
-        j = rigid_inertia(self.blocks)
-        self.kvp0, self.tn0 = speed_grid(j, 1.0 / self.blocks.speed_period)
-        self.ok_v, self.pm_v, self.gm_v = yield _Req("speed_ok", self.ev, (self.kvp0, self.tn0))
+        ``seeds`` (speed-loop candidates another search found feasible) on the fine grid.
+        ``like``: a started search of the same axis on the same search grid (the same
+        fingerprint), whose speed-loop grid verdicts are this one's (counted again)."""
+        if like is not None:
+            self.kvp0, self.tn0 = like.kvp0, like.tn0
+            self.ok_v, self.pm_v, self.gm_v = like.ok_v, like.pm_v, like.gm_v
+            self.ev.n += np.size(self.pm_v)
+        else:
+            j = rigid_inertia(self.blocks)
+            self.kvp0, self.tn0 = speed_grid(j, 1.0 / self.blocks.speed_period)
+            self.ok_v, self.pm_v, self.gm_v = yield _Req("speed_ok", self.ev, (self.kvp0, self.tn0))
         if scan and self.ok_v.any():
             yield from self._add(
                 self.kvp0[self.ok_v], self.tn0[self.ok_v], KXP_GRID_COARSE, checked=True
@@ -603,29 +610,70 @@ class _Search:
         self.kx, self.fc, self.lim = cat((self.kx, kx)), cat((self.fc, fc)), cat((self.lim, lim))
         self.vs.append(v)
 
-    def at_kxp(self, kxp: float, top: int = 0, ev: Evaluator | None = None):
-        """Best cut-off over the stored candidates at a fixed ``kxp`` (cached speed stages).
-
-        With ``top`` > 0 also returns the (kvp, Tn) of the ``top`` best candidates. ``ev``:
-        the evaluator that counts the evaluations (default this search's own).
-        """
+    def _pooled(self):
         if self._pool is None or self._pool[0] != len(self.vs):
             # the AT_KXP_POOL best candidates of this search: the speed loops worth
             # trying at another kxp (the rest lost at every kxp they were tried at)
             v = np.concatenate(self.vs, axis=0)
             idx = np.argsort(-self.fc)[:AT_KXP_POOL]
             self._pool = (len(self.vs), v[idx], idx)
-        _, v, idx = self._pool
+        return self._pool[1], self._pool[2]
+
+    def at_kxp(self, kxp: float, top: int = 0, ev: Evaluator | None = None):
+        """Best cut-off over the stored candidates at a fixed ``kxp`` (cached speed stages).
+
+        With ``top`` > 0 also returns the (kvp, Tn) of the ``top`` best candidates. ``ev``:
+        the evaluator that counts the evaluations (default this search's own).
+        """
+        v, idx = self._pooled()
         ok, fc, _ = yield _Req(
             "position_v", ev or self.ev, (v, np.full(v.shape[0], kxp, dtype=np.float32)), (True,)
         )
         fc = np.where(ok & np.isfinite(fc), fc, -np.inf)
+        return self._best(fc, idx, top)
+
+    def at_kxps(self, kxps, ev: Evaluator | None = None):
+        """:meth:`at_kxp` at several kxp in one evaluation: the pool's scores, one
+        column per kxp (-inf where infeasible), for :meth:`best_of`."""
+        v, idx = self._pooled()
+        kx = np.asarray(kxps, np.float32)
+        v3 = np.broadcast_to(v[:, None, :], (v.shape[0], kx.size, v.shape[-1]))
+        kx2 = np.broadcast_to(kx[None, :], (v.shape[0], kx.size))
+        ok, fc, _ = yield _Req("position_v", ev or self.ev, (v3, kx2), (True,))
+        return np.where(ok & np.isfinite(fc), fc, -np.inf)
+
+    def best_of(self, scores, j: int, top: int = 0):
+        """:meth:`at_kxp`'s answer at the ``j``-th kxp of :meth:`at_kxps`' ``scores``."""
+        return self._best(scores[:, j], self._pooled()[1], top)
+
+    def _best(self, fc, idx, top: int):
         best = float(np.max(fc)) if fc.size else -np.inf
         if not top:
             return best
         order = np.argsort(-fc)[:top]
         order = idx[order[np.isfinite(fc[order])]]
         return best, (self.k[order], self.t[order])
+
+    def seeds_of(self, scores, j: int, top: int):
+        """The ``top`` best pool candidates at the ``j``-th kxp of ``scores`` with what a
+        fixed-kxp search at that kxp computes for them: (kvp, Tn, speed stages, scores)."""
+        v, idx = self._pooled()
+        fc = scores[:, j]
+        pos = np.argsort(-fc)[:top]
+        pos = pos[np.isfinite(fc[pos])]
+        return self.k[idx[pos]], self.t[idx[pos]], v[pos], fc[pos]
+
+    def adopt(self, k, t, v, fc) -> None:
+        """Store candidates (fixed mode) whose speed stages and scores at this search's
+        kxp are known: what :meth:`_add` would compute for them, bit for bit."""
+        if k.size == 0:
+            return
+        kx = np.full(k.shape, self.kxp, dtype=np.float32)
+        cat = np.concatenate
+        self._seen.update(zip(k.tolist(), t.tolist(), strict=True))
+        self.k, self.t = cat((self.k, k)), cat((self.t, t))
+        self.kx, self.fc, self.lim = cat((self.kx, kx)), cat((self.fc, fc)), cat((self.lim, kx))
+        self.vs.append(v)
 
     @property
     def found(self) -> bool:
@@ -1017,13 +1065,17 @@ def _machine(
     evs = {n: copy.copy(se.ev) for n, se in searches.items()}
     for n, ev in evs.items():
         ev.b = blocks[n]  # the design's own blocks for the dense-grid verification
-    best_k, best_m = lo, -np.inf
-    for k in ks:
+    # every axis's pool at every scan kxp in one evaluation (each point as at_kxp)
+    scores = {}
+    for n, se in searches.items():
+        scores[n] = yield from se.at_kxps(ks, ev=evs[n])
+    best_k, best_m, best_j = lo, -np.inf, 0
+    for j, k in enumerate(ks):
         m = np.inf
         for n, se in searches.items():
-            m = min(m, (yield from se.at_kxp(k, ev=evs[n])))
+            m = min(m, se.best_of(scores[n], j))
         if m > best_m + 1e-6:
-            best_k, best_m = k, m
+            best_k, best_m, best_j = k, m, j
     for f in BACKOFF:  # the dense-grid verification may need a slightly lower kxp
         k = best_k * f
         out = {}
@@ -1044,9 +1096,16 @@ def _machine(
                 finals.start(key)
             try:
                 n0 = evs[n].n
-                _, seeds = yield from se.at_kxp(k, top=SEEDS, ev=evs[n])
                 fixed = _Search(blocks[n], limits, mode="fixed", kxp=k, evaluator=evs[n])
-                yield from fixed.start(seeds=seeds, scan=False)
+                if f == 1.0:
+                    # the scan's own kxp: the seeds, their speed stages and their scores
+                    # at this kxp are the scan's; the speed-loop grid's verdicts are the
+                    # own search's (the same fingerprint)
+                    yield from fixed.start(scan=False, like=se)
+                    fixed.adopt(*se.seeds_of(scores[n], best_j, SEEDS))
+                else:
+                    _, seeds = yield from se.at_kxp(k, top=SEEDS, ev=evs[n])
+                    yield from fixed.start(seeds=seeds, scan=False, like=se)
                 yield from fixed.refine()
                 out[n] = yield from fixed.result()
                 if key is not None:
