@@ -1,5 +1,7 @@
 """Closed-loop stage: margins, cut-off, Nyquist verdict, filters and the tuner."""
 
+import dataclasses
+
 import control
 import numpy as np
 import pytest
@@ -235,7 +237,7 @@ def test_closed_loops_are_each_designs_closed_loop(baseline_result):
     from slides.stages.closed_loop import closed_loop, closed_loops, verify_stability
 
     a = baseline_result.axes["z"]
-    other = a.blocks.__class__(**{**a.blocks.__dict__, "position_period": 1e-3})
+    other = dataclasses.replace(a.blocks, position_period=1e-3)
     blocks = [a.blocks, other, baseline_result.axes["x"].blocks]
     gains = [a.closed_loop.gains, a.closed_loop.gains, baseline_result.axes["x"].closed_loop.gains]
     together = closed_loops(blocks, gains)

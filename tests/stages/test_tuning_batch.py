@@ -204,3 +204,34 @@ def test_designs_with_the_same_axis_at_the_same_kxp_share_the_final_search(probl
     assert len(tn._FINAL_CACHE) == len(blocks) == len(tn._OWN_CACHE)
     for got in twice:
         _check_same(alone, got, "shared final search")
+
+
+def test_final_search_adopts_exactly_what_it_would_compute(baseline):
+    # the final fixed-kxp search at the scan's kxp takes the own search's speed-loop
+    # grid verdicts and the scan's seeds (speed stages, scores): the same arrays, bit for
+    # bit, as scoring the seeds again at that kxp (the path a backed-off kxp takes)
+    import copy
+
+    def run(gen):
+        [out] = tn._drive([gen])
+        return out
+
+    blocks = pipeline.axis_model(baseline, "z").blocks
+    se, own = run(tn._own_search(blocks, baseline.tuning, shared=True))
+    k = own.gains.kxp * 0.9
+    scores = run(se.at_kxps([own.gains.kxp, k]))
+    ks, ts, vs, fc = se.seeds_of(scores, 1, tn.SEEDS)
+    assert ks.size and np.isfinite(fc).all()
+    _, (k_again, t_again) = run(se.at_kxp(k, top=tn.SEEDS))
+    np.testing.assert_array_equal(ks, k_again)
+    np.testing.assert_array_equal(ts, t_again)
+
+    scored = tn._Search(blocks, baseline.tuning, mode="fixed", kxp=k, evaluator=copy.copy(se.ev))
+    run(scored.start(seeds=(k_again, t_again), scan=False))
+    adopted = tn._Search(blocks, baseline.tuning, mode="fixed", kxp=k, evaluator=copy.copy(se.ev))
+    run(adopted.start(scan=False, like=se))
+    adopted.adopt(ks, ts, vs, fc)
+    for name in ("kvp0", "tn0", "ok_v", "pm_v", "gm_v", "k", "t", "kx", "fc", "lim"):
+        np.testing.assert_array_equal(getattr(adopted, name), getattr(scored, name), err_msg=name)
+    np.testing.assert_array_equal(adopted.vs[0], scored.vs[0])
+    assert adopted.ev.n == scored.ev.n - ks.size  # the seeds were not scored again

@@ -20,6 +20,7 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, fields
+from functools import cached_property
 
 import numpy as np
 
@@ -115,18 +116,24 @@ class LoopBlocks:
         """What this axis's blocks depend on: the loop settings and (``plant``) the plant's
         type and spec; two axes with the same identity have the same blocks on any grid.
         None when a setting or the spec is not hashable."""
-        settings = tuple(getattr(self, f.name) for f in fields(self) if f.name != "plant")
-        key = (type(self), settings)
-        if plant:
-            spec = getattr(self.plant, "spec", None)
-            if spec is None:
+        return self._identities[0 if plant else 1]
+
+    @cached_property
+    def _identities(self) -> tuple:
+        """(:meth:`identity` with the plant, without it), computed once (frozen fields)."""
+
+        def hashable(key):
+            try:
+                hash(key)
+            except TypeError:
                 return None
-            key = (type(self.plant), spec, *key)
-        try:
-            hash(key)
-        except TypeError:
-            return None
-        return key
+            return key
+
+        settings = tuple(getattr(self, f.name) for f in fields(self) if f.name != "plant")
+        key = hashable((type(self), settings))
+        spec = getattr(self.plant, "spec", None)
+        full = None if key is None or spec is None else hashable((type(self.plant), spec, *key))
+        return full, key
 
     def _grid_key(self, s, *, plant: bool):
         """:meth:`identity` and the grid ``s`` bit for bit; None: not kept (a grid of
