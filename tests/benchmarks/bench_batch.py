@@ -74,6 +74,11 @@ def _no_cache(tn):
     axes = _axis_kept()
     for k in axes:
         k.put = lambda *a, **kw: None
+    # nor a design's constraint checks
+    from slides.stages import constraints
+
+    size = getattr(constraints, "KEPT_RESULTS", None)
+    constraints.KEPT_RESULTS = 0
     try:
         yield
     finally:
@@ -81,6 +86,10 @@ def _no_cache(tn):
             kept.put = put
         for k in axes:
             del k.put
+        if size is None:
+            del constraints.KEPT_RESULTS
+        else:
+            constraints.KEPT_RESULTS = size
         _clear(tn)
 
 

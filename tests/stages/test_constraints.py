@@ -282,3 +282,20 @@ def test_issue13_a_larger_rating_never_shortens_the_stage_life(baseline, more, f
         **{"axes.z.duty.steps": steps, "axes.z.nut.dynamic_load_rating": 22000.0 * more},
     )
     assert C.nut_life(b.axes.z).duration >= C.nut_life(a.axes.z).duration
+
+
+def test_kept_results_follow_every_input(baseline):
+    # a design's constraints are kept per (axis, mechanics, mass ratio): the same inputs
+    # give the kept result, any changed field a new one (equal to computing it afresh)
+    ax = baseline.axis("z")
+    mech = axis_mechanics(ax)
+    first = C.constraints(ax, mech, 0.5)
+    assert C.constraints(ax, mech, 0.5) is first
+    data = baseline.model_dump()
+    data["axes"]["z"]["screw"]["diameter"] *= 1.25
+    bigger = Machine.model_validate(data).axis("z")
+    other = C.constraints(bigger, axis_mechanics(bigger), 0.5)
+    assert other is not first
+    assert other == C._constraints(bigger, axis_mechanics(bigger), 0.5)
+    assert other.get("buckling").capacity > first.get("buckling").capacity  # a stiffer screw
+    assert C.constraints(ax, mech, 0.25).get("mass_ratio") != first.get("mass_ratio")

@@ -36,6 +36,8 @@ The unsupported length is :attr:`slides.model.design.Screw.span`.
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -182,7 +184,37 @@ def motor_duty(axis: Axis, mech: AxisMechanics) -> MotorDuty:
 
 
 def constraints(axis: Axis, mech: AxisMechanics, mass_ratio: float) -> ConstraintsResult:
-    """All checks of ``axis`` (:data:`NAMES`) with its lumped mechanics and mass ratio."""
+    """All checks of ``axis`` (:data:`NAMES`) with its lumped mechanics and mass ratio.
+
+    Kept per (axis, mechanics, mass ratio) for later calls (:data:`KEPT_RESULTS`, least
+    recently used first out): the designs of a study repeat their axes."""
+    try:
+        key = (axis.model_dump_json(), mech, float(mass_ratio))
+        hash(key)
+    except TypeError:  # mechanics that are not hashable: not kept
+        key = None
+    if key is not None:
+        with _LOCK:
+            hit = _KEPT.get(key)
+            if hit is not None:
+                _KEPT.move_to_end(key)
+                return hit
+    out = _constraints(axis, mech, mass_ratio)
+    if key is not None:
+        with _LOCK:
+            _KEPT[key] = out
+            while len(_KEPT) > KEPT_RESULTS:
+                _KEPT.popitem(last=False)
+    return out
+
+
+#: constraint results kept for later calls (a few kB each)
+KEPT_RESULTS = 2048
+_KEPT: OrderedDict = OrderedDict()
+_LOCK = threading.Lock()
+
+
+def _constraints(axis: Axis, mech: AxisMechanics, mass_ratio: float) -> ConstraintsResult:
     s, mat, cons = axis.screw, axis.screw.material, axis.constraints
     d1, span = s.root, s.span
     d1_text = f"d1 {d1 * 1e3:.4g} mm: {s.root_rule}"

@@ -962,10 +962,12 @@ _FINAL_CACHE = _Kept()
 
 
 def clear_cache() -> None:
-    """Forget the own and final searches kept for later batches (:func:`tune_machines`)
-    and the axes' blocks kept for later calls (:func:`slides.stages.closed_loop.clear_kept`)."""
+    """Forget the own and final searches kept for later batches (:func:`tune_machines`),
+    the binding limits and the axes' blocks kept for later calls
+    (:func:`slides.stages.closed_loop.clear_kept`)."""
     _OWN_CACHE.clear()
     _FINAL_CACHE.clear()
+    _BINDINGS.clear()
     clear_kept()
 
 
@@ -1298,6 +1300,28 @@ def binding_limits(
     from slides.stages.closed_loop import default_omega
 
     omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
+    # the same axis (identity) at the same gains and limits on the same grid binds the
+    # same way: designs that share a final search share this too
+    identity = getattr(blocks, "identity", None)
+    ident = None if identity is None else identity()
+    key = None
+    if ident is not None:
+        key = (ident, gains, lim.model_dump_json(), push_kvp, omega.tobytes())
+        hit = _BINDINGS.get(key)
+        if hit is not None:
+            return hit
+    out = _binding_limits(blocks, gains, lim, omega, push_kvp, closed)
+    if key is not None:
+        _BINDINGS.put(key, out, KEPT_BINDINGS)
+    return out
+
+
+#: binding-limit answers kept for later calls (a few hundred bytes each)
+KEPT_BINDINGS = 4096
+_BINDINGS = _Kept()
+
+
+def _binding_limits(blocks, gains, lim, omega, push_kvp, closed) -> Binding:
     limits = _limits_of(lim)
     pre = None
     if closed is not None and closed.gains == gains and np.array_equal(closed.omega, omega):
