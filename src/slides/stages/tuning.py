@@ -494,7 +494,7 @@ def speed_grid(j, fv, n_fc=14, n_tn=7):
     kvp = 2 * np.pi * fc * j
     tn = _geomspace(0.3e-3, 30e-3, n_tn)
     # np.meshgrid(kvp, tn, indexing="ij"), raveled
-    return np.repeat(kvp, tn.size), np.tile(tn, kvp.size)
+    return np.repeat(kvp, tn.size), _tile(tn, kvp.size)
 
 
 def local_grid(kvp, tn, step_k, step_t, n=5):
@@ -502,7 +502,12 @@ def local_grid(kvp, tn, step_k, step_t, n=5):
     fk = _log_steps(float(step_k), n)
     ft = _log_steps(float(step_t), n)
     # np.meshgrid(kvp * fk, tn * ft, indexing="ij"), raveled
-    return np.repeat(kvp * fk, n), np.tile(tn * ft, n)
+    return np.repeat(kvp * fk, n), _tile(tn * ft, n)
+
+
+def _tile(a: np.ndarray, n: int) -> np.ndarray:
+    """``np.tile(a, n)`` of a 1-D array (without np.tile's Python-level overhead)."""
+    return np.broadcast_to(a, (n, a.size)).reshape(-1)
 
 
 def _why_none(ev: Evaluator, kvp, tn, ok_v, pm_v, gm_v):
