@@ -507,7 +507,9 @@ def local_grid(kvp, tn, step_k, step_t, n=5):
 
 def _tile(a: np.ndarray, n: int) -> np.ndarray:
     """``np.tile(a, n)`` of a 1-D array (without np.tile's Python-level overhead)."""
-    return np.broadcast_to(a, (n, a.size)).reshape(-1)
+    out = np.empty((n, a.size), a.dtype)
+    out[:] = a
+    return out.reshape(-1)
 
 
 def _why_none(ev: Evaluator, kvp, tn, ok_v, pm_v, gm_v):
