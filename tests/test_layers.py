@@ -20,7 +20,7 @@ FORBIDDEN = ("slides.io", "slides.cli", "yaml", "typer", "matplotlib", "slides.s
 #: sit below the pipeline (it runs them), the analyses above it (they work on an
 #: evaluated axis).
 LAYERS = (
-    ("slides", "slides.errors", "slides.files", "slides.fingerprint", "slides.data"),
+    ("slides", "slides.errors", "slides.files", "slides.fingerprint", "slides.data", "slides.kept"),
     ("slides.physics",),
     ("slides.model",),
     ("slides.plant",),

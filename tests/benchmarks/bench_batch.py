@@ -62,43 +62,36 @@ def _clear(tn) -> None:
 
 @contextlib.contextmanager
 def _no_cache(tn):
-    """The one-at-a-time tuner: no own or final search kept from one design for the next
-    (within a call to ``tune_machine`` there is only one design to share with)."""
-    kept = getattr(tn, "_Kept", None)
+    """The one-at-a-time tuner: nothing kept from one design for the next (own and final
+    searches, an axis's blocks, contour and plant columns, binding limits, constraint
+    checks; within a call to ``tune_machine`` there is only one design to share with).
+    The loop settings' parts stay shared, as they were before batches."""
+    stores = _stores(tn)
     _clear(tn)
-    put = kept.put if kept is not None else None
-    if kept is not None:
-        kept.put = lambda self, *a, **k: None
-    # nor an axis's blocks, contour or plant columns kept for the next design (the loop
-    # settings' parts stay shared, as they were before batches)
-    axes = _axis_kept()
-    for k in axes:
+    for k in stores:
         k.put = lambda *a, **kw: None
-    # nor a design's constraint checks
-    from slides.stages import constraints
-
-    size = getattr(constraints, "KEPT_RESULTS", None)
-    constraints.KEPT_RESULTS = 0
     try:
         yield
     finally:
-        if kept is not None:
-            kept.put = put
-        for k in axes:
+        for k in stores:
             del k.put
-        if size is None:
-            del constraints.KEPT_RESULTS
-        else:
-            constraints.KEPT_RESULTS = size
         _clear(tn)
 
 
-def _axis_kept() -> list:
-    """The kept-blocks stores of whole axes (none in an older ``slides``)."""
+def _stores(tn) -> list:
+    """The stores of what is kept between designs (fewer in an older ``slides``)."""
     from slides.plant import loop
-    from slides.stages import closed_loop
+    from slides.stages import closed_loop, constraints
 
-    names = ((loop, "_PRECOMPUTED"), (closed_loop, "_CONTOURS"), (closed_loop, "_COLUMNS"))
+    names = (
+        (tn, "_OWN_CACHE"),
+        (tn, "_FINAL_CACHE"),
+        (tn, "_BINDINGS"),
+        (loop, "_PRECOMPUTED"),
+        (closed_loop, "_CONTOURS"),
+        (closed_loop, "_COLUMNS"),
+        (constraints, "_KEPT"),
+    )
     return [getattr(m, n) for m, n in names if hasattr(m, n)]
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from slides import pipeline
+from slides.kept import Kept
 from slides.plant import loop as lp
 from slides.plant.structural import Plant
 from slides.stages import closed_loop as cl
@@ -69,10 +70,23 @@ def test_kept_contour_and_columns_equal_the_fresh_ones(z_blocks):
 
 
 def test_kept_bytes_stay_within_the_limit():
-    kept = lp.Kept(limit=3 * 800)
+    kept = Kept(limit=3 * 800)
     for i in range(10):
         kept.put(i, {"a": np.zeros(100)})  # 800 bytes each
-    assert kept._bytes <= kept.limit
+    assert kept.size <= kept.limit
     assert kept.get(9) is not None and kept.get(0) is None  # least recently used out
-    kept.put("big", np.zeros(1000))  # larger than the limit: not kept
-    assert kept.get("big") is None
+    assert not kept.get(9)["a"].flags.writeable
+    big = np.zeros(1000)
+    kept.put("big", big)  # larger than the limit: not kept, and left writeable
+    assert kept.get("big") is None and big.flags.writeable
+
+
+def test_kept_entries_and_unhashable_keys():
+    kept = Kept(entries=True)
+    for i in range(5):
+        kept.put(i, np.zeros(3), limit=2)  # a put's own limit; arrays left as they are
+    assert len(kept) == 2 and kept.get(4).flags.writeable
+    kept.put(["a list"], 1, limit=2)  # cannot be hashed: never kept, a get misses
+    assert kept.get(["a list"]) is None and len(kept) == 2
+    kept.put("x", 1, limit=0)  # nothing kept at a limit below one
+    assert kept.get("x") is None

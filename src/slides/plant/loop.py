@@ -17,13 +17,12 @@ The gains and the loops built from these are :mod:`slides.stages.closed_loop`.
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
 from dataclasses import dataclass, fields
 from functools import cached_property
 
 import numpy as np
 
+from slides.kept import Kept, hashable
 from slides.model.design import Axis
 from slides.physics import control_blocks as cb
 from slides.plant.structural import Plant
@@ -122,13 +121,6 @@ class LoopBlocks:
     def _identities(self) -> tuple:
         """(:meth:`identity` with the plant, without it), computed once (frozen fields)."""
 
-        def hashable(key):
-            try:
-                hash(key)
-            except TypeError:
-                return None
-            return key
-
         settings = tuple(getattr(self, f.name) for f in fields(self) if f.name != "plant")
         key = hashable((type(self), settings))
         spec = getattr(self.plant, "spec", None)
@@ -174,58 +166,6 @@ class LoopBlocks:
     def hold_on_setpoint(self, x, pre):
         """``x`` (a closed position loop) with the NC setpoint's hold when DSC is on."""
         return x * pre["hold_p"] if self.dsc else x
-
-
-class Kept:
-    """Blocks kept for later calls: least recently used first out, at most ``limit``
-    bytes of arrays (thread-safe: Dask workers may run tasks in threads). The arrays
-    are made read-only when kept."""
-
-    def __init__(self, limit: int):
-        self.limit = limit
-        self._d: OrderedDict = OrderedDict()
-        self._bytes = 0
-        self._lock = threading.Lock()
-
-    @staticmethod
-    def _arrays(value) -> list:
-        """The arrays of ``value``: an array, or a dict / tuple of them (nested)."""
-        if isinstance(value, np.ndarray):
-            return [value]
-        items = value.values() if isinstance(value, dict) else value
-        if not isinstance(items, tuple | list | type({}.values())):
-            return []
-        return [a for v in items for a in Kept._arrays(v)]
-
-    def get(self, key):
-        if key is None:
-            return None
-        with self._lock:
-            hit = self._d.get(key)
-            if hit is not None:
-                self._d.move_to_end(key)
-            return hit
-
-    def put(self, key, value) -> None:
-        if key is None:
-            return
-        arrays = self._arrays(value)
-        for a in arrays:
-            a.flags.writeable = False
-        size = sum(a.nbytes for a in arrays)
-        with self._lock:
-            if key in self._d or size > self.limit:
-                return
-            self._d[key] = value
-            self._bytes += size
-            while self._bytes > self.limit:
-                _, old = self._d.popitem(last=False)
-                self._bytes -= sum(a.nbytes for a in self._arrays(old))
-
-    def clear(self) -> None:
-        with self._lock:
-            self._d.clear()
-            self._bytes = 0
 
 
 #: grids of at least this many points keep their blocks for later calls

@@ -15,9 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slides.kept import Kept
 from slides.model.design import Gains
 from slides.physics import control_blocks as cb
-from slides.plant.loop import SHARED_GRID_POINTS, Kept, LoopBlocks
+from slides.plant.loop import SHARED_GRID_POINTS, LoopBlocks
 from slides.plant.loop import clear_kept as clear_loop_blocks
 
 
@@ -606,12 +607,7 @@ def _columns_key(plant, s, point: str):
     spec = getattr(plant, "spec", None)
     if spec is None or s.size < SHARED_GRID_POINTS:
         return None
-    key = (type(plant), spec, point, s.shape, s.tobytes())
-    try:
-        hash(key)
-    except TypeError:
-        return None
-    return key
+    return (type(plant), spec, point, s.shape, s.tobytes())
 
 
 #: bytes of plant columns kept (6 arrays per axis and grid)

@@ -36,12 +36,11 @@ The unsupported length is :attr:`slides.model.design.Screw.span`.
 from __future__ import annotations
 
 import math
-import threading
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
+from slides.kept import Kept
 from slides.model.design import Axis
 from slides.physics import catalogue as cat
 from slides.plant.mechanics import AxisMechanics, axial_force
@@ -188,30 +187,18 @@ def constraints(axis: Axis, mech: AxisMechanics, mass_ratio: float) -> Constrain
 
     Kept per (axis, mechanics, mass ratio) for later calls (:data:`KEPT_RESULTS`, least
     recently used first out): the designs of a study repeat their axes."""
-    try:
-        key = (axis.model_dump_json(), mech, float(mass_ratio))
-        hash(key)
-    except TypeError:  # mechanics that are not hashable: not kept
-        key = None
-    if key is not None:
-        with _LOCK:
-            hit = _KEPT.get(key)
-            if hit is not None:
-                _KEPT.move_to_end(key)
-                return hit
+    key = (axis.model_dump_json(), mech, float(mass_ratio))  # unhashable: not kept
+    hit = _KEPT.get(key)
+    if hit is not None:
+        return hit
     out = _constraints(axis, mech, mass_ratio)
-    if key is not None:
-        with _LOCK:
-            _KEPT[key] = out
-            while len(_KEPT) > KEPT_RESULTS:
-                _KEPT.popitem(last=False)
+    _KEPT.put(key, out, KEPT_RESULTS)
     return out
 
 
 #: constraint results kept for later calls (a few kB each)
 KEPT_RESULTS = 2048
-_KEPT: OrderedDict = OrderedDict()
-_LOCK = threading.Lock()
+_KEPT = Kept(entries=True)
 
 
 def _constraints(axis: Axis, mech: AxisMechanics, mass_ratio: float) -> ConstraintsResult:

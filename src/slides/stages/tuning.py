@@ -15,12 +15,11 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
-import threading
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
+from slides.kept import Kept, hashable
 from slides.model.design import Gains, Tuning
 from slides.plant.loop import LoopBlocks
 from slides.stages.closed_loop import (
@@ -642,7 +641,7 @@ class _Search:
     def at_kxps(self, kxps, ev: Evaluator | None = None):
         """:meth:`at_kxp` at several kxp in one evaluation: the pool's scores, one
         column per kxp (-inf where infeasible), for :meth:`best_of`."""
-        v, idx = self._pooled()
+        v, _ = self._pooled()
         kx = np.asarray(kxps, np.float32)
         v3 = np.broadcast_to(v[:, None, :], (v.shape[0], kx.size, v.shape[-1]))
         kx2 = np.broadcast_to(kx[None, :], (v.shape[0], kx.size))
@@ -882,9 +881,8 @@ def tune_machines(
             continue
         mine: dict | Exception = {}
         for n, b in blocks.items():
-            identity = getattr(b, "identity", None)
-            ident = None if identity is None else identity()
-            seen = None if ident is None else (ident, tuple(lim.model_dump().values()))
+            ident = _identity(b)
+            seen = None if ident is None else hashable((ident, lim))
             if seen is not None and seen in fingerprints:
                 mine[n] = fingerprints[seen]
                 continue
@@ -928,44 +926,12 @@ def tune_machines(
     return _drive(gens, memory_budget=memory_budget, return_exceptions=return_exceptions)
 
 
-class _Kept:
-    """Finished searches kept for later calls in this process: least recently used first
-    out, at most ``size`` entries (thread-safe: Dask workers may run tasks in threads)."""
-
-    def __init__(self):
-        self._d: OrderedDict = OrderedDict()
-
-    def __len__(self) -> int:
-        return len(self._d)
-
-    def get(self, key):
-        with _LOCK:
-            hit = self._d.get(key)
-            if hit is not None:
-                self._d.move_to_end(key)
-            return hit
-
-    def put(self, key, value, size: int) -> None:
-        with _LOCK:
-            if size < 1:
-                return
-            self._d[key] = value
-            self._d.move_to_end(key)
-            while len(self._d) > size:
-                self._d.popitem(last=False)
-
-    def clear(self) -> None:
-        with _LOCK:
-            self._d.clear()
-
-
-_LOCK = threading.Lock()
 #: bytes one finished own search holds (its candidates' speed stages, the at-kxp pool)
 SEARCH_BYTES = 128 * 2**10
 #: bytes one kept final search holds (its verified closed loop on the dense grid)
 FINAL_BYTES = 64 * 2**10
-_OWN_CACHE = _Kept()
-_FINAL_CACHE = _Kept()
+_OWN_CACHE = Kept(entries=True)
+_FINAL_CACHE = Kept(entries=True)
 
 
 def clear_cache() -> None:
@@ -992,8 +958,7 @@ class _Finals:
 
     @staticmethod
     def key(own_key, blocks, kxp: float):
-        identity = getattr(blocks, "identity", None)
-        ident = None if identity is None else identity()
+        ident = _identity(blocks)
         return None if ident is None else (own_key, ident, float(kxp))
 
     def get(self, key):
@@ -1022,6 +987,13 @@ _SEARCH_SETTINGS = (
     KXP_GRID_FINE,
     tuple(KXP_FRACTIONS.tolist()),
 )
+
+
+def _identity(blocks):
+    """``blocks.identity()`` (:meth:`slides.plant.loop.LoopBlocks.identity`), None for
+    blocks without one."""
+    identity = getattr(blocks, "identity", None)
+    return None if identity is None else identity()
 
 
 def _raise(exc):
@@ -1309,23 +1281,19 @@ def binding_limits(
     omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
     # the same axis (identity) at the same gains and limits on the same grid binds the
     # same way: designs that share a final search share this too
-    identity = getattr(blocks, "identity", None)
-    ident = None if identity is None else identity()
-    key = None
-    if ident is not None:
-        key = (ident, gains, lim.model_dump_json(), push_kvp, omega.tobytes())
-        hit = _BINDINGS.get(key)
-        if hit is not None:
-            return hit
+    ident = _identity(blocks)
+    key = None if ident is None else (ident, gains, lim, push_kvp, omega.tobytes())
+    hit = _BINDINGS.get(key)
+    if hit is not None:
+        return hit
     out = _binding_limits(blocks, gains, lim, omega, push_kvp, closed)
-    if key is not None:
-        _BINDINGS.put(key, out, KEPT_BINDINGS)
+    _BINDINGS.put(key, out, KEPT_BINDINGS)
     return out
 
 
 #: binding-limit answers kept for later calls (a few hundred bytes each)
 KEPT_BINDINGS = 4096
-_BINDINGS = _Kept()
+_BINDINGS = Kept(entries=True)
 
 
 def _binding_limits(blocks, gains, lim, omega, push_kvp, closed) -> Binding:
