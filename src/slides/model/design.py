@@ -556,9 +556,17 @@ class Axis(_Frozen):
 
 
 class Tuning(_Frozen):
-    """Robustness limits of the automatic tuner: the same for every configuration.
+    """The automatic tuner's problem (``slides/docs/tuning.md``): its robustness limits,
+    the same for every configuration, and the admissible box of the gains.
 
-    Defaults were chosen once, globally, to reproduce Table 4.1 (see README).
+    The tuner maximises the machine cut-off (the first -3 dB or -180 deg crossing of the
+    closed position loop, thesis §4.1) over one shared kxp (thesis ch. 4 assumption 7;
+    ``shared_kxp: false`` gives each axis its own) and each axis's kvp and Tn, subject
+    to the speed-loop and position-loop phase and gain margins, the closed-loop peak and
+    Nyquist stability. Limit defaults were chosen once, globally, to reproduce Table 4.1
+    (see README); the box is where P-PI gains of such drives lie: kxp 5-1500 1/s (0.3 to
+    90 (m/min)/mm), kvp between the gains that put the speed loop's crossover on the
+    rigid inertia at 15 Hz and at a quarter of the speed clock, Tn 0.3-30 ms.
     """
 
     speed_phase_margin_deg: Annotated[float, Field(gt=0, lt=90)] = 60.0
@@ -566,6 +574,42 @@ class Tuning(_Frozen):
     gain_margin_db: Annotated[float, Field(gt=0, lt=40)] = 6.0
     max_peak_db: Annotated[float, Field(ge=0, lt=20)] = 0.5
     shared_kxp: bool = True
+    kxp_min: quantity(
+        "1/s", "smallest admissible position gain", rotation=False, gt=0.0, le=1e5
+    ) = 5.0
+    kxp_max: quantity(
+        "1/s", "largest admissible position gain", rotation=False, gt=0.0, le=1e5
+    ) = 1500.0
+    speed_bandwidth_min: quantity(
+        "Hz",
+        "smallest admissible kvp, as the speed-loop crossover it gives on the rigid "
+        "inertia (kvp = 2 pi f J)",
+        gt=0.0,
+        le=1e6,
+    ) = 15.0
+    speed_bandwidth_max_fraction: Annotated[
+        float,
+        Field(
+            gt=0,
+            le=0.5,
+            description="largest admissible kvp, as the speed-loop crossover on the rigid "
+            "inertia in parts of the speed clock (0.25: a quarter of it)",
+        ),
+    ] = 0.25
+    tn_min: quantity("s", "shortest admissible speed integral time", gt=0.0, le=10.0) = 0.3e-3
+    tn_max: quantity("s", "longest admissible speed integral time", gt=0.0, le=10.0) = 30e-3
+
+    @model_validator(mode="after")
+    def _box(self) -> Tuning:
+        if self.kxp_min >= self.kxp_max:
+            raise ValueError(
+                f"kxp_min must be below kxp_max, got {self.kxp_min:g} >= {self.kxp_max:g} 1/s"
+            )
+        if self.tn_min >= self.tn_max:
+            raise ValueError(
+                f"tn_min must be below tn_max, got {self.tn_min:g} >= {self.tn_max:g} s"
+            )
+        return self
 
 
 class Axes(_Frozen):

@@ -380,6 +380,26 @@ class Plant:
         out.flags.writeable = False
         return out
 
+    def poles_and_zeros(self) -> tuple[np.ndarray, np.ndarray]:
+        """Complex poles of the axis and zeros of torque -> motor angle [rad/s] (the
+        resonances and anti-resonances the speed and position loops see; the rigid-body
+        pole pair at 0 and zeros at infinity left out)."""
+        if self.is_two_mass:
+            t2a = self.two_mass.torque_to_angle
+            poles, zeros = t2a.poles(), t2a.zeros()
+        else:
+            a = self.assembled()
+            keep = np.arange(a["mass"].shape[0]) != a["motor"]
+            held = np.ix_(keep, keep)
+            poles = self.poles()
+            zeros = st.state_space_poles(a["mass"][held], a["damping"][held], a["stiffness"][held])
+        out = []
+        for r in (poles, zeros):
+            r = np.asarray(r, complex)
+            w = np.abs(r)
+            out.append(r[np.isfinite(w) & (w > 1e-6 * max(w.max(initial=0.0), 1.0))])
+        return out[0], out[1]
+
     def modal_frequencies(self) -> np.ndarray:
         """|pole| / 2 pi of the elastic modes and the slide's rigid-body modes [Hz], ascending."""
         p = self.poles()
