@@ -60,7 +60,9 @@ class Bank:
     # --- one pass over candidate rows ----------------------------------------------------
     def _limits(self, ax, kvp, tn) -> GainLimits:
         """The limits of rows ``(ax, kvp, tn)`` (one chunk): no admissible kxp where the
-        speed loop misses a margin."""
+        speed loop misses a margin (or its kvp is NaN: no feasible one was found)."""
+        bad = ~(np.isfinite(kvp) & np.isfinite(tn))
+        kvp, tn = np.where(bad, 1.0, kvp), np.where(bad, 1.0, tn)
         c = kvp[:, None] * (1.0 + (self.tv[ax] / tn)[:, None] * self.w[ax])
         lv = c * self.apm[ax]
         one = 1.0 + lv
@@ -69,7 +71,7 @@ class Bank:
         v *= 1.0 / (one.real * one.real + one.imag * one.imag)
         lim = self.limits.take(ax)
         pm, gm, _ = margins(lv, np.arange(self.npts, dtype=float))  # pm, gm need no grid
-        speed_ok = (pm >= lim.speed_phase_margin_deg) & (gm >= lim.gain_margin_db)
+        speed_ok = (pm >= lim.speed_phase_margin_deg) & (gm >= lim.gain_margin_db) & ~bad
         kmin, kmax = self.kxp_box[ax, 0], np.where(speed_ok, self.kxp_box[ax, 1], 0.0)
         np.add.at(self.evaluations, ax, 1)
         return GainLimits(v * self.g_hold[ax], v * self.h_hold[ax], self.omega[ax], lim, kmin, kmax)
@@ -196,50 +198,41 @@ class Rows:
         return out
 
 
-def max_min(parts, lo, hi, *, samples: int = 40, golden: int = 12):
+def max_min(parts, lo, hi, *, samples: int = 16, rounds: int = 3):
     """For each group ``g``, the gain in ``[lo[g], hi[g]]`` that maximises the smallest
-    cut-off of its rows: ``parts`` is a list of ``(Rows, idx)`` with one row per group
+    cut-off of its rows: ``parts`` is a list of ``(rows, idx)`` with one row per group
     each (an axis each). Returns ``(best, k)``; ``-inf``/NaN where nothing is feasible.
 
-    The bracket is sampled at ``samples`` log points (its ends just inside), and the best
-    sample's neighbours are narrowed by ``golden`` golden-section steps.
+    The bracket is sampled at ``samples`` log points (its ends just inside); each further
+    round samples the span between the best sample's neighbours again, so ``rounds``
+    rounds resolve ``(samples - 1)^-1 (2 / (samples - 1))^(rounds - 1)`` of the bracket.
     """
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     n = lo.size
     ok = hi > lo
+    shape1 = (-1, 1)
 
     def f(lk):
         k = np.exp(lk)
         out = np.full(lk.shape, np.inf)
         for rows, idx in parts:
-            ii = np.broadcast_to(idx.reshape((-1,) + (1,) * (lk.ndim - 1)), lk.shape)
+            ii = np.broadcast_to(np.asarray(idx).reshape(shape1), lk.shape)
             out = np.minimum(out, rows.score(ii.ravel(), k.ravel()).reshape(lk.shape))
-        return np.where(ok.reshape((-1,) + (1,) * (lk.ndim - 1)), out, -np.inf)
+        return np.where(ok[:, None], out, -np.inf)
 
-    llo = np.log(np.where(ok, lo, 1.0)) + 1e-10
-    lhi = np.log(np.where(ok, hi, 2.0)) - 1e-10
+    a = np.log(np.where(ok, lo, 1.0)) + 1e-10
+    b = np.log(np.where(ok, hi, 2.0)) - 1e-10
     t = np.linspace(0.0, 1.0, samples)
-    lk = llo[:, None] + t * (lhi - llo)[:, None]
-    fs = f(lk)
-    j = np.argmax(fs, axis=1)
     i = np.arange(n)
-    fb, xb = fs[i, j], lk[i, j]
-    a, b = lk[i, np.maximum(j - 1, 0)], lk[i, np.minimum(j + 1, samples - 1)]
-    ratio = (np.sqrt(5.0) - 1.0) / 2.0
-    x1, x2 = b - ratio * (b - a), a + ratio * (b - a)
-    f1, f2 = f(x1), f(x2)
-    for _ in range(golden):
-        for x, fx in ((x1, f1), (x2, f2)):
-            up = fx > fb
-            fb, xb = np.where(up, fx, fb), np.where(up, x, xb)
-        left = f1 >= f2
-        a, b = np.where(left, a, x1), np.where(left, x2, b)
-        nx1 = np.where(left, b - ratio * (b - a), x2)
-        nx2 = np.where(left, x1, a + ratio * (b - a))
-        fnew = f(np.where(left, nx1, nx2))
-        f1, f2 = np.where(left, fnew, f2), np.where(left, f1, fnew)
-        x1, x2 = nx1, nx2
-    for x, fx in ((x1, f1), (x2, f2)):
-        up = fx > fb
-        fb, xb = np.where(up, fx, fb), np.where(up, x, xb)
+    fb = np.full(n, -np.inf)
+    xb = a.copy()
+    for _ in range(rounds):
+        lk = a[:, None] + t * (b - a)[:, None]
+        fs = f(lk)
+        j = np.argmax(fs, axis=1)
+        up = fs[i, j] > fb
+        fb, xb = np.where(up, fs[i, j], fb), np.where(up, lk[i, j], xb)
+        # the next round: between the neighbours of the best point so far
+        step = (b - a) / (samples - 1)
+        a, b = np.maximum(a, xb - step), np.minimum(b, xb + step)
     return fb, np.where(np.isfinite(fb), np.exp(xb), np.nan)

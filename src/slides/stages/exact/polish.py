@@ -108,5 +108,5 @@ def line_searches(bank: Bank, axm: np.ndarray, theta: list[np.ndarray], k0: np.n
                 half = half * 2.0 / (LINE_SAMPLES - 1)
             cur[q] = bank.rows(a, th[q][:, 0], th[q][:, 1])
     parts = [(c, gi) for c in cur]
-    best, kbest = max_min(parts, *_bracket(parts), samples=64, golden=30)
+    best, kbest = max_min(parts, *_bracket(parts), samples=24, rounds=6)
     return th, best, kbest, cur

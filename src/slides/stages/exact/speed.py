@@ -1,78 +1,106 @@
-"""The speed-loop search: a coarse pool over the admissible box, then local refinement.
+"""The speed loop's feasible set, and the coordinates the search moves in.
 
-The speed loop is linear in kvp at a fixed Tn, so for each Tn of a log grid over the box
-the kvp that meet the speed-loop margins are a union of intervals in closed form
-(:func:`~slides.stages.exact.limits.gain_intervals`); the coarse pool samples each
-interval on a log grid. Refinement is a bounded compass search on (ln kvp, ln Tn): each
-level tries steps of one and two units along each axis from every seed at once (one
-vectorised pass for all seeds of all designs), moves each seed to its best, and
-shrinks the unit. The score is a row's cut-off at a fixed kxp, or its best cut-off
-over kxp (:meth:`Bank.free`).
+The speed loop is linear in kvp at a fixed Tn (``L_v = kvp (1 + Tv/Tn w) apm``), so at
+each Tn the kvp that meet the speed-loop phase and gain margins are a union of
+intervals in closed form (:func:`~slides.stages.exact.limits.gain_intervals`), cut to
+the admissible box. The search moves in ``(ln Tn, u)``: ``u`` in [0, 1] is the place
+of ln kvp within the feasible interval at that Tn (the one holding the start, or the
+nearest), so every candidate meets the speed-loop margins by construction, and a thin
+feasible region (a lightly damped torsion mode leaves a narrow band of kvp, and only
+for Tn above a threshold) is searched at the resolution it needs.
+
+The coarse pool scans Tn finely over the box with the closed form alone, keeps the Tn
+where some kvp is feasible, and samples the intervals of :data:`POOL_TN` of them
+(spread in ln Tn) at :data:`POOL_U` places each.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from slides.stages.exact.bank import Bank
 from slides.stages.exact.limits import gain_intervals
 
-#: Tn points of the coarse pool (log, over the box) and kvp points per feasible interval
-POOL_TN, POOL_KVP = 14, 7
-#: the compass's first steps in ln kvp and ln Tn, its shrink factor per level
-STEP_KVP, STEP_TN, SHRINK = 0.16, 0.5, 0.4
-#: the moves of one level, in units of the step: +-1 and +-2 along each axis
-MOVES = np.array([[1, 0], [-1, 0], [2, 0], [-2, 0], [0, 1], [0, -1], [0, 2], [0, -2]], float)
+#: Tn points of the closed-form scan over the box; Tn and u points of the coarse pool
+SCAN_TN, POOL_TN, POOL_U = 64, 12, 7
+#: a place this close to an interval's end is its end (just inside)
+EDGE = 1e-9
 
 
-def coarse_pool(bank: Bank, axes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Rows ``(axis, kvp, tn)`` of the coarse pool of each axis in ``axes``."""
+def intervals(bank, ax, tn):
+    """Feasible kvp intervals of rows ``(ax, tn)``: flat ``(row, lo, hi)``."""
+    ax, tn = np.asarray(ax), np.asarray(tn, float)
+    unit = (1.0 + (bank.tv[ax] / tn)[:, None] * bank.w[ax]) * bank.apm[ax]
+    lim = bank.limits.take(ax)
+    return gain_intervals(
+        unit, lim.gain_margin_db, lim.speed_phase_margin_deg, bank.kvp_box[ax, 0], bank.kvp_box[ax, 1]
+    )
+
+
+def pick(flat, n: int, near):
+    """Per row, the interval of ``flat`` that holds ``near`` (a kvp), else the nearest in
+    ln kvp: ``(lo, hi)``, NaN where the row has none. ``near`` NaN: the widest."""
+    rows, lo, hi = flat
+    out_lo = np.full(n, np.nan)
+    out_hi = np.full(n, np.nan)
+    if not rows.size:
+        return out_lo, out_hi
+    x = np.asarray(near, float)[rows]
+    lx = np.log(np.where(np.isfinite(x), x, 1.0))
+    dist = np.where(lx < np.log(lo), np.log(lo) - lx, np.where(lx > np.log(hi), lx - np.log(hi), 0.0))
+    dist = np.where(np.isfinite(x), dist, -np.log(hi / lo))  # no hint: the widest first
+    order = np.lexsort((dist, rows))
+    r = rows[order]
+    first = np.r_[True, r[1:] != r[:-1]]
+    out_lo[r[first]], out_hi[r[first]] = lo[order][first], hi[order][first]
+    return out_lo, out_hi
+
+
+def kvp_at(lo, hi, u):
+    """kvp at place ``u`` in [lo, hi] (log), just inside the ends."""
+    u = np.clip(u, EDGE, 1.0 - EDGE)
+    return np.exp(np.log(lo) + u * np.log(hi / lo))
+
+
+def place(lo, hi, kvp):
+    """The place ``u`` of ``kvp`` in [lo, hi] (log), clipped to [0, 1]."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.log(kvp / lo) / np.log(hi / lo)
+    return np.clip(np.where(np.isfinite(u), u, 0.5), 0.0, 1.0)
+
+
+def coarse_pool(bank, axes):
+    """Rows ``(axis, kvp, tn, lo, hi)`` of the coarse pool of each axis in ``axes`` (``lo``,
+    ``hi``: the feasible kvp interval each row lies in)."""
+    axes = np.asarray(axes)
+    if not axes.size:
+        return tuple(np.zeros(0, t) for t in (int, float, float, float, float))
+    scan = np.stack([np.geomspace(*bank.tn_box[a], SCAN_TN) for a in axes])  # (axes, scan)
+    sa = np.repeat(axes, SCAN_TN)
+    rows, lo, hi = intervals(bank, sa, scan.ravel())
+    feasible = np.zeros(sa.size, bool)
+    feasible[rows] = True
+    feasible = feasible.reshape(axes.size, SCAN_TN)
     out = []
-    for a in np.asarray(axes):
-        tn = np.geomspace(*bank.tn_box[a], POOL_TN)
-        unit = (1.0 + (bank.tv[a] / tn)[:, None] * bank.w[a]) * bank.apm[a]
-        lim = bank.limits.take(np.array([a]))
-        rows, lo, hi = gain_intervals(
-            unit, lim.gain_margin_db[0], lim.speed_phase_margin_deg[0], *bank.kvp_box[a]
-        )
-        if not rows.size:
+    for i, a in enumerate(axes):
+        idx = np.flatnonzero(feasible[i])
+        if not idx.size:
             continue
-        t = np.linspace(0.0, 1.0, POOL_KVP)
-        llo, lhi = np.log(lo) + 1e-9, np.log(hi) - 1e-9
-        kvp = np.exp(llo[:, None] + t * (lhi - llo)[:, None]).ravel()
-        out.append((np.full(kvp.size, a), kvp, np.repeat(tn[rows], POOL_KVP)))
+        if idx.size > POOL_TN:  # spread over the feasible scan points
+            idx = idx[np.unique(np.round(np.linspace(0, idx.size - 1, POOL_TN)).astype(int))]
+        flat = i * SCAN_TN + idx
+        sel = np.isin(rows, flat)
+        r, l, h = rows[sel], lo[sel], hi[sel]
+        u = np.linspace(0.0, 1.0, POOL_U)
+        kv = kvp_at(np.repeat(l, POOL_U), np.repeat(h, POOL_U), np.tile(u, r.size))
+        out.append(
+            (
+                np.full(kv.size, a),
+                kv,
+                np.repeat(scan.ravel()[r], POOL_U),
+                np.repeat(l, POOL_U),
+                np.repeat(h, POOL_U),
+            )
+        )
     if not out:
-        return np.zeros(0, int), np.zeros(0), np.zeros(0)
+        return tuple(np.zeros(0, t) for t in (int, float, float, float, float))
     return tuple(np.concatenate(x) for x in zip(*out, strict=True))
-
-
-def compass(bank: Bank, ax, kvp, tn, best, score, *, levels: int, step=1.0):
-    """Refine seeds ``(ax, kvp, tn)`` with scores ``best`` by the compass search.
-
-    ``score(ax, kvp, tn, seed)`` scores candidate rows (``seed``: the index of the seed
-    each row came from). ``step`` scales the first steps (:data:`STEP_KVP`,
-    :data:`STEP_TN`). Returns the refined ``(kvp, tn, best)`` and every row tried
-    ``(ax, kvp, tn, scores, seed)``.
-    """
-    lk, lt = np.log(kvp), np.log(tn)
-    best = np.asarray(best, float).copy()
-    ax = np.asarray(ax)
-    n, m = ax.size, MOVES.shape[0]
-    lo_k, hi_k = np.log(bank.kvp_box[ax, 0]), np.log(bank.kvp_box[ax, 1])
-    lo_t, hi_t = np.log(bank.tn_box[ax, 0]), np.log(bank.tn_box[ax, 1])
-    hk, ht = STEP_KVP * step, STEP_TN * step
-    tried = []
-    seed = np.repeat(np.arange(n), m)
-    for _ in range(levels):
-        ck = np.clip(lk[:, None] + hk * MOVES[:, 0], lo_k[:, None], hi_k[:, None])
-        ct = np.clip(lt[:, None] + ht * MOVES[:, 1], lo_t[:, None], hi_t[:, None])
-        rows_ax = np.repeat(ax, m)
-        s = score(rows_ax, np.exp(ck).ravel(), np.exp(ct).ravel(), seed).reshape(n, m)
-        tried.append((rows_ax, np.exp(ck).ravel(), np.exp(ct).ravel(), s.ravel(), seed))
-        j = np.argmax(s, axis=1)
-        i = np.arange(n)
-        up = s[i, j] > best
-        lk, lt = np.where(up, ck[i, j], lk), np.where(up, ct[i, j], lt)
-        best = np.where(up, s[i, j], best)
-        hk, ht = hk * SHRINK, ht * SHRINK
-    return np.exp(lk), np.exp(lt), best, tried
