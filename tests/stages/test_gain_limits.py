@@ -1,8 +1,9 @@
 """Issue 20 item 3: the closed-form gain limits equal what the closed loop reads on the grid.
 
 For random speed loops and random kxp, ``GainLimits`` must give the cut-off of
-``closed_loop.cutoff_frequency`` and the position-loop feasibility of ``margins`` and
-the grid points' peak, on the same grid; the speed loop's kvp intervals must give the
+``closed_loop.cutoff_frequency`` (for the gains below the bound of the gain margin, the
+peak and the box: it is kept for those only) and the position-loop feasibility of
+``margins`` and the grid points' peak, on the same grid; the speed loop's kvp intervals must give the
 speed-loop margins of ``margins``. A value within 1e-7 of a boundary may fall either way
 (rounding), so the check skips the few queries that close to a limit.
 """
@@ -66,8 +67,11 @@ def test_position_limits_and_cutoff_equal_the_closed_loop(name, grid):
             clear = np.ones(kxp.size, bool)
             for f in (1 - 1e-7, 1 + 1e-7):
                 clear &= gl.feasible(rows, kxp * f) == gl.feasible(rows, kxp)
+            # the cut-off is kept for the admissible gains only (below the bound of the
+            # gain margin, the peak and the box)
+            below = kxp <= gl.kup
             fc = gl.cutoff(rows, kxp)
-            np.testing.assert_allclose(fc, fc_ref, rtol=1e-9, atol=1e-9, equal_nan=True)
+            np.testing.assert_allclose(fc[below], fc_ref[below], rtol=1e-9, atol=1e-9, equal_nan=True)
             np.testing.assert_array_equal(gl.feasible(rows, kxp)[clear], feasible_ref[clear])
             checked += int(clear.sum())
         assert checked > 200

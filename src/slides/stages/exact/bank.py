@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from slides.stages.closed_loop import margins
 from slides.stages.exact.grid import AxisPieces
 from slides.stages.exact.limits import GainLimits, RowLimits
 from slides.stages.exact.problem import Box
@@ -59,20 +58,19 @@ class Bank:
 
     # --- one pass over candidate rows ----------------------------------------------------
     def _limits(self, ax, kvp, tn) -> GainLimits:
-        """The limits of rows ``(ax, kvp, tn)`` (one chunk): no admissible kxp where the
-        speed loop misses a margin (or its kvp is NaN: no feasible one was found)."""
+        """The limits of rows ``(ax, kvp, tn)`` (one chunk). Every candidate the searches
+        make meets the speed-loop margins by construction (its kvp lies in the closed-form
+        feasible interval at its Tn, :mod:`slides.stages.exact.speed`); a NaN kvp (no
+        feasible one) gets no admissible kxp."""
         bad = ~(np.isfinite(kvp) & np.isfinite(tn))
         kvp, tn = np.where(bad, 1.0, kvp), np.where(bad, 1.0, tn)
         c = kvp[:, None] * (1.0 + (self.tv[ax] / tn)[:, None] * self.w[ax])
-        lv = c * self.apm[ax]
-        one = 1.0 + lv
+        one = 1.0 + c * self.apm[ax]
         v = c * self.aps[ax]
         v *= one.conj()
         v *= 1.0 / (one.real * one.real + one.imag * one.imag)
         lim = self.limits.take(ax)
-        pm, gm, _ = margins(lv, np.arange(self.npts, dtype=float))  # pm, gm need no grid
-        speed_ok = (pm >= lim.speed_phase_margin_deg) & (gm >= lim.gain_margin_db) & ~bad
-        kmin, kmax = self.kxp_box[ax, 0], np.where(speed_ok, self.kxp_box[ax, 1], 0.0)
+        kmin, kmax = self.kxp_box[ax, 0], np.where(bad, 0.0, self.kxp_box[ax, 1])
         np.add.at(self.evaluations, ax, 1)
         return GainLimits(v * self.g_hold[ax], v * self.h_hold[ax], self.omega[ax], lim, kmin, kmax)
 
@@ -83,10 +81,9 @@ class Bank:
             sl = slice(a, a + self.chunk)
             yield np.arange(a, min(a + self.chunk, ax.size)), self._limits(ax[sl], kvp[sl], tn[sl])
 
-    def rows(self, ax, kvp, tn) -> Rows:
-        """The limits of candidate rows, kept for queries (:class:`Rows`)."""
-        ax = np.asarray(ax)
-        return Rows(ax, list(self.passes(ax, kvp, tn)))
+    def rows(self, ax, kvp, tn) -> GainLimits:
+        """The limits of candidate rows, kept for queries (built in chunks, then joined)."""
+        return GainLimits.concat([gl for _, gl in self.passes(ax, kvp, tn)])
 
     # --- what the searches ask -------------------------------------------------------------
     def at(self, ax, kvp, tn, k) -> np.ndarray:
@@ -123,12 +120,11 @@ class Bank:
 def best_over_k(gl: GainLimits, *, samples: int = 24, golden: int = 10):
     """Per row of ``gl`` the best cut-off over its feasible kxp and the kxp: ``-inf``, NaN
     where none is feasible."""
-    iv = gl.intervals
+    r, lo, hi = gl.interval_list()
     best = np.full(gl.n, -np.inf)
     kbest = np.full(gl.n, np.nan)
-    if not iv.rows.size:
+    if not r.size:
         return best, kbest
-    r, lo, hi = iv.rows, iv.lo, iv.hi
     t = np.linspace(0.0, 1.0, samples)
     # just inside the ends: a limit that binds there is met
     llo, lhi = np.log(lo) + 1e-10, np.log(hi) - 1e-10
@@ -171,55 +167,21 @@ def best_over_k(gl: GainLimits, *, samples: int = 24, golden: int = 10):
     return best, kbest
 
 
-class Rows:
-    """The closed-form limits of candidate rows (in chunks), queried by row index."""
-
-    def __init__(self, ax, chunks):
-        self.ax = ax
-        self.chunks = chunks
-        self.starts = np.array([rows[0] for rows, _ in chunks] or [0])
-        self.kup = np.full(ax.size, 0.0)
-        self.kmin = np.full(ax.size, np.inf)
-        for rows, gl in chunks:
-            self.kup[rows], self.kmin[rows] = gl.kup, gl.kmin
-
-    def score(self, idx, k) -> np.ndarray:
-        """Cut-off of row ``idx`` at gain ``k`` (arrays), ``-inf`` where a limit fails."""
-        idx = np.asarray(idx)
-        k = np.broadcast_to(np.asarray(k, float), idx.shape)
-        if len(self.chunks) == 1:
-            return self.chunks[0][1].score(idx, k)
-        c = np.searchsorted(self.starts, idx, side="right") - 1
-        out = np.empty(idx.shape)
-        for ci in np.unique(c):
-            sel = c == ci
-            rows, gl = self.chunks[ci]
-            out[sel] = gl.score(idx[sel] - rows[0], k[sel])
-        return out
-
-
-def max_min(parts, lo, hi, *, samples: int = 16, rounds: int = 3):
+def max_min(gl: GainLimits, idx, lo, hi, *, samples: int = 16, rounds: int = 3):
     """For each group ``g``, the gain in ``[lo[g], hi[g]]`` that maximises the smallest
-    cut-off of its rows: ``parts`` is a list of ``(rows, idx)`` with one row per group
-    each (an axis each). Returns ``(best, k)``; ``-inf``/NaN where nothing is feasible.
+    cut-off of its rows ``idx[q][g]`` of ``gl`` (one per axis ``q``). Returns ``(best,
+    k)``; ``-inf``/NaN where nothing is feasible.
 
     The bracket is sampled at ``samples`` log points (its ends just inside); each further
     round samples the span between the best sample's neighbours again, so ``rounds``
     rounds resolve ``(samples - 1)^-1 (2 / (samples - 1))^(rounds - 1)`` of the bracket.
+    Every round is one query of ``gl`` for all groups and axes.
     """
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     n = lo.size
+    nq = len(idx)
     ok = hi > lo
-    shape1 = (-1, 1)
-
-    def f(lk):
-        k = np.exp(lk)
-        out = np.full(lk.shape, np.inf)
-        for rows, idx in parts:
-            ii = np.broadcast_to(np.asarray(idx).reshape(shape1), lk.shape)
-            out = np.minimum(out, rows.score(ii.ravel(), k.ravel()).reshape(lk.shape))
-        return np.where(ok[:, None], out, -np.inf)
-
+    rows = np.concatenate([np.asarray(i) for i in idx])  # (nq * n,)
     a = np.log(np.where(ok, lo, 1.0)) + 1e-10
     b = np.log(np.where(ok, hi, 2.0)) - 1e-10
     t = np.linspace(0.0, 1.0, samples)
@@ -227,12 +189,20 @@ def max_min(parts, lo, hi, *, samples: int = 16, rounds: int = 3):
     fb = np.full(n, -np.inf)
     xb = a.copy()
     for _ in range(rounds):
-        lk = a[:, None] + t * (b - a)[:, None]
-        fs = f(lk)
+        lk = a[:, None] + t * (b - a)[:, None]  # (n, samples)
+        k = np.tile(np.exp(lk), (nq, 1))
+        sc = gl.score(np.repeat(rows, samples), k.ravel()).reshape(nq, n, samples)
+        fs = np.where(ok[:, None], sc.min(axis=0), -np.inf)
         j = np.argmax(fs, axis=1)
         up = fs[i, j] > fb
         fb, xb = np.where(up, fs[i, j], fb), np.where(up, lk[i, j], xb)
-        # the next round: between the neighbours of the best point so far
-        step = (b - a) / (samples - 1)
+        step = (b - a) / (samples - 1)  # the next round: between the best's neighbours
         a, b = np.maximum(a, xb - step), np.minimum(b, xb + step)
     return fb, np.where(np.isfinite(fb), np.exp(xb), np.nan)
+
+
+def bracket(gl: GainLimits, idx):
+    """``[lo, hi]`` of the gains all rows ``idx[q][g]`` of a group admit."""
+    lo = np.max(np.vstack([gl.kmin[i] for i in idx]), axis=0)
+    hi = np.min(np.vstack([gl.kup[i] for i in idx]), axis=0)
+    return lo, hi

@@ -9,7 +9,7 @@ from slides.stages.closed_loop import closed_loops, default_omega
 from slides.stages.exact import joint
 from slides.stages.exact.bank import Bank, best_over_k
 from slides.stages.exact.grid import AxisPieces, search_grid
-from slides.stages.exact.polish import line_searches
+from slides.stages.exact.polish import polish
 from slides.stages.exact.problem import within_limits
 from slides.stages.exact.speed import coarse_pool
 
@@ -93,20 +93,18 @@ def polish_groups(machines, designs, state, best, kbest, what, bank, memory_budg
         return out
     ns = state.axm.shape[1]
     eff = {}
-    theta = [np.c_[state.kvp[sel, q], state.tn[sel, q]] for q in range(ns)]
-    k0 = kbest[sel]
+    tn, kvp = state.tn[sel], state.kvp[sel]
     final = {}
     for _attempt in range(3):
         pcs, tns = [], []
         for g in sel:
-            d = what[g][1]
-            blocks, lim = machines[d]
-            for q, (n, b) in enumerate(blocks.items()):
+            blocks, lim = machines[what[g][1]]
+            for q, b in enumerate(blocks.values()):
                 pcs.append(AxisPieces.on(b, default_omega(b)))
                 tns.append(lim.model_copy(update={"max_peak_db": eff.get((g, q), lim.max_peak_db)}))
         dense = Bank(pcs, tns, memory_budget)
         axm = np.arange(len(sel) * ns).reshape(len(sel), ns)
-        th, b2, k2, _ = line_searches(dense, axm, theta, k0)
+        st, b2, k2 = polish(dense, axm, tn, kvp)
         again = False
         for r, g in enumerate(sel):
             d = what[g][1]
@@ -115,16 +113,18 @@ def polish_groups(machines, designs, state, best, kbest, what, bank, memory_budg
                 final[d] = None
                 continue
             names = list(blocks)
-            gains = [Gains(kxp=float(k2[r]), kvp=float(th[q][r, 0]), tn=float(th[q][r, 1])) for q in range(len(names))]
-            cls = closed_loops([blocks[n] for n in names[:1]], gains[:1])
-            cls += closed_loops([blocks[n] for n in names[1:]], gains[1:]) if len(names) > 1 else []
+            gains = [
+                Gains(kxp=float(k2[r]), kvp=float(st.kvp[r, q]), tn=float(st.tn[r, q]))
+                for q in range(len(names))
+            ]
+            cls = [closed_loops([blocks[n]], [gn])[0] for n, gn in zip(names, gains, strict=True)]
             for q, c in enumerate(cls):
                 if c.peak_db > lim.max_peak_db:
                     points = 10 * np.log10(np.max(np.abs(c.position_frf) ** 2))
                     eff[(g, q)] = min(eff.get((g, q), lim.max_peak_db), lim.max_peak_db - (c.peak_db - points) - 1e-4)
                     again = True
             final[d] = (dict(zip(names, gains, strict=True)), dict(zip(names, cls, strict=True)))
-        theta, k0 = th, k2
+        tn, kvp = st.tn, st.kvp
         if not again:
             break
     for d, f in final.items():

@@ -6,7 +6,9 @@ score is the best, over kxp, of the smallest cut-off of the group's axes
 (:func:`~slides.stages.exact.bank.max_min`, exact in kxp through the closed-form
 limits). A level of the compass tries, for every group at once, steps of one and two
 units in ``u`` and in ``ln Tn`` for each slot with the other slots held, keeps the best
-single move or every slot's best move together, and shrinks the units.
+single move or every slot's best move together, and shrinks the units. One level is one
+vectorised pass over all moves of all groups; the state's limits are taken from the
+moves, never computed again.
 """
 
 from __future__ import annotations
@@ -14,38 +16,38 @@ from __future__ import annotations
 import numpy as np
 
 from slides.stages.exact import speed
-from slides.stages.exact.bank import Bank, max_min
+from slides.stages.exact.bank import Bank, bracket, max_min
+from slides.stages.exact.limits import GainLimits
 
 #: levels of the compass, its first units in u and ln Tn, its shrink factor per level
 LEVELS = 6
 STEP_U, STEP_TN, SHRINK = 0.25, 0.4, 0.45
 #: the moves of one level: (du, dln Tn) in units
 MOVES = np.array([[1, 0], [-1, 0], [2, 0], [-2, 0], [0, 1], [0, -1], [0, 2], [0, -2]], float)
-
-
-def bracket(parts):
-    """``[lo, hi]`` of the gains every part of a group admits: (largest kmin, smallest kup)."""
-    lo = np.max(np.vstack([rows.kmin[idx] for rows, idx in parts]), axis=0)
-    hi = np.min(np.vstack([rows.kup[idx] for rows, idx in parts]), axis=0)
-    return lo, hi
+#: kxp samples and rounds of a move's score, and of the final score
+MOVE_SCORE = {"samples": 16, "rounds": 2}
+FINAL_SCORE = {"samples": 24, "rounds": 5}
 
 
 class State:
-    """Per group and slot: its bank axis, Tn, place u and the kvp interval; the limits of
-    the state's rows (one ``Rows`` for all slots, row ``g * slots + q``)."""
+    """Per group and slot: its bank axis, Tn, place ``u`` and the kvp interval ``[lo,
+    hi]``; ``limits`` holds the state's rows, row ``g * slots + q``."""
 
-    def __init__(self, bank: Bank, axm, tn, u, lo, hi):
+    def __init__(self, axm, tn, u, lo, hi, limits: GainLimits):
         self.axm, self.tn, self.u, self.lo, self.hi = axm, tn, u, lo, hi
-        ng, ns = axm.shape
-        self.rows = bank.rows(axm.ravel(), self.kvp.ravel(), tn.ravel())
-        self.idx = [np.arange(ng) * ns + q for q in range(ns)]
+        self.limits = limits
 
     @property
     def kvp(self) -> np.ndarray:
         return speed.kvp_at(self.lo, self.hi, self.u)
 
-    def parts(self):
-        return [(self.rows, i) for i in self.idx]
+    @property
+    def idx(self) -> list[np.ndarray]:
+        ng, ns = self.axm.shape
+        return [np.arange(ng) * ns + q for q in range(ns)]
+
+    def score(self, **kw):
+        return max_min(self.limits, self.idx, *bracket(self.limits, self.idx), **kw)
 
 
 def start(bank: Bank, axm: np.ndarray, tn: np.ndarray, kvp: np.ndarray) -> State:
@@ -55,76 +57,69 @@ def start(bank: Bank, axm: np.ndarray, tn: np.ndarray, kvp: np.ndarray) -> State
     axm = np.where(used, axm, axm[:, :1])
     tn = np.where(used, tn, tn[:, :1])
     kvp = np.where(used, kvp, kvp[:, :1])
-    n = axm.size
-    lo, hi = speed.pick(speed.intervals(bank, axm.ravel(), tn.ravel()), n, kvp.ravel())
+    lo, hi = speed.pick(speed.intervals(bank, axm.ravel(), tn.ravel()), axm.size, kvp.ravel())
     u = speed.place(lo, hi, kvp.ravel())
     shape = axm.shape
-    return State(bank, axm, tn, u.reshape(shape), lo.reshape(shape), hi.reshape(shape))
-
-
-def score(state: State, **kw):
-    parts = state.parts()
-    return max_min(parts, *bracket(parts), **kw)
+    lo, hi, u = lo.reshape(shape), hi.reshape(shape), u.reshape(shape)
+    limits = bank.rows(axm.ravel(), speed.kvp_at(lo, hi, u).ravel(), tn.ravel())
+    return State(axm, tn, u, lo, hi, limits)
 
 
 def compass(bank: Bank, state: State, *, levels: int = LEVELS, step: float = 1.0):
-    """Refine every group's state; returns (state, best smallest cut-off, its kxp)."""
+    """Refine every group's state; returns ``(state, best smallest cut-off, its kxp)``."""
     ng, ns = state.axm.shape
     m = MOVES.shape[0]
     gi = np.arange(ng)
-    best, kbest = score(state)
+    best, _ = state.score(**MOVE_SCORE)
     hu, ht = STEP_U * step, STEP_TN * step
-    ltn_lo = np.log(bank.tn_box[state.axm, 0])
-    ltn_hi = np.log(bank.tn_box[state.axm, 1])
+    ltn_lo = np.log(bank.tn_box[state.axm, 0])[..., None]
+    ltn_hi = np.log(bank.tn_box[state.axm, 1])[..., None]
+    tmove = MOVES[:, 1] != 0
     for _ in range(levels):
         u = np.clip(state.u[..., None] + hu * MOVES[:, 0], 0.0, 1.0)  # (g, s, m)
-        ltn = np.clip(
-            np.log(state.tn)[..., None] + ht * MOVES[:, 1], ltn_lo[..., None], ltn_hi[..., None]
-        )
-        tn = np.exp(ltn)
+        tn = np.exp(np.clip(np.log(state.tn)[..., None] + ht * MOVES[:, 1], ltn_lo, ltn_hi))
         lo = np.repeat(state.lo[..., None], m, axis=2)
         hi = np.repeat(state.hi[..., None], m, axis=2)
         # a move in Tn takes the feasible interval there nearest to the current kvp
-        tmove = MOVES[:, 1] != 0
-        near = np.repeat(state.kvp[..., None], tmove.sum(), axis=2)
-        ax_t = np.repeat(state.axm[..., None], tmove.sum(), axis=2)
-        nl, nh = speed.pick(speed.intervals(bank, ax_t.ravel(), tn[..., tmove].ravel()), near.size, near.ravel())
-        lo[..., tmove] = nl.reshape(near.shape)
-        hi[..., tmove] = nh.reshape(near.shape)
-        kvp = speed.kvp_at(lo, hi, u)
+        near = np.repeat(state.kvp[..., None], int(tmove.sum()), axis=2)
+        ax_t = np.repeat(state.axm[..., None], int(tmove.sum()), axis=2)
+        flat = speed.intervals(bank, ax_t.ravel(), tn[..., tmove].ravel())
+        nl, nh = speed.pick(flat, near.size, near.ravel())
+        lo[..., tmove], hi[..., tmove] = nl.reshape(near.shape), nh.reshape(near.shape)
         ax = np.repeat(state.axm[..., None], m, axis=2)
-        moves = bank.rows(ax.ravel(), kvp.ravel(), tn.ravel())
-        first = (gi[:, None] * ns + np.arange(ns)) * m  # (g, s): a slot's first move
+        moves = bank.rows(ax.ravel(), speed.kvp_at(lo, hi, u).ravel(), tn.ravel())
+        both = GainLimits.concat([state.limits, moves])
+        off = state.limits.n
+        first = off + (gi[:, None] * ns + np.arange(ns)) * m  # (g, s): a slot's first move
         single = np.full((ng, ns), -np.inf)
         jbest = np.zeros((ng, ns), int)
+        cur = state.idx
         for q in range(ns):
-            parts = [
-                (moves, (first[:, q, None] + np.arange(m)).ravel())
-                if p == q
-                else (state.rows, np.repeat(state.idx[p], m))
+            idx = [
+                (first[:, q, None] + np.arange(m)).ravel() if p == q else np.repeat(cur[p], m)
                 for p in range(ns)
             ]
-            sc = max_min(parts, *bracket(parts), samples=16, rounds=2)[0].reshape(ng, m)
+            sc = max_min(both, idx, *bracket(both, idx), **MOVE_SCORE)[0].reshape(ng, m)
             jbest[:, q] = np.argmax(sc, axis=1)
             single[:, q] = sc[gi, jbest[:, q]]
-        # every slot's best move together
-        parts = [(moves, first[:, q] + jbest[:, q]) for q in range(ns)]
-        together = max_min(parts, *bracket(parts), samples=16, rounds=2)[0]
+        together_idx = [first[:, q] + jbest[:, q] for q in range(ns)]
+        together = max_min(both, together_idx, *bracket(both, together_idx), **MOVE_SCORE)[0]
         qbest = np.argmax(single, axis=1)
         one = single[gi, qbest]
         use_all = together >= one
-        up = np.where(use_all, together, one) > best
+        new = np.where(use_all, together, one)
+        up = new > best
         if up.any():
-            tn_new, u_new, lo_new, hi_new = (x.copy() for x in (state.tn, state.u, state.lo, state.hi))
+            tn_s, u_s, lo_s, hi_s = (x.copy() for x in (state.tn, state.u, state.lo, state.hi))
+            take = np.stack(cur, axis=1)  # (g, s): rows of ``both`` the state reads
             for q in range(ns):
-                take = up & (use_all | (qbest == q))
-                j = jbest[take, q]
-                tn_new[take, q] = tn[take, q, j]
-                u_new[take, q] = u[take, q, j]
-                lo_new[take, q] = lo[take, q, j]
-                hi_new[take, q] = hi[take, q, j]
-            state = State(bank, state.axm, tn_new, u_new, lo_new, hi_new)
-            best, kbest = score(state, samples=16, rounds=3)
+                mv = up & (use_all | (qbest == q))
+                j = jbest[mv, q]
+                tn_s[mv, q], u_s[mv, q] = tn[mv, q, j], u[mv, q, j]
+                lo_s[mv, q], hi_s[mv, q] = lo[mv, q, j], hi[mv, q, j]
+                take[mv, q] = first[mv, q] + j
+            state = State(state.axm, tn_s, u_s, lo_s, hi_s, both.take(take.ravel()))
+            best = np.where(up, new, best)
         hu, ht = hu * SHRINK, ht * SHRINK
-    best, kbest = score(state, samples=24, rounds=5)
+    best, kbest = state.score(**FINAL_SCORE)
     return state, best, kbest

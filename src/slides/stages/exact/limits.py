@@ -179,25 +179,32 @@ def level_bands(g, g2, h2, level, kmin, kmax):
     level at a point where ``|h|^2 > level |g|^2``, and the flat open intervals are
     where it exceeds it at a point with ``|h|^2 < level |g|^2`` (two positive roots:
     ``Re g < 0`` and ``|h|^2 > level Im(g)^2``); only intervals that meet ``[kmin, kmax]``.
+    A point where ``kmax (|h| + sqrt(level) |g|) <= sqrt(level)`` cannot exceed the level
+    for any ``k <= kmax`` (``|T| <= k |h| / (1 - k |g|)``) and is skipped.
     """
     gr, gi = g.real, g.imag
     n = g.shape[0]
     lev = np.broadcast_to(np.asarray(level, float), (n,))
     col = lev[:, None]
     a = h2 - col * g2
-    b = -2.0 * col * gr
     pos = a > 0
     upper = np.full(n, np.inf)
     if pos.any():
         r, j = np.nonzero(pos)
-        upper = _scatter(np.minimum, r, _positive_root(a[r, j], b[r, j], lev[r]), n, np.inf)
-    lin = (a == 0) & (b > 0)
+        b = -2.0 * lev[r] * gr[r, j]
+        upper = _scatter(np.minimum, r, _positive_root(a[r, j], b, lev[r]), n, np.inf)
+    lin = (a == 0) & (gr < 0)
     if lin.any():
         r, j = np.nonzero(lin)
-        upper = np.minimum(upper, _scatter(np.minimum, r, lev[r] / b[r, j], n, np.inf))
-    r, j = np.nonzero((a < 0) & (gr < 0) & (h2 > col * gi * gi))
-    s, e = _both_roots(a[r, j], b[r, j], lev[r])
-    keep = (s < np.minimum(kmax, upper)[r]) & (e > kmin[r])
+        upper = np.minimum(upper, _scatter(np.minimum, r, lev[r] / (-2.0 * lev[r] * gr[r, j]), n, np.inf))
+    root = np.sqrt(lev)
+    reach = np.minimum(kmax, upper)[:, None]
+    cand = (a < 0) & (gr < 0) & (reach * (np.sqrt(h2) + root[:, None] * np.sqrt(g2)) > root[:, None])
+    r, j = np.nonzero(cand)
+    disc_ok = h2[r, j] > lev[r] * gi[r, j] * gi[r, j]
+    r, j = r[disc_ok], j[disc_ok]
+    s, e = _both_roots(a[r, j], -2.0 * lev[r] * gr[r, j], lev[r])
+    keep = (s < reach[r, 0]) & (e > kmin[r])
     return upper, (r[keep], s[keep], e[keep])
 
 
@@ -267,24 +274,27 @@ class RowLimits:
         return out
 
 
-class _Intervals:
-    """Flat ``(row, lo, hi)`` intervals with a per-row membership query."""
+def _padded(n: int, rows, *cols, fill):
+    """Flat per-row values (``rows`` sorted) as padded ``(n, width)`` arrays and counts."""
+    count = np.bincount(rows, minlength=n)
+    width = max(1, int(count.max(initial=0)))
+    pos = np.arange(rows.size) - np.r_[0, np.cumsum(count)[:-1]][rows]
+    out = []
+    for c, f in zip(cols, fill, strict=True):
+        a = np.full((n, width), f, dtype=np.asarray(c).dtype if np.size(c) else float)
+        a[rows, pos] = c
+        out.append(a)
+    return count, out
 
-    def __init__(self, n: int, rows, lo, hi):
-        self.rows, self.lo, self.hi = rows, lo, hi
-        count = np.bincount(rows, minlength=n)
-        self.start = np.r_[0, np.cumsum(count)[:-1]]
-        self.count = count
-        self.width = int(count.max(initial=0))
 
-    def contains(self, row, k) -> np.ndarray:
-        if not self.width:
-            return np.zeros(np.shape(row), bool)
-        span = np.arange(self.width)
-        idx = np.minimum(self.start[row][:, None] + span, self.rows.size - 1)
-        kc = k[:, None]
-        hit = (span < self.count[row][:, None]) & (self.lo[idx] <= kc) & (kc <= self.hi[idx])
-        return hit.any(axis=1)
+#: per-row arrays of a GainLimits (first axis: the row), and their pad values
+_ROW_FIELDS = {
+    "g": None, "h": None, "log_omega": None, "kmin": None, "kup": None,
+    "kmax_admissible": None, "k_gain_margin": None, "k_peak": None,
+    "iv_count": None, "iv_lo": np.inf, "iv_hi": -np.inf,
+    "low": None, "high": None,
+    "ev_at": -1, "ev_sign": 0, "ev_lo": np.inf, "ev_hi": -np.inf,
+}
 
 
 class GainLimits:
@@ -310,14 +320,15 @@ class GainLimits:
     :func:`~slides.stages.closed_loop.peak_m2` (at the grid points) and
     :func:`~slides.stages.closed_loop.cutoff_frequency` give for ``k g`` and the closed
     loop on the same grid, up to rounding at the boundaries (checked by
-    ``tests/stages/test_gain_limits.py``).
+    ``tests/stages/test_gain_limits.py``). Rows are taken (:meth:`take`) and joined
+    (:meth:`concat`) without computing them again.
     """
 
     def __init__(self, g, h, omega, limits, kmin, kmax):
         n, npts = g.shape
         self.n, self.npts = n, npts
         self.g, self.h = g, h
-        self.log_omega = np.log(omega)
+        self.log_omega = np.broadcast_to(np.log(omega), (n, npts))
         kmin = np.broadcast_to(np.asarray(kmin, float), (n,)).copy()
         kmax = np.broadcast_to(np.asarray(kmax, float), (n,)).copy()
         self.kmin = kmin
@@ -325,7 +336,7 @@ class GainLimits:
         hr, hi = np.ascontiguousarray(h.real), np.ascontiguousarray(h.imag)
         g2 = gr * gr + gi * gi
         h2 = hr * hr + hi * hi
-        #: the bound of each limit on its own, for what binds (``binding``)
+        #: the bound of each limit on its own, for what binds
         self.k_gain_margin = gain_margin_bound(g, g2, limits.gain_margin_db)
         mp2 = 10.0 ** (np.asarray(limits.max_peak_db, float) / 10.0)
         kup = np.minimum(kmax, self.k_gain_margin)
@@ -334,22 +345,55 @@ class GainLimits:
         self.kmax_admissible = kmax
         self.kup = kup
         pm = phase_margin_bands(g, g2, limits.position_phase_margin_deg, kmin, kup)
+        #: the forbidden bands of the two banded limits (flat; not kept by take/concat)
         self.bands = {"position_phase_margin": pm, "peak": peak}
         merged = tuple(np.concatenate(x) for x in zip(pm, peak, strict=True))
-        self.intervals = _Intervals(n, *complement(n, kmin, kup, merged))
+        iv = complement(n, kmin, kup, merged)
+        self.iv_count, (self.iv_lo, self.iv_hi) = _padded(n, *iv, fill=(np.inf, -np.inf))
         self._cutoff_tables(gr, gi, hr, hi, g2, h2, kmin, np.maximum(kmax, kmin))
+        self._keys = None
+
+    # --- rows taken and joined -------------------------------------------------------------
+    def take(self, idx) -> GainLimits:
+        """The rows ``idx`` as a GainLimits of their own."""
+        idx = np.asarray(idx)
+        out = object.__new__(GainLimits)
+        for name in _ROW_FIELDS:
+            setattr(out, name, getattr(self, name)[idx])
+        out.n, out.npts, out.bands, out._keys = idx.size, self.npts, None, None
+        return out
+
+    @staticmethod
+    def concat(parts: list) -> GainLimits:
+        """The rows of ``parts`` one after the other (the same grid length)."""
+        if len(parts) == 1:
+            return parts[0]
+        out = object.__new__(GainLimits)
+        for name, fill in _ROW_FIELDS.items():
+            arrays = [getattr(p, name) for p in parts]
+            if fill is not None:  # padded: to the widest
+                w = max(a.shape[1] for a in arrays)
+                arrays = [
+                    a if a.shape[1] == w else np.pad(a, ((0, 0), (0, w - a.shape[1])), constant_values=fill)
+                    for a in arrays
+                ]
+            setattr(out, name, np.concatenate(arrays))
+        out.n = sum(p.n for p in parts)
+        out.npts, out.bands, out._keys = parts[0].npts, None, None
+        return out
 
     # --- the cut-off ----------------------------------------------------------------------
     def _cutoff_tables(self, gr, gi, hr, hi, g2, h2, kmin, kmax):
         n, npts = g2.shape
         a = h2 - M2_3DB * g2
         b = -2.0 * M2_3DB * gr
-        # per point the gains with |T|^2 >= 10^-0.3: [lo, hi]
-        lo = np.full((n, npts), np.inf)
-        top = np.full((n, npts), -np.inf)
+        # per point the gains with |T|^2 >= 10^-0.3: [lo, top]; a > 0: [root, inf)
         pos = a > 0
-        lo[pos] = _positive_root(a[pos], b[pos], M2_3DB)
-        top[pos] = np.inf
+        sq = np.sqrt(np.maximum(b * b + 4.0 * M2_3DB * a, 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            root = np.where(b >= 0, (2.0 * M2_3DB) / (b + sq), (sq - b) / (2.0 * a))
+        lo = np.where(pos, root, np.inf)
+        top = np.where(pos, np.inf, -np.inf)
         two = (a < 0) & (gr < 0) & (h2 > M2_3DB * gi * gi)
         if two.any():
             lo[two], top[two] = _both_roots(a[two], b[two], M2_3DB)
@@ -359,27 +403,28 @@ class GainLimits:
         # not cut by magnitude up to point i: k in [max lo[:i+1], min top[:i+1]]
         low = np.maximum.accumulate(lo, axis=1)
         high = np.minimum.accumulate(top, axis=1)
-        # keys increasing along each row and from row to row (rows < 2^20 keep them exact)
-        off = np.arange(n, dtype=float)[:, None]
+        # each row's bounds mapped to [0, 1), increasing along the row (for searchsorted)
         with np.errstate(invalid="ignore"):
-            self._key_low = (off + np.where(np.isinf(low), 1.0 - 1e-9, low / (1.0 + low))).ravel()
-            inv = np.where(high == np.inf, 0.0, np.where(high <= 0, 1.0 - 1e-9, 1.0 / (1.0 + high)))
-        self._key_high = (off + inv).ravel()
-        dead = (low > kmax[:, None]) | (high < kmin[:, None])
+            self.low = np.where(np.isinf(low), 1.0 - 1e-9, low / (1.0 + low))
+            self.high = np.where(high == np.inf, 0.0, np.where(high <= 0, 1.0 - 1e-9, 1.0 / (1.0 + high)))
+        # past the point where every admissible k is cut by magnitude nothing is read
+        reach = np.maximum(np.minimum(kmax, self.kup), kmin)
+        dead = (low > reach[:, None]) | (high < kmin[:, None])
         last = np.where(dead.any(axis=1), np.argmax(dead, axis=1), npts - 1)
-        self._phase_events(gr, gi, hr, hi, last, kmin, kmax)
+        self._phase_events(gr, gi, hr, hi, last, kmin, reach)
 
     def _phase_events(self, gr, gi, hr, hi, last, kmin, kmax):
         """Where the unwrapped phase of ``T`` steps down (or up) a branch between two
         points, as ``k`` intervals per grid interval (:func:`unwrapped_below`'s rule on
         ``N(k) = h (1 + k conj g)``, which has the angle of ``T``)."""
         n, npts = gr.shape
-        qr = hr * gr + hi * gi  # Q = h conj(g)
-        qi = hi * gr - hr * gi
+        ncol = int(min(npts, last.max(initial=0) + 2))  # the columns any row reads
+        gr, gi, hr, hi = gr[:, :ncol], gi[:, :ncol], hr[:, :ncol], hi[:, :ncol]
+        qi = hi * gr - hr * gi  # Q = h conj(g)
         s_lo = hi + kmin[:, None] * qi  # Im N at kmin and kmax: linear in k
         s_hi = hi + kmax[:, None] * qi
         smin, smax = np.minimum(s_lo, s_hi), np.maximum(s_lo, s_hi)
-        alive = np.arange(npts - 1)[None, :] < last[:, None]
+        alive = np.arange(ncol - 1)[None, :] < last[:, None]
         parts = []
         for sign, cand in (
             (-1, (smin[:, :-1] < 0) & (smax[:, 1:] >= 0) & alive),
@@ -389,7 +434,9 @@ class GainLimits:
             if not r.size:
                 continue
             p0r, p0i, p1r, p1i = hr[r, j], hi[r, j], hr[r, j + 1], hi[r, j + 1]
-            q0r, q0i, q1r, q1i = qr[r, j], qi[r, j], qr[r, j + 1], qi[r, j + 1]
+            q0r = p0r * gr[r, j] + p0i * gi[r, j]
+            q1r = p1r * gr[r, j + 1] + p1i * gi[r, j + 1]
+            q0i, q1i = qi[r, j], qi[r, j + 1]
             # the turn Im(conj(N_i) N_i+1), a quadratic in k
             c0 = p0r * p1i - p0i * p1r
             c1 = (p0r * q1i - p0i * q1r) + (q0r * p1i - q0i * p1r)
@@ -414,21 +461,30 @@ class GainLimits:
             lo = hi_ = np.zeros(0)
         order = np.lexsort((j, r))
         r, j, sg, lo, hi_ = r[order], j[order], sg[order], lo[order], hi_[order]
-        count = np.bincount(r, minlength=n)
-        width = max(1, int(count.max(initial=0)))
-        pos = np.arange(r.size) - np.r_[0, np.cumsum(count)[:-1]][r]
-        self._ev_at = np.full((n, width), npts + 1)
-        self._ev_sign = np.zeros((n, width), np.int64)
-        self._ev_lo = np.full((n, width), np.inf)
-        self._ev_hi = np.full((n, width), -np.inf)
-        self._ev_at[r, pos], self._ev_sign[r, pos] = j, sg
-        self._ev_lo[r, pos], self._ev_hi[r, pos] = lo, hi_
+        _, (self.ev_at, self.ev_sign, self.ev_lo, self.ev_hi) = _padded(
+            n, r, j.astype(np.int64), sg.astype(np.int64), lo.astype(float), hi_.astype(float),
+            fill=(npts + 1, 0, np.inf, -np.inf),
+        )
 
     # --- queries --------------------------------------------------------------------------
+    def _search_keys(self):
+        """The rows' bounds as one sorted array each: row ``r`` adds ``r`` (rows < 2^20
+        keep the values exact)."""
+        if self._keys is None:
+            off = np.arange(self.n, dtype=float)[:, None]
+            self._keys = ((off + self.low).ravel(), (off + self.high).ravel())
+        return self._keys
+
+    def interval_list(self):
+        """The feasible intervals, flat ``(row, lo, hi)`` sorted by row then ``lo``."""
+        r, c = np.nonzero(np.arange(self.iv_lo.shape[1]) < self.iv_count[:, None])
+        return r, self.iv_lo[r, c], self.iv_hi[r, c]
+
     def feasible(self, row, k) -> np.ndarray:
         """Within every position-loop limit at gain ``k`` (arrays of queries)."""
         row = np.asarray(row)
-        return self.intervals.contains(row, np.asarray(k, float))
+        kc = np.asarray(k, float)[:, None]
+        return ((self.iv_lo[row] <= kc) & (kc <= self.iv_hi[row])).any(axis=1)
 
     def cutoff(self, row, k) -> np.ndarray:
         """The cut-off [Hz] of loop ``row`` at gain ``k`` (arrays of queries), exactly
@@ -437,16 +493,17 @@ class GainLimits:
         row = np.asarray(row)
         k = np.asarray(k, float)
         npts = self.npts
+        key_low, key_high = self._search_keys()
         base = row * npts
         by_mag = np.minimum(
-            np.searchsorted(self._key_low, row + k / (1.0 + k), side="right") - base,
-            np.searchsorted(self._key_high, row + 1.0 / (1.0 + k), side="right") - base,
+            np.searchsorted(key_low, row + k / (1.0 + k), side="right") - base,
+            np.searchsorted(key_high, row + 1.0 / (1.0 + k), side="right") - base,
         )
         kc = k[:, None]
-        on = (self._ev_lo[row] <= kc) & (kc <= self._ev_hi[row])
-        step = np.where(on, self._ev_sign[row], 0)
+        on = (self.ev_lo[row] <= kc) & (kc <= self.ev_hi[row])
+        step = np.where(on, self.ev_sign[row], 0)
         below = np.cumsum(step, axis=1) < 0
-        at = self._ev_at[row]
+        at = self.ev_at[row]
         q = np.arange(row.size)
         by_phase = np.where(below.any(axis=1), at[q, np.argmax(below, axis=1)] + 1, npts)
         idx = np.minimum(by_mag, by_phase)
@@ -465,8 +522,7 @@ class GainLimits:
             fm = np.where(m1 < -3.0, (m0 + 3.0) / (m0 - m1), np.inf)
             fp = np.where(p1 < -np.pi, (p0 + np.pi) / (p0 - p1), np.inf)
         f = np.clip(np.minimum(fm, fp), 0.0, 1.0)
-        lw = self.log_omega
-        w0, w1 = (lw[i0], lw[i1]) if lw.ndim == 1 else (lw[row, i0], lw[row, i1])
+        w0, w1 = self.log_omega[row, i0], self.log_omega[row, i1]
         return np.where(has, np.exp(w0 + f * (w1 - w0)) / (2.0 * np.pi), np.nan)
 
     def score(self, row, k) -> np.ndarray:
