@@ -516,6 +516,16 @@ def evaluate_many(
     return out
 
 
+def tuning_problem(machine: Machine) -> tuple[dict, object]:
+    """The tuner's problem of ``machine``: (the loop blocks of its auto-tuned axes, its
+    limits), what :func:`slides.stages.tuning.tune_machine` takes (for checks such as
+    :mod:`slides.verify.brute`)."""
+    try:
+        return _prepare(machine).tuning
+    except _STAGE_ERRORS as exc:
+        raise _model_error(exc) from exc
+
+
 @dataclass(frozen=True)
 class _Prepared:
     """A design up to its loop blocks: what the tuner needs, and what comes after."""

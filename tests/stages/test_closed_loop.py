@@ -98,7 +98,9 @@ def test_no_stable_tuning_names_binding_limit(baseline_result):
     blocks = baseline_result.axes["z"].blocks
     t = tn.tune_axis(blocks, Tuning(speed_phase_margin_deg=89.0))
     assert t.gains is None
-    assert t.reason.startswith("no stable tuning: speed loop cannot reach phase margin >= 89 deg")
+    assert t.reason.startswith(
+        "no stable tuning: no kvp of the admissible box meets the speed-loop phase margin >= 89 deg"
+    )
 
 
 def test_unreachable_position_limit(baseline):
@@ -109,44 +111,23 @@ def test_unreachable_position_limit(baseline):
 
     r = evaluate(Machine.model_validate(data))
     assert r.axes["z"].cutoff_hz is None and r.cutoff_hz is None
-    assert "position phase margin >= 89.9 deg" in " ".join(r.problems())
-
-
-@pytest.mark.slow
-def test_tuner_near_brute_force_optimum(baseline_result):
-    # the tuner's coarse-to-fine search against a dense brute-force grid of the same
-    # objective (40 kvp x 20 Tn x 60 kxp): it must reach 98 % of the dense optimum
-    blocks = baseline_result.axes["z"].blocks
-    lim = Tuning()
-    ev = tn.Evaluator(blocks, lim)
-    j = tn.rigid_inertia(blocks)
-    kvp = 2 * np.pi * np.geomspace(15, 2000, 40) * j
-    tnn = np.geomspace(0.3e-3, 30e-3, 20)
-    kk, tt = [a.ravel() for a in np.meshgrid(kvp, tnn, indexing="ij")]
-    okv, _, _ = ev.speed_ok(kk, tt)
-    v = ev.speed_v(kk[okv], tt[okv])
-    kxp = np.geomspace(5, 1500, 60).astype(np.float32)
-    best = -np.inf
-    for chunk in np.array_split(np.arange(v.shape[0]), 8):
-        ok, fc, _ = ev.position_v(v[chunk][:, None, :], np.broadcast_to(kxp, (len(chunk), 60)))
-        best = max(best, float(np.max(np.where(ok & np.isfinite(fc), fc, -np.inf))))
-    tuned = tn.tune_axis(blocks, lim)
-    assert tuned.cutoff_hz >= 0.98 * best
+    assert "position-loop phase margin >= 89.9 deg" in " ".join(r.problems())
 
 
 # --- issue 14: the faster arithmetic gives the textbook answers ---------------------------
 def _loops_of(baseline_result, rng):
     """Open and closed position loops of the baseline at gains spread 0.3-3x around its
-    tuned ones, on the tuner's 80-point search grid (single precision) and on the dense
+    tuned ones, on the tuner's search grid (single precision) and on the dense
     grid (double): smooth, lightly damped, wrapping several times."""
     from slides.stages.closed_loop import position_loops
+    from slides.stages.tuning.grid import search_grid
 
     out = []
     for a in baseline_result.axes.values():
         g = a.closed_loop.gains
         kv = g.kvp * rng.uniform(0.3, 3.0, 40)
         kx = g.kxp * rng.uniform(0.3, 3.0, 40)
-        for omega, dtype in ((tn._grid(a.blocks), np.complex64), (a.closed_loop.omega, complex)):
+        for omega, dtype in ((search_grid(a.blocks), np.complex64), (a.closed_loop.omega, complex)):
             s = (1j * omega).astype(dtype)
             pre = {k: v.astype(dtype) for k, v in a.blocks.precompute(s).items()}
             lv, _, lp, tp = position_loops(a.blocks, pre, s, kv, g.tn, kx)

@@ -15,8 +15,8 @@ import pytest
 
 from slides.pipeline import _prepare
 from slides.stages.closed_loop import cutoff, default_omega, margins, position_stage, speed_stage
-from slides.stages.exact.grid import AxisPieces, search_grid
-from slides.stages.exact.limits import GainLimits, gain_intervals
+from slides.stages.tuning.grid import AxisPieces, search_grid
+from slides.stages.tuning.limits import GainLimits, gain_intervals
 from slides.stages.tuning import rigid_inertia
 from .conftest import design
 

@@ -418,7 +418,7 @@ def verify_stability(blocks: LoopBlocks, kvp, tn, kxp):
     return bool(sv[0]), bool(sp[0])
 
 
-def _contour(blocks: LoopBlocks):
+def contour(blocks: LoopBlocks):
     """The Nyquist contour of ``blocks`` and its precomputed blocks: to 4x the speed
     clock, with 80 extra points around every resonance of the plant (read-only, kept
     per axis identity: the final searches of an axis at several kxp verify on it).
@@ -490,7 +490,7 @@ def verify_stability_many(blocks_list, kvp, tn, kxp):
     """:func:`verify_stability` for several designs at once (their loop settings alike:
     one speed clock and DSC), each on its own contour: (speed, position) verdict arrays."""
     b0 = blocks_list[0]
-    s, pre = _stacked(*zip(*(_contour(b) for b in blocks_list), strict=True))
+    s, pre = _stacked(*zip(*(contour(b) for b in blocks_list), strict=True))
     kvp, tn, kxp = (np.asarray(x, float) for x in (kvp, tn, kxp))
     lv, _, v = speed_stage(b0, pre, s, kvp, tn, with_tv=False)
     lp, _ = position_stage(b0, pre, v, kxp)

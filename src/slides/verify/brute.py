@@ -19,7 +19,7 @@ import numpy as np
 from slides.model.design import Gains, Tuning
 from slides.plant.loop import LoopBlocks
 from slides.stages.closed_loop import (
-    _contour,
+    contour,
     cutoff,
     default_omega,
     margins,
@@ -27,7 +27,7 @@ from slides.stages.closed_loop import (
     speed_stage,
     winding_rows,
 )
-from slides.stages.exact.problem import Box
+from slides.stages.tuning import Box
 
 #: issue 20's grid: (start, stop, points) of kxp [1/s], kvp [N m s/rad], Tn [s]
 KXP_GRID = (30.0, 400.0, 56)
@@ -91,7 +91,7 @@ def brute_axis(blocks: LoopBlocks, limits: Tuning, grid: Grid | None = None) -> 
         lv, _, v = speed_stage(blocks, pre, s, kvp, tn, with_tv=False)
         pm_v, gm_v, _ = margins(lv, omega)
         speed_ok = (pm_v >= limits.speed_phase_margin_deg) & (gm_v >= limits.gain_margin_db)
-        cs, cpre = _contour(blocks)
+        cs, cpre = contour(blocks)
         lvc, _, vc = speed_stage(blocks, cpre, cs, kvp, tn, with_tv=False)
         speed_ok &= winding_rows(lvc)[0]
         rows = np.flatnonzero(speed_ok)

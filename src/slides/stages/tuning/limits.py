@@ -15,7 +15,7 @@ exactly what :func:`slides.stages.closed_loop.margins` and
   to one forbidden open interval of ``k``;
 * peak: ``|k h| <= Mp |1 + k g|`` is ``(|h|^2 - Mp^2 |g|^2) k^2 - 2 Mp^2 Re(g) k - Mp^2 <= 0``
   at each point (the peak's parabola between grid points is left to the dense-grid
-  polish, :mod:`slides.stages.exact.polish`);
+  polish, :mod:`slides.stages.tuning.polish`);
 * the cut-off (thesis §4.1): ``|T|^2 >= 10^-0.3`` is the same quadratic at each point,
   so the first -3 dB point at gain ``k`` is where ``k`` first leaves the running
   intersection of those sets; ``T`` has the angle of ``h (1 + k conj g)``, linear in
@@ -128,8 +128,9 @@ def gain_margin_bound(g, g2, gm_db) -> np.ndarray:
     r, j = np.nonzero(pc)
     ia, ib = gi[r, j], gi[r, j + 1]
     f = ia / (ia - ib)
-    ua = np.log(np.maximum(g2[r, j], TINY))
-    ub = np.log(np.maximum(g2[r, j + 1], TINY))
+    tiny = np.finfo(g2.dtype).tiny
+    ua = np.log(np.maximum(g2[r, j], tiny))
+    ub = np.log(np.maximum(g2[r, j + 1], tiny))
     mg = _scatter(np.maximum, r, np.exp(0.5 * (ua + f * (ub - ua))), g.shape[0], 0.0)
     with np.errstate(divide="ignore"):
         return np.where(mg > 0, 10.0 ** (-np.asarray(gm_db, float) / 20.0) / mg, np.inf)
@@ -163,8 +164,9 @@ def phase_margin_bands(g, g2, pm_deg, kmin, kmax):
     l1, h1 = _halfplane(y0 + x0 * t, dy + dx * t)
     l2, h2 = _halfplane(x0 * t - y0, dx * t - dy)
     lo, hi = np.maximum(l1, l2), np.minimum(h1, h2)
-    u0 = np.log(np.maximum(g2[r, j], TINY))
-    du = u0 - np.log(np.maximum(g2[r, j + 1], TINY))
+    tiny = np.finfo(g2.dtype).tiny
+    u0 = np.log(np.maximum(g2[r, j], tiny))
+    du = u0 - np.log(np.maximum(g2[r, j + 1], tiny))
     la, lb = 0.5 * (lo * du - u0), 0.5 * (hi * du - u0)
     with np.errstate(over="ignore"):
         s, e = np.exp(np.minimum(la, lb)), np.exp(np.maximum(la, lb))
@@ -222,10 +224,15 @@ def complement(n: int, kmin, kmax, bands) -> tuple[np.ndarray, np.ndarray, np.nd
     if r.size:
         order = np.lexsort((s, r))
         r, s, e = r[order], s[order], e[order]
-        # rows are sorted: offset each row's log ends so the running maximum restarts
-        key = np.maximum.accumulate(r * 4096.0 + np.clip(np.log(e), -1000.0, 1000.0))
-        reach = np.exp(key - r * 4096.0)
+        # the running maximum of the ends within each row: one row of a padded array
+        # each (exact: no offset arithmetic, so a row reads the same in any batch)
         first = np.r_[True, r[1:] != r[:-1]]
+        start = np.flatnonzero(first)
+        seg = np.cumsum(first) - 1
+        pos = np.arange(r.size) - start[seg]
+        pad = np.full((start.size, int(pos.max()) + 1), -np.inf)
+        pad[seg, pos] = e
+        reach = np.maximum.accumulate(pad, axis=1)[seg, pos]
         last = np.r_[r[1:] != r[:-1], True]
         before = np.r_[0.0, reach[:-1]]
         lo_in = np.where(first, kmin[r], before)
@@ -256,6 +263,14 @@ def gain_intervals(g, gm_db, pm_deg, kmin, kmax):
     return complement(n, kmin, kup, phase_margin_bands(g, g2, pm_deg, kmin, kup))
 
 
+def _key(row, v):
+    """An integer that orders ``(row, v)`` for ``v`` in [0, 1]: ``row`` above bit 40,
+    below it the top 40 mantissa bits of ``1 + v / 2`` (any row below 2^22; ``v`` to
+    1e-12)."""
+    bits = np.asarray(1.0 + 0.5 * np.asarray(v, float)).view(np.int64) & ((1 << 52) - 1)
+    return (np.asarray(row, np.int64) << 40) | (bits >> 12)
+
+
 class RowLimits:
     """Robustness limits per row (arrays), for a batch of rows of several designs: the
     attribute names of :class:`slides.model.design.Tuning`."""
@@ -281,7 +296,7 @@ def _padded(n: int, rows, *cols, fill):
     pos = np.arange(rows.size) - np.r_[0, np.cumsum(count)[:-1]][rows]
     out = []
     for c, f in zip(cols, fill, strict=True):
-        a = np.full((n, width), f, dtype=np.asarray(c).dtype if np.size(c) else float)
+        a = np.full((n, width), f, dtype=np.asarray(c).dtype)
         a[rows, pos] = c
         out.append(a)
     return count, out
@@ -468,11 +483,12 @@ class GainLimits:
 
     # --- queries --------------------------------------------------------------------------
     def _search_keys(self):
-        """The rows' bounds as one sorted array each: row ``r`` adds ``r`` (rows < 2^20
-        keep the values exact)."""
+        """The rows' bounds as one sorted integer array each: row ``r`` in the high bits,
+        the bound's place in [0, 1] in the low 40 (:func:`_key`), so that comparisons
+        within a row never depend on where the row sits."""
         if self._keys is None:
-            off = np.arange(self.n, dtype=float)[:, None]
-            self._keys = ((off + self.low).ravel(), (off + self.high).ravel())
+            row = np.arange(self.n, dtype=np.int64)[:, None]
+            self._keys = (_key(row, self.low).ravel(), _key(row, self.high).ravel())
         return self._keys
 
     def interval_list(self):
@@ -495,9 +511,10 @@ class GainLimits:
         npts = self.npts
         key_low, key_high = self._search_keys()
         base = row * npts
+        r64 = row.astype(np.int64)
         by_mag = np.minimum(
-            np.searchsorted(key_low, row + k / (1.0 + k), side="right") - base,
-            np.searchsorted(key_high, row + 1.0 / (1.0 + k), side="right") - base,
+            np.searchsorted(key_low, _key(r64, k / (1.0 + k)), side="right") - base,
+            np.searchsorted(key_high, _key(r64, 1.0 / (1.0 + k)), side="right") - base,
         )
         kc = k[:, None]
         on = (self.ev_lo[row] <= kc) & (kc <= self.ev_hi[row])

@@ -1,0 +1,428 @@
+"""Tuning many designs in one vectorised pass, and the tuner's entry points.
+
+:func:`tune_machines` takes the designs of a batch together: their distinct axes (an
+axis of the same plant spec, loop settings and limits is one axis, explicitly, within
+the call) get one coarse pool and one own search each; every design then takes the
+shared kxp (:mod:`slides.stages.tuning.shared`), and everything is polished and verified
+on the dense grid (:mod:`slides.stages.tuning.polish`). Every step is one vectorised
+pass over all rows of all designs, and a row's arithmetic is its own: a batch gives
+exactly what each design alone gives (:func:`tune_machine` is a batch of one). Nothing
+is kept between calls.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from slides.model.design import Tuning
+from slides.plant.loop import LoopBlocks
+from slides.stages.closed_loop import closed_loop, default_omega
+from slides.stages.tuning import search, shared
+from slides.stages.tuning.bank import Bank
+from slides.stages.tuning.grid import AxisPieces, search_grid
+from slides.stages.tuning.polish import Group, polish
+from slides.stages.tuning.problem import AxisTuning, MachineTuning
+from slides.stages.tuning.speed import coarse_pool
+
+#: default memory budget of one batch [bytes]: how many designs a batch holds
+#: (:func:`batch_size`) and how many candidate rows one vectorised pass takes
+MEMORY_BUDGET = 256 * 2**20
+#: working set of one design [bytes], measured (tracemalloc) on the shipped study: its
+#: share of the pools, the compass's moves and the polish
+DESIGN_BYTES = 1 * 2**20
+#: largest batch of designs the driver hands the tuner
+MAX_BATCH = 256
+#: a relative shortfall this small still counts as reaching a cut-off (rounding)
+REACH = 1e-9
+#: the rise of kxp that tells which axis limits it (:func:`_set_limiting`)
+RISE = 1e-3
+
+
+def batch_size(memory_budget: int = MEMORY_BUDGET) -> int:
+    """Designs per tuning batch within ``memory_budget`` [bytes] (1 to :data:`MAX_BATCH`).
+
+    Half the budget holds the designs of a batch (:data:`DESIGN_BYTES` each); the other
+    half bounds one vectorised pass (:class:`~slides.stages.tuning.bank.Bank` splits its
+    rows into chunks that fit), so the memory of a batch never grows with the size of a
+    study.
+    """
+    return int(min(MAX_BATCH, max(1, (memory_budget // 2) // DESIGN_BYTES)))
+
+
+def _key(blocks: LoopBlocks, limits: Tuning):
+    ident = blocks.identity()
+    return (id(blocks),) if ident is None else (ident, limits)
+
+
+def _no_tuning(bank: Bank, a: int, lim: Tuning, pool_ok: bool) -> str:
+    """Why axis ``a`` of ``bank`` has no tuning: the speed loop, or the position-loop
+    limits that alone admit no kxp with any speed loop of the pool."""
+    box = bank.boxes[a]
+    if box.empty:
+        return (
+            "no stable tuning: the admissible kvp is empty (speed bandwidth "
+            f"{lim.speed_bandwidth_min:g} Hz above {lim.speed_bandwidth_max_fraction:g} of the speed clock)"
+        )
+    if not pool_ok:
+        return (
+            "no stable tuning: no kvp of the admissible box meets the speed-loop phase margin "
+            f">= {lim.speed_phase_margin_deg:g} deg and gain margin >= {lim.gain_margin_db:g} dB "
+            f"at any Tn in {box.tn[0] * 1e3:g}-{box.tn[1] * 1e3:g} ms"
+        )
+    ax, kvp, tn, _, _ = coarse_pool(bank, np.array([a]))
+    texts = {
+        "position_phase_margin_deg": f"position-loop phase margin >= {lim.position_phase_margin_deg:g} deg",
+        "gain_margin_db": f"position-loop gain margin >= {lim.gain_margin_db:g} dB",
+        "max_peak_db": f"closed-loop peak <= {lim.max_peak_db:g} dB",
+    }
+    # each limit alone (the others made trivial): does any pool speed loop admit a kxp?
+    loose = {"position_phase_margin_deg": 1e-3, "gain_margin_db": 1e-3, "max_peak_db": 19.9}
+    alone = []
+    for name in texts:
+        one = lim.model_copy(update={k: v for k, v in loose.items() if k != name})
+        b = Bank([bank.pieces[a]], [one], 2**26)
+        gl = b.rows(np.zeros(ax.size, int), kvp, tn)
+        if not gl.iv_count.any():
+            alone.append(texts[name])
+    what = "; ".join(alone) if alone else "no gain set meets all position-loop limits at once"
+    return f"no stable tuning: {what} (no kxp in {box.kxp[0]:g}-{box.kxp[1]:g} 1/s)"
+
+
+NOT_VERIFIED = "no stable tuning: no gain set passed the Nyquist check and the limits on the dense grid"
+
+
+def tune_machines(machines, *, memory_budget: int = MEMORY_BUDGET, return_exceptions: bool = False):
+    """:func:`tune_machine` for many designs in one vectorised pass.
+
+    ``machines`` is a sequence of ``(blocks by axis, limits)``; the result of each equals
+    :func:`tune_machine` for it. With ``return_exceptions`` a design whose evaluation
+    raises gets its exception as its result (the batch is then tuned design by design, to
+    find it; the others' results are the same).
+    """
+    machines = list(machines)
+    if not machines:
+        return []
+    try:
+        return _tune(machines, memory_budget)
+    except Exception as exc:
+        if not return_exceptions:
+            raise
+        if len(machines) == 1:
+            return [exc]
+    out = []
+    for m in machines:
+        try:
+            out.append(_tune([m], memory_budget)[0])
+        except Exception as exc:
+            if not return_exceptions:
+                raise
+            out.append(exc)
+    return out
+
+
+def _tune(machines, memory_budget: int) -> list[MachineTuning]:
+    # 1. the distinct axes of the call, each on its search grid
+    index, pieces, tunings, designs = {}, [], [], []
+    for blocks, lim in machines:
+        d = []
+        for n, b in blocks.items():
+            key = _key(b, lim)
+            if key not in index:
+                index[key] = len(pieces)
+                pieces.append(AxisPieces.on(b, search_grid(b)))
+                tunings.append(lim)
+            d.append((n, index[key]))
+        designs.append(d)
+    bank = Bank(pieces, tunings, memory_budget)
+    n_axes = len(bank)
+    kgrid, pool_own, env, theta, pool_rows = shared.pool_envelopes(bank)
+    # 2. every axis's own optimum (kxp free)
+    has_pool = np.isfinite(pool_own[:, 0])
+    own_axes = np.flatnonzero(has_pool)
+    ns = max(len(d) for d in designs)
+    own_fc = np.full(n_axes, -np.inf)
+    own_k = np.full(n_axes, np.nan)
+    own_tn = np.full(n_axes, np.nan)
+    own_kvp = np.full(n_axes, np.nan)
+    own_rows = np.zeros(n_axes, np.int64)
+    if own_axes.size:
+        axm = np.full((own_axes.size, ns), -1)
+        axm[:, 0] = own_axes
+        st = search.start(bank, axm, _pad(pool_own[own_axes, 1], ns), _pad(pool_own[own_axes, 0], ns))
+        st, fc, k, rows = search.compass(bank, st)
+        own_fc[own_axes], own_k[own_axes] = fc, k
+        own_tn[own_axes], own_kvp[own_axes] = st.tn[:, 0], st.kvp[:, 0]
+        own_rows[own_axes] = rows[:, 0]
+    own_ok = np.isfinite(own_fc)
+    # 3. the shared kxp of every design whose axes all have an own optimum
+    shared_designs = [
+        i
+        for i, (d, (_, lim)) in enumerate(zip(designs, machines, strict=True))
+        if lim.shared_kxp and len(d) > 1 and all(own_ok[a] for _, a in d)
+    ]
+    plans = _shared_search(bank, designs, shared_designs, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta)
+    # 4. the dense polish: own optima and the joint designs, then the own-limited ones at
+    # their weakest axis's polished kxp
+    slot = {a: (machines[i][0][n], machines[i][1]) for i, d in enumerate(designs) for n, a in d}
+    groups = [Group([slot[a]], own_tn[[a]], own_kvp[[a]]) for a in own_axes]
+    joint_ids = [i for i in shared_designs if plans[i]["kind"] == "joint"]
+    for i in joint_ids:
+        p = plans[i]
+        groups.append(Group([slot[a] for _, a in designs[i]], p["tn"], p["kvp"]))
+    done = polish(groups, memory_budget) if groups else []
+    own_dense = dict(zip(own_axes.tolist(), done[: own_axes.size], strict=True))
+    dense = dict(zip(joint_ids, done[own_axes.size :], strict=True))
+    limited = [i for i in shared_designs if plans[i]["kind"] == "own" and own_dense[plans[i]["weak"]].cutoff_hz is not None]
+    groups = []
+    for i in limited:
+        p = plans[i]
+        k = own_dense[p["weak"]].gains[0].kxp
+        others = [q for q in range(len(designs[i])) if q != p["w"]]
+        groups.append(
+            Group([slot[designs[i][q][1]] for q in others], p["tn"][others], p["kvp"][others], kfix=k)
+        )
+    fixed = dict(zip(limited, polish(groups, memory_budget) if groups else [], strict=True))
+    # an own-limited design whose other axes fall short of the weakest on the dense grid
+    retry = []
+    for i in limited:
+        p, f = plans[i], fixed[i]
+        weak = own_dense[p["weak"]].cutoff_hz
+        if f.cutoff_hz is None or f.cutoff_hz < weak * (1.0 - REACH):
+            retry.append(i)
+    if retry:
+        groups = [Group([slot[a] for _, a in designs[i]], plans[i]["tn"], plans[i]["kvp"]) for i in retry]
+        for i, r in zip(retry, polish(groups, memory_budget), strict=True):
+            dense[i] = r
+            plans[i]["kind"] = "joint"
+    # 5. the results
+    out = []
+    for i, (d, (blocks, lim)) in enumerate(zip(designs, machines, strict=True)):
+        own = {}
+        for n, a in d:
+            own[n] = _axis_tuning(bank, a, lim, pool_rows[a] > 0, own_dense.get(a), 0, pool_rows[a] + own_rows[a])
+        base = {n: int(pool_rows[a] + own_rows[a]) for n, a in d}
+        usable = {n: t.gains.kxp for n, t in own.items() if t.gains is not None}
+        if not (lim.shared_kxp and len(d) > 1):
+            out.append(MachineTuning(own, own, usable, None, None, "independent kxp"))
+            continue
+        bad = [n for n, t in own.items() if t.gains is None]
+        if bad:
+            out.append(MachineTuning(own, own, usable, None, bad[0], f"axis {bad[0]}: {own[bad[0]].reason}"))
+            continue
+        p = plans[i]
+        names = [n for n, _ in d]
+        if p["kind"] == "own":
+            w, f = p["w"], fixed[i]
+            others = iter(range(len(names) - 1))
+            axes = {
+                n: own[n] if q == w else _from_polished(f, next(others), base[n] + p["rows"][q], lim)
+                for q, n in enumerate(names)
+            }
+        else:
+            r = dense[i]
+            axes = {n: _from_polished(r, q, base[n] + p["rows"][q], lim) for q, n in enumerate(names)}
+        if any(t.gains is None for t in axes.values()):
+            n = next(n for n, t in axes.items() if t.gains is None)
+            out.append(MachineTuning(axes, own, usable, None, n, f"axis {n}: {axes[n].reason}"))
+            continue
+        k = next(iter(axes.values())).gains.kxp
+        out.append(MachineTuning(axes, own, usable, k, None, "shared kxp"))
+    return _set_limiting(out, machines, memory_budget)
+
+
+def _set_limiting(out, machines, memory_budget):
+    """The axis that limits the shared kxp (thesis §4.1.1: "limited in the z-axis"): the
+    one whose cut-off falls most, or which leaves its limits, when kxp rises by
+    :data:`RISE` with the speed loops held (exact, on the dense grid); ties go to the
+    first axis in machine order."""
+    todo = [i for i, t in enumerate(out) if t.shared_kxp is not None]
+    if not todo:
+        return out
+    pieces, tunings, gains, where = [], [], [], []
+    for i in todo:
+        blocks, lim = machines[i]
+        for n, t in out[i].axes.items():
+            pieces.append(AxisPieces.on(blocks[n], default_omega(blocks[n])))
+            tunings.append(lim)
+            gains.append(t.gains)
+            where.append((i, n))
+    bank = Bank(pieces, tunings, memory_budget, dtype=complex)
+    idx = np.arange(len(pieces))
+    gl = bank.rows(idx, np.array([g.kvp for g in gains]), np.array([g.tn for g in gains]))
+    k = np.array([g.kxp for g in gains])
+    now, up = gl.score(idx, k), gl.score(idx, k * (1.0 + RISE))
+    drop = np.where(np.isfinite(up), (up - now) / now, -np.inf)
+    by: dict = {}
+    for (i, n), dr in zip(where, drop, strict=True):
+        by.setdefault(i, []).append((dr, n))
+    for i, rows in by.items():
+        lowest = min(dr for dr, _ in rows)
+        name = next(n for dr, n in rows if dr <= lowest)
+        t = out[i]
+        out[i] = MachineTuning(t.axes, t.own, t.usable, t.shared_kxp, name, t.reason)
+    return out
+
+
+def _pad(x, ns):
+    out = np.full((np.size(x), ns), np.nan)
+    out[:, 0] = x
+    return out
+
+
+def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta):
+    """Per design of ``ids``: its plan on the search grid (:mod:`shared` steps 1-2)."""
+    plans = {}
+    if not ids:
+        return plans
+    ns = max(len(d) for d in designs)
+    # 1. own-limited: the other axes at the weakest axis's own kxp
+    fx_axm, fx_tn, fx_kvp, fx_k, fx_of = [], [], [], [], []
+    for i in ids:
+        axes = np.array([a for _, a in designs[i]])
+        w = int(np.argmin(own_fc[axes]))
+        kw = own_k[axes[w]]
+        j = shared.nearest(kgrid, kw)[0]
+        for q, a in enumerate(axes):
+            if q == w:
+                continue
+            t = theta[a, j] if np.isfinite(theta[a, j, 0]) else (own_kvp[a], own_tn[a])
+            fx_axm.append(a), fx_tn.append(t[1]), fx_kvp.append(t[0]), fx_k.append(kw), fx_of.append((i, q))
+        plans[i] = {"w": w, "weak": int(axes[w]), "kw": kw}
+    fc_fixed, tn_fixed, kvp_fixed, rows_fixed = {}, {}, {}, {}
+    if fx_axm:
+        axm = np.full((len(fx_axm), ns), -1)
+        axm[:, 0] = fx_axm
+        st = search.start(bank, axm, _pad(fx_tn, ns), _pad(fx_kvp, ns))
+        st, fc, _, rows = search.compass(bank, st, kfix=np.array(fx_k))
+        for r, key in enumerate(fx_of):
+            fc_fixed[key], tn_fixed[key], kvp_fixed[key] = fc[r], st.tn[r, 0], st.kvp[r, 0]
+            rows_fixed[key] = rows[r, 0]
+    joint = []
+    for i in ids:
+        axes = [a for _, a in designs[i]]
+        p = plans[i]
+        w = p["w"]
+        tn = np.array([own_tn[a] if q == w else tn_fixed[(i, q)] for q, a in enumerate(axes)])
+        kvp = np.array([own_kvp[a] if q == w else kvp_fixed[(i, q)] for q, a in enumerate(axes)])
+        p["tn"], p["kvp"] = tn, kvp
+        p["rows"] = [0 if q == w else int(rows_fixed[(i, q)]) for q in range(len(axes))]
+        reach = all(fc_fixed[(i, q)] >= own_fc[axes[w]] * (1.0 - REACH) for q in range(len(axes)) if q != w)
+        p["kind"] = "own" if reach else "joint"
+        if not reach:
+            joint.append(i)
+    if not joint:
+        return plans
+    # 2. the axes together, from the envelopes' best kxp and from the own-limited attempt
+    starts_axm, starts_tn, starts_kvp, owner = [], [], [], []
+    for i in joint:
+        axes = np.array([a for _, a in designs[i]])
+        p = plans[i]
+        first = shared.envelope_start(kgrid, env, theta, axes)
+        for cand in ([first[2], first[1]] if first else []), [p["tn"], p["kvp"]]:
+            if not cand or not np.isfinite(cand[0]).all():
+                continue
+            row = np.full(ns, -1)
+            row[: axes.size] = axes
+            starts_axm.append(row)
+            starts_tn.append(np.r_[cand[0], np.full(ns - axes.size, np.nan)])
+            starts_kvp.append(np.r_[cand[1], np.full(ns - axes.size, np.nan)])
+            owner.append(i)
+    st = search.start(bank, np.array(starts_axm), np.array(starts_tn), np.array(starts_kvp))
+    st, fc, _, rows = search.compass(bank, st)
+    best = {}
+    for r, i in enumerate(owner):
+        if i not in best or fc[r] > best[i][0]:
+            best[i] = (fc[r], r)
+    for i in joint:
+        n = len(designs[i])
+        fc_i, r = best.get(i, (-np.inf, None))
+        p = plans[i]
+        if r is not None and np.isfinite(fc_i):
+            p["tn"], p["kvp"] = st.tn[r, :n], st.kvp[r, :n]
+        total = sum(int(rows[rr, :n].sum()) for rr, o in enumerate(owner) if o == i)
+        p["rows"] = [pr + total // n for pr in p["rows"]]
+    return plans
+
+
+def _axis_tuning(bank, a, lim, pool_ok, dense, q, rows) -> AxisTuning:
+    if dense is None:
+        return AxisTuning(None, None, None, _no_tuning(bank, a, lim, pool_ok), int(rows))
+    return _from_polished(dense, q, int(rows), lim)
+
+
+def _from_polished(p, q, rows, lim) -> AxisTuning:
+    rows = int(rows) + int(p.rows[q])
+    if p.cutoff_hz is None or p.gains[q] is None:
+        return AxisTuning(None, None, None, NOT_VERIFIED, rows)
+    c = p.closed[q]
+    return AxisTuning(
+        c.gains, c.cutoff_hz, p.kup[q], "tuned", rows, (c.stable_speed, c.stable_position), c
+    )
+
+
+def tune_machine(blocks: dict[str, LoopBlocks], limits: Tuning) -> MachineTuning:
+    """The best machine cut-off with one kxp for its axes (thesis ch. 4 assumption 7; each
+    axis its own with ``shared_kxp: false``): a batch of one of :func:`tune_machines`."""
+    return tune_machines([(blocks, limits)])[0]
+
+
+def tune_axis(blocks: LoopBlocks, limits: Tuning, *, kxp: float | None = None) -> AxisTuning:
+    """Tune one axis for the highest cut-off; with ``kxp`` given, at that kxp."""
+    return tune_axes([(blocks, limits) if kxp is None else (blocks, limits, kxp)])[0]
+
+
+def tune_axes(axes, *, memory_budget: int = MEMORY_BUDGET) -> list[AxisTuning]:
+    """:func:`tune_axis` for many axes: ``(blocks, limits)`` or ``(blocks, limits, kxp)``."""
+    axes = list(axes)
+    free = [i for i, a in enumerate(axes) if len(a) == 2 or a[2] is None]
+    out: list = [None] * len(axes)
+    if free:
+        res = tune_machines(
+            [({"axis": axes[i][0]}, axes[i][1]) for i in free], memory_budget=memory_budget
+        )
+        for i, r in zip(free, res, strict=True):
+            out[i] = r.axes["axis"]
+    rest = [i for i in range(len(axes)) if out[i] is None]
+    if rest:
+        for i, r in zip(rest, _at_kxp([axes[i] for i in rest], memory_budget), strict=True):
+            out[i] = r
+    return out
+
+
+def _at_kxp(axes, memory_budget) -> list[AxisTuning]:
+    """Axes tuned at a given kxp each: the pool's speed loop nearest to it, refined at it."""
+    index, pieces, tunings, which = {}, [], [], []
+    for b, lim, _ in axes:
+        key = _key(b, lim)
+        if key not in index:
+            index[key] = len(pieces)
+            pieces.append(AxisPieces.on(b, search_grid(b)))
+            tunings.append(lim)
+        which.append(index[key])
+    bank = Bank(pieces, tunings, memory_budget)
+    kgrid, pool_own, env, theta, pool_rows = shared.pool_envelopes(bank)
+    k = np.array([float(a[2]) for a in axes])
+    j = shared.nearest(kgrid, k)
+    which = np.array(which)
+    out: list = [None] * len(axes)
+    ok = np.isfinite(theta[which, j, 0])
+    idx = np.flatnonzero(ok)
+    for i in np.flatnonzero(~ok):
+        out[i] = AxisTuning(None, None, None, _no_tuning(bank, which[i], axes[i][1], pool_rows[which[i]] > 0), int(pool_rows[which[i]]))
+    if idx.size:
+        axm = which[idx][:, None]
+        st = search.start(bank, axm, theta[which[idx], j[idx], 1][:, None], theta[which[idx], j[idx], 0][:, None])
+        st, fc, _, rows = search.compass(bank, st, kfix=k[idx])
+        groups = [Group([(axes[i][0], axes[i][1])], st.tn[r], st.kvp[r], kfix=k[i]) for r, i in enumerate(idx)]
+        for r, (i, p) in enumerate(zip(idx, polish(groups, memory_budget), strict=True)):
+            out[i] = _from_polished(p, 0, pool_rows[which[i]] + rows[r, 0], axes[i][1])
+    return out
+
+
+def evaluate_tuned(blocks: LoopBlocks, tuning: AxisTuning, *, omega=None):
+    """The closed loop at the tuned gains (None when there are none)."""
+    if tuning.gains is None:
+        return None
+    if tuning.closed is not None and omega is None:
+        return tuning.closed
+    return closed_loop(blocks, tuning.gains, omega=omega, verified=tuning.verified)

@@ -1,0 +1,165 @@
+"""The winner polished on the dense grid, then verified there (Nyquist and every limit).
+
+The search grid is a subset of the dense grid, so its winner is close to the dense
+grid's optimum but not on it: a limit that binds on the search grid is met with a little
+slack, or missed by a little, on the dense grid. The polish starts from the winner on the
+dense grid (a kvp outside the dense grid's feasible interval moves to its nearest end)
+and runs a few short compass levels there with the same closed-form limits
+(:func:`slides.stages.tuning.search.compass`), so a limit that binds in kvp, Tn or kxp is
+met tightly. The closed-form peak is read at the grid points; the dense grid's peak
+refines the maximum by a parabola (:func:`~slides.stages.closed_loop.peak_db`), so where
+that reads above the limit, the polish is repeated with the point limit lowered by the
+parabola's excess. Every result is then checked by
+:func:`~slides.stages.closed_loop.closed_loops` with its own Nyquist verdicts and
+:func:`~slides.stages.tuning.problem.within_limits`; a loop that fails there (a
+crossing the closed form cannot see, above half the speed clock) backs kxp off.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slides.model.design import Gains
+from slides.stages.closed_loop import closed_loops, default_omega
+from slides.stages.tuning import search
+from slides.stages.tuning.bank import Bank
+from slides.stages.tuning.grid import AxisPieces
+from slides.stages.tuning.problem import within_limits
+
+#: the polish's compass: levels and the scale of its first steps (of the search's)
+LEVELS, STEP = 4, 0.06
+#: polish rounds for the peak's parabola; kxp factors tried when a loop fails the check
+ROUNDS = 3
+BACKOFF = (0.98, 0.95, 0.9)
+
+
+@dataclass
+class Group:
+    """Axes that share one kxp: ``slots`` their ``(blocks, limits)``, the search's speed
+    loops ``tn``/``kvp`` per slot, ``kfix`` a fixed kxp (None: free)."""
+
+    slots: list
+    tn: np.ndarray
+    kvp: np.ndarray
+    kfix: float | None = None
+
+
+@dataclass(frozen=True)
+class Polished:
+    """A group's verified result: gains and closed loops per slot, ``cutoff_hz`` the
+    smallest verified cut-off (None: no slot set passed the check), ``rows`` the
+    candidate speed loops the polish evaluated, per slot."""
+
+    gains: list
+    closed: list
+    cutoff_hz: float | None
+    rows: list
+    kup: list
+
+
+def verify(slots, gains):
+    """``closed_loops`` of each ``(blocks, gains)``, batched by loop settings."""
+    out = [None] * len(slots)
+    by = {}
+    for i, ((b, _), _g) in enumerate(zip(slots, gains, strict=True)):
+        by.setdefault((b.speed_period, b.position_period, b.dsc), []).append(i)
+    for idx in by.values():
+        res = closed_loops([slots[i][0] for i in idx], [gains[i] for i in idx])
+        for i, r in zip(idx, res, strict=True):
+            out[i] = r
+    return out
+
+
+def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
+    """Polish and verify ``groups`` (module docstring)."""
+    ns = max(len(g.slots) for g in groups)
+    peak = {(i, q): lim.max_peak_db for i, g in enumerate(groups) for q, (_, lim) in enumerate(g.slots)}
+    tn = np.full((len(groups), ns), np.nan)
+    kvp = np.full((len(groups), ns), np.nan)
+    for i, g in enumerate(groups):
+        tn[i, : len(g.slots)], kvp[i, : len(g.slots)] = g.tn, g.kvp
+    out: list = [None] * len(groups)
+    rows = np.zeros((len(groups), ns), np.int64)
+    kup: dict = {}
+    todo = list(range(len(groups)))
+    for _ in range(ROUNDS):
+        if not todo:
+            break
+        pieces, tunings, axm = [], [], np.full((len(todo), ns), -1)
+        for r, i in enumerate(todo):
+            for q, (b, lim) in enumerate(groups[i].slots):
+                axm[r, q] = len(pieces)
+                pieces.append(AxisPieces.on(b, default_omega(b)))
+                tunings.append(lim.model_copy(update={"max_peak_db": peak[(i, q)]}))
+        bank = Bank(pieces, tunings, memory_budget)
+        kfix = np.array([np.nan if groups[i].kfix is None else groups[i].kfix for i in todo])
+        state = search.start(bank, axm, tn[todo], kvp[todo])
+        state, best, kbest, built = search.compass(bank, state, kfix=kfix, levels=LEVELS, step=STEP)
+        again = []
+        kup_all = np.stack([state.limits.kup[ix] for ix in state.idx], axis=1)
+        for r, i in enumerate(todo):
+            g = groups[i]
+            n = len(g.slots)
+            rows[i, :n] += built[r, :n]
+            kup[i] = kup_all[r, :n].tolist()
+            tn[i, :n], kvp[i, :n] = state.tn[r, :n], state.kvp[r, :n]
+            if not np.isfinite(kbest[r]):
+                out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
+                continue
+            res = _checked(g, kbest[r], state.kvp[r, :n], state.tn[r, :n])
+            if res is None:
+                out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
+                continue
+            gains, cls, over = res
+            if over:
+                for q, c in enumerate(cls):
+                    lim = g.slots[q][1]
+                    if c.peak_db > lim.max_peak_db:
+                        points = 10.0 * np.log10(np.max(np.abs(c.position_frf) ** 2))
+                        peak[(i, q)] = min(peak[(i, q)], lim.max_peak_db - (c.peak_db - points) - 1e-4)
+                again.append(i)
+            out[i] = Polished(
+                gains, cls, None if over else min(c.cutoff_hz for c in cls), rows[i, :n].tolist(), kup[i]
+            )
+        todo = again
+    for i in todo:  # the parabola still above the limit after every round: back kxp off
+        g, p = groups[i], out[i]
+        k0 = p.gains[0].kxp
+        res = _backoff(g, k0, kvp[i, : len(g.slots)], tn[i, : len(g.slots)])
+        out[i] = Polished(*res, p.rows, p.kup) if res else Polished(p.gains, p.closed, None, p.rows, p.kup)
+    return out
+
+
+def _gains(k, kvp, tn):
+    return [Gains(kxp=float(k), kvp=float(a), tn=float(b)) for a, b in zip(kvp, tn, strict=True)]
+
+
+def _checked(g: Group, k, kvp, tn):
+    """``(gains, closed loops, the peak's parabola above its limit)``, kxp backed off if a
+    loop fails another limit or Nyquist; None if none passes."""
+    gains = _gains(k, kvp, tn)
+    cls = verify(g.slots, gains)
+    peak_over = any(c.peak_db > lim.max_peak_db for c, (_, lim) in zip(cls, g.slots, strict=True))
+    ok = [within_limits(c, lim) and c.stable for c, (_, lim) in zip(cls, g.slots, strict=True)]
+    if all(ok):
+        return gains, cls, False
+    only_peak = all(
+        c.stable
+        and within_limits(c, lim.model_copy(update={"max_peak_db": max(lim.max_peak_db, c.peak_db)}))
+        for c, (_, lim) in zip(cls, g.slots, strict=True)
+    )
+    if peak_over and only_peak:
+        return gains, cls, True
+    res = _backoff(g, k, kvp, tn)
+    return None if res is None else (res[0], res[1], False)
+
+
+def _backoff(g: Group, k, kvp, tn):
+    for f in BACKOFF:
+        gains = _gains(k * f, kvp, tn)
+        cls = verify(g.slots, gains)
+        if all(within_limits(c, lim) and c.stable for c, (_, lim) in zip(cls, g.slots, strict=True)):
+            return gains, cls, min(c.cutoff_hz for c in cls)
+    return None

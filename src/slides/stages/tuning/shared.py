@@ -1,0 +1,78 @@
+"""The shared kxp (thesis ch. 4 assumption 7): one kxp for a machine's axes.
+
+Each axis's coarse pool gives its envelope ``fc_a(kxp)``, its best cut-off over the
+pool's speed loops at each kxp of a common grid, and the speed loop that reaches it.
+The machine's cut-off is ``max over kxp of min over axes of fc_a(kxp)``, which cannot
+exceed the weakest axis's own optimum (its best cut-off with kxp free). So:
+
+1. *Own-limited*: the weakest axis's own optimum, with each other axis's speed loop
+   refined at that kxp (kxp fixed). If every other axis reaches at least the weakest
+   one's cut-off there, that is the machine's optimum, exactly.
+2. Otherwise the axes are searched together (:func:`slides.stages.tuning.search.compass`
+   on groups of the machine's axes, the kxp exact for every state) from two starts: the
+   kxp of the grid where the envelopes' minimum is best (every feasible interval of
+   kxp is on the grid: the cut-off is not monotone in kxp) with the pool's speed loops
+   there, and the own-limited attempt.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from slides.stages.tuning import search
+from slides.stages.tuning.bank import Bank
+from slides.stages.tuning.speed import coarse_pool
+
+#: the envelopes' common kxp grid: points over the widest box of the call
+KGRID = 48
+
+
+def pool_envelopes(bank: Bank):
+    """Each axis's coarse pool on the kxp grid.
+
+    Returns ``(kgrid, own, env, theta, count)``: ``own[a]`` the pool's best ``(kvp, tn)``
+    (NaN: no feasible speed loop), ``env[a, j]`` the best cut-off at ``kgrid[j]``,
+    ``theta[a, j]`` its ``(kvp, tn)``, ``count[a]`` the pool's rows.
+    """
+    n = len(bank)
+    kgrid = np.geomspace(bank.kxp_box[:, 0].min(), bank.kxp_box[:, 1].max(), KGRID)
+    ax, kvp, tn, _, _ = coarse_pool(bank, np.arange(n))
+    scores = np.full((ax.size, kgrid.size), -np.inf)
+    for rows, gl in bank.passes(ax, kvp, tn):
+        # only the grid's gains each row admits
+        r, j = np.nonzero((kgrid >= gl.kmin[:, None]) & (kgrid <= gl.kup[:, None]))
+        sc = np.full((rows.size, kgrid.size), -np.inf)
+        sc[r, j] = gl.score(r, kgrid[j])
+        scores[rows] = sc
+    best_row = scores.max(axis=1)
+    own = np.full((n, 2), np.nan)
+    env = np.full((n, kgrid.size), -np.inf)
+    theta = np.full((n, kgrid.size, 2), np.nan)
+    count = np.bincount(ax, minlength=n)
+    for a in range(n):
+        sel = np.flatnonzero(ax == a)
+        if not sel.size:
+            continue
+        i = sel[np.argmax(best_row[sel])]
+        if np.isfinite(best_row[i]):
+            own[a] = kvp[i], tn[i]
+        j = np.argmax(scores[sel], axis=0)
+        env[a] = scores[sel][j, np.arange(kgrid.size)]
+        theta[a] = np.c_[kvp[sel][j], tn[sel][j]]
+    return kgrid, own, env, theta, count
+
+
+def nearest(kgrid, k) -> np.ndarray:
+    """Index of the grid point nearest to each ``k`` (in ln)."""
+    k = np.atleast_1d(np.asarray(k, float))
+    return np.argmin(np.abs(np.log(kgrid)[None, :] - np.log(k)[:, None]), axis=1)
+
+
+def envelope_start(kgrid, env, theta, axes):
+    """The grid kxp where the smallest envelope of ``axes`` is best, and each axis's pool
+    speed loop there: ``(j, kvp, tn)`` or None when no kxp is feasible for all."""
+    e = np.min(env[axes], axis=0)
+    if not np.isfinite(e).any():
+        return None
+    j = int(np.argmax(e))
+    return j, theta[axes, j, 0], theta[axes, j, 1]
