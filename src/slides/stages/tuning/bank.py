@@ -32,16 +32,24 @@ class Bank:
     speed loops evaluated on axis ``a``.
     """
 
-    def __init__(self, pieces: list[AxisPieces], limits: list, memory_budget: int, *, dtype=np.complex64):
-        n = max(p.omega.size for p in pieces)
-
-        def stack(name, dt=dtype):
+    def __init__(
+        self, pieces: list[AxisPieces], limits: list, memory_budget: int, *, dtype=np.complex64, speed=None
+    ):
+        def stack(name, dt=dtype, of=pieces):
+            n = max(p.omega.size for p in of)
             rows = []
-            for p in pieces:
+            for p in of:
                 a = np.asarray(getattr(p, name))
                 rows.append(np.concatenate((a, np.repeat(a[-1:], n - a.size))))
             return np.stack(rows).astype(dt)
 
+        n = max(p.omega.size for p in pieces)
+        #: the speed loop's pieces for its closed-form margins (``speed``: the axes on
+        #: the dense grid, so that the speed loop's feasible kvp is the dense grid's)
+        speed = pieces if speed is None else speed
+        self.speed_pieces = speed
+        self.speed_w = stack("w", complex, speed)
+        self.speed_apm = stack("apm", complex, speed)
         self.pieces = pieces
         self.npts = n
         self.omega = stack("omega", float)

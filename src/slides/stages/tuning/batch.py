@@ -80,7 +80,7 @@ def _no_tuning(bank: Bank, a: int, lim: Tuning, pool_ok: bool) -> str:
     alone = []
     for name in texts:
         one = lim.model_copy(update={k: v for k, v in loose.items() if k != name})
-        b = Bank([bank.pieces[a]], [one], 2**26)
+        b = Bank([bank.pieces[a]], [one], 2**26, speed=[bank.speed_pieces[a]])
         gl = b.rows(np.zeros(ax.size, int), kvp, tn)
         if not gl.iv_count.any():
             alone.append(texts[name])
@@ -120,9 +120,12 @@ def tune_machines(machines, *, memory_budget: int = MEMORY_BUDGET, return_except
     return out
 
 
-def _tune(machines, memory_budget: int) -> list[MachineTuning]:
-    # 1. the distinct axes of the call, each on its search grid
-    index, pieces, tunings, designs = {}, [], [], []
+def search_bank(machines, memory_budget: int = MEMORY_BUDGET):
+    """The distinct axes of ``machines`` (:func:`_key`: the same plant spec, loop
+    settings and limits is one axis) stacked on their search grids, the speed loop's
+    pieces on the dense grid: ``(bank, designs)`` with ``designs[i]`` the ``(name, bank
+    axis)`` of each axis of machine ``i``."""
+    index, pieces, speed, tunings, designs = {}, [], [], [], []
     for blocks, lim in machines:
         d = []
         for n, b in blocks.items():
@@ -130,10 +133,16 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
             if key not in index:
                 index[key] = len(pieces)
                 pieces.append(AxisPieces.on(b, search_grid(b)))
+                speed.append(AxisPieces.on(b, default_omega(b)))
                 tunings.append(lim)
             d.append((n, index[key]))
         designs.append(d)
-    bank = Bank(pieces, tunings, memory_budget)
+    return Bank(pieces, tunings, memory_budget, speed=speed), designs
+
+
+def _tune(machines, memory_budget: int) -> list[MachineTuning]:
+    # 1. the distinct axes of the call, each on its search grid
+    bank, designs = search_bank(machines, memory_budget)
     n_axes = len(bank)
     kgrid, pool_own, env, theta, pool_rows = shared.pool_envelopes(bank)
     # 2. every axis's own optimum (kxp free)
@@ -391,15 +400,8 @@ def tune_axes(axes, *, memory_budget: int = MEMORY_BUDGET) -> list[AxisTuning]:
 
 def _at_kxp(axes, memory_budget) -> list[AxisTuning]:
     """Axes tuned at a given kxp each: the pool's speed loop nearest to it, refined at it."""
-    index, pieces, tunings, which = {}, [], [], []
-    for b, lim, _ in axes:
-        key = _key(b, lim)
-        if key not in index:
-            index[key] = len(pieces)
-            pieces.append(AxisPieces.on(b, search_grid(b)))
-            tunings.append(lim)
-        which.append(index[key])
-    bank = Bank(pieces, tunings, memory_budget)
+    bank, designs = search_bank([({"axis": b}, lim) for b, lim, _ in axes], memory_budget)
+    which = [d[0][1] for d in designs]
     kgrid, pool_own, env, theta, pool_rows = shared.pool_envelopes(bank)
     k = np.array([float(a[2]) for a in axes])
     j = shared.nearest(kgrid, k)

@@ -2,11 +2,13 @@
 
 The dense grid (:func:`slides.stages.closed_loop.default_omega`, 600 log points from
 0.5 Hz to half the speed clock) is the reference: every figure the tuner reports, and
-the polish of its winner, is read there. The search grid is a subset of it, so that a
-point it keeps reads exactly as on the dense grid: every second point, and every point
-across the half-power band (four times its width) of each lightly damped pole and zero
-of the plant, where the loops change fast. Between the points it drops, a crossing is
-interpolated over twice the dense spacing (about 3 %).
+the polish of its winner, is read there. The search grid of the position loop is a
+subset of it, so that a point it keeps reads exactly as on the dense grid: every second
+point, and every point across ten half-power half-widths either side of each lightly
+damped pole and zero of the plant, where the loops change fast. Between the points it
+drops, a crossing is interpolated over twice the dense spacing (about 3 %). The speed
+loop's margins, which read crossovers up to a quarter of the speed clock, are taken on
+the dense grid itself (closed form in kvp, once per Tn).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ SEARCH_STRIDE = 2
 #: poles and zeros with a damping ratio below this get their band of dense points
 LIGHT_DAMPING = 0.2
 #: the band kept around a pole or zero: this many half-power half-widths either side
-BAND_WIDTHS = 4.0
+BAND_WIDTHS = 10.0
 
 
 def search_grid(blocks: LoopBlocks) -> np.ndarray:

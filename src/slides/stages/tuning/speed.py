@@ -31,7 +31,7 @@ INSIDE = 1e-5
 def intervals(bank, ax, tn):
     """Feasible kvp intervals of rows ``(ax, tn)``: flat ``(row, lo, hi)``."""
     ax, tn = np.asarray(ax), np.asarray(tn, float)
-    unit = (1.0 + (bank.tv[ax] / tn)[:, None] * bank.w[ax]) * bank.apm[ax]
+    unit = (1.0 + (bank.tv[ax] / tn)[:, None] * bank.speed_w[ax]) * bank.speed_apm[ax]
     lim = bank.limits.take(ax)
     return gain_intervals(
         unit, lim.gain_margin_db, lim.speed_phase_margin_deg, bank.kvp_box[ax, 0], bank.kvp_box[ax, 1]
