@@ -19,7 +19,7 @@ PAGES = {
     "effects/hydrostatics.py": "hydrostatics.md",
     "effects/cross_coupling.py": "cross-coupling.md",
     "stages/closed_loop.py": "closed-loop.md",
-    "stages/tuning.py": "tuning.md",
+    "stages/tuning/__init__.py": "tuning.md",
     "model/units.py": "units.md",
     "sweep/store.py": "case-store.md",
     "compare/diagnose/run.py": "diagnose.md",

@@ -4,7 +4,13 @@ Five screw configurations x four clock pairs (500/1000 Hz x 8/16 kHz) x DSC off/
 Each z row is evaluated on the machine it belongs to in the thesis (z 32-6 with
 x 32-6; z 40-8 with x 32-8, the recommended machine) and each x row likewise
 (x 32-6 with z 32-6; x 32-8 and x 20-8 with z 40-8), because the shared kxp couples
-the axes (ch. 4 assumption 7). :func:`compute` takes the machines of :data:`MACHINES`;
+the axes (ch. 4 assumption 7). A cell is the thesis's method (§4.1.1: "the maximum
+value for the proportional gain in the position control ... is limited in the z-axis.
+Therefore the x-axis is forced to use a too low proportional gain"): the axis's best
+cut-off with kxp no higher than the other axis's largest feasible kxp
+(:func:`slides.stages.tuning.max_kxp`). The machine's own optimum, one kxp for both
+axes maximising the smaller cut-off (what ``slides run`` and ``slides sweep`` report),
+is the column *machine*. :func:`compute` takes the machines of :data:`MACHINES`;
 reading them from ``configs/`` and writing the table are :mod:`slides.io.table41`.
 """
 
@@ -18,6 +24,7 @@ from dataclasses import dataclass
 from slides.data import thesis_table
 from slides.model.design import Machine
 from slides.pipeline import evaluate_many
+from slides.stages import tuning
 
 #: (axis, diameter mm, lead mm) -> machine config that holds that screw row
 MACHINES = {
@@ -41,6 +48,7 @@ COLUMNS = [
     "limiting_axis",
     "thesis_cutoff_hz",
     "thesis_smooth",
+    "machine_cutoff_hz",
 ]
 
 
@@ -59,6 +67,7 @@ class Row:
     thesis_cutoff_hz: float
     thesis_smooth: bool
     standalone_hz: float | None = None
+    machine_hz: float | None = None
 
     @property
     def error_hz(self) -> float | None:
@@ -94,14 +103,16 @@ def compute(machines: Mapping[str, Machine], *, transform=None) -> list[Row]:
         if isinstance(res, BaseException):
             raise res
     cache = dict(zip(todo, results, strict=True))
+    cells = _bounded_cells(results)
     rows = []
     for t in table:
         key = (t["axis"], int(t["screw_diameter_mm"]), int(t["lead_mm"]))
         fp, fv = int(t["position_drive_hz"]), int(t["speed_drive_hz"])
         for dsc in (False, True):
-            res = cache[(MACHINES[key], fp, fv, dsc)]
-            ax = res.axes[key[0]]
-            cl = ax.closed_loop
+            ck = (MACHINES[key], fp, fv, dsc)
+            res = cache[ck]
+            cell, bound_by = cells[(list(todo).index(ck), key[0])]
+            cl = cell.closed
             tag = "dsc" if dsc else "no_dsc"
             rows.append(
                 Row(
@@ -111,16 +122,48 @@ def compute(machines: Mapping[str, Machine], *, transform=None) -> list[Row]:
                     position_hz=fp,
                     speed_hz=fv,
                     dsc=dsc,
-                    cutoff_hz=ax.cutoff_hz,
+                    cutoff_hz=cell.cutoff_hz,
                     smooth=None if cl is None else cl.smooth,
-                    kxp=None if cl is None else cl.gains.kxp,
-                    limiting_axis=res.limiting_axis,
+                    kxp=None if cell.gains is None else cell.gains.kxp,
+                    limiting_axis=bound_by,
                     thesis_cutoff_hz=float(t[f"{tag}_cutoff_hz"]),
                     thesis_smooth=t[f"{tag}_smooth"] == "yes",
                     standalone_hz=res.standalone_cutoff_hz.get(key[0]),
+                    machine_hz=res.cutoff_hz,
                 )
             )
     return rows
+
+
+#: a cell's kxp this close below the other axis's largest feasible kxp is set by it
+BOUND = 1e-3
+
+
+def _bounded_cells(results) -> dict:
+    """Per (machine index, axis): the axis's best tuning with kxp no higher than the other
+    axis's largest feasible kxp, and which axis sets its kxp (the other one where that
+    bound binds)."""
+    axes, where = [], []
+    for i, res in enumerate(results):
+        for n, a in res.axes.items():
+            axes.append((a.blocks, res.machine.tuning))
+            where.append((i, n))
+    kmax = dict(zip(where, tuning.max_kxp(axes), strict=True))
+    todo, keys, bounds = [], [], []
+    for (i, n), (blocks, lim) in zip(where, axes, strict=True):
+        other = [kmax[(i, m)] for m in results[i].axes if m != n]
+        bound = min([k for k in other if k is not None], default=lim.kxp_max)
+        bound = min(bound, lim.kxp_max)
+        todo.append((blocks, lim.model_copy(update={"kxp_max": max(bound, lim.kxp_min * 1.001)})))
+        keys.append((i, n))
+        bounds.append((bound, [m for m in results[i].axes if m != n]))
+    out = {}
+    for key, t, (bound, others) in zip(keys, tuning.tune_axes(todo), bounds, strict=True):
+        by = key[1]
+        if t.gains is not None and others and t.gains.kxp >= bound * (1.0 - BOUND):
+            by = others[0]
+        out[key] = (t, by)
+    return out
 
 
 def mean_absolute_error(rows: list[Row]) -> float:
@@ -151,6 +194,7 @@ def to_csv(rows: list[Row]) -> str:
                 r.limiting_axis or "",
                 f"{r.thesis_cutoff_hz:g}",
                 _yn(r.thesis_smooth),
+                "" if r.machine_hz is None else f"{r.machine_hz:.1f}",
             ]
         )
     return buf.getvalue()
@@ -167,23 +211,27 @@ def to_markdown(rows: list[Row]) -> str:
         "# Table 4.1 regenerated by the model",
         "",
         "Closed-loop position cut-off (first crossing of -3 dB or -180 deg, thesis §4.1) with",
-        "auto-tuned P-PI gains and the shared kxp; thesis values from Table 4.1.",
+        "auto-tuned P-PI gains: each axis's best with kxp no higher than the other axis's",
+        "largest feasible kxp (thesis §4.1.1, the z axis limits the kxp the x axis can use);",
+        "*machine*: the machine's optimum, one kxp for both axes maximising the smaller",
+        "cut-off (what `slides run` reports). Thesis values from Table 4.1.",
         "Generated by `slides table`; do not edit.",
         "",
         "| axis | screw | clocks (Hz) | DSC | model (Hz) | thesis (Hz) | diff (Hz) "
-        "| smooth model / thesis | kxp (1/s) | kxp set by | own kxp (Hz) |",
-        "| --- | --- | --- | --- | ---: | ---: | ---: | --- | ---: | --- | ---: |",
+        "| smooth model / thesis | kxp (1/s) | kxp set by | own kxp (Hz) | machine (Hz) |",
+        "| --- | --- | --- | --- | ---: | ---: | ---: | --- | ---: | --- | ---: | ---: |",
     ]
     for r in rows:
         cut = "no stable tuning" if r.cutoff_hz is None else f"{r.cutoff_hz:.1f}"
         diff = "" if r.error_hz is None else f"{r.error_hz:+.1f}"
         kxp = "" if r.kxp is None else f"{r.kxp:.1f}"
         alone = "" if r.standalone_hz is None else f"{r.standalone_hz:.1f}"
+        mach = "" if r.machine_hz is None else f"{r.machine_hz:.1f}"
         out.append(
             f"| {r.axis} | {r.diameter_mm}-{r.lead_mm} | {r.position_hz}/{r.speed_hz} "
             f"| {_yn(r.dsc)} | {cut} | {r.thesis_cutoff_hz:g} | {diff} "
             f"| {_yn(r.smooth)} / {_yn(r.thesis_smooth)} | {kxp} | {r.limiting_axis or ''} "
-            f"| {alone} |"
+            f"| {alone} | {mach} |"
         )
     agree = sum(1 for r in rows if r.smooth is not None and r.smooth == r.thesis_smooth)
     alone = [abs(r.standalone_hz - r.thesis_cutoff_hz) for r in rows if r.standalone_hz is not None]
@@ -192,7 +240,7 @@ def to_markdown(rows: list[Row]) -> str:
         f"**Mean absolute error: {mae:.1f} Hz over {len(rows)} cells.** "
         f"Smoothness agrees in {agree} of {len(rows)} cells.",
         "",
-        "*own kxp*: the axis tuned alone, kxp not shared (the tuner's estimate); against the "
+        "*own kxp*: the axis tuned alone, kxp free; against the "
         f"thesis its mean absolute error is {sum(alone) / max(len(alone), 1):.1f} Hz.",
         "",
     ]

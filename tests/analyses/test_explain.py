@@ -61,9 +61,9 @@ def test_issue15_top_elasticity_matches_an_independent_rerun(baseline, explained
     """The top elasticity predicts the cut-off of the +10 % design, evaluated on its own
     (pipeline.evaluate of a design built from the model dump, not through explain).
 
-    Tolerance: the elasticity is a secant over +-5 %, so a +10 % step adds curvature
-    (20 % of the prediction), and every evaluation's kxp lies on the tuner's log grid
-    (tuning.kxp_resolution, 3.3 %), which moves the cut-off by up to that fraction.
+    Tolerance: issue 20's goal, 10 % of the prediction or 0.2 Hz: the elasticity is a
+    secant over +-5 % of a continuous function (the exact optimum), and a +10 % step
+    adds only its curvature.
     """
     top = explained.sensitivities[0]
     assert top.elasticity is not None and top.elasticity != 0.0
@@ -82,7 +82,7 @@ def test_issue15_top_elasticity_matches_an_independent_rerun(baseline, explained
     fc = evaluate(Machine.model_validate(data)).cutoff_hz
     predicted = top.elasticity * 0.10 * fc0
     assert top.cutoff_change_hz_per_10pct == pytest.approx(predicted)
-    tol = 0.2 * abs(predicted) + tn.kxp_resolution() * fc0
+    tol = max(0.1 * abs(predicted), 0.2)
     assert abs((fc - fc0) - predicted) <= tol, (top.field, fc - fc0, predicted, tol)
     assert math.copysign(1, fc - fc0) == math.copysign(1, predicted)
 

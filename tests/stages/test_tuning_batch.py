@@ -1,8 +1,8 @@
 """Issue 14: tuning many designs in one vectorised pass equals tuning them one at a time.
 
 The batch runs every design's search steps as one array evaluation; its results must
-be the one-at-a-time tuner's: the same gains (to the tuner's resolution and better),
-the same cut-offs within 0.1 Hz, the same feasibility and reasons. The designs are a
+be the one-at-a-time tuner's: the same gains and cut-offs (to rounding), the same
+feasibility, reasons and evaluation counts. The designs are a
 spread of ``configs/study-screw-lead.yaml`` (both clock pairs, DSC off and on, feasible
 and infeasible), plus designs with limits no gain set meets (no stable tuning), with an
 independent kxp, and with a tighter peak limit, so one batch mixes search grids, hold
@@ -80,22 +80,14 @@ def _check_same(single: tn.MachineTuning, batch: tn.MachineTuning, where: str) -
             np.testing.assert_allclose(
                 getattr(b.gains, g), getattr(t.gains, g), rtol=1e-9, err_msg=f"{where} {n} {g}"
             )
-        assert abs(b.cutoff_hz - t.cutoff_hz) <= 0.1, where
+        assert abs(b.cutoff_hz - t.cutoff_hz) <= 1e-9 * t.cutoff_hz, where
         assert b.evaluations == t.evaluations, where
 
 
 def test_batch_tuning_equals_one_at_a_time_over_a_study(study_machines, problems):
-    # each from scratch: no own search kept from an earlier batch (or design)
-    single = []
-    for b, lim in problems:
-        tn.clear_cache()
-        single.append(tn.tune_machine(b, lim))
-    tn.clear_cache()
+    # nothing is kept between calls: each design alone, then all of them in one batch
+    single = [tn.tune_machine(b, lim) for b, lim in problems]
     batch = tn.tune_machines(problems)
-    # and again, every own search now taken from the cache of this process
-    again = tn.tune_machines(problems)
-    for m, s, b in zip(study_machines, single, again, strict=True):
-        _check_same(s, b, f"{m.name} (cached)")
     assert len(batch) == len(single) == 72
     for m, s, b in zip(study_machines, single, batch, strict=True):
         _check_same(s, b, m.name)
@@ -171,8 +163,8 @@ def test_evaluate_many_equals_evaluate(study_machines):
 
 
 def test_designs_that_share_an_axis_share_its_search():
-    # the study varies the x screw with z unchanged: the z axes' loops on the search grid
-    # are bit for bit the same (one own-kxp search per batch), the x axes' are not
+    # the study varies the x screw with z unchanged: one batch holds the z axis once (one
+    # pool and one own search), the two x axes apart
     study, base = load_study(STUDY)
     cases = [c for c in generate(study, base) if c.machine is not None]
     by = {}
@@ -185,53 +177,11 @@ def test_designs_that_share_an_axis_share_its_search():
         group[0],
         next(m for m in group if m.axes.x.screw.diameter != group[0].axes.x.screw.diameter),
     )
-
-    def fp(m, n):
-        return tn.Evaluator(pipeline.axis_model(m, n).blocks, m.tuning).fingerprint()
-
-    assert fp(a, "z") == fp(b, "z")
-    assert fp(a, "x") != fp(b, "x")
-
-
-def test_designs_with_the_same_axis_at_the_same_kxp_share_the_final_search(problems):
-    # the same design twice in one batch: each axis's own search and final search are
-    # done once (one kept entry per axis) and both designs get the one-at-a-time result
-    tn.clear_cache()
-    blocks, lim = problems[0]
-    alone = tn.tune_machine(blocks, lim)
-    tn.clear_cache()
-    twice = tn.tune_machines([(blocks, lim), (dict(blocks), lim)])
-    assert len(tn._FINAL_CACHE) == len(blocks) == len(tn._OWN_CACHE)
-    for got in twice:
-        _check_same(alone, got, "shared final search")
-
-
-def test_final_search_adopts_exactly_what_it_would_compute(baseline):
-    # the final fixed-kxp search at the scan's kxp takes the own search's speed-loop
-    # grid verdicts and the scan's seeds (speed stages, scores): the same arrays, bit for
-    # bit, as scoring the seeds again at that kxp (the path a backed-off kxp takes)
-    import copy
-
-    def run(gen):
-        [out] = tn._drive([gen])
-        return out
-
-    blocks = pipeline.axis_model(baseline, "z").blocks
-    se, own = run(tn._own_search(blocks, baseline.tuning, shared=True))
-    k = own.gains.kxp * 0.9
-    scores = run(se.at_kxps([own.gains.kxp, k]))
-    ks, ts, vs, fc = se.seeds_of(scores, 1, tn.SEEDS)
-    assert ks.size and np.isfinite(fc).all()
-    _, (k_again, t_again) = run(se.at_kxp(k, top=tn.SEEDS))
-    np.testing.assert_array_equal(ks, k_again)
-    np.testing.assert_array_equal(ts, t_again)
-
-    scored = tn._Search(blocks, baseline.tuning, mode="fixed", kxp=k, evaluator=copy.copy(se.ev))
-    run(scored.start(seeds=(k_again, t_again), scan=False))
-    adopted = tn._Search(blocks, baseline.tuning, mode="fixed", kxp=k, evaluator=copy.copy(se.ev))
-    run(adopted.start(scan=False, like=se))
-    adopted.adopt(ks, ts, vs, fc)
-    for name in ("kvp0", "tn0", "ok_v", "pm_v", "gm_v", "k", "t", "kx", "fc", "lim"):
-        np.testing.assert_array_equal(getattr(adopted, name), getattr(scored, name), err_msg=name)
-    np.testing.assert_array_equal(adopted.vs[0], scored.vs[0])
-    assert adopted.ev.n == scored.ev.n - ks.size  # the seeds were not scored again
+    problems = [pipeline.tuning_problem(m) for m in (a, b)]
+    bank, designs = tn.batch.search_bank(problems)
+    assert len(bank) == 3
+    assert designs[0][0] == designs[1][0] and designs[0][1] != designs[1][1]
+    # the shared axis is tuned alone as in each design alone (the same own search)
+    together = tn.tune_machines(problems)
+    for p, t in zip(problems, together, strict=True):
+        _check_same(tn.tune_machine(*p), t, "shared z")

@@ -101,7 +101,8 @@ class AxisLimit:
 
     @property
     def limit_name(self) -> str | None:
-        """The name of the limit that binds kxp (``"kxp_max"``: none up to KXP_MAX)."""
+        """The name of the limit that binds kxp (``"kxp_max"``: none before the admissible
+        box's ``tuning.kxp_max``)."""
         if self.binding is None:
             return None
         return self.binding.kxp.name if self.binding.kxp is not None else "kxp_max"
@@ -308,7 +309,10 @@ def _axis_limit(res: MachineResult, name: str) -> AxisLimit:
     else:
         head += f"{gains.kxp:.1f} 1/s; "
     if b.kxp is None:
-        body = f"no limit fails up to {min(tn.PUSH_MAX, tn.KXP_MAX / gains.kxp):.2g} x kxp"
+        body = (
+            f"no limit fails before the admissible kxp_max {lim.kxp_max:g} 1/s "
+            f"({b.kxp_headroom:.3g} x kxp)"
+        )
         dyn = None
     else:
         pct = (b.kxp_headroom - 1.0) * 100
@@ -345,9 +349,8 @@ def limited_by(res: MachineResult) -> LimitedBy:
         what = LIMIT_TEXT[a.limit_name] if a.limit_name else "its limits"
         alone = res.standalone_cutoff_hz.get(ca)
         sentence += (
-            f"; the shared kxp {res.shared_kxp:.1f} 1/s is set by axis {kxp_axis} (the lower "
-            f"usable kxp), bound there by the {what}; kxp lies on the tuner's grid of "
-            f"{tn.kxp_resolution():.1%} steps"
+            f"; the shared kxp {res.shared_kxp:.1f} 1/s is set by axis {kxp_axis} (its "
+            f"cut-off falls first as kxp rises), bound there by the {what}"
         )
         if alone is not None and ca != kxp_axis:
             sentence += f"; with its own kxp axis {ca} would reach {alone:.1f} Hz"
@@ -453,12 +456,12 @@ class Sensitivity:
     = elasticity x 0.1 x f_c; ``constraints``: per ``"axis.check"`` the change of its
     utilisation per +10 % (central difference); ``smooth`` False when the +- designs
     differ in cut-off axis, kxp axis or an axis's binding limit, or when the design's
-    own cut-off lies outside the two steps' by more than :data:`OUTSIDE` (a step of the
-    tuner's kxp grid inside the interval); ``kink`` says which. ``resolved`` False when
-    kxp moved between the two steps by one grid step of the tuner's kxp grid
-    (:func:`slides.stages.tuning.kxp_resolution`) and the cut-off by less than two such
-    steps: the elasticity then measures one step of that staircase, not the slope (with kxp unchanged the cut-off moves
-    continuously with the plant and the speed loop's gains). ``cutoff_minus_hz``/``cutoff_plus_hz``: the two evaluations.
+    own cut-off lies outside the two steps' by more than :data:`OUTSIDE` (a kink or a jump
+    inside the interval); ``kink`` says which. ``resolved`` False when the two steps'
+    cut-offs differ by less than the tuner's numerical tolerance (:data:`TUNER_NOISE`):
+    the field does not move the cut-off measurably. The tuned cut-off is the exact
+    optimum, continuous in the design, so the elasticity is the slope of a continuous
+    function. ``cutoff_minus_hz``/``cutoff_plus_hz``: the two evaluations.
     """
 
     field: str
@@ -502,6 +505,9 @@ def _utilisations(res: MachineResult) -> dict:
 
 #: relative distance of the design's cut-off outside its two steps' that is a kink
 OUTSIDE = 1e-3
+#: relative difference of two cut-offs below the tuner's numerical tolerance (its
+#: polish resolves kvp, Tn and kxp to about 1e-5 in ln, the cut-off to about 1e-6)
+TUNER_NOISE = 1e-5
 
 
 def _signature(lb: LimitedBy) -> tuple:
@@ -557,7 +563,6 @@ def sensitivities(
     u0 = _utilisations(base)
     out = []
     dlnp = math.log((1 + step) / (1 - step))
-    res = tn.kxp_resolution()
     for i, f in enumerate(todo):
         lo, hi = results[2 * i], results[2 * i + 1]
         if isinstance(lo, Exception) or isinstance(hi, Exception):
@@ -579,17 +584,13 @@ def sensitivities(
             e = (math.log(fhi) - math.log(flo)) / dlnp
             d10 = e * 0.1 * fc0
             note = ""
-            k_lo, k_hi = _kxp(lo), _kxp(hi)
-            if k_lo and k_hi:
-                steps = abs(math.log(k_hi / k_lo)) / math.log1p(res)
-                big = abs(math.log(fhi / flo)) >= 2 * math.log1p(res)
-                resolved = steps < 0.5 or steps >= 2.0 or big
+            resolved = abs(math.log(fhi / flo)) > TUNER_NOISE or fhi == flo
             a, b = min(flo, fhi), max(flo, fhi)
             if smooth and not (a * (1 - OUTSIDE) <= fc0 <= b * (1 + OUTSIDE)):
                 smooth = False
                 kink = (
                     f"the design's cut-off {fc0:.2f} Hz lies outside the steps' {flo:.2f} / "
-                    f"{fhi:.2f} Hz (a step of the tuner's kxp grid inside the interval)"
+                    f"{fhi:.2f} Hz (a kink or a jump inside the interval)"
                 )
         ulo, uhi = _utilisations(lo), _utilisations(hi)
         cons = {k: (uhi[k] - ulo[k]) / (2 * step) * 0.1 for k in u0}
@@ -615,14 +616,6 @@ def sensitivities(
         f = next(x for x in fields if x.path == path)
         fixed.append(DesignField(f.path, f.value, f.unit, False, why))
     return out, fixed
-
-
-def _kxp(res: MachineResult) -> float | None:
-    """The machine's kxp: the shared one, else the cut-off axis's."""
-    if res.shared_kxp is not None:
-        return res.shared_kxp
-    ca = res.cutoff_axis
-    return None if ca is None else res.axes[ca].closed_loop.gains.kxp
 
 
 def _sig_text(sig: tuple) -> str:

@@ -28,9 +28,9 @@ Tuning "for the 30 Hz region" (§4.2): :func:`tune_for_tracking` minimises
 the midpoint error over ``d``, but without rewarding a loop that does not follow at
 all), among loops whose cut-off lies above ``omega0``, under the same
 robustness limits as the cut-off tuner, with the tuner's own machinery
-(:mod:`slides.stages.tuning`): its speed-loop grid and margins, its kxp-limit search
-(feasibility shrinks as kxp grows), local refinement, and the dense-grid verification
-with a Nyquist verdict.
+(:mod:`slides.stages.tuning`): the speed loops feasible in closed form, the feasible kxp
+of each in closed form, a compass refinement, and the dense-grid verification with a
+Nyquist verdict.
 """
 
 from __future__ import annotations
@@ -44,7 +44,10 @@ from slides.model.design import Gains, Machine, Tuning
 from slides.physics import circle as circ
 from slides.physics.cutting import OperatingPointError
 from slides.plant.loop import LoopBlocks
-from slides.stages import tuning as tn
+from slides.stages.tuning import batch as tuning_batch
+from slides.stages.tuning import speed
+from slides.stages.tuning.grid import AxisPieces
+from slides.stages.tuning.problem import within_limits
 from slides.stages.closed_loop import (
     ClosedLoopResult,
     closed_loop,
@@ -342,10 +345,12 @@ def track_axis(
 
 
 # --- tuning for the eccentric frequency -------------------------------------------------------
-#: kxp as fractions of each candidate's largest feasible kxp
-KXP_FRACTIONS = np.geomspace(0.25, 1.0, 9)
-#: refinement rounds around the best speed-loop candidates: (how many, log step)
-REFINEMENT = ((4, np.log(1.5)), (2, np.log(1.22)), (1, np.log(1.1)), (1, np.log(1.05)))
+#: kxp samples per feasible interval and zoom rounds of a candidate's best kxp
+KXP_SAMPLES, KXP_ROUNDS = 24, 3
+#: compass levels and seeds of the refinement around the pool's best candidates
+LEVELS, SEEDS = 5, 3
+#: kxp factors tried when the dense-grid verification finds a limit the search grid missed
+BACKOFF = (1.0, 0.98, 0.96, 0.94)
 
 
 @dataclass(frozen=True)
@@ -410,57 +415,102 @@ OBJECTIVES = {"follow": tracking_objective, "profile": profile_objective}
 
 
 class _TrackingSearch:
-    """Speed-loop candidates with their kxp limits and the objective at ``omega0``."""
+    """Speed-loop candidates scored by the objective at ``omega0`` over their feasible kxp
+    (closed form, :class:`slides.stages.tuning.limits.GainLimits`)."""
 
     def __init__(self, blocks: LoopBlocks, limits: Tuning, omega0: float, objective):
         self.b, self.w0 = blocks, float(omega0)
-        self.score = objective if callable(objective) else OBJECTIVES[objective]
-        self.ev = tn.Evaluator(blocks, limits)
-        self.s0 = np.array([1j * self.w0])
-        self.pre0 = blocks.precompute(self.s0)
-        self.k = self.t = self.kx = self.obj = np.array([])
+        self.score_of = objective if callable(objective) else OBJECTIVES[objective]
+        self.bank, _ = tuning_batch.search_bank([({"axis": blocks}, limits)])
+        self.at0 = AxisPieces.on(blocks, np.array([self.w0]))
+        self.evaluations = 0
 
     def objective(self, kvp, tn_, kxp):
         """The objective at ``omega0`` for broadcast arrays of gains (:data:`OBJECTIVES`)."""
-        v = speed_stage(self.b, self.pre0, self.s0, np.asarray(kvp), np.asarray(tn_))[2]
-        return self.score(position_stage(self.b, self.pre0, v, kxp)[1][..., 0])
+        s0 = np.array([1j * self.w0])
+        pre0 = self.b.precompute(s0)
+        v = speed_stage(self.b, pre0, s0, np.asarray(kvp), np.asarray(tn_))[2]
+        return self.score_of(position_stage(self.b, pre0, v, kxp)[1][..., 0])
 
-    def add(self, kvp, tn_):
-        ev = self.ev
-        ok, _, _ = ev.speed_ok(kvp, tn_)
-        kvp, tn_ = np.asarray(kvp)[ok], np.asarray(tn_)[ok]
-        if self.k.size:
-            seen = set(zip(self.k.tolist(), self.t.tolist(), strict=True))
-            new = np.array(
-                [(a, b) not in seen for a, b in zip(kvp.tolist(), tn_.tolist(), strict=True)], bool
-            )
-            kvp, tn_ = kvp[new], tn_[new]
-        if kvp.size == 0:
-            return
-        v = ev.speed_v(kvp, tn_)
-        lim = ev.kxp_limit(v)
-        good = np.isfinite(lim)
-        kvp, tn_, lim, v = kvp[good], tn_[good], lim[good], v[good]
-        if kvp.size == 0:
-            return
-        kx = (lim[:, None] * KXP_FRACTIONS[None, :]).astype(np.float32)
-        feas, fc, _ = ev.position_v(v[:, None, :], kx)
-        obj = self.objective(kvp[:, None], tn_[:, None], kx)
-        # only loops that follow omega0 (cut-off above it: |T| > -3 dB, lag < 180 deg)
-        obj = np.where(feas & (fc >= self.w0 / (2 * np.pi)), obj, np.inf)
-        j = np.argmin(obj, axis=1)
-        rows = np.arange(kvp.size)
-        self.k, self.t = np.r_[self.k, kvp], np.r_[self.t, tn_]
-        self.kx = np.r_[self.kx, kx[rows, j].astype(float)]
-        self.obj = np.r_[self.obj, obj[rows, j]]
+    def score(self, kvp, tn_):
+        """Per candidate the best objective over its feasible kxp whose cut-off lies above
+        ``omega0`` (it follows the eccentric), and that kxp: ``(inf, NaN)`` where none."""
+        n = np.size(kvp)
+        best, kbest = np.full(n, np.inf), np.full(n, np.nan)
+        ok = np.isfinite(kvp)
+        if not ok.any():
+            return best, kbest
+        idx = np.flatnonzero(ok)
+        self.evaluations += idx.size
+        gl = self.bank.rows(np.zeros(idx.size, int), kvp[idx], tn_[idx])
+        _, g0, h0 = self.at0.loops(kvp[idx], tn_[idx])
+        r, lo, hi = gl.interval_list()
+        if not r.size:
+            return best, kbest
+        f0 = self.w0 / (2 * np.pi)
+        a, b = np.log(lo) + 1e-5, np.log(hi) - 1e-5
+        t = np.linspace(0.0, 1.0, KXP_SAMPLES)
+        fb, xb = np.full(r.size, np.inf), a.copy()
+        for _ in range(KXP_ROUNDS):
+            lk = a[:, None] + t * (b - a)[:, None]
+            k = np.exp(lk)
+            fc = gl.cutoff(np.repeat(r, KXP_SAMPLES), k.ravel()).reshape(k.shape)
+            resp = k * h0[r, 0][:, None] / (1.0 + k * g0[r, 0][:, None])
+            obj = np.where(np.isfinite(fc) & (fc >= f0), self.score_of(resp), np.inf)
+            j = np.argmin(obj, axis=1)
+            i = np.arange(r.size)
+            up = obj[i, j] < fb
+            fb, xb = np.where(up, obj[i, j], fb), np.where(up, lk[i, j], xb)
+            step = (b - a) / (KXP_SAMPLES - 1)
+            a, b = np.maximum(a, xb - step), np.minimum(b, xb + step)
+        order = np.lexsort((fb, r))
+        r, fb, xb = r[order], fb[order], xb[order]
+        first = np.r_[True, r[1:] != r[:-1]]
+        best[idx[r[first]]] = fb[first]
+        kbest[idx[r[first]]] = np.where(np.isfinite(fb[first]), np.exp(xb[first]), np.nan)
+        return best, kbest
 
-    def refine(self):
-        for top, step in REFINEMENT:
-            picks = [i for i in np.argsort(self.obj)[:top] if np.isfinite(self.obj[i])]
-            if not picks:
-                return
-            grids = [tn.local_grid(self.k[i], self.t[i], step, step, n=3) for i in picks]
-            self.add(np.concatenate([g[0] for g in grids]), np.concatenate([g[1] for g in grids]))
+    def search(self):
+        """The pool, then a compass in (place in the feasible kvp interval, ln Tn) from the
+        best few: ``(kvp, tn, kxp, objective)`` of every candidate kept, best first."""
+        bank = self.bank
+        _, kvp, tn_, lo, hi = speed.coarse_pool(bank, np.array([0]))
+        obj, kx = self.score(kvp, tn_)
+        kept = [(kvp, tn_, kx, obj)]
+        seeds = [i for i in np.argsort(obj, kind="stable")[:SEEDS] if np.isfinite(obj[i])]
+        if seeds:
+            s_kvp, s_tn, s_lo, s_hi = kvp[seeds], tn_[seeds], lo[seeds], hi[seeds]
+            s_u, s_obj = speed.place(s_lo, s_hi, s_kvp), obj[seeds]
+            hu, ht = 0.25, 0.4
+            moves = np.array([[1, 0], [-1, 0], [2, 0], [-2, 0], [0, 1], [0, -1], [0, 2], [0, -2]], float)
+            lt_box = np.log(bank.tn_box[0])
+            for _ in range(LEVELS):
+                u = np.clip(s_u[:, None] + hu * moves[:, 0], 0.0, 1.0)
+                ltn = np.clip(np.log(s_tn)[:, None] + ht * moves[:, 1], *lt_box)
+                m_lo = np.repeat(s_lo[:, None], moves.shape[0], axis=1)
+                m_hi = np.repeat(s_hi[:, None], moves.shape[0], axis=1)
+                tm = moves[:, 1] != 0
+                near = np.repeat(s_kvp[:, None], int(tm.sum()), axis=1)
+                nl, nh = speed.pick(
+                    speed.intervals(bank, np.zeros(near.size, int), np.exp(ltn[:, tm]).ravel()),
+                    near.size,
+                    near.ravel(),
+                )
+                m_lo[:, tm], m_hi[:, tm] = nl.reshape(near.shape), nh.reshape(near.shape)
+                m_kvp = speed.kvp_at(m_lo, m_hi, u)
+                m_obj, m_kx = self.score(m_kvp.ravel(), np.exp(ltn).ravel())
+                kept.append((m_kvp.ravel(), np.exp(ltn).ravel(), m_kx, m_obj))
+                m_obj = m_obj.reshape(u.shape)
+                j = np.argmin(m_obj, axis=1)
+                i = np.arange(j.size)
+                up = m_obj[i, j] < s_obj
+                s_u, s_tn = np.where(up, u[i, j], s_u), np.where(up, np.exp(ltn[i, j]), s_tn)
+                s_lo, s_hi = np.where(up, m_lo[i, j], s_lo), np.where(up, m_hi[i, j], s_hi)
+                s_kvp, s_obj = speed.kvp_at(s_lo, s_hi, s_u), np.where(up, m_obj[i, j], s_obj)
+                hu, ht = hu * 0.45, ht * 0.45
+        k, t, x, o = (np.concatenate(c) for c in zip(*kept, strict=True))
+        order = np.argsort(o, kind="stable")
+        return k[order], t[order], x[order], o[order]
 
 
 def tune_for_tracking(
@@ -496,13 +546,13 @@ def tune_for_tracking(
 
     Notes
     -----
-    The speed-loop grid of :mod:`slides.stages.tuning` (kvp from the rigid-body
-    crossover, Tn 0.3-30 ms) is scanned; for each candidate within the speed-loop
-    margins the largest kxp within the position-loop margins and the peak limit is
-    found by the tuner's bracketing search, and the objective is evaluated at
-    ``KXP_FRACTIONS`` of it (a higher kxp is not always better at ``omega0``: the
-    closed-loop peak and phase move). Local 3 x 3 grids refine the best candidates
-    (``REFINEMENT``). The best few are verified on the dense grid with a Nyquist
+    The tuner's machinery (:mod:`slides.stages.tuning`): the speed loops that meet the
+    speed-loop margins at each Tn in closed form, sampled over the admissible box; for
+    each, the feasible kxp of the position-loop margins and the peak limit in closed form,
+    and the objective at ``omega0`` (closed form in kxp: ``T = kxp h / (1 + kxp g)``)
+    minimised over them among the kxp whose cut-off lies above ``omega0`` (a higher kxp is
+    not always better at ``omega0``: the closed-loop peak and phase move). A compass
+    refines the best few. The best are verified on the dense grid with a Nyquist
     verdict and every limit re-checked (``closed_loop``), kxp backed off 2 % at a time.
     """
     if not (np.isfinite(omega0) and omega0 > 0):
@@ -512,24 +562,21 @@ def tune_for_tracking(
             f"expected one of {', '.join(OBJECTIVES)}, got {objective!r}", field="objective"
         )
     search = _TrackingSearch(blocks, limits, omega0, objective)
-    j = tn.rigid_inertia(blocks)
-    k0, t0 = tn.speed_grid(j, 1.0 / blocks.speed_period)
-    search.add(k0, t0)
-    search.refine()
-    if not np.isfinite(search.obj).any():
+    kvp, tn_, kx, obj = search.search()
+    if not np.isfinite(obj).any():
         raise TuningError("no gains meet the robustness limits", field="tuning")
-    for i in np.argsort(search.obj)[:8]:
-        if not np.isfinite(search.obj[i]):
+    for i in range(min(8, obj.size)):
+        if not np.isfinite(obj[i]):
             break
-        for f in tn.BACKOFF:
-            g = Gains(kxp=float(search.kx[i]) * f, kvp=float(search.k[i]), tn=float(search.t[i]))
+        for f in BACKOFF:
+            g = Gains(kxp=float(kx[i]) * f, kvp=float(kvp[i]), tn=float(tn_[i]))
             sv, sp = verify_stability(blocks, g.kvp, g.tn, g.kxp)
             if not (sv and sp):
                 break
             cl = closed_loop(blocks, g, verified=(sv, sp))
-            if tn.within_limits(cl, limits):
-                obj = float(search.objective(g.kvp, g.tn, g.kxp)[()])
-                return TrackingTuning(g, float(omega0), obj, cl, search.ev.n)
+            if within_limits(cl, limits):
+                value = float(search.objective(g.kvp, g.tn, g.kxp)[()])
+                return TrackingTuning(g, float(omega0), value, cl, search.evaluations)
     raise TuningError(
         "no candidate passed the Nyquist check and the limits on the dense grid", field="tuning"
     )

@@ -59,7 +59,7 @@ def explain_text(ex: Explanation, *, top: int = TEXT_TOP) -> str:
         if not s.smooth:
             flags.append("not smooth")
         if not s.resolved:
-            flags.append("within the tuner's resolution")
+            flags.append("within the tuner's numerical tolerance")
         flag = f"  [{', '.join(flags)}]" if flags else ""
         lines.append(
             f"  {s.field:44s} {_si(s.value, s.unit):>16s} {s.elasticity:>+10.3f} "

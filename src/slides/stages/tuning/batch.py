@@ -20,7 +20,7 @@ from slides.stages.closed_loop import closed_loop, default_omega
 from slides.stages.tuning import search, shared
 from slides.stages.tuning.bank import Bank
 from slides.stages.tuning.grid import AxisPieces, search_grid
-from slides.stages.tuning.polish import Group, polish
+from slides.stages.tuning.polish import Group, Polished, polish
 from slides.stages.tuning.problem import AxisTuning, MachineTuning
 from slides.stages.tuning.speed import coarse_pool
 
@@ -36,6 +36,8 @@ MAX_BATCH = 256
 REACH = 1e-9
 #: the rise of kxp that tells which axis limits it (:func:`_set_limiting`)
 RISE = 1e-3
+#: pool rows refined per axis for its largest kxp (:func:`max_kxp`)
+MAX_KXP_SEEDS = 4
 
 
 def batch_size(memory_budget: int = MEMORY_BUDGET) -> int:
@@ -170,8 +172,8 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
         if lim.shared_kxp and len(d) > 1 and all(own_ok[a] for _, a in d)
     ]
     plans = _shared_search(bank, designs, shared_designs, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta)
-    # 4. the dense polish: own optima and the joint designs, then the own-limited ones at
-    # their weakest axis's polished kxp
+    # 4. the dense polish: own optima and the joint designs (kxp free), then every axis of
+    # a design at its design's polished kxp (the own-limited ones at their weakest axis's)
     slot = {a: (machines[i][0][n], machines[i][1]) for i, d in enumerate(designs) for n, a in d}
     groups = [Group([slot[a]], own_tn[[a]], own_kvp[[a]]) for a in own_axes]
     joint_ids = [i for i in shared_designs if plans[i]["kind"] == "joint"]
@@ -180,29 +182,17 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
         groups.append(Group([slot[a] for _, a in designs[i]], p["tn"], p["kvp"]))
     done = polish(groups, memory_budget) if groups else []
     own_dense = dict(zip(own_axes.tolist(), done[: own_axes.size], strict=True))
-    dense = dict(zip(joint_ids, done[own_axes.size :], strict=True))
-    limited = [i for i in shared_designs if plans[i]["kind"] == "own" and own_dense[plans[i]["weak"]].cutoff_hz is not None]
-    groups = []
-    for i in limited:
-        p = plans[i]
-        k = own_dense[p["weak"]].gains[0].kxp
-        others = [q for q in range(len(designs[i])) if q != p["w"]]
-        groups.append(
-            Group([slot[designs[i][q][1]] for q in others], p["tn"][others], p["kvp"][others], kfix=k)
-        )
-    fixed = dict(zip(limited, polish(groups, memory_budget) if groups else [], strict=True))
-    # an own-limited design whose other axes fall short of the weakest on the dense grid
-    retry = []
-    for i in limited:
-        p, f = plans[i], fixed[i]
-        weak = own_dense[p["weak"]].cutoff_hz
-        if f.cutoff_hz is None or f.cutoff_hz < weak * (1.0 - REACH):
-            retry.append(i)
+    joint_dense = dict(zip(joint_ids, done[own_axes.size :], strict=True))
+    fixed = _fixed_polish(designs, plans, shared_designs, own_dense, joint_dense, slot, memory_budget)
+    # an own-limited design whose other axes fall short of the weakest on the dense grid:
+    # its axes together after all
+    retry = [i for i in shared_designs if plans[i]["kind"] == "own" and not _reaches(plans[i], fixed.get(i), own_dense)]
     if retry:
         groups = [Group([slot[a] for _, a in designs[i]], plans[i]["tn"], plans[i]["kvp"]) for i in retry]
         for i, r in zip(retry, polish(groups, memory_budget), strict=True):
-            dense[i] = r
+            joint_dense[i] = r
             plans[i]["kind"] = "joint"
+        fixed.update(_fixed_polish(designs, plans, retry, own_dense, joint_dense, slot, memory_budget))
     # 5. the results
     out = []
     for i, (d, (blocks, lim)) in enumerate(zip(designs, machines, strict=True)):
@@ -220,16 +210,18 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
             continue
         p = plans[i]
         names = [n for n, _ in d]
-        if p["kind"] == "own":
-            w, f = p["w"], fixed[i]
-            others = iter(range(len(names) - 1))
-            axes = {
-                n: own[n] if q == w else _from_polished(f, next(others), base[n] + p["rows"][q], lim)
-                for q, n in enumerate(names)
-            }
+        f = fixed.get(i)
+        if f is None:
+            axes = {n: AxisTuning(None, None, None, NOT_VERIFIED, base[n] + p["rows"][q]) for q, n in enumerate(names)}
         else:
-            r = dense[i]
-            axes = {n: _from_polished(r, q, base[n] + p["rows"][q], lim) for q, n in enumerate(names)}
+            slots = iter(range(len(f.gains)))
+            axes = {}
+            for q, n in enumerate(names):
+                if p["kind"] == "own" and q == p["w"]:
+                    axes[n] = own[n]
+                else:
+                    extra = joint_dense[i].rows[q] if p["kind"] == "joint" else 0
+                    axes[n] = _from_polished(f, next(slots), base[n] + p["rows"][q] + extra, lim)
         if any(t.gains is None for t in axes.values()):
             n = next(n for n, t in axes.items() if t.gains is None)
             out.append(MachineTuning(axes, own, usable, None, n, f"axis {n}: {axes[n].reason}"))
@@ -270,6 +262,56 @@ def _set_limiting(out, machines, memory_budget):
         t = out[i]
         out[i] = MachineTuning(t.axes, t.own, t.usable, t.shared_kxp, name, t.reason)
     return out
+
+
+def _fixed_polish(designs, plans, ids, own_dense, joint_dense, slot, memory_budget):
+    """Every axis of the designs ``ids`` refined on the dense grid at the design's kxp (the
+    weakest axis's own one if own-limited: that axis is its own optimum): each axis alone
+    at that kxp, for its own best cut-off there (issue 20 item 5). Returns per design a
+    :class:`Polished` of its refined axes in order (None if one fails the check)."""
+    groups, owners = [], []
+    for i in ids:
+        p = plans[i]
+        n = len(designs[i])
+        if p["kind"] == "own":
+            weak = own_dense[p["weak"]]
+            if weak.cutoff_hz is None:
+                continue
+            k, qs = weak.gains[0].kxp, [q for q in range(n) if q != p["w"]]
+            tn, kvp = p["tn"][qs], p["kvp"][qs]
+        else:
+            j = joint_dense[i]
+            if j.cutoff_hz is None:
+                continue
+            k, qs = j.gains[0].kxp, list(range(n))
+            tn = np.array([g.tn for g in j.gains])
+            kvp = np.array([g.kvp for g in j.gains])
+        for q, t, v in zip(qs, tn, kvp, strict=True):
+            groups.append(Group([slot[designs[i][q][1]]], np.array([t]), np.array([v]), kfix=k))
+            owners.append(i)
+    out = {}
+    for i, r in zip(owners, polish(groups, memory_budget) if groups else [], strict=True):
+        out.setdefault(i, []).append(r)
+    # one Polished per design, its slots in order
+    joined = {}
+    for i, parts in out.items():
+        if any(r.cutoff_hz is None for r in parts):
+            joined[i] = None
+            continue
+        joined[i] = Polished(
+            [r.gains[0] for r in parts],
+            [r.closed[0] for r in parts],
+            min(r.cutoff_hz for r in parts),
+            [r.rows[0] for r in parts],
+            [r.kup[0] for r in parts],
+        )
+    return joined
+
+
+def _reaches(plan, fixed, own_dense) -> bool:
+    """The other axes of an own-limited design reach its weakest axis's own cut-off."""
+    weak = own_dense[plan["weak"]].cutoff_hz
+    return weak is not None and fixed is not None and fixed.cutoff_hz >= weak * (1.0 - REACH)
 
 
 def _pad(x, ns):
@@ -337,7 +379,7 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
             starts_kvp.append(np.r_[cand[1], np.full(ns - axes.size, np.nan)])
             owner.append(i)
     st = search.start(bank, np.array(starts_axm), np.array(starts_tn), np.array(starts_kvp))
-    st, fc, _, rows = search.compass(bank, st)
+    st, fc, kbest, rows = search.compass(bank, st)
     best = {}
     for r, i in enumerate(owner):
         if i not in best or fc[r] > best[i][0]:
@@ -347,9 +389,20 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
         fc_i, r = best.get(i, (-np.inf, None))
         p = plans[i]
         if r is not None and np.isfinite(fc_i):
-            p["tn"], p["kvp"] = st.tn[r, :n], st.kvp[r, :n]
+            p["tn"], p["kvp"], p["k"] = st.tn[r, :n], st.kvp[r, :n], kbest[r]
         total = sum(int(rows[rr, :n].sum()) for rr, o in enumerate(owner) if o == i)
         p["rows"] = [pr + total // n for pr in p["rows"]]
+    # 3. each axis of a joint design refined alone at the design's kxp
+    fx = [(i, q) for i in joint if np.isfinite(plans[i].get("k", np.nan)) for q in range(len(designs[i]))]
+    if fx:
+        axm = np.full((len(fx), ns), -1)
+        axm[:, 0] = [designs[i][q][1] for i, q in fx]
+        tn0 = _pad([plans[i]["tn"][q] for i, q in fx], ns)
+        kvp0 = _pad([plans[i]["kvp"][q] for i, q in fx], ns)
+        st, _, _, rows = search.compass(bank, search.start(bank, axm, tn0, kvp0), kfix=np.array([plans[i]["k"] for i, _ in fx]))
+        for r, (i, q) in enumerate(fx):
+            plans[i]["tn"][q], plans[i]["kvp"][q] = st.tn[r, 0], st.kvp[r, 0]
+            plans[i]["rows"][q] += int(rows[r, 0])
     return plans
 
 
@@ -418,6 +471,50 @@ def _at_kxp(axes, memory_budget) -> list[AxisTuning]:
         groups = [Group([(axes[i][0], axes[i][1])], st.tn[r], st.kvp[r], kfix=k[i]) for r, i in enumerate(idx)]
         for r, (i, p) in enumerate(zip(idx, polish(groups, memory_budget), strict=True)):
             out[i] = _from_polished(p, 0, pool_rows[which[i]] + rows[r, 0], axes[i][1])
+    return out
+
+
+def max_kxp(axes, *, memory_budget: int = MEMORY_BUDGET) -> list:
+    """The largest kxp at which each axis ``(blocks, limits)`` meets every limit with some
+    speed loop, verified on the dense grid (None: none): what an axis allows another
+    that shares its kxp (thesis §4.1.1, "the maximum value for the proportional gain in
+    the position control ... is limited in the z-axis"). The speed loop is searched for
+    it (the compass on the largest admissible kxp instead of the cut-off)."""
+    axes = list(axes)
+    bank, designs = search_bank([({"axis": b}, lim) for b, lim in axes], memory_budget)
+    which = np.array([d[0][1] for d in designs])
+    ax, kvp, tn, _, _ = coarse_pool(bank, np.arange(len(bank)))
+    out: list = [None] * len(axes)
+    if not ax.size:
+        return out
+    gl = bank.rows(ax, kvp, tn)
+    valid = np.arange(gl.iv_hi.shape[1]) < gl.iv_count[:, None]
+    top = np.max(np.where(valid, gl.iv_hi, -np.inf), axis=1)
+    # the pool's best few per axis (the largest kxp has several local maxima in the
+    # speed loop), each refined; the best of them polished
+    seeds = []
+    for a in range(len(bank)):
+        r = np.flatnonzero((ax == a) & np.isfinite(top))
+        seeds += [(a, i) for i in r[np.argsort(-top[r], kind="stable")][:MAX_KXP_SEEDS]]
+    if not seeds:
+        return out
+    sa = np.array([a for a, _ in seeds])
+    sr = np.array([i for _, i in seeds])
+    st = search.start(bank, sa[:, None], tn[sr][:, None], kvp[sr][:, None])
+    st, found, _, _ = search.compass(bank, st, kfix="max")
+    pick = {}
+    for r, a in enumerate(sa):
+        if a not in pick or found[r] > found[pick[a]]:
+            pick[a] = r
+    axes_ok = np.array(sorted(pick))
+    st_rows = np.array([pick[a] for a in axes_ok])
+    slot = {a: (b, lim) for (b, lim), a in zip(axes, which, strict=True)}
+    groups = [Group([slot[a]], st.tn[r], st.kvp[r], kfix="max") for r, a in zip(st_rows, axes_ok, strict=True)]
+    done = dict(zip(axes_ok.tolist(), polish(groups, memory_budget), strict=True))
+    for i, a in enumerate(which):
+        p = done.get(int(a))
+        if p is not None and p.cutoff_hz is not None:
+            out[i] = p.gains[0].kxp
     return out
 
 

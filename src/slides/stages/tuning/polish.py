@@ -38,12 +38,13 @@ BACKOFF = (0.98, 0.95, 0.9)
 @dataclass
 class Group:
     """Axes that share one kxp: ``slots`` their ``(blocks, limits)``, the search's speed
-    loops ``tn``/``kvp`` per slot, ``kfix`` a fixed kxp (None: free)."""
+    loops ``tn``/``kvp`` per slot, ``kfix`` a fixed kxp (None: free; ``"max"``: the
+    largest admissible kxp, for every group of the call)."""
 
     slots: list
     tn: np.ndarray
     kvp: np.ndarray
-    kfix: float | None = None
+    kfix: float | str | None = None
 
 
 @dataclass(frozen=True)
@@ -94,7 +95,10 @@ def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
                 pieces.append(AxisPieces.on(b, default_omega(b)))
                 tunings.append(lim.model_copy(update={"max_peak_db": peak[(i, q)]}))
         bank = Bank(pieces, tunings, memory_budget)
-        kfix = np.array([np.nan if groups[i].kfix is None else groups[i].kfix for i in todo])
+        if any(isinstance(groups[i].kfix, str) for i in todo):  # the largest kxp: all alike
+            kfix = groups[todo[0]].kfix
+        else:
+            kfix = np.array([np.nan if groups[i].kfix is None else groups[i].kfix for i in todo])
         state = search.start(bank, axm, tn[todo], kvp[todo])
         state, best, kbest, built = search.compass(bank, state, kfix=kfix, levels=LEVELS, step=STEP)
         again = []

@@ -55,11 +55,18 @@ class State:
 
     def score(self, kfix=None, **kw):
         """(best smallest cut-off, its kxp) per group: over kxp, or at ``kfix`` where
-        that is finite."""
+        that is finite; with ``kfix`` the string ``"max"``, (the largest kxp every slot
+        admits, that kxp)."""
         return _score(self.limits, self.idx, kfix, **kw)
 
 
 def _score(gl, idx, kfix, **kw):
+    if isinstance(kfix, str):  # the largest admissible kxp of the group's speed loops
+        valid = np.arange(gl.iv_hi.shape[1]) < gl.iv_count[:, None]
+        ends = np.max(np.where(valid, gl.iv_hi, -np.inf), axis=1)
+        top = np.min(np.vstack([ends[i] for i in idx]), axis=0)
+        top = np.where(np.isfinite(top), top, -np.inf)
+        return top, np.where(np.isfinite(top), top * np.exp(-speed.INSIDE), np.nan)
     best, k = max_min(gl, idx, *bracket(gl, idx), **kw)
     if kfix is None:
         return best, k
@@ -87,13 +94,15 @@ def start(bank: Bank, axm: np.ndarray, tn: np.ndarray, kvp: np.ndarray) -> State
 
 
 def compass(bank: Bank, state: State, *, kfix=None, levels: int = LEVELS, step: float = 1.0):
-    """Refine every group's state (``kfix``: a fixed kxp per group, NaN for free);
+    """Refine every group's state (``kfix``: a fixed kxp per group, NaN for free, or
+    ``"max"`` for the largest admissible kxp);
     returns ``(state, best smallest cut-off, its kxp, rows)``, the state's limits over
     the whole box; ``rows`` (groups, slots) the candidate speed loops evaluated."""
     ng, ns = state.axm.shape
     m = MOVES.shape[0]
     gi = np.arange(ng)
-    kfix = None if kfix is None else np.asarray(kfix, float)
+    if kfix is not None and not isinstance(kfix, str):
+        kfix = np.asarray(kfix, float)
     best, kbest = state.score(kfix, **FINAL_SCORE)
     hu, ht = STEP_U * step, STEP_TN * step
     ltn_lo = np.log(bank.tn_box[state.axm, 0])[..., None]
@@ -130,7 +139,7 @@ def compass(bank: Bank, state: State, *, kfix=None, levels: int = LEVELS, step: 
         single = np.full((ng, ns), -np.inf)
         jbest = np.zeros((ng, ns), int)
         cur = state.idx
-        krep = None if kfix is None else np.repeat(kfix, m)
+        krep = kfix if kfix is None or isinstance(kfix, str) else np.repeat(kfix, m)
         for q in range(ns):
             if not used[:, q].any():
                 continue
