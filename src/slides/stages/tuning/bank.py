@@ -48,11 +48,12 @@ class Bank:
         #: the dense grid, so that the speed loop's feasible kvp is the dense grid's)
         speed = pieces if speed is None else speed
         self.speed_pieces = speed
-        self.speed_w = stack("w", complex, speed)
+        self.speed_w = stack("w", complex, speed)  # double: the speed limits bind exactly
         self.speed_apm = stack("apm", complex, speed)
         self.pieces = pieces
         self.npts = n
         self.omega = stack("omega", float)
+        self.log_omega = np.log(self.omega)
         self.w, self.apm, self.aps = stack("w"), stack("apm"), stack("aps")
         self.g_hold, self.h_hold = stack("g_hold"), stack("h_hold")
         self.tv = np.array([p.speed_period for p in pieces])
@@ -75,7 +76,9 @@ class Bank:
         feasible one) gets no admissible kxp."""
         bad = ~(np.isfinite(kvp) & np.isfinite(tn))
         kvp, tn = np.where(bad, 1.0, kvp), np.where(bad, 1.0, tn)
-        c = kvp[:, None] * (1.0 + (self.tv[ax] / tn)[:, None] * self.w[ax])
+        real = self.w.real.dtype  # the loops' precision throughout
+        rho = (self.tv[ax] / tn).astype(real)[:, None]
+        c = kvp.astype(real)[:, None] * (1.0 + rho * self.w[ax])
         one = 1.0 + c * self.apm[ax]
         v = c * self.aps[ax]
         v *= one.conj()
@@ -86,7 +89,9 @@ class Bank:
             kmin, kmax = np.maximum(kmin, window[0]), np.minimum(kmax, window[1])
         kmax = np.where(bad, 0.0, kmax)
         np.add.at(self.evaluations, ax[~bad], 1)
-        return GainLimits(v * self.g_hold[ax], v * self.h_hold[ax], self.omega[ax], lim, kmin, kmax)
+        return GainLimits(
+            v * self.g_hold[ax], v * self.h_hold[ax], self.log_omega, lim, kmin, kmax, grid=ax
+        )
 
     def passes(self, ax, kvp, tn, window=None):
         """``(rows, GainLimits)`` per chunk of the candidate rows; ``window``: ``(lo,

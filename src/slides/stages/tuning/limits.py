@@ -37,9 +37,11 @@ import numpy as np
 TINY = np.finfo(float).tiny
 #: |T|^2 at the -3 dB criterion of :func:`slides.stages.closed_loop.cutoff_frequency`
 M2_3DB = 10.0 ** (-0.3)
-#: a feasible interval narrower than this (relative) is a point where two forbidden
-#: intervals of neighbouring grid intervals touch: not an interval
-NARROW = 1e-9
+#: a feasible interval narrower than this (relative) is not one: two forbidden intervals
+#: of neighbouring grid intervals touching at a point, or a sliver the rounding of
+#: single precision opens at a limit; a gain is kept 1e-5 (ln) inside each end
+#: (:data:`slides.stages.tuning.speed.INSIDE`), so an interval must be wider than twice that
+NARROW = 4e-5
 
 
 # --- small vectorised pieces ---------------------------------------------------------------
@@ -216,7 +218,7 @@ def complement(n: int, kmin, kmax, bands) -> tuple[np.ndarray, np.ndarray, np.nd
 
     The bands are sorted and merged by a running maximum of their ends within a row;
     a gap narrower than :data:`NARROW` (two bands of neighbouring grid intervals that
-    touch at a grid point) is not an interval.
+    touch at a grid point, or a sliver of rounding) is not an interval.
     """
     r, s, e = bands
     keep = (s < kmax[r]) & (e > kmin[r])
@@ -304,7 +306,7 @@ def _padded(n: int, rows, *cols, fill):
 
 #: per-row arrays of a GainLimits (first axis: the row), and their pad values
 _ROW_FIELDS = {
-    "g": None, "h": None, "log_omega": None, "kmin": None, "kup": None,
+    "g": None, "h": None, "grid": None, "kmin": None, "kup": None,
     "kmax_admissible": None, "k_gain_margin": None, "k_peak": None,
     "iv_count": None, "iv_lo": np.inf, "iv_hi": -np.inf,
     "low": None, "high": None,
@@ -321,7 +323,9 @@ class GainLimits:
         Open loop and closed-loop numerator per unit gain (``L = k g``, ``T = k h / (1 +
         k g)``) on the grid ``omega``.
     omega : ndarray, shape (points,) or (rows, points)
-        Grid [rad/s], ascending (a row padded by repeating its last point reads the same).
+        Grid [rad/s], ascending (a row padded by repeating its last point reads the same);
+        with ``grid``, a table of ``ln omega`` rows instead, and ``grid[row]`` the one
+        each loop reads (the axes of a bank share theirs).
     limits : slides.model.design.Tuning or RowLimits
         Position-loop phase margin, gain margin and peak (one per row with
         :class:`RowLimits`).
@@ -339,11 +343,17 @@ class GainLimits:
     (:meth:`concat`) without computing them again.
     """
 
-    def __init__(self, g, h, omega, limits, kmin, kmax):
+    def __init__(self, g, h, omega, limits, kmin, kmax, *, grid=None):
         n, npts = g.shape
         self.n, self.npts = n, npts
         self.g, self.h = g, h
-        self.log_omega = np.broadcast_to(np.log(omega), (n, npts))
+        if grid is None:  # omega: one grid, or one per row
+            table = np.log(np.atleast_2d(np.asarray(omega, float)))
+            grid = np.arange(n) if table.shape[0] == n and n > 1 else np.zeros(n, np.int64)
+        else:  # omega: a table of ln(grid) rows, ``grid`` the row each loop reads
+            table = omega
+        #: ln omega of each loop's grid: ``log_grids[grid[row]]``
+        self.log_grids, self.grid = table, np.asarray(grid)
         kmin = np.broadcast_to(np.asarray(kmin, float), (n,)).copy()
         kmax = np.broadcast_to(np.asarray(kmax, float), (n,)).copy()
         self.kmin = kmin
@@ -376,6 +386,7 @@ class GainLimits:
         for name in _ROW_FIELDS:
             setattr(out, name, getattr(self, name)[idx])
         out.n, out.npts, out.bands, out._keys = idx.size, self.npts, None, None
+        out.log_grids = self.log_grids
         return out
 
     @staticmethod
@@ -395,6 +406,9 @@ class GainLimits:
             setattr(out, name, np.concatenate(arrays))
         out.n = sum(p.n for p in parts)
         out.npts, out.bands, out._keys = parts[0].npts, None, None
+        if any(p.log_grids is not parts[0].log_grids for p in parts):
+            raise ValueError("only rows on the same grid table are joined")
+        out.log_grids = parts[0].log_grids
         return out
 
     # --- the cut-off ----------------------------------------------------------------------
@@ -539,7 +553,8 @@ class GainLimits:
             fm = np.where(m1 < -3.0, (m0 + 3.0) / (m0 - m1), np.inf)
             fp = np.where(p1 < -np.pi, (p0 + np.pi) / (p0 - p1), np.inf)
         f = np.clip(np.minimum(fm, fp), 0.0, 1.0)
-        w0, w1 = self.log_omega[row, i0], self.log_omega[row, i1]
+        gr = self.grid[row]
+        w0, w1 = self.log_grids[gr, i0], self.log_grids[gr, i1]
         return np.where(has, np.exp(w0 + f * (w1 - w0)) / (2.0 * np.pi), np.nan)
 
     def score(self, row, k) -> np.ndarray:

@@ -29,7 +29,7 @@ from slides.stages.tuning.grid import AxisPieces
 from slides.stages.tuning.problem import within_limits
 
 #: the polish's compass: levels and the scale of its first steps (of the search's)
-LEVELS, STEP = 4, 0.06
+LEVELS, STEP = 2, 0.06
 #: polish rounds for the peak's parabola; kxp factors tried when a loop fails the check
 ROUNDS = 3
 BACKOFF = (0.98, 0.95, 0.9)
@@ -94,7 +94,7 @@ def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
                 axm[r, q] = len(pieces)
                 pieces.append(AxisPieces.on(b, default_omega(b)))
                 tunings.append(lim.model_copy(update={"max_peak_db": peak[(i, q)]}))
-        bank = Bank(pieces, tunings, memory_budget)
+        bank = Bank(pieces, tunings, memory_budget, dtype=complex)
         if any(isinstance(groups[i].kfix, str) for i in todo):  # the largest kxp: all alike
             kfix = groups[todo[0]].kfix
         else:
@@ -109,7 +109,7 @@ def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
             rows[i, :n] += built[r, :n]
             kup[i] = kup_all[r, :n].tolist()
             tn[i, :n], kvp[i, :n] = state.tn[r, :n], state.kvp[r, :n]
-            if not np.isfinite(kbest[r]):
+            if not (np.isfinite(best[r]) and np.isfinite(kbest[r]) and np.isfinite(state.kvp[r, :n]).all()):
                 out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
                 continue
             res = _checked(g, kbest[r], state.kvp[r, :n], state.tn[r, :n])

@@ -28,6 +28,8 @@ MOVES = np.array([[1, 0], [-1, 0], [2, 0], [-2, 0], [0, 1], [0, -1], [0, 2], [0,
 #: kxp samples and rounds of a move's score, and of the final score
 MOVE_SCORE = {"samples": 12, "rounds": 2}
 FINAL_SCORE = {"samples": 24, "rounds": 5}
+#: the Tn steps [ln] a start tries, both ways, when its Tn has no feasible kvp
+RESCUE_STEPS = (0.005, 0.01, 0.02, 0.04, 0.08, 0.16)
 #: a move's kxp is looked for within this factor of the state's (its limits are built
 #: for that window only: a small step moves the best kxp a little)
 WINDOW = 1.4
@@ -82,9 +84,27 @@ def start(bank: Bank, axm: np.ndarray, tn: np.ndarray, kvp: np.ndarray) -> State
     0. A kvp outside the feasible intervals at its Tn starts at the nearest end."""
     used = axm >= 0
     axm = np.where(used, axm, axm[:, :1])
-    tn = np.where(used, tn, tn[:, :1])
+    tn = np.where(used, tn, tn[:, :1]).astype(float)
     kvp = np.where(used, kvp, kvp[:, :1])
     lo, hi = speed.pick(speed.intervals(bank, axm.ravel(), tn.ravel()), axm.size, kvp.ravel())
+    # a Tn with no feasible kvp on this grid (the search grid's rounding at the start of the
+    # feasible range): the nearest Tn that has one, within RESCUE of it
+    lost = np.flatnonzero(~np.isfinite(lo) & used.ravel() & np.isfinite(tn.ravel()))
+    flat_tn = tn.ravel()
+    for step in RESCUE_STEPS:
+        if not lost.size:
+            break
+        for sign in (1.0, -1.0):
+            t_try = np.clip(
+                flat_tn[lost] * np.exp(sign * step), bank.tn_box[axm.ravel()[lost], 0], bank.tn_box[axm.ravel()[lost], 1]
+            )
+            l2, h2 = speed.pick(speed.intervals(bank, axm.ravel()[lost], t_try), lost.size, kvp.ravel()[lost])
+            ok = np.isfinite(l2)
+            lo[lost[ok]], hi[lost[ok]], flat_tn[lost[ok]] = l2[ok], h2[ok], t_try[ok]
+            lost = lost[~ok]
+            if not lost.size:
+                break
+    tn = flat_tn.reshape(axm.shape)
     u = speed.place(lo, hi, kvp.ravel())
     shape = axm.shape
     lo, hi, u = lo.reshape(shape), hi.reshape(shape), u.reshape(shape)
@@ -119,7 +139,7 @@ def compass(bank: Bank, state: State, *, kfix=None, levels: int = LEVELS, step: 
         tm = used[..., None] & tmove
         near = np.repeat(state.kvp[..., None], m, axis=2)[tm]
         ax_t = np.repeat(state.axm[..., None], m, axis=2)[tm]
-        nl, nh = speed.pick(speed.intervals(bank, ax_t, tn[tm]), near.size, near)
+        nl, nh = speed.pick(speed.intervals(bank, ax_t, tn[tm], near), near.size, near)
         lo[tm], hi[tm] = nl, nh
         # the moves of the used slots, one row each; first[g, s]: a slot's first move
         kw = np.broadcast_to(kbest[:, None, None], lo.shape)[used]

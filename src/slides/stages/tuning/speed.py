@@ -23,19 +23,26 @@ from slides.stages.tuning.limits import gain_intervals
 #: Tn points of the closed-form scan over the box, bisections of the feasible range's
 #: start, Tn and u points of the coarse pool
 SCAN_TN, ONSET_STEPS, POOL_TN, POOL_U = 24, 6, 12, 7
+#: a move in Tn looks for its kvp interval within this factor of the current kvp
+NEAR = 4.0
 #: a kvp (or kxp) is kept this far inside an end of its feasible interval [ln], so that a
 #: limit that binds there holds when the loop is evaluated again in double precision
 INSIDE = 1e-5
 
 
-def intervals(bank, ax, tn):
-    """Feasible kvp intervals of rows ``(ax, tn)``: flat ``(row, lo, hi)``."""
+def intervals(bank, ax, tn, near=None):
+    """Feasible kvp intervals of rows ``(ax, tn)``: flat ``(row, lo, hi)``; ``near``: a
+    kvp per row, the intervals wanted lie within :data:`NEAR` of it (fewer bands)."""
     ax, tn = np.asarray(ax), np.asarray(tn, float)
-    unit = (1.0 + (bank.tv[ax] / tn)[:, None] * bank.speed_w[ax]) * bank.speed_apm[ax]
+    real = bank.speed_w.real.dtype
+    rho = (bank.tv[ax] / tn).astype(real)[:, None]
+    unit = (1.0 + rho * bank.speed_w[ax]) * bank.speed_apm[ax]
     lim = bank.limits.take(ax)
-    return gain_intervals(
-        unit, lim.gain_margin_db, lim.speed_phase_margin_deg, bank.kvp_box[ax, 0], bank.kvp_box[ax, 1]
-    )
+    lo, hi = bank.kvp_box[ax, 0], bank.kvp_box[ax, 1]
+    if near is not None:
+        near = np.asarray(near, float)
+        lo, hi = np.maximum(lo, near / NEAR), np.minimum(hi, near * NEAR)
+    return gain_intervals(unit, lim.gain_margin_db, lim.speed_phase_margin_deg, lo, hi)
 
 
 def pick(flat, n: int, near):
