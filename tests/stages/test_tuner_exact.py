@@ -73,7 +73,7 @@ def test_tuner_against_brute_force_on_held_out_designs(label, machine):
 
 # --- item 3: a binding limit met tightly ----------------------------------------------------
 def _binding(blocks, t: tn.AxisTuning, lim):
-    """The limits that bind the tuned gains (kxp or kvp headroom below 1 + 1e-3), each
+    """The limits that bind the tuned gains (kxp or kvp headroom below 1 + BINDS), each
     checked within its one-sided band on the dense grid; every limit holds."""
     b = tn.binding_limits(blocks, t.gains, lim, closed=t.closed)
     for v in b.values:

@@ -291,6 +291,11 @@ def _fixed_polish(designs, plans, ids, own_dense, joint_dense, slot, memory_budg
             owners.append(i)
     out = {}
     for i, r in zip(owners, polish(groups, memory_budget) if groups else [], strict=True):
+        q = len(out.get(i, []))
+        if r.cutoff_hz is None and plans[i]["kind"] == "joint":
+            # the joint polish's own verified speed loop at this kxp: never worse
+            j = joint_dense[i]
+            r = Polished([j.gains[q]], [j.closed[q]], j.closed[q].cutoff_hz, [r.rows[0]], [j.kup[q]])
         out.setdefault(i, []).append(r)
     # one Polished per design, its slots in order
     joined = {}

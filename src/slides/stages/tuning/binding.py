@@ -33,8 +33,9 @@ LIMIT_NAMES = (
 )
 #: the largest kvp factor the kvp headroom looks at; its bisection steps
 PUSH_MAX, PUSH_STEPS = 2.0, 24
-#: a headroom below 1 + this is a limit that binds at the gains
-BINDS = 1e-3
+#: a headroom below 1 + this is a limit that binds at the gains (the tuner keeps its gains
+#: 1e-5 inside a limit, and resolves kxp to about 1e-5)
+BINDS = 1e-4
 
 
 @dataclass(frozen=True)

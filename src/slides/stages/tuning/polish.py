@@ -29,9 +29,12 @@ from slides.stages.tuning.grid import AxisPieces
 from slides.stages.tuning.problem import within_limits
 
 #: the polish's compass: levels and the scale of its first steps (of the search's)
-LEVELS, STEP = 2, 0.06
+LEVELS, STEP = 0, 0.06
 #: polish rounds for the peak's parabola; kxp factors tried when a loop fails the check
-ROUNDS = 3
+ROUNDS = 5
+#: a verified peak that binds is aimed this far below its limit [dB], and counts as met
+#: tightly within PEAK_TOL of it; a peak within PEAK_NEAR of its limit binds
+PEAK_AIM, PEAK_TOL, PEAK_NEAR = 0.002, 0.008, 0.05
 BACKOFF = (0.98, 0.95, 0.9)
 
 
@@ -117,17 +120,28 @@ def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
                 out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
                 continue
             gains, cls, over = res
-            if over:
-                for q, c in enumerate(cls):
-                    lim = g.slots[q][1]
-                    if c.peak_db > lim.max_peak_db:
-                        points = 10.0 * np.log10(np.max(np.abs(c.position_frf) ** 2))
-                        peak[(i, q)] = min(peak[(i, q)], lim.max_peak_db - (c.peak_db - points) - 1e-4)
+            again_i = False
+            for q, c in enumerate(cls):
+                lim = g.slots[q][1]
+                points = 10.0 * np.log10(np.max(np.abs(c.position_frf) ** 2))
+                excess = c.peak_db - points  # the parabola above the grid's largest point
+                if c.peak_db > lim.max_peak_db:
+                    peak[(i, q)] = lim.max_peak_db - excess - PEAK_AIM
+                    again_i = True
+                elif PEAK_TOL < lim.max_peak_db - c.peak_db < PEAK_NEAR and not over:
+                    # the peak binds, met with too much slack: aim closer
+                    peak[(i, q)] = lim.max_peak_db - excess - PEAK_AIM
+                    again_i = True
+            fc = None if over else min(c.cutoff_hz for c in cls)
+            here = Polished(gains, cls, fc, rows[i, :n].tolist(), kup[i])
+            if fc is not None and (out[i] is None or out[i].cutoff_hz is None or fc >= out[i].cutoff_hz):
+                out[i] = here
+            elif out[i] is None:
+                out[i] = here
+            if again_i:
                 again.append(i)
-            out[i] = Polished(
-                gains, cls, None if over else min(c.cutoff_hz for c in cls), rows[i, :n].tolist(), kup[i]
-            )
         todo = again
+    todo = [i for i in todo if out[i].cutoff_hz is None]
     for i in todo:  # the parabola still above the limit after every round: back kxp off
         g, p = groups[i], out[i]
         k0 = p.gains[0].kxp

@@ -113,11 +113,12 @@ def start(bank: Bank, axm: np.ndarray, tn: np.ndarray, kvp: np.ndarray) -> State
     return State(axm, tn, u, lo, hi, limits, used)
 
 
-def compass(bank: Bank, state: State, *, kfix=None, levels: int = LEVELS, step: float = 1.0):
+def compass(bank: Bank, state: State, *, kfix=None, levels: int | None = None, step: float = 1.0):
     """Refine every group's state (``kfix``: a fixed kxp per group, NaN for free, or
     ``"max"`` for the largest admissible kxp);
     returns ``(state, best smallest cut-off, its kxp, rows)``, the state's limits over
     the whole box; ``rows`` (groups, slots) the candidate speed loops evaluated."""
+    levels = LEVELS if levels is None else levels
     ng, ns = state.axm.shape
     m = MOVES.shape[0]
     gi = np.arange(ng)
