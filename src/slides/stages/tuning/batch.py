@@ -36,6 +36,14 @@ MAX_BATCH = 256
 REACH = 1e-9
 #: the rise of kxp that tells which axis limits it (:func:`_set_limiting`)
 RISE = 1e-3
+#: the joint search's starts: the envelopes' best kxp (and the own-limited attempt)
+JOINT_STARTS = ("envelope",)
+#: the own-limited attempt is made where every other axis's pool envelope reaches this
+#: part of the weakest axis's own cut-off at its kxp (the refined speed loop gains a few
+#: per cent on the pool's)
+OWN_LIMITED_REACH = 0.9
+#: levels and first step (of the search's) of each axis's refinement at the shared kxp
+REFINE_LEVELS, REFINE_STEP = 4, 0.5
 #: pool rows refined per axis for its largest kxp (:func:`max_kxp`)
 MAX_KXP_SEEDS = 4
 
@@ -331,58 +339,63 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
     if not ids:
         return plans
     ns = max(len(d) for d in designs)
-    # 1. own-limited: the other axes at the weakest axis's own kxp
+    # 1. own-limited: the other axes at the weakest axis's own kxp, for the designs whose
+    # other axes' envelopes come near the weakest axis's own cut-off there
     fx_axm, fx_tn, fx_kvp, fx_k, fx_of = [], [], [], [], []
     for i in ids:
         axes = np.array([a for _, a in designs[i]])
         w = int(np.argmin(own_fc[axes]))
         kw = own_k[axes[w]]
         j = shared.nearest(kgrid, kw)[0]
-        for q, a in enumerate(axes):
-            if q == w:
-                continue
-            t = theta[a, j] if np.isfinite(theta[a, j, 0]) else (own_kvp[a], own_tn[a])
-            fx_axm.append(a), fx_tn.append(t[1]), fx_kvp.append(t[0]), fx_k.append(kw), fx_of.append((i, q))
         plans[i] = {"w": w, "weak": int(axes[w]), "kw": kw}
-    fc_fixed, tn_fixed, kvp_fixed, rows_fixed = {}, {}, {}, {}
+        others = [q for q in range(axes.size) if q != w]
+        plans[i]["try"] = all(env[axes[q], j] >= OWN_LIMITED_REACH * own_fc[axes[w]] for q in others)
+        plans[i]["tn"] = np.array([own_tn[a] for a in axes])
+        plans[i]["kvp"] = np.array([own_kvp[a] for a in axes])
+        plans[i]["rows"] = [0] * axes.size
+        for q in others:
+            a = axes[q]
+            t = theta[a, j] if np.isfinite(theta[a, j, 0]) else (own_kvp[a], own_tn[a])
+            plans[i]["tn"][q], plans[i]["kvp"][q] = t[1], t[0]
+            if plans[i]["try"]:
+                fx_axm.append(a), fx_tn.append(t[1]), fx_kvp.append(t[0]), fx_k.append(kw), fx_of.append((i, q))
+    reached = {}
     if fx_axm:
         axm = np.full((len(fx_axm), ns), -1)
         axm[:, 0] = fx_axm
         st = search.start(bank, axm, _pad(fx_tn, ns), _pad(fx_kvp, ns))
         st, fc, _, rows = search.compass(bank, st, kfix=np.array(fx_k))
-        for r, key in enumerate(fx_of):
-            fc_fixed[key], tn_fixed[key], kvp_fixed[key] = fc[r], st.tn[r, 0], st.kvp[r, 0]
-            rows_fixed[key] = rows[r, 0]
+        for r, (i, q) in enumerate(fx_of):
+            p = plans[i]
+            p["tn"][q], p["kvp"][q], p["rows"][q] = st.tn[r, 0], st.kvp[r, 0], int(rows[r, 0])
+            ok = fc[r] >= own_fc[designs[i][p["w"]][1]] * (1.0 - REACH)
+            reached[i] = reached.get(i, True) and bool(ok)
     joint = []
     for i in ids:
-        axes = [a for _, a in designs[i]]
         p = plans[i]
-        w = p["w"]
-        tn = np.array([own_tn[a] if q == w else tn_fixed[(i, q)] for q, a in enumerate(axes)])
-        kvp = np.array([own_kvp[a] if q == w else kvp_fixed[(i, q)] for q, a in enumerate(axes)])
-        p["tn"], p["kvp"] = tn, kvp
-        p["rows"] = [0 if q == w else int(rows_fixed[(i, q)]) for q in range(len(axes))]
-        reach = all(fc_fixed[(i, q)] >= own_fc[axes[w]] * (1.0 - REACH) for q in range(len(axes)) if q != w)
-        p["kind"] = "own" if reach else "joint"
-        if not reach:
+        p["kind"] = "own" if reached.get(i, False) else "joint"
+        if p["kind"] == "joint":
             joint.append(i)
     if not joint:
         return plans
-    # 2. the axes together, from the envelopes' best kxp and from the own-limited attempt
+    # 2. the axes together, from the envelopes' best kxp
     starts_axm, starts_tn, starts_kvp, owner = [], [], [], []
     for i in joint:
         axes = np.array([a for _, a in designs[i]])
         p = plans[i]
         first = shared.envelope_start(kgrid, env, theta, axes)
-        for cand in ([first[2], first[1]] if first else []), [p["tn"], p["kvp"]]:
-            if not cand or not np.isfinite(cand[0]).all():
-                continue
+        cands = {"envelope": [first[2], first[1]] if first else [], "own": [p["tn"], p["kvp"]]}
+        use = [c for c in JOINT_STARTS if cands[c] and np.isfinite(cands[c][0]).all()]
+        for which in use or ["own"]:
+            cand = cands[which]
             row = np.full(ns, -1)
             row[: axes.size] = axes
             starts_axm.append(row)
             starts_tn.append(np.r_[cand[0], np.full(ns - axes.size, np.nan)])
             starts_kvp.append(np.r_[cand[1], np.full(ns - axes.size, np.nan)])
             owner.append(i)
+    if not owner:
+        return plans
     st = search.start(bank, np.array(starts_axm), np.array(starts_tn), np.array(starts_kvp))
     st, fc, kbest, rows = search.compass(bank, st)
     best = {}
@@ -397,14 +410,21 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
             p["tn"], p["kvp"], p["k"] = st.tn[r, :n], st.kvp[r, :n], kbest[r]
         total = sum(int(rows[rr, :n].sum()) for rr, o in enumerate(owner) if o == i)
         p["rows"] = [pr + total // n for pr in p["rows"]]
-    # 3. each axis of a joint design refined alone at the design's kxp
+    # 3. each axis of a joint design refined alone at the design's kxp (the one whose
+    # cut-off is the machine's gains a little more than the joint search's steps give)
     fx = [(i, q) for i in joint if np.isfinite(plans[i].get("k", np.nan)) for q in range(len(designs[i]))]
     if fx:
         axm = np.full((len(fx), ns), -1)
         axm[:, 0] = [designs[i][q][1] for i, q in fx]
         tn0 = _pad([plans[i]["tn"][q] for i, q in fx], ns)
         kvp0 = _pad([plans[i]["kvp"][q] for i, q in fx], ns)
-        st, _, _, rows = search.compass(bank, search.start(bank, axm, tn0, kvp0), kfix=np.array([plans[i]["k"] for i, _ in fx]))
+        st, _, _, rows = search.compass(
+            bank,
+            search.start(bank, axm, tn0, kvp0),
+            kfix=np.array([plans[i]["k"] for i, _ in fx]),
+            levels=REFINE_LEVELS,
+            step=REFINE_STEP,
+        )
         for r, (i, q) in enumerate(fx):
             plans[i]["tn"][q], plans[i]["kvp"][q] = st.tn[r, 0], st.kvp[r, 0]
             plans[i]["rows"][q] += int(rows[r, 0])

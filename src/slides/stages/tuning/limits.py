@@ -440,9 +440,9 @@ class GainLimits:
         reach = np.maximum(np.minimum(kmax, self.kup), kmin)
         dead = (low > reach[:, None]) | (high < kmin[:, None])
         last = np.where(dead.any(axis=1), np.argmax(dead, axis=1), npts - 1)
-        self._phase_events(gr, gi, hr, hi, last, kmin, reach)
+        self._phase_events(gr, gi, hr, hi, last, kmin, reach, low, high)
 
-    def _phase_events(self, gr, gi, hr, hi, last, kmin, kmax):
+    def _phase_events(self, gr, gi, hr, hi, last, kmin, kmax, low, high):
         """Where the unwrapped phase of ``T`` steps down (or up) a branch between two
         points, as ``k`` intervals per grid interval (:func:`unwrapped_below`'s rule on
         ``N(k) = h (1 + k conj g)``, which has the angle of ``T``)."""
@@ -478,7 +478,10 @@ class GainLimits:
                 a0, b0 = _linear_set(p0i, q0i, True)
                 a1, b1 = _linear_set(p1i, q1i, False)
                 sets = _negative_set(-c2, -c1, -c0)
-            lo0, hi0 = np.maximum(a0, a1), np.minimum(b0, b1)
+            # only the gains not cut by magnitude up to point j: for the others the cut
+            # comes no later than j, where this event does not count
+            lo0 = np.maximum(np.maximum(a0, a1), low[r, j])
+            hi0 = np.minimum(np.minimum(b0, b1), high[r, j])
             for qa, qb in sets:
                 lo, hi_ = np.maximum(lo0, qa), np.minimum(hi0, qb)
                 keep = (lo <= hi_) & (hi_ >= kmin[r]) & (lo <= kmax[r])
