@@ -80,7 +80,7 @@ def test_issue15_top_elasticity_matches_an_independent_rerun(baseline, explained
     node[last] = top.value * 1.10
     fc0 = evaluate(baseline).cutoff_hz
     fc = evaluate(Machine.model_validate(data)).cutoff_hz
-    predicted = top.elasticity * 0.10 * fc0
+    predicted = fc0 * (1.10**top.elasticity - 1.0)  # the elasticity as a power law
     assert top.cutoff_change_hz_per_10pct == pytest.approx(predicted)
     tol = max(0.1 * abs(predicted), 0.2)
     assert abs((fc - fc0) - predicted) <= tol, (top.field, fc - fc0, predicted, tol)

@@ -185,3 +185,39 @@ def test_designs_that_share_an_axis_share_its_search():
     together = tn.tune_machines(problems)
     for p, t in zip(problems, together, strict=True):
         _check_same(tn.tune_machine(*p), t, "shared z")
+
+
+def test_a_row_reads_the_same_alone_and_among_many(problems):
+    # numpy's complex product is not bitwise commutative, and an operator with a large
+    # temporary on its right swaps the operands: a bank's row, and a closed loop, must
+    # read the same in a chunk of one row as in a chunk of many (here > 256 KiB)
+    from slides.model.design import Gains
+    from slides.stages.closed_loop import closed_loops, default_omega
+    from slides.stages.tuning.bank import Bank
+    from slides.stages.tuning.grid import AxisPieces
+
+    axes = [d[n] for d, _ in problems[:8] for n in ("z", "x")]
+    lim = problems[0][1]
+    pieces = [AxisPieces.on(b, default_omega(b)) for b in axes]
+    bank = Bank(pieces, [lim] * len(axes), tn.MEMORY_BUDGET, dtype=complex)
+    rng = np.random.default_rng(3)
+    ax = rng.integers(0, len(axes), 64)
+    j = np.array([tn.rigid_inertia(axes[a]) for a in ax])
+    kvp = 2 * np.pi * j * np.exp(rng.uniform(np.log(20.0), np.log(120.0), ax.size))
+    tns = np.exp(rng.uniform(np.log(2e-3), np.log(2e-2), ax.size))
+    many = bank._limits(ax, kvp, tns)
+    assert many.g.nbytes > 2**18
+    for r in (0, 17, 63):
+        one = bank._limits(ax[r : r + 1], kvp[r : r + 1], tns[r : r + 1])
+        assert np.array_equal(one.g[0], many.g[r]) and np.array_equal(one.h[0], many.h[r])
+        assert one.kup[0] == many.kup[r]
+    # closed loops of one loop setting (the clocks and DSC of the first axis), many at once
+    key = lambda b: (b.speed_period, b.position_period, b.dsc)  # noqa: E731
+    same = [r for r in range(ax.size) if key(axes[ax[r]]) == key(axes[ax[0]])][:12]
+    gains = [Gains(kxp=60.0, kvp=float(kvp[r]), tn=float(tns[r])) for r in same]
+    blocks = [axes[ax[r]] for r in same]
+    assert len(blocks) >= 4
+    together = closed_loops(blocks, gains)
+    for b, g, c in zip(blocks, gains, together, strict=True):
+        alone = closed_loops([b], [g])[0]
+        assert np.array_equal(alone.position_frf, c.position_frf) and alone.cutoff_hz == c.cutoff_hz

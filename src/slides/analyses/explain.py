@@ -14,7 +14,7 @@
   switch the machine's cut-off axis, its kxp axis or the binding limit is flagged as
   not smooth (the cut-off has a kink inside the step).
 * :func:`suggestions` -- the changes of +-10 % with the largest predicted gain
-  (elasticity x 10 %) whose exact re-evaluation keeps every constraint satisfied, with
+  (the cut-off times 1.1^elasticity, or 0.9^elasticity) whose exact re-evaluation keeps every constraint satisfied, with
   the predicted and the actual cut-off. Requirements (the tuner's limits ``tuning.*``,
   the constraint limits ``axes.*.constraints.*``, the duty cycle ``axes.*.duty.*``) are
   in the sensitivities but never suggested: relaxing a requirement is not a design change.
@@ -453,7 +453,8 @@ class Sensitivity:
     """The machine cut-off's response to one field.
 
     ``elasticity`` d ln f_c / d ln p (central difference); ``cutoff_change_hz_per_10pct``
-    = elasticity x 0.1 x f_c; ``constraints``: per ``"axis.check"`` the change of its
+    = f_c (1.1^elasticity - 1), the change a +10 % step gives at that elasticity (the
+    log-log slope read as a power law, not as a linear slope); ``constraints``: per ``"axis.check"`` the change of its
     utilisation per +10 % (central difference); ``smooth`` False when the +- designs
     differ in cut-off axis, kxp axis or an axis's binding limit, or when the design's
     own cut-off lies outside the two steps' by more than :data:`OUTSIDE` (a kink or a jump
@@ -582,7 +583,7 @@ def sensitivities(
             note = "no cut-off at one of the steps"
         else:
             e = (math.log(fhi) - math.log(flo)) / dlnp
-            d10 = e * 0.1 * fc0
+            d10 = fc0 * (1.1**e - 1.0)
             note = ""
             resolved = abs(math.log(fhi / flo)) > TUNER_NOISE or fhi == flo
             a, b = min(flo, fhi), max(flo, fhi)
@@ -703,7 +704,7 @@ def suggestions(
                 s.value,
                 s.value * k,
                 k - 1.0,
-                fc0 * (1.0 + s.elasticity * math.log(k)),
+                fc0 * k**s.elasticity,
                 res.cutoff_hz,
                 u[worst],
                 worst,

@@ -34,7 +34,10 @@ def speed_open_loop(blocks: LoopBlocks, pre, s, kvp, tn):
 def _over(x, den):
     """``x / den`` for complex arrays as ``x conj(den) / |den|^2``: a complex product and
     a real reciprocal, several times faster than numpy's complex division."""
-    out = x * den.conj()
+    # np.multiply, not ``x * den.conj()``: with a large temporary on the right numpy
+    # swaps the operands, and its complex product is not bitwise commutative, so a loop
+    # would read differently in a batch of many than alone
+    out = np.multiply(x, den.conj())
     out *= 1.0 / (den.real * den.real + den.imag * den.imag)
     return out
 

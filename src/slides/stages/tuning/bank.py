@@ -78,9 +78,13 @@ class Bank:
         kvp, tn = np.where(bad, 1.0, kvp), np.where(bad, 1.0, tn)
         real = self.w.real.dtype  # the loops' precision throughout
         rho = (self.tv[ax] / tn).astype(real)[:, None]
+        # every complex product as np.multiply(left, right): numpy's complex product is
+        # not bitwise commutative (its SIMD loops fuse one of the two products), and an
+        # operator whose right operand is a large temporary reuses it with the operands
+        # swapped; a row must read the same in a chunk of one row or of many
         c = kvp.astype(real)[:, None] * (1.0 + rho * self.w[ax])
-        one = 1.0 + c * self.apm[ax]
-        v = c * self.aps[ax]
+        one = 1.0 + np.multiply(c, self.apm[ax])
+        v = np.multiply(c, self.aps[ax])
         v *= one.conj()
         v *= 1.0 / (one.real * one.real + one.imag * one.imag)
         lim = self.limits.take(ax)
@@ -90,7 +94,13 @@ class Bank:
         kmax = np.where(bad, 0.0, kmax)
         np.add.at(self.evaluations, ax[~bad], 1)
         return GainLimits(
-            v * self.g_hold[ax], v * self.h_hold[ax], self.log_omega, lim, kmin, kmax, grid=ax
+            np.multiply(v, self.g_hold[ax]),
+            np.multiply(v, self.h_hold[ax]),
+            self.log_omega,
+            lim,
+            kmin,
+            kmax,
+            grid=ax,
         )
 
     def passes(self, ax, kvp, tn, window=None):

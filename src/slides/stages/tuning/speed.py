@@ -36,7 +36,8 @@ def intervals(bank, ax, tn, near=None):
     ax, tn = np.asarray(ax), np.asarray(tn, float)
     real = bank.speed_w.real.dtype
     rho = (bank.tv[ax] / tn).astype(real)[:, None]
-    unit = (1.0 + rho * bank.speed_w[ax]) * bank.speed_apm[ax]
+    # np.multiply, not an operator: a row reads the same in any batch (bank.Bank._limits)
+    unit = np.multiply(1.0 + rho * bank.speed_w[ax], bank.speed_apm[ax])
     lim = bank.limits.take(ax)
     lo, hi = bank.kvp_box[ax, 0], bank.kvp_box[ax, 1]
     if near is not None:
