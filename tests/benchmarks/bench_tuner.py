@@ -206,7 +206,9 @@ def _speed(quick: bool, repeats: int, study: int) -> dict:
     todo = allc if not quick else picked
     sp["study_cases"] = len(todo)
     with tempfile.TemporaryDirectory() as tmp:
-        for i, (label, kw) in enumerate((("serial", {"workers": 1}), ("2 workers", {"workers": 2}))):
+        for i, (label, kw) in enumerate(
+            (("serial", {"workers": 1}), ("2 workers", {"workers": 2}))
+        ):
             tn.clear_cache()
             with CaseStore(Path(tmp) / f"{i}.sqlite", "bench") as store:
                 r = run_cases(todo, store, progress=False, **kw)
@@ -220,9 +222,20 @@ def _speed(quick: bool, repeats: int, study: int) -> dict:
     walls = []
     for _ in range(1 if quick else 3):
         with tempfile.TemporaryDirectory() as tmp:
-            cmd = [sys.executable, "-m", "slides.cli", "sweep", *files, "--results", tmp, "--no-progress"]
+            cmd = [
+                sys.executable,
+                "-m",
+                "slides.cli",
+                "sweep",
+                *files,
+                "--results",
+                tmp,
+                "--no-progress",
+            ]
             t0 = time.perf_counter()
-            subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False, cwd=tmp)
+            subprocess.run(
+                cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False, cwd=tmp
+            )
             walls.append(time.perf_counter() - t0)
     sp["sweep_wall_s"] = statistics.median(walls)
     return sp
@@ -290,20 +303,46 @@ def report(figs: dict[str, dict], brute: dict) -> list[tuple[str, str]]:
         if "exactness" in f:
             e = f["exactness"]
             slack = ", ".join(f"{k} {v:.4f}" for k, v in sorted(e["worst_slack"].items()))
-            rows.append((f"[{name}] exactness", f"{e['within']}/{e['binding']} binding limits within their bands; worst slack {slack}"))
+            rows.append(
+                (
+                    f"[{name}] exactness",
+                    f"{e['within']}/{e['binding']} binding limits within their bands; worst slack {slack}",
+                )
+            )
         sp = f["speed"]
         naive = brute["naive_axis_s"]
-        rows.append((f"[{name}] one axis alone", f"{sp['axis_alone_s'] * 1e3:.1f} ms ({naive / sp['axis_alone_s']:.0f}x faster than the naive grid)"))
-        rows.append((f"[{name}] tune_machines, {sp['batch_designs']} study designs", f"{sp['batch_per_s']:.1f} designs/s"))
+        rows.append(
+            (
+                f"[{name}] one axis alone",
+                f"{sp['axis_alone_s'] * 1e3:.1f} ms ({naive / sp['axis_alone_s']:.0f}x faster than the naive grid)",
+            )
+        )
+        rows.append(
+            (
+                f"[{name}] tune_machines, {sp['batch_designs']} study designs",
+                f"{sp['batch_per_s']:.1f} designs/s",
+            )
+        )
         for k in ("serial", "2 workers"):
-            rows.append((f"[{name}] study, {sp['study_cases']} cases, {k}", f"{sp[f'study_per_s {k}']:.1f} designs/s"))
+            rows.append(
+                (
+                    f"[{name}] study, {sp['study_cases']} cases, {k}",
+                    f"{sp[f'study_per_s {k}']:.1f} designs/s",
+                )
+            )
         rows.append((f"[{name}] slides sweep configs/*.yaml", f"{sp['sweep_wall_s']:.2f} s wall"))
-        rows.append((f"[{name}] Table 4.1", f"{sp['table_s']:.2f} s, MAE {sp['table_mae_hz']:.2f} Hz"))
+        rows.append(
+            (f"[{name}] Table 4.1", f"{sp['table_s']:.2f} s, MAE {sp['table_mae_hz']:.2f} Hz")
+        )
     rows.append(("naive grid, one axis (baseline z)", f"{brute['naive_axis_s']:.2f} s"))
     if len(figs) == 2:
         new, old = figs["new"]["speed"], figs["old"]["speed"]
-        rows.append(("new vs old, one axis alone", f"{old['axis_alone_s'] / new['axis_alone_s']:.2f}x"))
-        rows.append(("new vs old, batch designs/s", f"{new['batch_per_s'] / old['batch_per_s']:.2f}x"))
+        rows.append(
+            ("new vs old, one axis alone", f"{old['axis_alone_s'] / new['axis_alone_s']:.2f}x")
+        )
+        rows.append(
+            ("new vs old, batch designs/s", f"{new['batch_per_s'] / old['batch_per_s']:.2f}x")
+        )
         rows.append(("new vs old, sweep wall", f"{old['sweep_wall_s'] / new['sweep_wall_s']:.2f}x"))
         rows.append(("new vs old, Table 4.1", f"{old['table_s'] / new['table_s']:.2f}x"))
     return rows
@@ -317,7 +356,9 @@ def _load() -> str:
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--old", help="src folder of the previous slides")
-    p.add_argument("--quick", action="store_true", help="6 designs, 5-step sweeps, 64 study designs")
+    p.add_argument(
+        "--quick", action="store_true", help="6 designs, 5-step sweeps, 64 study designs"
+    )
     p.add_argument("--repeats", type=int, default=7, help="runs per median")
     p.add_argument("--study", type=int, default=256, help="study designs tuned in one batch")
     p.add_argument("--emit", action="store_true", help=argparse.SUPPRESS)

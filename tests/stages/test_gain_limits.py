@@ -15,9 +15,10 @@ import pytest
 
 from slides.pipeline import _prepare
 from slides.stages.closed_loop import cutoff, default_omega, margins, position_stage, speed_stage
+from slides.stages.tuning import rigid_inertia
 from slides.stages.tuning.grid import AxisPieces, search_grid
 from slides.stages.tuning.limits import GainLimits, gain_intervals
-from slides.stages.tuning import rigid_inertia
+
 from .conftest import design
 
 DESIGNS = {
@@ -71,7 +72,9 @@ def test_position_limits_and_cutoff_equal_the_closed_loop(name, grid):
             # gain margin, the peak and the box)
             below = kxp <= gl.kup
             fc = gl.cutoff(rows, kxp)
-            np.testing.assert_allclose(fc[below], fc_ref[below], rtol=1e-9, atol=1e-9, equal_nan=True)
+            np.testing.assert_allclose(
+                fc[below], fc_ref[below], rtol=1e-9, atol=1e-9, equal_nan=True
+            )
             np.testing.assert_array_equal(gl.feasible(rows, kxp)[clear], feasible_ref[clear])
             checked += int(clear.sum())
         assert checked > 200

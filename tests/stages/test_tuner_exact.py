@@ -124,10 +124,20 @@ def test_search_grid_agrees_with_the_dense_grid(name):
             read[grid] = pm, gm, peak, fc
         pm, gm, peak, fc = read["dense"]
         # where the figures are near the limits: a candidate the search could pick
-        near = (pm > lim.position_phase_margin_deg - 10) & (gm > lim.gain_margin_db - 2) & (peak < lim.max_peak_db + 1)
+        near = (
+            (pm > lim.position_phase_margin_deg - 10)
+            & (gm > lim.gain_margin_db - 2)
+            & (peak < lim.max_peak_db + 1)
+        )
         near[0] = True  # the winner
-        d = [np.abs(a - c)[near] for a, c in zip(read["search"][:3], read["dense"][:3], strict=True)]
-        assert np.nanmax(d[0]) <= PM_BAND and np.nanmax(d[1]) <= GM_BAND and np.nanmax(d[2]) <= PEAK_BAND
+        d = [
+            np.abs(a - c)[near] for a, c in zip(read["search"][:3], read["dense"][:3], strict=True)
+        ]
+        assert (
+            np.nanmax(d[0]) <= PM_BAND
+            and np.nanmax(d[1]) <= GM_BAND
+            and np.nanmax(d[2]) <= PEAK_BAND
+        )
         both = near & np.isfinite(fc) & np.isfinite(read["search"][3])
         np.testing.assert_allclose(read["search"][3][both], fc[both], rtol=5e-3)
 
@@ -148,7 +158,12 @@ def _sweep(field: str, steps):
         names = list(blocks)
         fc = _machine_cutoff(mt)
         binds = tuple(
-            (n, tn.binding_limits(blocks[n], mt.axes[n].gains, lim, closed=mt.axes[n].closed, push_kvp=False).cutoff_criterion)
+            (
+                n,
+                tn.binding_limits(
+                    blocks[n], mt.axes[n].gains, lim, closed=mt.axes[n].closed, push_kvp=False
+                ).cutoff_criterion,
+            )
             for n in names
         )
         out.append((f, fc, mt.limiting_axis, binds))

@@ -44,10 +44,6 @@ from slides.model.design import Gains, Machine, Tuning
 from slides.physics import circle as circ
 from slides.physics.cutting import OperatingPointError
 from slides.plant.loop import LoopBlocks
-from slides.stages.tuning import batch as tuning_batch
-from slides.stages.tuning import speed
-from slides.stages.tuning.grid import AxisPieces
-from slides.stages.tuning.problem import within_limits
 from slides.stages.closed_loop import (
     ClosedLoopResult,
     closed_loop,
@@ -56,6 +52,10 @@ from slides.stages.closed_loop import (
     speed_stage,
     verify_stability,
 )
+from slides.stages.tuning import batch as tuning_batch
+from slides.stages.tuning import speed
+from slides.stages.tuning.grid import AxisPieces
+from slides.stages.tuning.problem import within_limits
 
 #: Thesis §4.2: R = 5000 um, d = 100 um, omega = 188 rad/s (1800 rpm)
 RADIUS = 5e-3
@@ -482,7 +482,9 @@ class _TrackingSearch:
             s_kvp, s_tn, s_lo, s_hi = kvp[seeds], tn_[seeds], lo[seeds], hi[seeds]
             s_u, s_obj = speed.place(s_lo, s_hi, s_kvp), obj[seeds]
             hu, ht = 0.25, 0.4
-            moves = np.array([[1, 0], [-1, 0], [2, 0], [-2, 0], [0, 1], [0, -1], [0, 2], [0, -2]], float)
+            moves = np.array(
+                [[1, 0], [-1, 0], [2, 0], [-2, 0], [0, 1], [0, -1], [0, 2], [0, -2]], float
+            )
             lt_box = np.log(bank.tn_box[0])
             for _ in range(LEVELS):
                 u = np.clip(s_u[:, None] + hu * moves[:, 0], 0.0, 1.0)

@@ -577,9 +577,9 @@ class Tuning(_Frozen):
     kxp_min: quantity(
         "1/s", "smallest admissible position gain", rotation=False, gt=0.0, le=1e5
     ) = 5.0
-    kxp_max: quantity(
-        "1/s", "largest admissible position gain", rotation=False, gt=0.0, le=1e5
-    ) = 1500.0
+    kxp_max: quantity("1/s", "largest admissible position gain", rotation=False, gt=0.0, le=1e5) = (
+        1500.0
+    )
     speed_bandwidth_min: quantity(
         "Hz",
         "smallest admissible kvp, as the speed-loop crossover it gives on the rigid "

@@ -76,7 +76,9 @@ class AxisGrid:
         if not np.isfinite(c).any():
             return None
         j, t = np.unravel_index(int(np.nanargmax(c)), c.shape)
-        return Gains(kxp=float(self.grid.kxp[i]), kvp=float(self.grid.kvp[j]), tn=float(self.grid.tn[t]))
+        return Gains(
+            kxp=float(self.grid.kxp[i]), kvp=float(self.grid.kvp[j]), tn=float(self.grid.tn[t])
+        )
 
 
 def brute_axis(blocks: LoopBlocks, limits: Tuning, grid: Grid | None = None) -> AxisGrid:
@@ -127,7 +129,9 @@ class MachineGrid:
     gains: dict
 
 
-def brute_machine(blocks: dict[str, LoopBlocks], limits: Tuning, grid: dict | None = None) -> MachineGrid:
+def brute_machine(
+    blocks: dict[str, LoopBlocks], limits: Tuning, grid: dict | None = None
+) -> MachineGrid:
     """The best machine cut-off on the grid, one kxp for all axes (``limits.shared_kxp``)
     or each axis at its own best (``shared_kxp: false``)."""
     axes = {n: brute_axis(b, limits, None if grid is None else grid[n]) for n, b in blocks.items()}

@@ -33,7 +33,13 @@ class Bank:
     """
 
     def __init__(
-        self, pieces: list[AxisPieces], limits: list, memory_budget: int, *, dtype=np.complex64, speed=None
+        self,
+        pieces: list[AxisPieces],
+        limits: list,
+        memory_budget: int,
+        *,
+        dtype=np.complex64,
+        speed=None,
     ):
         def stack(name, dt=dtype, of=pieces):
             n = max(p.omega.size for p in of)
@@ -110,7 +116,10 @@ class Bank:
         for a in range(0, ax.size, self.chunk):
             sl = slice(a, a + self.chunk)
             w = None if window is None else (window[0][sl], window[1][sl])
-            yield np.arange(a, min(a + self.chunk, ax.size)), self._limits(ax[sl], kvp[sl], tn[sl], w)
+            yield (
+                np.arange(a, min(a + self.chunk, ax.size)),
+                self._limits(ax[sl], kvp[sl], tn[sl], w),
+            )
 
     def rows(self, ax, kvp, tn, window=None) -> GainLimits:
         """The limits of candidate rows, kept for queries (built in chunks, then joined)."""

@@ -98,7 +98,9 @@ def _no_tuning(bank: Bank, a: int, lim: Tuning, pool_ok: bool) -> str:
     return f"no stable tuning: {what} (no kxp in {box.kxp[0]:g}-{box.kxp[1]:g} 1/s)"
 
 
-NOT_VERIFIED = "no stable tuning: no gain set passed the Nyquist check and the limits on the dense grid"
+NOT_VERIFIED = (
+    "no stable tuning: no gain set passed the Nyquist check and the limits on the dense grid"
+)
 
 
 def tune_machines(machines, *, memory_budget: int = MEMORY_BUDGET, return_exceptions: bool = False):
@@ -167,7 +169,9 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
     if own_axes.size:
         axm = np.full((own_axes.size, ns), -1)
         axm[:, 0] = own_axes
-        st = search.start(bank, axm, _pad(pool_own[own_axes, 1], ns), _pad(pool_own[own_axes, 0], ns))
+        st = search.start(
+            bank, axm, _pad(pool_own[own_axes, 1], ns), _pad(pool_own[own_axes, 0], ns)
+        )
         st, fc, k, rows = search.compass(bank, st)
         own_fc[own_axes], own_k[own_axes] = fc, k
         own_tn[own_axes], own_kvp[own_axes] = st.tn[:, 0], st.kvp[:, 0]
@@ -179,7 +183,9 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
         for i, (d, (_, lim)) in enumerate(zip(designs, machines, strict=True))
         if lim.shared_kxp and len(d) > 1 and all(own_ok[a] for _, a in d)
     ]
-    plans = _shared_search(bank, designs, shared_designs, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta)
+    plans = _shared_search(
+        bank, designs, shared_designs, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta
+    )
     # 4. the dense polish: own optima and the joint designs (kxp free), then every axis of
     # a design at its design's polished kxp (the own-limited ones at their weakest axis's)
     slot = {a: (machines[i][0][n], machines[i][1]) for i, d in enumerate(designs) for n, a in d}
@@ -191,22 +197,34 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
     done = polish(groups, memory_budget) if groups else []
     own_dense = dict(zip(own_axes.tolist(), done[: own_axes.size], strict=True))
     joint_dense = dict(zip(joint_ids, done[own_axes.size :], strict=True))
-    fixed = _fixed_polish(designs, plans, shared_designs, own_dense, joint_dense, slot, memory_budget)
+    fixed = _fixed_polish(
+        designs, plans, shared_designs, own_dense, joint_dense, slot, memory_budget
+    )
     # an own-limited design whose other axes fall short of the weakest on the dense grid:
     # its axes together after all
-    retry = [i for i in shared_designs if plans[i]["kind"] == "own" and not _reaches(plans[i], fixed.get(i), own_dense)]
+    retry = [
+        i
+        for i in shared_designs
+        if plans[i]["kind"] == "own" and not _reaches(plans[i], fixed.get(i), own_dense)
+    ]
     if retry:
-        groups = [Group([slot[a] for _, a in designs[i]], plans[i]["tn"], plans[i]["kvp"]) for i in retry]
+        groups = [
+            Group([slot[a] for _, a in designs[i]], plans[i]["tn"], plans[i]["kvp"]) for i in retry
+        ]
         for i, r in zip(retry, polish(groups, memory_budget), strict=True):
             joint_dense[i] = r
             plans[i]["kind"] = "joint"
-        fixed.update(_fixed_polish(designs, plans, retry, own_dense, joint_dense, slot, memory_budget))
+        fixed.update(
+            _fixed_polish(designs, plans, retry, own_dense, joint_dense, slot, memory_budget)
+        )
     # 5. the results
     out = []
-    for i, (d, (blocks, lim)) in enumerate(zip(designs, machines, strict=True)):
+    for i, (d, (_, lim)) in enumerate(zip(designs, machines, strict=True)):
         own = {}
         for n, a in d:
-            own[n] = _axis_tuning(bank, a, lim, pool_rows[a] > 0, own_dense.get(a), 0, pool_rows[a] + own_rows[a])
+            own[n] = _axis_tuning(
+                bank, a, lim, pool_rows[a] > 0, own_dense.get(a), 0, pool_rows[a] + own_rows[a]
+            )
         base = {n: int(pool_rows[a] + own_rows[a]) for n, a in d}
         usable = {n: t.gains.kxp for n, t in own.items() if t.gains is not None}
         if not (lim.shared_kxp and len(d) > 1):
@@ -214,13 +232,20 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
             continue
         bad = [n for n, t in own.items() if t.gains is None]
         if bad:
-            out.append(MachineTuning(own, own, usable, None, bad[0], f"axis {bad[0]}: {own[bad[0]].reason}"))
+            out.append(
+                MachineTuning(
+                    own, own, usable, None, bad[0], f"axis {bad[0]}: {own[bad[0]].reason}"
+                )
+            )
             continue
         p = plans[i]
         names = [n for n, _ in d]
         f = fixed.get(i)
         if f is None:
-            axes = {n: AxisTuning(None, None, None, NOT_VERIFIED, base[n] + p["rows"][q]) for q, n in enumerate(names)}
+            axes = {
+                n: AxisTuning(None, None, None, NOT_VERIFIED, base[n] + p["rows"][q])
+                for q, n in enumerate(names)
+            }
         else:
             slots = iter(range(len(f.gains)))
             axes = {}
@@ -303,7 +328,9 @@ def _fixed_polish(designs, plans, ids, own_dense, joint_dense, slot, memory_budg
         if r.cutoff_hz is None and plans[i]["kind"] == "joint":
             # the joint polish's own verified speed loop at this kxp: never worse
             j = joint_dense[i]
-            r = Polished([j.gains[q]], [j.closed[q]], j.closed[q].cutoff_hz, [r.rows[0]], [j.kup[q]])
+            r = Polished(
+                [j.gains[q]], [j.closed[q]], j.closed[q].cutoff_hz, [r.rows[0]], [j.kup[q]]
+            )
         out.setdefault(i, []).append(r)
     # one Polished per design, its slots in order
     joined = {}
@@ -349,7 +376,9 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
         j = shared.nearest(kgrid, kw)[0]
         plans[i] = {"w": w, "weak": int(axes[w]), "kw": kw}
         others = [q for q in range(axes.size) if q != w]
-        plans[i]["try"] = all(env[axes[q], j] >= OWN_LIMITED_REACH * own_fc[axes[w]] for q in others)
+        plans[i]["try"] = all(
+            env[axes[q], j] >= OWN_LIMITED_REACH * own_fc[axes[w]] for q in others
+        )
         plans[i]["tn"] = np.array([own_tn[a] for a in axes])
         plans[i]["kvp"] = np.array([own_kvp[a] for a in axes])
         plans[i]["rows"] = [0] * axes.size
@@ -358,7 +387,13 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
             t = theta[a, j] if np.isfinite(theta[a, j, 0]) else (own_kvp[a], own_tn[a])
             plans[i]["tn"][q], plans[i]["kvp"][q] = t[1], t[0]
             if plans[i]["try"]:
-                fx_axm.append(a), fx_tn.append(t[1]), fx_kvp.append(t[0]), fx_k.append(kw), fx_of.append((i, q))
+                (
+                    fx_axm.append(a),
+                    fx_tn.append(t[1]),
+                    fx_kvp.append(t[0]),
+                    fx_k.append(kw),
+                    fx_of.append((i, q)),
+                )
     reached = {}
     if fx_axm:
         axm = np.full((len(fx_axm), ns), -1)
@@ -412,7 +447,12 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
         p["rows"] = [pr + total // n for pr in p["rows"]]
     # 3. each axis of a joint design refined alone at the design's kxp (the one whose
     # cut-off is the machine's gains a little more than the joint search's steps give)
-    fx = [(i, q) for i in joint if np.isfinite(plans[i].get("k", np.nan)) for q in range(len(designs[i]))]
+    fx = [
+        (i, q)
+        for i in joint
+        if np.isfinite(plans[i].get("k", np.nan))
+        for q in range(len(designs[i]))
+    ]
     if fx:
         axm = np.full((len(fx), ns), -1)
         axm[:, 0] = [designs[i][q][1] for i, q in fx]
@@ -488,12 +528,23 @@ def _at_kxp(axes, memory_budget) -> list[AxisTuning]:
     ok = np.isfinite(theta[which, j, 0])
     idx = np.flatnonzero(ok)
     for i in np.flatnonzero(~ok):
-        out[i] = AxisTuning(None, None, None, _no_tuning(bank, which[i], axes[i][1], pool_rows[which[i]] > 0), int(pool_rows[which[i]]))
+        out[i] = AxisTuning(
+            None,
+            None,
+            None,
+            _no_tuning(bank, which[i], axes[i][1], pool_rows[which[i]] > 0),
+            int(pool_rows[which[i]]),
+        )
     if idx.size:
         axm = which[idx][:, None]
-        st = search.start(bank, axm, theta[which[idx], j[idx], 1][:, None], theta[which[idx], j[idx], 0][:, None])
+        st = search.start(
+            bank, axm, theta[which[idx], j[idx], 1][:, None], theta[which[idx], j[idx], 0][:, None]
+        )
         st, fc, _, rows = search.compass(bank, st, kfix=k[idx])
-        groups = [Group([(axes[i][0], axes[i][1])], st.tn[r], st.kvp[r], kfix=k[i]) for r, i in enumerate(idx)]
+        groups = [
+            Group([(axes[i][0], axes[i][1])], st.tn[r], st.kvp[r], kfix=k[i])
+            for r, i in enumerate(idx)
+        ]
         for r, (i, p) in enumerate(zip(idx, polish(groups, memory_budget), strict=True)):
             out[i] = _from_polished(p, 0, pool_rows[which[i]] + rows[r, 0], axes[i][1])
     return out
@@ -534,7 +585,10 @@ def max_kxp(axes, *, memory_budget: int = MEMORY_BUDGET) -> list:
     axes_ok = np.array(sorted(pick))
     st_rows = np.array([pick[a] for a in axes_ok])
     slot = {a: (b, lim) for (b, lim), a in zip(axes, which, strict=True)}
-    groups = [Group([slot[a]], st.tn[r], st.kvp[r], kfix="max") for r, a in zip(st_rows, axes_ok, strict=True)]
+    groups = [
+        Group([slot[a]], st.tn[r], st.kvp[r], kfix="max")
+        for r, a in zip(st_rows, axes_ok, strict=True)
+    ]
     done = dict(zip(axes_ok.tolist(), polish(groups, memory_budget), strict=True))
     for i, a in enumerate(which):
         p = done.get(int(a))

@@ -134,10 +134,38 @@ def _values(cl, lim: Tuning) -> tuple[LimitValue, ...]:
     f_pm_p, f_gm_p = _crossing_frequencies(cl.position_open, omega)
     f_peak = float(omega[np.argmax(np.abs(cl.position_frf))] / (2 * np.pi))
     rows = (
-        ("speed_phase_margin", "speed", cl.speed_margins.phase_margin_deg, lim.speed_phase_margin_deg, "deg", f_pm_v),
-        ("speed_gain_margin", "speed", cl.speed_margins.gain_margin_db, lim.gain_margin_db, "dB", f_gm_v),
-        ("position_phase_margin", "position", cl.position_margins.phase_margin_deg, lim.position_phase_margin_deg, "deg", f_pm_p),
-        ("position_gain_margin", "position", cl.position_margins.gain_margin_db, lim.gain_margin_db, "dB", f_gm_p),
+        (
+            "speed_phase_margin",
+            "speed",
+            cl.speed_margins.phase_margin_deg,
+            lim.speed_phase_margin_deg,
+            "deg",
+            f_pm_v,
+        ),
+        (
+            "speed_gain_margin",
+            "speed",
+            cl.speed_margins.gain_margin_db,
+            lim.gain_margin_db,
+            "dB",
+            f_gm_v,
+        ),
+        (
+            "position_phase_margin",
+            "position",
+            cl.position_margins.phase_margin_deg,
+            lim.position_phase_margin_deg,
+            "deg",
+            f_pm_p,
+        ),
+        (
+            "position_gain_margin",
+            "position",
+            cl.position_margins.gain_margin_db,
+            lim.gain_margin_db,
+            "dB",
+            f_gm_p,
+        ),
         ("peak", "position", cl.peak_db, lim.max_peak_db, "dB", f_peak),
     )
     return tuple(LimitValue(n, lo, float(v), float(li), u, float(f)) for n, lo, v, li, u, f in rows)
@@ -182,7 +210,9 @@ def binding_limits(
         if np.isfinite(end):
             kxp_h = end / k
             if end < kmax_box * (1 - 1e-9):
-                past = closed_loop(blocks, gains.model_copy(update={"kxp": end * (1 + 1e-6)}), omega=omega)
+                past = closed_loop(
+                    blocks, gains.model_copy(update={"kxp": end * (1 + 1e-6)}), omega=omega
+                )
                 kxp_v = _first_failing(_values(past, lim))
                 if kxp_v is None:  # the grid's peak parabola or rounding: the nearest one
                     kxp_v = min(values[2:], key=lambda v: abs(v.slack))

@@ -200,10 +200,14 @@ def level_bands(g, g2, h2, level, kmin, kmax):
     lin = (a == 0) & (gr < 0)
     if lin.any():
         r, j = np.nonzero(lin)
-        upper = np.minimum(upper, _scatter(np.minimum, r, lev[r] / (-2.0 * lev[r] * gr[r, j]), n, np.inf))
+        upper = np.minimum(
+            upper, _scatter(np.minimum, r, lev[r] / (-2.0 * lev[r] * gr[r, j]), n, np.inf)
+        )
     root = np.sqrt(lev)
     reach = np.minimum(kmax, upper)[:, None]
-    cand = (a < 0) & (gr < 0) & (reach * (np.sqrt(h2) + root[:, None] * np.sqrt(g2)) > root[:, None])
+    cand = (
+        (a < 0) & (gr < 0) & (reach * (np.sqrt(h2) + root[:, None] * np.sqrt(g2)) > root[:, None])
+    )
     r, j = np.nonzero(cand)
     disc_ok = h2[r, j] > lev[r] * gi[r, j] * gi[r, j]
     r, j = r[disc_ok], j[disc_ok]
@@ -306,11 +310,23 @@ def _padded(n: int, rows, *cols, fill):
 
 #: per-row arrays of a GainLimits (first axis: the row), and their pad values
 _ROW_FIELDS = {
-    "g": None, "h": None, "grid": None, "kmin": None, "kup": None,
-    "kmax_admissible": None, "k_gain_margin": None, "k_peak": None,
-    "iv_count": None, "iv_lo": np.inf, "iv_hi": -np.inf,
-    "low": None, "high": None,
-    "ev_at": -1, "ev_sign": 0, "ev_lo": np.inf, "ev_hi": -np.inf,
+    "g": None,
+    "h": None,
+    "grid": None,
+    "kmin": None,
+    "kup": None,
+    "kmax_admissible": None,
+    "k_gain_margin": None,
+    "k_peak": None,
+    "iv_count": None,
+    "iv_lo": np.inf,
+    "iv_hi": -np.inf,
+    "low": None,
+    "high": None,
+    "ev_at": -1,
+    "ev_sign": 0,
+    "ev_lo": np.inf,
+    "ev_hi": -np.inf,
 }
 
 
@@ -400,7 +416,9 @@ class GainLimits:
             if fill is not None:  # padded: to the widest
                 w = max(a.shape[1] for a in arrays)
                 arrays = [
-                    a if a.shape[1] == w else np.pad(a, ((0, 0), (0, w - a.shape[1])), constant_values=fill)
+                    a
+                    if a.shape[1] == w
+                    else np.pad(a, ((0, 0), (0, w - a.shape[1])), constant_values=fill)
                     for a in arrays
                 ]
             setattr(out, name, np.concatenate(arrays))
@@ -435,7 +453,9 @@ class GainLimits:
         # each row's bounds mapped to [0, 1), increasing along the row (for searchsorted)
         with np.errstate(invalid="ignore"):
             self.low = np.where(np.isinf(low), 1.0 - 1e-9, low / (1.0 + low))
-            self.high = np.where(high == np.inf, 0.0, np.where(high <= 0, 1.0 - 1e-9, 1.0 / (1.0 + high)))
+            self.high = np.where(
+                high == np.inf, 0.0, np.where(high <= 0, 1.0 - 1e-9, 1.0 / (1.0 + high))
+            )
         # past the point where every admissible k is cut by magnitude nothing is read
         reach = np.maximum(np.minimum(kmax, self.kup), kmin)
         dead = (low > reach[:, None]) | (high < kmin[:, None])
@@ -485,7 +505,9 @@ class GainLimits:
             for qa, qb in sets:
                 lo, hi_ = np.maximum(lo0, qa), np.minimum(hi0, qb)
                 keep = (lo <= hi_) & (hi_ >= kmin[r]) & (lo <= kmax[r])
-                parts.append((r[keep], j[keep], np.full(int(keep.sum()), sign), lo[keep], hi_[keep]))
+                parts.append(
+                    (r[keep], j[keep], np.full(int(keep.sum()), sign), lo[keep], hi_[keep])
+                )
         if parts:
             r, j, sg, lo, hi_ = (np.concatenate(x) for x in zip(*parts, strict=True))
         else:
@@ -494,7 +516,12 @@ class GainLimits:
         order = np.lexsort((j, r))
         r, j, sg, lo, hi_ = r[order], j[order], sg[order], lo[order], hi_[order]
         _, (self.ev_at, self.ev_sign, self.ev_lo, self.ev_hi) = _padded(
-            n, r, j.astype(np.int64), sg.astype(np.int64), lo.astype(float), hi_.astype(float),
+            n,
+            r,
+            j.astype(np.int64),
+            sg.astype(np.int64),
+            lo.astype(float),
+            hi_.astype(float),
             fill=(npts + 1, 0, np.inf, -np.inf),
         )
 

@@ -79,7 +79,9 @@ def verify(slots, gains):
 def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
     """Polish and verify ``groups`` (module docstring)."""
     ns = max(len(g.slots) for g in groups)
-    peak = {(i, q): lim.max_peak_db for i, g in enumerate(groups) for q, (_, lim) in enumerate(g.slots)}
+    peak = {
+        (i, q): lim.max_peak_db for i, g in enumerate(groups) for q, (_, lim) in enumerate(g.slots)
+    }
     tn = np.full((len(groups), ns), np.nan)
     kvp = np.full((len(groups), ns), np.nan)
     for i, g in enumerate(groups):
@@ -112,7 +114,11 @@ def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
             rows[i, :n] += built[r, :n]
             kup[i] = kup_all[r, :n].tolist()
             tn[i, :n], kvp[i, :n] = state.tn[r, :n], state.kvp[r, :n]
-            if not (np.isfinite(best[r]) and np.isfinite(kbest[r]) and np.isfinite(state.kvp[r, :n]).all()):
+            if not (
+                np.isfinite(best[r])
+                and np.isfinite(kbest[r])
+                and np.isfinite(state.kvp[r, :n]).all()
+            ):
                 out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
                 continue
             res = _checked(g, kbest[r], state.kvp[r, :n], state.tn[r, :n])
@@ -134,7 +140,9 @@ def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
                     again_i = True
             fc = None if over else min(c.cutoff_hz for c in cls)
             here = Polished(gains, cls, fc, rows[i, :n].tolist(), kup[i])
-            if fc is not None and (out[i] is None or out[i].cutoff_hz is None or fc >= out[i].cutoff_hz):
+            if fc is not None and (
+                out[i] is None or out[i].cutoff_hz is None or fc >= out[i].cutoff_hz
+            ):
                 out[i] = here
             elif out[i] is None:
                 out[i] = here
@@ -146,7 +154,11 @@ def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
         g, p = groups[i], out[i]
         k0 = p.gains[0].kxp
         res = _backoff(g, k0, kvp[i, : len(g.slots)], tn[i, : len(g.slots)])
-        out[i] = Polished(*res, p.rows, p.kup) if res else Polished(p.gains, p.closed, None, p.rows, p.kup)
+        out[i] = (
+            Polished(*res, p.rows, p.kup)
+            if res
+            else Polished(p.gains, p.closed, None, p.rows, p.kup)
+        )
     return out
 
 
@@ -165,7 +177,9 @@ def _checked(g: Group, k, kvp, tn):
         return gains, cls, False
     only_peak = all(
         c.stable
-        and within_limits(c, lim.model_copy(update={"max_peak_db": max(lim.max_peak_db, c.peak_db)}))
+        and within_limits(
+            c, lim.model_copy(update={"max_peak_db": max(lim.max_peak_db, c.peak_db)})
+        )
         for c, (_, lim) in zip(cls, g.slots, strict=True)
     )
     if peak_over and only_peak:
@@ -178,6 +192,8 @@ def _backoff(g: Group, k, kvp, tn):
     for f in BACKOFF:
         gains = _gains(k * f, kvp, tn)
         cls = verify(g.slots, gains)
-        if all(within_limits(c, lim) and c.stable for c, (_, lim) in zip(cls, g.slots, strict=True)):
+        if all(
+            within_limits(c, lim) and c.stable for c, (_, lim) in zip(cls, g.slots, strict=True)
+        ):
             return gains, cls, min(c.cutoff_hz for c in cls)
     return None

@@ -96,9 +96,13 @@ def start(bank: Bank, axm: np.ndarray, tn: np.ndarray, kvp: np.ndarray) -> State
             break
         for sign in (1.0, -1.0):
             t_try = np.clip(
-                flat_tn[lost] * np.exp(sign * step), bank.tn_box[axm.ravel()[lost], 0], bank.tn_box[axm.ravel()[lost], 1]
+                flat_tn[lost] * np.exp(sign * step),
+                bank.tn_box[axm.ravel()[lost], 0],
+                bank.tn_box[axm.ravel()[lost], 1],
             )
-            l2, h2 = speed.pick(speed.intervals(bank, axm.ravel()[lost], t_try), lost.size, kvp.ravel()[lost])
+            l2, h2 = speed.pick(
+                speed.intervals(bank, axm.ravel()[lost], t_try), lost.size, kvp.ravel()[lost]
+            )
             ok = np.isfinite(l2)
             lo[lost[ok]], hi[lost[ok]], flat_tn[lost[ok]] = l2[ok], h2[ok], t_try[ok]
             lost = lost[~ok]

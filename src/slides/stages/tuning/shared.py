@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from slides.stages.tuning import search
 from slides.stages.tuning.bank import Bank
 from slides.stages.tuning.speed import coarse_pool
 

@@ -56,7 +56,9 @@ def pick(flat, n: int, near):
         return out_lo, out_hi
     x = np.asarray(near, float)[rows]
     lx = np.log(np.where(np.isfinite(x), x, 1.0))
-    dist = np.where(lx < np.log(lo), np.log(lo) - lx, np.where(lx > np.log(hi), lx - np.log(hi), 0.0))
+    dist = np.where(
+        lx < np.log(lo), np.log(lo) - lx, np.where(lx > np.log(hi), lx - np.log(hi), 0.0)
+    )
     dist = np.where(np.isfinite(x), dist, -np.log(hi / lo))  # no hint: the widest first
     order = np.lexsort((dist, rows))
     r = rows[order]
@@ -95,7 +97,9 @@ def coarse_pool(bank, axes):
     empty = tuple(np.zeros(0, t) for t in (int, float, float, float, float))
     if not axes.size:
         return empty
-    scan = np.exp(np.linspace(np.log(bank.tn_box[axes, 0]), np.log(bank.tn_box[axes, 1]), SCAN_TN).T)
+    scan = np.exp(
+        np.linspace(np.log(bank.tn_box[axes, 0]), np.log(bank.tn_box[axes, 1]), SCAN_TN).T
+    )
     feasible = _feasible(bank, np.repeat(axes, SCAN_TN), scan.ravel()).reshape(scan.shape)
     # the start of the feasible range, where it lies inside the box: bisection in ln Tn
     first = np.argmax(feasible, axis=1)
