@@ -20,7 +20,7 @@ from slides.stages.closed_loop import closed_loop, default_omega
 from slides.stages.tuning import search, shared
 from slides.stages.tuning.bank import Bank
 from slides.stages.tuning.grid import AxisPieces, search_grid
-from slides.stages.tuning.polish import Group, Polished, polish
+from slides.stages.tuning.polish import SHORT, Group, Polished, polish
 from slides.stages.tuning.problem import AxisTuning, MachineTuning
 from slides.stages.tuning.speed import coarse_pool
 
@@ -38,6 +38,8 @@ REACH = 1e-9
 RISE = 1e-3
 #: the joint search's starts: the envelopes' best kxp (and the own-limited attempt)
 JOINT_STARTS = ("envelope",)
+#: how many of the best kxp of the smallest envelope start a joint search
+ENVELOPE_STARTS = 3
 #: the own-limited attempt is made where every other axis's pool envelope reaches this
 #: part of the weakest axis's own cut-off at its kxp (the refined speed loop gains a few
 #: per cent on the pool's)
@@ -158,7 +160,7 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
     n_axes = len(bank)
     kgrid, pool_own, env, theta, pool_rows = shared.pool_envelopes(bank)
     # 2. every axis's own optimum (kxp free)
-    has_pool = np.isfinite(pool_own[:, 0])
+    has_pool = np.isfinite(pool_own[:, 0, 0])
     own_axes = np.flatnonzero(has_pool)
     ns = max(len(d) for d in designs)
     own_fc = np.full(n_axes, -np.inf)
@@ -166,16 +168,23 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
     own_tn = np.full(n_axes, np.nan)
     own_kvp = np.full(n_axes, np.nan)
     own_rows = np.zeros(n_axes, np.int64)
-    if own_axes.size:
-        axm = np.full((own_axes.size, ns), -1)
-        axm[:, 0] = own_axes
+    # every axis's own search from each of its pool basins; the best end is its optimum
+    own_ends: dict = {}
+    ax_s, s_s = np.nonzero(np.isfinite(pool_own[:, :, 0]))
+    if ax_s.size:
+        axm = np.full((ax_s.size, ns), -1)
+        axm[:, 0] = ax_s
         st = search.start(
-            bank, axm, _pad(pool_own[own_axes, 1], ns), _pad(pool_own[own_axes, 0], ns)
+            bank, axm, _pad(pool_own[ax_s, s_s, 1], ns), _pad(pool_own[ax_s, s_s, 0], ns)
         )
         st, fc, k, rows = search.compass(bank, st)
-        own_fc[own_axes], own_k[own_axes] = fc, k
-        own_tn[own_axes], own_kvp[own_axes] = st.tn[:, 0], st.kvp[:, 0]
-        own_rows[own_axes] = rows[:, 0]
+        for r, a in enumerate(ax_s.tolist()):  # starts in order: a tie keeps the first
+            own_rows[a] += rows[r, 0]
+            if np.isfinite(fc[r]):
+                own_ends.setdefault(a, []).append((float(fc[r]), st.tn[r, 0], st.kvp[r, 0]))
+            if fc[r] > own_fc[a]:
+                own_fc[a], own_k[a] = fc[r], k[r]
+                own_tn[a], own_kvp[a] = st.tn[r, 0], st.kvp[r, 0]
     own_ok = np.isfinite(own_fc)
     # 3. the shared kxp of every design whose axes all have an own optimum
     shared_designs = [
@@ -197,6 +206,7 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
     done = polish(groups, memory_budget) if groups else []
     own_dense = dict(zip(own_axes.tolist(), done[: own_axes.size], strict=True))
     joint_dense = dict(zip(joint_ids, done[own_axes.size :], strict=True))
+    _other_ends(own_dense, own_ends, own_fc, own_tn, slot, memory_budget)
     fixed = _fixed_polish(
         designs, plans, shared_designs, own_dense, joint_dense, slot, memory_budget
     )
@@ -348,6 +358,28 @@ def _fixed_polish(designs, plans, ids, own_dense, joint_dense, slot, memory_budg
     return joined
 
 
+def _other_ends(own_dense, own_ends, own_fc, own_tn, slot, memory_budget) -> None:
+    """An axis whose polished own optimum falls short of its search score (a knife edge
+    of the cut-off criterion the dense grid does not hold: |T| resting on -3 dB over a
+    band) gets its other basins' ends polished too; the best verified one is its own."""
+    short = [
+        a
+        for a, p in own_dense.items()
+        if len(own_ends.get(a, ())) > 1
+        and (p.cutoff_hz is None or p.cutoff_hz < own_fc[a] * (1.0 - SHORT))
+    ]
+    groups, owner = [], []
+    for a in short:
+        for _, t, k in own_ends[a]:
+            if t != own_tn[a]:
+                groups.append(Group([slot[a]], np.array([t]), np.array([k])))
+                owner.append(a)
+    for a, p in zip(owner, polish(groups, memory_budget) if groups else [], strict=True):
+        best = own_dense[a]
+        if p.cutoff_hz is not None and (best.cutoff_hz is None or p.cutoff_hz > best.cutoff_hz):
+            own_dense[a] = p
+
+
 def _reaches(plan, fixed, own_dense) -> bool:
     """The other axes of an own-limited design reach its weakest axis's own cut-off."""
     weak = own_dense[plan["weak"]].cutoff_hz
@@ -418,11 +450,12 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
     for i in joint:
         axes = np.array([a for _, a in designs[i]])
         p = plans[i]
-        first = shared.envelope_start(kgrid, env, theta, axes)
-        cands = {"envelope": [first[2], first[1]] if first else [], "own": [p["tn"], p["kvp"]]}
-        use = [c for c in JOINT_STARTS if cands[c] and np.isfinite(cands[c][0]).all()]
-        for which in use or ["own"]:
-            cand = cands[which]
+        starts = [
+            [t, k] for _, k, t in shared.envelope_starts(kgrid, env, theta, axes, ENVELOPE_STARTS)
+        ]
+        cands = {"envelope": starts, "own": [[p["tn"], p["kvp"]]]}
+        use = [c for w in JOINT_STARTS for c in cands[w] if np.isfinite(c[0]).all()]
+        for cand in use or cands["own"]:
             row = np.full(ns, -1)
             row[: axes.size] = axes
             starts_axm.append(row)
@@ -431,6 +464,8 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
             owner.append(i)
     if not owner:
         return plans
+    # every start refined in full: a knife edge of the cut-off criterion makes the early
+    # levels' scores a poor guide to which basin ends best
     st = search.start(bank, np.array(starts_axm), np.array(starts_tn), np.array(starts_kvp))
     st, fc, kbest, rows = search.compass(bank, st)
     best = {}

@@ -36,6 +36,10 @@ ROUNDS = 5
 #: tightly within PEAK_TOL of it; a peak within PEAK_NEAR of its limit binds
 PEAK_AIM, PEAK_TOL, PEAK_NEAR = 0.002, 0.008, 0.05
 BACKOFF = (0.98, 0.95, 0.9)
+#: a verified cut-off this far below the closed-form score of its gains is short: the
+#: group's next rounds search the dense grid around its speed loop (SEARCH_LEVELS compass
+#: levels, first steps SEARCH_STEP of the search's)
+SHORT, SEARCH_LEVELS, SEARCH_STEP = 0.005, 4, 0.25
 
 
 @dataclass
@@ -89,66 +93,21 @@ def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
     out: list = [None] * len(groups)
     rows = np.zeros((len(groups), ns), np.int64)
     kup: dict = {}
+    # per group: 0 aims the kxp only (LEVELS), 1 searches the dense grid around its speed
+    # loop too (a verified cut-off SHORT of the closed-form score: a knife edge)
+    mode = {i: 0 for i in range(len(groups))}
     todo = list(range(len(groups)))
     for _ in range(ROUNDS):
         if not todo:
             break
-        pieces, tunings, axm = [], [], np.full((len(todo), ns), -1)
-        for r, i in enumerate(todo):
-            for q, (b, lim) in enumerate(groups[i].slots):
-                axm[r, q] = len(pieces)
-                pieces.append(AxisPieces.on(b, default_omega(b)))
-                tunings.append(lim.model_copy(update={"max_peak_db": peak[(i, q)]}))
-        bank = Bank(pieces, tunings, memory_budget, dtype=complex)
-        if any(isinstance(groups[i].kfix, str) for i in todo):  # the largest kxp: all alike
-            kfix = groups[todo[0]].kfix
-        else:
-            kfix = np.array([np.nan if groups[i].kfix is None else groups[i].kfix for i in todo])
-        state = search.start(bank, axm, tn[todo], kvp[todo])
-        state, best, kbest, built = search.compass(bank, state, kfix=kfix, levels=LEVELS, step=STEP)
         again = []
-        kup_all = np.stack([state.limits.kup[ix] for ix in state.idx], axis=1)
-        for r, i in enumerate(todo):
-            g = groups[i]
-            n = len(g.slots)
-            rows[i, :n] += built[r, :n]
-            kup[i] = kup_all[r, :n].tolist()
-            tn[i, :n], kvp[i, :n] = state.tn[r, :n], state.kvp[r, :n]
-            if not (
-                np.isfinite(best[r])
-                and np.isfinite(kbest[r])
-                and np.isfinite(state.kvp[r, :n]).all()
-            ):
-                out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
-                continue
-            res = _checked(g, kbest[r], state.kvp[r, :n], state.tn[r, :n])
-            if res is None:
-                out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
-                continue
-            gains, cls, over = res
-            again_i = False
-            for q, c in enumerate(cls):
-                lim = g.slots[q][1]
-                points = 10.0 * np.log10(np.max(np.abs(c.position_frf) ** 2))
-                excess = c.peak_db - points  # the parabola above the grid's largest point
-                if c.peak_db > lim.max_peak_db:
-                    peak[(i, q)] = lim.max_peak_db - excess - PEAK_AIM
-                    again_i = True
-                elif PEAK_TOL < lim.max_peak_db - c.peak_db < PEAK_NEAR and not over:
-                    # the peak binds, met with too much slack: aim closer
-                    peak[(i, q)] = lim.max_peak_db - excess - PEAK_AIM
-                    again_i = True
-            fc = None if over else min(c.cutoff_hz for c in cls)
-            here = Polished(gains, cls, fc, rows[i, :n].tolist(), kup[i])
-            if fc is not None and (
-                out[i] is None or out[i].cutoff_hz is None or fc >= out[i].cutoff_hz
-            ):
-                out[i] = here
-            elif out[i] is None:
-                out[i] = here
-            if again_i:
-                again.append(i)
-        todo = again
+        for m in (0, 1):  # each group's round depends on its own state only
+            part = [i for i in todo if mode[i] == m]
+            if part:
+                again += _round(
+                    groups, part, m, ns, peak, tn, kvp, out, rows, kup, mode, memory_budget
+                )
+        todo = sorted(again)
     todo = [i for i in todo if out[i].cutoff_hz is None]
     for i in todo:  # the parabola still above the limit after every round: back kxp off
         g, p = groups[i], out[i]
@@ -160,6 +119,73 @@ def polish(groups: list[Group], memory_budget: int) -> list[Polished]:
             else Polished(p.gains, p.closed, None, p.rows, p.kup)
         )
     return out
+
+
+def _round(groups, todo, m, ns, peak, tn, kvp, out, rows, kup, mode, memory_budget) -> list:
+    """One polish round of the groups ``todo`` in mode ``m``; returns those that need
+    another (their peak limit re-aimed, or their mode raised)."""
+    pieces, tunings, axm = [], [], np.full((len(todo), ns), -1)
+    for r, i in enumerate(todo):
+        for q, (b, lim) in enumerate(groups[i].slots):
+            axm[r, q] = len(pieces)
+            pieces.append(AxisPieces.on(b, default_omega(b)))
+            tunings.append(lim.model_copy(update={"max_peak_db": peak[(i, q)]}))
+    bank = Bank(pieces, tunings, memory_budget, dtype=complex)
+    if any(isinstance(groups[i].kfix, str) for i in todo):  # the largest kxp: all alike
+        kfix = groups[todo[0]].kfix
+    else:
+        kfix = np.array([np.nan if groups[i].kfix is None else groups[i].kfix for i in todo])
+    state = search.start(bank, axm, tn[todo], kvp[todo])
+    levels, step = (LEVELS, STEP) if m == 0 else (SEARCH_LEVELS, SEARCH_STEP)
+    state, best, kbest, built = search.compass(bank, state, kfix=kfix, levels=levels, step=step)
+    again = []
+    kup_all = np.stack([state.limits.kup[ix] for ix in state.idx], axis=1)
+    for r, i in enumerate(todo):
+        g = groups[i]
+        n = len(g.slots)
+        rows[i, :n] += built[r, :n]
+        kup[i] = kup_all[r, :n].tolist()
+        tn[i, :n], kvp[i, :n] = state.tn[r, :n], state.kvp[r, :n]
+        if not (
+            np.isfinite(best[r]) and np.isfinite(kbest[r]) and np.isfinite(state.kvp[r, :n]).all()
+        ):
+            if out[i] is None:
+                out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
+            continue
+        res = _checked(g, kbest[r], state.kvp[r, :n], state.tn[r, :n])
+        if res is None:
+            if out[i] is None:
+                out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
+            continue
+        gains, cls, over = res
+        again_i = False
+        for q, c in enumerate(cls):
+            lim = g.slots[q][1]
+            points = 10.0 * np.log10(np.max(np.abs(c.position_frf) ** 2))
+            excess = c.peak_db - points  # the parabola above the grid's largest point
+            if c.peak_db > lim.max_peak_db:
+                peak[(i, q)] = lim.max_peak_db - excess - PEAK_AIM
+                again_i = True
+            elif PEAK_TOL < lim.max_peak_db - c.peak_db < PEAK_NEAR and not over:
+                # the peak binds, met with too much slack: aim closer
+                peak[(i, q)] = lim.max_peak_db - excess - PEAK_AIM
+                again_i = True
+        fc = None if over else min(c.cutoff_hz for c in cls)
+        if m == 0 and (fc is None or fc < best[r] * (1.0 - SHORT)):
+            # the verified loop falls short of the closed form's score: the optimum sits
+            # on a knife edge of this speed loop (the dense peak's parabola moves kxp onto
+            # a jump of the cut-off); search the dense grid around it next round
+            mode[i], again_i = 1, True
+        here = Polished(gains, cls, fc, rows[i, :n].tolist(), kup[i])
+        if fc is not None and (
+            out[i] is None or out[i].cutoff_hz is None or fc >= out[i].cutoff_hz
+        ):
+            out[i] = here
+        elif out[i] is None:
+            out[i] = here
+        if again_i:
+            again.append(i)
+    return again
 
 
 def _gains(k, kvp, tn):

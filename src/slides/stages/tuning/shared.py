@@ -24,13 +24,18 @@ from slides.stages.tuning.speed import coarse_pool
 
 #: the envelopes' common kxp grid: points over the widest box of the call
 KGRID = 48
+#: starts of an axis's own search: the pool's best speed loops in this many basins of
+#: Tn, a basin at least a factor BASIN in Tn from the others (an axis can have a short-
+#: and a long-Tn optimum a few per cent apart, and the pool cannot tell which is better)
+OWN_STARTS, BASIN = 2, 2.0
 
 
 def pool_envelopes(bank: Bank):
     """Each axis's coarse pool on the kxp grid.
 
-    Returns ``(kgrid, own, env, theta, count)``: ``own[a]`` the pool's best ``(kvp, tn)``
-    (NaN: no feasible speed loop), ``env[a, j]`` the best cut-off at ``kgrid[j]``,
+    Returns ``(kgrid, own, env, theta, count)``: ``own[a, s]`` the pool's best ``(kvp,
+    tn)`` in each of :data:`OWN_STARTS` basins (the best, then the best whose Tn lies a
+    factor :data:`BASIN` or more from every earlier one; NaN: none), ``env[a, j]`` the best cut-off at ``kgrid[j]``,
     ``theta[a, j]`` its ``(kvp, tn)``, ``count[a]`` the pool's rows.
     """
     n = len(bank)
@@ -44,7 +49,7 @@ def pool_envelopes(bank: Bank):
         sc[r, j] = gl.score(r, kgrid[j])
         scores[rows] = sc
     best_row = scores.max(axis=1)
-    own = np.full((n, 2), np.nan)
+    own = np.full((n, OWN_STARTS, 2), np.nan)
     env = np.full((n, kgrid.size), -np.inf)
     theta = np.full((n, kgrid.size, 2), np.nan)
     count = np.bincount(ax, minlength=n)
@@ -52,9 +57,13 @@ def pool_envelopes(bank: Bank):
         sel = np.flatnonzero(ax == a)
         if not sel.size:
             continue
-        i = sel[np.argmax(best_row[sel])]
-        if np.isfinite(best_row[i]):
-            own[a] = kvp[i], tn[i]
+        picked: list = []
+        for i in sel[np.argsort(-best_row[sel], kind="stable")]:
+            if len(picked) == OWN_STARTS or not np.isfinite(best_row[i]):
+                break
+            if all(abs(np.log(tn[i] / tn[p])) >= np.log(BASIN) for p in picked):
+                own[a, len(picked)] = kvp[i], tn[i]
+                picked.append(i)
         j = np.argmax(scores[sel], axis=0)
         env[a] = scores[sel][j, np.arange(kgrid.size)]
         theta[a] = np.c_[kvp[sel][j], tn[sel][j]]
@@ -67,11 +76,22 @@ def nearest(kgrid, k) -> np.ndarray:
     return np.argmin(np.abs(np.log(kgrid)[None, :] - np.log(k)[:, None]), axis=1)
 
 
-def envelope_start(kgrid, env, theta, axes):
-    """The grid kxp where the smallest envelope of ``axes`` is best, and each axis's pool
-    speed loop there: ``(j, kvp, tn)`` or None when no kxp is feasible for all."""
+def envelope_starts(kgrid, env, theta, axes, n: int = 3):
+    """Up to ``n`` starts of the joint search: the grid kxp where the smallest envelope of
+    ``axes`` is best, best first, with each axis's pool speed loop there (``(j, kvp,
+    tn)``; none when no kxp is feasible for all). Two basins of an axis's speed loops
+    (a short and a long Tn) can give nearly equal envelopes at neighbouring kxp, and the
+    better one after refinement need not be the better one on the pool, so the next
+    best kxp start too; a kxp whose speed loops equal a better one's adds nothing."""
     e = np.min(env[axes], axis=0)
-    if not np.isfinite(e).any():
-        return None
-    j = int(np.argmax(e))
-    return j, theta[axes, j, 0], theta[axes, j, 1]
+    f = np.where(np.isfinite(e), e, -np.inf)
+    out, seen = [], []
+    for j in np.argsort(-f, kind="stable"):
+        if not np.isfinite(f[j]) or len(out) == n:
+            break
+        key = (tuple(theta[axes, j, 0]), tuple(theta[axes, j, 1]))
+        if key in seen:
+            continue
+        seen.append(key)
+        out.append((int(j), theta[axes, j, 0], theta[axes, j, 1]))
+    return out
