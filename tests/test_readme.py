@@ -46,6 +46,7 @@ def test_locked_versions_cover_the_dependencies():
     assert not missing, f"not in the lock (run .ci/drift --lock): {missing}"
 
 
+@pytest.mark.slow  # every example re-run (about 30 s); CI also runs `python -m slides.readme --check`
 def test_readme_examples_are_current():
     found = rd.names_in((ROOT / "README.md").read_text())
     assert {"run", "sweep", "show", "search"} <= set(found)

@@ -58,12 +58,13 @@ def test_issue15_limited_by_names_a_real_limit_for_the_baseline(baseline, baseli
 
 
 def test_issue15_top_elasticity_matches_an_independent_rerun(baseline, explained):
-    """The top elasticity predicts the cut-off of the +10 % design, evaluated on its own
+    """The top elasticity predicts the cut-off of the changed design, evaluated on its own
     (pipeline.evaluate of a design built from the model dump, not through explain).
 
-    Tolerance: issue 20's goal, 10 % of the prediction or 0.2 Hz: the elasticity is a
-    secant over +-5 % of a continuous function (the exact optimum), and a +10 % step
-    adds only its curvature.
+    Tolerances: at explain's own step (+5 %), issue 20's goal, 10 % of the predicted
+    change or 0.2 Hz: the elasticity is a secant over +-5 % of a continuous function
+    (the exact optimum). At the +10 % the table prints, twice the secant's half-width,
+    the curvature adds as much again: 20 %.
     """
     top = explained.sensitivities[0]
     assert top.elasticity is not None and top.elasticity != 0.0
@@ -72,19 +73,21 @@ def test_issue15_top_elasticity_matches_an_independent_rerun(baseline, explained
         for s in explained.sensitivities
         if s.elasticity is not None
     )
-    data = baseline.model_dump()
-    node = data
-    *parents, last = top.field.split(".")
-    for p in parents:
-        node = node[int(p)] if isinstance(node, list) else node[p]
-    node[last] = top.value * 1.10
     fc0 = evaluate(baseline).cutoff_hz
-    fc = evaluate(Machine.model_validate(data)).cutoff_hz
-    predicted = fc0 * (1.10**top.elasticity - 1.0)  # the elasticity as a power law
-    assert top.cutoff_change_hz_per_10pct == pytest.approx(predicted)
-    tol = max(0.1 * abs(predicted), 0.2)
-    assert abs((fc - fc0) - predicted) <= tol, (top.field, fc - fc0, predicted, tol)
-    assert math.copysign(1, fc - fc0) == math.copysign(1, predicted)
+    predicted10 = fc0 * (1.10**top.elasticity - 1.0)  # the elasticity as a power law
+    assert top.cutoff_change_hz_per_10pct == pytest.approx(predicted10)
+    for step, rel in ((top.step, 0.10), (0.10, 0.20)):
+        data = baseline.model_dump()
+        node = data
+        *parents, last = top.field.split(".")
+        for p in parents:
+            node = node[int(p)] if isinstance(node, list) else node[p]
+        node[last] = top.value * (1.0 + step)
+        fc = evaluate(Machine.model_validate(data)).cutoff_hz
+        predicted = fc0 * ((1.0 + step) ** top.elasticity - 1.0)
+        tol = max(rel * abs(predicted), 0.2)
+        assert abs((fc - fc0) - predicted) <= tol, (top.field, step, fc - fc0, predicted, tol)
+        assert math.copysign(1, fc - fc0) == math.copysign(1, predicted)
 
 
 def test_issue15_sensitivities_cover_every_numeric_field(baseline, explained):

@@ -198,9 +198,9 @@ def test_schema_is_json():
 
 
 def test_table_check_detects_drift(configs, tmp_path):
+    # (that --check passes on current files is CI's own `slides table --check` step)
     out = tmp_path / "res"
     assert invoke("table", "--configs", configs, "--out", out).exit_code == 0
-    assert invoke("table", "--configs", configs, "--out", out, "--check").exit_code == 0
     p = out / "table_4_1.csv"
     p.write_text(p.read_text().replace("z,32,6,500,8000", "z,32,6,500,8001", 1))
     r = invoke("table", "--configs", configs, "--out", out, "--check")

@@ -264,14 +264,12 @@ def test_table_4_3_eccentricity_order_depends_on_the_tuning(delay_runs):
     assert 0 < len(agree) < len(delay_runs)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Table 4.3's eccentricity 85.82 um (config 1) means |T(j 188)| = 0.86; in this "
-    "model configuration 1 reaches |T| = 1.00 at 30 Hz within the robustness limits "
-    "(only its phase lag, 94-105 deg, is worse), so both eccentricity errors are < 5 um "
-    "and their order is not the thesis's",
-)
 def test_table_4_3_eccentricity_order(default_runs):
+    # Table 4.3: configuration 2 has the smaller eccentricity error. With the exact tuner
+    # (issue 20) the cut-off tuning gives the thesis's order (4.24 vs 4.40 um when last
+    # run; the previous tuner gave 4.99 vs 1.58 um, the other order). The margin is a few
+    # per cent and the order is the tuning's (both orders occur over the delays, test
+    # above), so this pins the shipped tuning's answer, not a design property.
     assert _errors(default_runs[2])["eccentricity"] < _errors(default_runs[1])["eccentricity"]
 
 
@@ -280,8 +278,8 @@ def test_table_4_3_eccentricity_is_not_the_thesis_size(default_runs, tuned_runs)
     # configurations reach |T| = 1.00 at 30 Hz within the robustness limits, so under
     # either tuning both eccentricity errors stay below 5 um (of a 100 um eccentricity)
     # and their order is the tuning's (both orders occur over the delays, test above):
-    # with --tune-for 30 Hz configuration 2 is the better one (0.88 vs 1.11 um), as in
-    # the thesis; with the cut-off tuning it is not (4.99 vs 1.58 um, the xfail above).
+    # with --tune-for 30 Hz configuration 2 is the better one (1.21 vs 2.07 um when last
+    # run), as in the thesis, and with the cut-off tuning too (4.24 vs 4.40 um).
     for runs in (default_runs, tuned_runs):
         for i in (1, 2):
             assert _errors(runs[i])["eccentricity"] < 5.0, i

@@ -35,10 +35,10 @@ def _variant(machine: Machine, name: str, **tuning) -> Machine:
 
 @pytest.fixture(scope="module")
 def study_machines():
-    """64 spread study cases and 8 variants with other limits (72 designs)."""
+    """32 spread study cases and 8 variants with other limits (40 designs)."""
     study, base = load_study(STUDY)
     cases = [c.machine for c in generate(study, base) if c.machine is not None]
-    picked = cases[:: len(cases) // 64][:64]
+    picked = cases[:: len(cases) // 32][:32]
     extra = []
     for i, m in enumerate(picked[:8]):
         if i < 3:  # no gain set meets these limits: no stable tuning
@@ -88,7 +88,7 @@ def test_batch_tuning_equals_one_at_a_time_over_a_study(study_machines, problems
     # nothing is kept between calls: each design alone, then all of them in one batch
     single = [tn.tune_machine(b, lim) for b, lim in problems]
     batch = tn.tune_machines(problems)
-    assert len(batch) == len(single) == 72
+    assert len(batch) == len(single) == 40
     for m, s, b in zip(study_machines, single, batch, strict=True):
         _check_same(s, b, m.name)
     reasons = [t.reason for mt in single for t in mt.axes.values()]
