@@ -137,7 +137,11 @@ def tuner_figures(quick: bool, repeats: int, study: int) -> dict:
 
     new = hasattr(tn, "Box")
     fig: dict = {"new": new}
-    fig["heldout"] = [_machine_cutoff(tn.tune_machine(*_problem(m))) for _, m in designs(quick)]
+    fig["heldout"], fig["own"] = [], []
+    for _, m in designs(quick):
+        mt = tn.tune_machine(*_problem(m))
+        fig["heldout"].append(_machine_cutoff(mt))
+        fig["own"].append([mt.own[n].cutoff_hz for n in ("z", "x")])
     fig["sweeps"] = {}
     for field, ms in sweeps(quick).items():
         rows = []
@@ -243,16 +247,19 @@ def _speed(quick: bool, repeats: int, study: int) -> dict:
 
 def brute_figures(quick: bool) -> dict:
     """The brute force's best on the held-out designs and one axis's naive-grid time."""
+    import numpy as np
+
     from slides.verify.brute import brute_axis, brute_machine
 
-    best = []
+    best, own = [], []
     for _, m in designs(quick):
         g = brute_machine(*_problem(m))
         best.append(float(g.cutoff_hz))
+        own.append([float(np.nanmax(g.axes[n].envelope(), initial=np.nan)) for n in ("z", "x")])
     blocks, lim = _problem(_base())
     t0 = time.perf_counter()
     brute_axis(blocks["z"], lim)
-    return {"heldout": best, "naive_axis_s": time.perf_counter() - t0}
+    return {"heldout": best, "own": own, "naive_axis_s": time.perf_counter() - t0}
 
 
 def _old_figures(src: str, quick: bool, repeats: int, study: int) -> dict:
@@ -298,6 +305,9 @@ def report(figs: dict[str, dict], brute: dict) -> list[tuple[str, str]]:
     rows = []
     for name, f in figs.items():
         rows.append((f"[{name}] optimality vs grid", _optimality(f["heldout"], brute["heldout"])))
+        flat = [c for pair in f["own"] for c in pair]
+        ref = [b for pair in brute["own"] for b in pair]
+        rows.append((f"[{name}] each axis alone vs grid", _optimality(flat, ref)))
         for line in _smoothness(f["sweeps"]):
             rows.append((f"[{name}] smoothness", line))
         if "exactness" in f:
