@@ -245,21 +245,33 @@ def _speed(quick: bool, repeats: int, study: int) -> dict:
     return sp
 
 
-def brute_figures(quick: bool) -> dict:
-    """The brute force's best on the held-out designs and one axis's naive-grid time."""
+def brute_figures(quick: bool, fine: bool = False) -> dict:
+    """The brute force's best on the held-out designs and one axis's naive-grid time;
+    with ``fine``, also on a grid of three times the points in each gain (168 x 66 x 48,
+    about a minute a design)."""
     import numpy as np
 
-    from slides.verify.brute import brute_axis, brute_machine
+    from slides.verify.brute import brute_axis, brute_machine, default_grid
 
-    best, own = [], []
+    best, own, finer = [], [], []
     for _, m in designs(quick):
-        g = brute_machine(*_problem(m))
+        blocks, lim = _problem(m)
+        g = brute_machine(blocks, lim)
         best.append(float(g.cutoff_hz))
-        own.append([float(np.nanmax(g.axes[n].envelope(), initial=np.nan)) for n in ("z", "x")])
+        if fine:
+            grids = {n: default_grid(b, lim, refine=3) for n, b in blocks.items()}
+            finer.append(float(brute_machine(blocks, lim, grids).cutoff_hz))
+        env = {n: g.axes[n].envelope() for n in ("z", "x")}
+        own.append(
+            [
+                float(np.max(e[np.isfinite(e)])) if np.isfinite(e).any() else np.nan
+                for e in env.values()
+            ]
+        )
     blocks, lim = _problem(_base())
     t0 = time.perf_counter()
     brute_axis(blocks["z"], lim)
-    return {"heldout": best, "own": own, "naive_axis_s": time.perf_counter() - t0}
+    return {"heldout": best, "own": own, "fine": finer, "naive_axis_s": time.perf_counter() - t0}
 
 
 def _old_figures(src: str, quick: bool, repeats: int, study: int) -> dict:
@@ -308,6 +320,10 @@ def report(figs: dict[str, dict], brute: dict) -> list[tuple[str, str]]:
         flat = [c for pair in f["own"] for c in pair]
         ref = [b for pair in brute["own"] for b in pair]
         rows.append((f"[{name}] each axis alone vs grid", _optimality(flat, ref)))
+        if brute["fine"]:
+            rows.append(
+                (f"[{name}] optimality vs 3x finer grid", _optimality(f["heldout"], brute["fine"]))
+            )
         for line in _smoothness(f["sweeps"]):
             rows.append((f"[{name}] smoothness", line))
         if "exactness" in f:
@@ -371,6 +387,7 @@ def main(argv=None) -> None:
     )
     p.add_argument("--repeats", type=int, default=7, help="runs per median")
     p.add_argument("--study", type=int, default=256, help="study designs tuned in one batch")
+    p.add_argument("--fine", action="store_true", help="also a 3x finer brute force (slow)")
     p.add_argument("--emit", action="store_true", help=argparse.SUPPRESS)
     a = p.parse_args(argv)
     if a.emit:  # the subprocess of --old: this tuner's figures as one JSON line
@@ -380,7 +397,7 @@ def main(argv=None) -> None:
     figs = {"new": tuner_figures(a.quick, a.repeats, a.study)}
     if a.old:
         figs["old"] = _old_figures(a.old, a.quick, a.repeats, a.study)
-    brute = brute_figures(a.quick)
+    brute = brute_figures(a.quick, a.fine)
     rows = report(figs, brute)
     w = max(len(r[0]) for r in rows)
     for what, value in rows:

@@ -44,12 +44,13 @@ class Grid:
     tn: np.ndarray
 
 
-def default_grid(blocks: LoopBlocks, limits: Tuning) -> Grid:
-    """Issue 20's log grids, each kept within the axis's admissible box."""
+def default_grid(blocks: LoopBlocks, limits: Tuning, refine: int = 1) -> Grid:
+    """Issue 20's log grids (``refine`` times their points each), each kept within the
+    axis's admissible box."""
     box = Box.of(blocks, limits)
 
     def inside(spec, bounds):
-        v = np.geomspace(*spec)
+        v = np.geomspace(spec[0], spec[1], spec[2] * refine)
         lo, hi = bounds
         return v[(v >= lo * (1 - 1e-12)) & (v <= hi * (1 + 1e-12))]
 
