@@ -38,8 +38,10 @@ REACH = 1e-9
 RISE = 1e-3
 #: the joint search's starts: the envelopes' best kxp (and the own-limited attempt)
 JOINT_STARTS = ("envelope",)
-#: how many of the best kxp of the smallest envelope start a joint search
-ENVELOPE_STARTS = 3
+#: how many of the best kxp of the smallest envelope start a joint search, each within
+#: START_WITHIN of the best one's envelope (near the study's best design the winning
+#: basin started at 0.94 of it)
+ENVELOPE_STARTS, START_WITHIN = 3, 0.9
 #: the own-limited attempt is made where every other axis's pool envelope reaches this
 #: part of the weakest axis's own cut-off at its kxp (the refined speed loop gains a few
 #: per cent on the pool's)
@@ -451,7 +453,10 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
         axes = np.array([a for _, a in designs[i]])
         p = plans[i]
         starts = [
-            [t, k] for _, k, t in shared.envelope_starts(kgrid, env, theta, axes, ENVELOPE_STARTS)
+            [t, k]
+            for _, k, t in shared.envelope_starts(
+                kgrid, env, theta, axes, ENVELOPE_STARTS, START_WITHIN
+            )
         ]
         cands = {"envelope": starts, "own": [[p["tn"], p["kvp"]]]}
         use = [c for w in JOINT_STARTS for c in cands[w] if np.isfinite(c[0]).all()]

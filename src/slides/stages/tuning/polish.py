@@ -140,6 +140,20 @@ def _round(groups, todo, m, ns, peak, tn, kvp, out, rows, kup, mode, memory_budg
     state, best, kbest, built = search.compass(bank, state, kfix=kfix, levels=levels, step=step)
     again = []
     kup_all = np.stack([state.limits.kup[ix] for ix in state.idx], axis=1)
+    # every group's gains verified in one call per loop setting (a loop reads the same
+    # in any batch of closed_loops)
+    first: dict = {}
+    slots, gains_all, spans = [], [], []
+    for r, i in enumerate(todo):
+        n = len(groups[i].slots)
+        if np.isfinite(best[r]) and np.isfinite(kbest[r]) and np.isfinite(state.kvp[r, :n]).all():
+            gs = _gains(kbest[r], state.kvp[r, :n], state.tn[r, :n])
+            spans.append((r, len(slots), gs))
+            slots += groups[i].slots
+            gains_all += gs
+    cls_all = verify(slots, gains_all) if slots else []
+    for r, a, gs in spans:
+        first[r] = (gs, cls_all[a : a + len(gs)])
     for r, i in enumerate(todo):
         g = groups[i]
         n = len(g.slots)
@@ -152,7 +166,7 @@ def _round(groups, todo, m, ns, peak, tn, kvp, out, rows, kup, mode, memory_budg
             if out[i] is None:
                 out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
             continue
-        res = _checked(g, kbest[r], state.kvp[r, :n], state.tn[r, :n])
+        res = _checked(g, kbest[r], state.kvp[r, :n], state.tn[r, :n], first[r])
         if res is None:
             if out[i] is None:
                 out[i] = Polished([None] * n, [None] * n, None, rows[i, :n].tolist(), kup[i])
@@ -192,11 +206,11 @@ def _gains(k, kvp, tn):
     return [Gains(kxp=float(k), kvp=float(a), tn=float(b)) for a, b in zip(kvp, tn, strict=True)]
 
 
-def _checked(g: Group, k, kvp, tn):
-    """``(gains, closed loops, the peak's parabola above its limit)``, kxp backed off if a
-    loop fails another limit or Nyquist; None if none passes."""
-    gains = _gains(k, kvp, tn)
-    cls = verify(g.slots, gains)
+def _checked(g: Group, k, kvp, tn, verified):
+    """``(gains, closed loops, the peak's parabola above its limit)`` from ``verified``
+    (the gains and their closed loops), kxp backed off if a loop fails another limit or
+    Nyquist; None if none passes."""
+    gains, cls = verified
     peak_over = any(c.peak_db > lim.max_peak_db for c, (_, lim) in zip(cls, g.slots, strict=True))
     ok = [within_limits(c, lim) and c.stable for c, (_, lim) in zip(cls, g.slots, strict=True)]
     if all(ok):

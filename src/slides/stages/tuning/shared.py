@@ -28,6 +28,8 @@ KGRID = 48
 #: Tn, a basin at least a factor BASIN in Tn from the others (an axis can have a short-
 #: and a long-Tn optimum a few per cent apart, and the pool cannot tell which is better)
 OWN_STARTS, BASIN = 2, 2.0
+#: a further basin starts only when its pool score is within this part of the best's
+OWN_WITHIN = 0.9
 
 
 def pool_envelopes(bank: Bank):
@@ -35,7 +37,8 @@ def pool_envelopes(bank: Bank):
 
     Returns ``(kgrid, own, env, theta, count)``: ``own[a, s]`` the pool's best ``(kvp,
     tn)`` in each of :data:`OWN_STARTS` basins (the best, then the best whose Tn lies a
-    factor :data:`BASIN` or more from every earlier one; NaN: none), ``env[a, j]`` the best cut-off at ``kgrid[j]``,
+    factor :data:`BASIN` or more from every earlier one, if its score is within
+    :data:`OWN_WITHIN` of the best's; NaN: none), ``env[a, j]`` the best cut-off at ``kgrid[j]``,
     ``theta[a, j]`` its ``(kvp, tn)``, ``count[a]`` the pool's rows.
     """
     n = len(bank)
@@ -61,6 +64,8 @@ def pool_envelopes(bank: Bank):
         for i in sel[np.argsort(-best_row[sel], kind="stable")]:
             if len(picked) == OWN_STARTS or not np.isfinite(best_row[i]):
                 break
+            if picked and best_row[i] < OWN_WITHIN * best_row[picked[0]]:
+                break
             if all(abs(np.log(tn[i] / tn[p])) >= np.log(BASIN) for p in picked):
                 own[a, len(picked)] = kvp[i], tn[i]
                 picked.append(i)
@@ -76,18 +81,19 @@ def nearest(kgrid, k) -> np.ndarray:
     return np.argmin(np.abs(np.log(kgrid)[None, :] - np.log(k)[:, None]), axis=1)
 
 
-def envelope_starts(kgrid, env, theta, axes, n: int = 3):
+def envelope_starts(kgrid, env, theta, axes, n: int = 3, within: float = 0.0):
     """Up to ``n`` starts of the joint search: the grid kxp where the smallest envelope of
     ``axes`` is best, best first, with each axis's pool speed loop there (``(j, kvp,
     tn)``; none when no kxp is feasible for all). Two basins of an axis's speed loops
     (a short and a long Tn) can give nearly equal envelopes at neighbouring kxp, and the
     better one after refinement need not be the better one on the pool, so the next
-    best kxp start too; a kxp whose speed loops equal a better one's adds nothing."""
+    best kxp start too; a kxp whose speed loops equal a better one's adds nothing, and
+    one whose smallest envelope is below ``within`` times the best's starts nothing."""
     e = np.min(env[axes], axis=0)
     f = np.where(np.isfinite(e), e, -np.inf)
     out, seen = [], []
     for j in np.argsort(-f, kind="stable"):
-        if not np.isfinite(f[j]) or len(out) == n:
+        if not np.isfinite(f[j]) or len(out) == n or (out and f[j] < within * f[out[0][0]]):
             break
         key = (tuple(theta[axes, j, 0]), tuple(theta[axes, j, 1]))
         if key in seen:
