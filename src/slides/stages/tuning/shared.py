@@ -28,8 +28,9 @@ KGRID = 48
 #: Tn, a basin at least a factor BASIN in Tn from the others (an axis can have a short-
 #: and a long-Tn optimum a few per cent apart, and the pool cannot tell which is better)
 OWN_STARTS, BASIN = 2, 2.0
-#: a further basin starts only when its pool score is within this part of the best's
-OWN_WITHIN = 0.9
+#: a further basin starts only when its pool score is within this part of the best's (0:
+#: always; 0.9 lost 0.2-0.5 % on Table 4.1 cells for 10 % of the own searches' time)
+OWN_WITHIN = 0.0
 
 
 def pool_envelopes(bank: Bank):
