@@ -264,13 +264,13 @@ def test_table_4_3_eccentricity_order_depends_on_the_tuning(delay_runs):
     assert 0 < len(agree) < len(delay_runs)
 
 
-def test_table_4_3_eccentricity_order(default_runs):
-    # Table 4.3: configuration 2 has the smaller eccentricity error. With the exact tuner
-    # (issue 20) the cut-off tuning gives the thesis's order (4.24 vs 4.40 um when last
-    # run; the previous tuner gave 4.99 vs 1.58 um, the other order). The margin is a few
-    # per cent and the order is the tuning's (both orders occur over the delays, test
-    # above), so this pins the shipped tuning's answer, not a design property.
-    assert _errors(default_runs[2])["eccentricity"] < _errors(default_runs[1])["eccentricity"]
+def test_table_4_3_eccentricity_order(tuned_runs):
+    # Table 4.3: configuration 2 has the smaller eccentricity error. Tuned for the
+    # tracking at 30 Hz (`--tune-for`) it has, with a wide margin (1.21 vs 2.07 um when
+    # last run). With the cut-off tuning the two errors lie within a few per cent of each
+    # other (4.24-4.48 vs 4.40 um over the exact tuner's revisions), so their order there
+    # is the tuning's noise, not pinned (both orders occur over the delays, test above).
+    assert _errors(tuned_runs[2])["eccentricity"] < 0.8 * _errors(tuned_runs[1])["eccentricity"]
 
 
 def test_table_4_3_eccentricity_is_not_the_thesis_size(default_runs, tuned_runs):
@@ -279,7 +279,7 @@ def test_table_4_3_eccentricity_is_not_the_thesis_size(default_runs, tuned_runs)
     # either tuning both eccentricity errors stay below 5 um (of a 100 um eccentricity)
     # and their order is the tuning's (both orders occur over the delays, test above):
     # with --tune-for 30 Hz configuration 2 is the better one (1.21 vs 2.07 um when last
-    # run), as in the thesis, and with the cut-off tuning too (4.24 vs 4.40 um).
+    # run), as in the thesis; with the cut-off tuning the two are within a few per cent.
     for runs in (default_runs, tuned_runs):
         for i in (1, 2):
             assert _errors(runs[i])["eccentricity"] < 5.0, i
