@@ -351,7 +351,9 @@ def run_cases(
         if payloads:
             engine = _engine(workers, dask_workers, scheduler)
         queue = iter(batches)
-        limit = max(2, 2 * max(workers, dask_workers or 1))
+        # a serial engine evaluates a batch when it is submitted: one at a time, so each is
+        # recorded as it finishes (a kill loses at most the batch under way)
+        limit = 1 if isinstance(engine, _Serial) else max(2, 2 * max(workers, dask_workers or 1))
         while True:
             while len(inflight) < limit:
                 nxt = next(queue, None)

@@ -209,6 +209,7 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
     own_dense = dict(zip(own_axes.tolist(), done[: own_axes.size], strict=True))
     joint_dense = dict(zip(joint_ids, done[own_axes.size :], strict=True))
     _other_ends(own_dense, own_ends, own_fc, own_tn, slot, memory_budget)
+    _other_joint_ends(joint_dense, plans, joint_ids, designs, slot, memory_budget)
     fixed = _fixed_polish(
         designs, plans, shared_designs, own_dense, joint_dense, slot, memory_budget
     )
@@ -382,6 +383,25 @@ def _other_ends(own_dense, own_ends, own_fc, own_tn, slot, memory_budget) -> Non
             own_dense[a] = p
 
 
+def _other_joint_ends(joint_dense, plans, ids, designs, slot, memory_budget) -> None:
+    """A joint design whose polished optimum falls short of its search score (a knife
+    edge, as in :func:`_other_ends`) gets its other starts' ends polished too; the best
+    verified one is its joint optimum."""
+    groups, owner = [], []
+    for i in ids:
+        p, jd = plans[i], joint_dense[i]
+        short = jd.cutoff_hz is None or jd.cutoff_hz < p.get("score", -np.inf) * (1.0 - SHORT)
+        if not (short and p.get("ends")):
+            continue
+        for tn, kvp in p["ends"]:
+            groups.append(Group([slot[a] for _, a in designs[i]], tn, kvp))
+            owner.append(i)
+    for i, r in zip(owner, polish(groups, memory_budget) if groups else [], strict=True):
+        best = joint_dense[i]
+        if r.cutoff_hz is not None and (best.cutoff_hz is None or r.cutoff_hz > best.cutoff_hz):
+            joint_dense[i] = r
+
+
 def _reaches(plan, fixed, own_dense) -> bool:
     """The other axes of an own-limited design reach its weakest axis's own cut-off."""
     weak = own_dense[plan["weak"]].cutoff_hz
@@ -483,6 +503,12 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
         p = plans[i]
         if r is not None and np.isfinite(fc_i):
             p["tn"], p["kvp"], p["k"] = st.tn[r, :n], st.kvp[r, :n], kbest[r]
+            p["score"] = float(fc_i)
+            p["ends"] = [
+                (st.tn[rr, :n].copy(), st.kvp[rr, :n].copy())
+                for rr, o in enumerate(owner)
+                if o == i and rr != r and np.isfinite(fc[rr])
+            ]
         total = sum(int(rows[rr, :n].sum()) for rr, o in enumerate(owner) if o == i)
         p["rows"] = [pr + total // n for pr in p["rows"]]
     # 3. each axis of a joint design refined alone at the design's kxp (the one whose
