@@ -70,6 +70,12 @@ def _sweep_cmd(study, results):
     ]
 
 
+def _default_sigint():
+    # a shell without job control starts background jobs with SIGINT ignored, and Python
+    # then keeps ignoring it: the sweep must see Ctrl-C as a terminal's user sends it
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _launch(study, results):
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     return subprocess.Popen(
@@ -78,6 +84,7 @@ def _launch(study, results):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_default_sigint,
     )
 
 
