@@ -31,14 +31,14 @@ def search(
     from slides.io.readers.study import load_study
     from slides.io.studies import check_search_output
     from slides.sweep.ranking import rank
-    from slides.sweep.run import STORE
+    from slides.sweep.run import STORE, study_folder
     from slides.sweep.search import report_markdown
     from slides.sweep.search import search as run_search
     from slides.sweep.store import read_store
 
     try:
         st, base = load_study(study)
-        folder = results / st.name
+        folder = study_folder(results, st.name)
         out = check_search_output(folder, continuous=continuous, inputs=[study])  # before work
         grid_best = None
         store = folder / STORE

@@ -22,14 +22,22 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from slides.errors import SlidesError, StudyError
-from slides.files import atomic_write, check_folder, check_output
+from slides.files import atomic_write, check_folder, check_output, inside
 from slides.io.readers.designs import load_machine
 from slides.io.readers.study import load_study
 from slides.io.readers.yaml_files import read_yaml
 from slides.sweep.cases import Case, design_key
 from slides.sweep.driver import RunStats, check_scheduler
 from slides.sweep.ranking import Ranking
-from slides.sweep.run import STORE, Group, evaluate_group, locked, objective_option
+from slides.sweep.run import (
+    DESIGNS,
+    STORE,
+    Group,
+    evaluate_group,
+    locked,
+    objective_option,
+    study_folder,
+)
 from slides.sweep.search import SearchResult, search
 from slides.sweep.store import SIDECARS
 from slides.sweep.study import generate, is_study
@@ -55,7 +63,7 @@ class SweepOutcome:
 def study_group(path: Path, data: dict, names: set[str]) -> Group:
     """The group of one study file (``data``: its mapping); ``names``: the studies so far."""
     study, base = load_study(path, data)
-    if study.name in names or study.name == "designs":
+    if study.name in names or study.name == DESIGNS:
         raise StudyError(f"two studies are named {study.name!r}", source=str(path), field="name")
     names.add(study.name)
     cases = list(generate(study, base, source=str(path)))
@@ -74,7 +82,7 @@ def study_group(path: Path, data: dict, names: set[str]) -> Group:
 
 def collect(paths: list[str | Path]) -> tuple[list[Group], list[str]]:
     """Validate every input; returns the groups to run and the one-line errors."""
-    designs = Group("designs", "Design files ranked by machine cut-off")
+    designs = Group(DESIGNS, "Design files ranked by machine cut-off")
     groups: list[Group] = []
     errors: list[str] = []
     names: set[str] = set()
@@ -98,20 +106,21 @@ def check_search_output(folder: Path, *, continuous: bool = False, inputs=()) ->
     """The file ``slides search`` writes (``search.md`` or ``search-continuous.md``),
     checked before the search starts (never one of ``inputs``)."""
     name = "search-continuous.md" if continuous else "search.md"
-    check_folder(folder, what="--results", names=[name], inputs=inputs)
-    return folder / name
+    check_folder(folder, what="--results", names=[name], inputs=inputs, overwrite=True)
+    return inside(folder, name, what="--results")
 
 
 def preflight(g: Group, results: Path) -> None:
     """What can go wrong with a study's folder, checked before any work and before its
     lock is taken: a read-only folder or file, an output that is a folder."""
-    folder = results / g.name
+    folder = study_folder(results, g.name)
     check_folder(folder, what="--results")
     if not folder.exists():
         return
     for name in (*OUTPUTS, STORE, *(STORE + e for e in SIDECARS)):
-        if name in OUTPUTS or (folder / name).exists():
-            check_output(folder / name, what="--results")
+        path = inside(folder, name, what="--results")
+        if name in OUTPUTS or path.exists():
+            check_output(path, what="--results", overwrite=True)  # owned files
 
 
 def run_group(
@@ -119,7 +128,7 @@ def run_group(
 ) -> StudyOutcome:
     """Evaluate, rank and write one study (``is_locked``: the caller holds its store
     lock and has run the checks)."""
-    folder = results / g.name
+    folder = study_folder(results, g.name)
     if not is_locked:
         preflight(g, results)
         with locked(g, results, fresh=fresh):

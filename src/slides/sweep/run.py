@@ -14,13 +14,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from slides.errors import StudyError
-from slides.files import make_folder
+from slides.files import inside, make_folder, safe_name
 from slides.sweep.cases import Case
 from slides.sweep.driver import RunStats, run_cases
 from slides.sweep.ranking import DEFAULT_OBJECTIVE, Ranking, parse_objective, rank
 from slides.sweep.store import CaseStore, check_meta, read_store, set_aside, store_lock
 
 STORE = "store.sqlite"
+#: the group of the design files given together (``results/designs/``)
+DESIGNS = "designs"
+
+
+def study_folder(results: str | Path, name: str) -> Path:
+    """``results/<name>``: a study's folder, always inside ``results`` (a plain name,
+    :func:`slides.files.inside`; ``.`` or ``..`` is one ValidationError line)."""
+    return inside(results, name, what="name")
 
 
 @dataclass
@@ -33,6 +41,9 @@ class Group:
     #: the study file's own Pareto objective (kept in the store for ``slides show``)
     own_objective: str = DEFAULT_OBJECTIVE
     own_sense: str = "min"
+
+    def __post_init__(self):
+        safe_name(self.name, what="name")  # every path built from it stays in results/
 
 
 def objective_option(text: str) -> tuple[str, str]:
@@ -48,7 +59,7 @@ def check_store(g: Group, results: Path, *, fresh: bool = False) -> None:
     the model (unless ``fresh`` sets it aside) and is not corrupt or foreign."""
     from slides.fingerprint import model_fingerprint
 
-    store = results / g.name / STORE
+    store = study_folder(results, g.name) / STORE
     if fresh or not store.exists() or store.stat().st_size == 0:
         return  # an empty file (new, or rebuilt from its WAL) is settled by CaseStore
     check_meta(read_store(store).meta, store, g.name, model_fingerprint())
@@ -57,7 +68,7 @@ def check_store(g: Group, results: Path, *, fresh: bool = False) -> None:
 @contextlib.contextmanager
 def locked(g: Group, results: Path, *, fresh: bool):
     """``results/<study>/`` made, its store locked and checked (:func:`check_store`)."""
-    folder = make_folder(results / g.name, what="--results")
+    folder = make_folder(study_folder(results, g.name), what="--results")
     with store_lock(folder / STORE):
         check_store(g, results, fresh=fresh)
         yield
@@ -84,7 +95,7 @@ def show(folder: str | Path, *, objective: str | None = None) -> tuple[str, Rank
     objective, kept in its store, unless ``objective`` ("FIELD[:max]") overrides it.
     """
     folder = Path(folder)
-    st = read_store(folder / STORE if folder.is_dir() else folder)
+    st = read_store(inside(folder, STORE, what="FOLDER") if folder.is_dir() else folder)
     if objective:
         obj, sense = objective_option(objective)
     else:

@@ -25,6 +25,7 @@ from pydantic import ValidationError as PydanticValidationError
 
 from slides.effects.registry import machine_from_data
 from slides.errors import SlidesError, StudyError
+from slides.files import safe_name
 from slides.model.design import Machine
 from slides.model.units import ROTATION_CONTEXT, UnitTag, is_rotational, registry
 from slides.model.validation import deep_merge, pydantic_line
@@ -117,6 +118,15 @@ class Study(_Frozen):
     sampling: Sampling = Sampling()
     pareto: Pareto = Pareto()
     search: Search = Search()
+
+    @field_validator("name")
+    @classmethod
+    def _plain(cls, v: str) -> str:
+        # the name is a folder: results/<name>/ (".." would write beside results/)
+        try:
+            return safe_name(v, what="name")
+        except SlidesError as exc:
+            raise ValueError(exc.message) from None
 
 
 # --- the design's field paths ------------------------------------------------------------
