@@ -71,3 +71,141 @@ def test_no_group_or_folder_is_built_from_a_path_like_name(tmp_path, name):
     with pytest.raises(SlidesError, match="not a plain name"):
         study_folder(tmp_path, name)
     assert study_folder(tmp_path, "designs") == tmp_path / "designs"
+
+
+# --- a cheap stand-in for the evaluation (the driver, store and ranking are real) --------
+#: the keys :func:`fake_batch` evaluated in this process, batch by batch
+EVALUATED: list[list[str]] = []
+
+
+def fake_batch(payloads, *, memory_budget=None):
+    """Records of the shape :func:`slides.sweep.evaluate.evaluate_batch` returns, from the
+    design alone (no tuning): the driver's, store's and ranking's work, not the physics."""
+    EVALUATED.append([k for k, _, _ in payloads])
+    out = []
+    for key, label, m in payloads:
+        z, x = m.axes.z, m.axes.x
+        dz, dx, lead = z.screw.diameter * 1e3, x.screw.diameter * 1e3, z.screw.lead * 1e3
+        cut = round(40 + dz - 0.5 * dx + lead, 3)
+        rec = {
+            "name": label,
+            "status": "feasible" if dz + dx < 70 else "infeasible",
+            "reason": "" if dz + dx < 70 else "z: dn violated",
+            "cutoff_hz": cut,
+            "z_cutoff_hz": cut,
+            "x_cutoff_hz": cut + 1,
+            "kxp_per_s": 100.0,
+            "kxp_limiting_axis": "z",
+            "limited_by": "z:peak",
+            "z_diameter_mm": round(dz, 3),
+            "x_diameter_mm": round(dx, 3),
+            "z_lead_mm": round(lead, 3),
+            "x_lead_mm": round(x.screw.lead * 1e3, 3),
+            "position_clock_hz": z.drive.position_clock,
+            "speed_clock_hz": z.drive.speed_clock,
+            "dsc": z.drive.dsc,
+            "z_mass_ratio": 0.2,
+            "x_mass_ratio": 0.1,
+            "z_dn_utilisation": round(dz / 100, 4),
+        }
+        out.append((key, rec))
+    return out
+
+
+@pytest.fixture
+def cheap(monkeypatch):
+    """The sweep with :func:`fake_batch` for the evaluation (picklable: pool workers
+    forked from this process run it too); the keys evaluated in this process."""
+    from slides.sweep import driver
+
+    EVALUATED.clear()
+    monkeypatch.setattr(driver, "evaluate_batch", fake_batch)
+    return EVALUATED
+
+
+def grid(n_z: int, n_x: int, n_lead: int) -> str:
+    def values(lo, n, step):
+        return "[" + ", ".join(f"{lo + step * i:g} mm" for i in range(n)) + "]"
+
+    return (
+        "variables:\n"
+        f"  - field: axes.z.screw.diameter\n    values: {values(20, n_z, 0.01)}\n"
+        f"  - field: axes.x.screw.diameter\n    values: {values(16, n_x, 0.01)}\n"
+        f"  - field: [axes.z.screw.lead, axes.x.screw.lead]\n    values: {values(5, n_lead, 0.01)}\n"
+    )
+
+
+# --- item 4: workers are capped at the CPUs this process may use -------------------------
+@pytest.fixture
+def cpus(monkeypatch, tmp_path):
+    """``cpus(affinity, cpu_max)``: pretend this process may run on ``affinity`` CPUs
+    under the cgroup v2 quota ``cpu_max`` (None: no cpu.max file)."""
+    from slides.sweep import driver
+
+    def set_(affinity: int, cpu_max: str | None):
+        root = tmp_path / f"cgroup-{affinity}-{cpu_max}".replace(" ", "_")
+        (root / "job").mkdir(parents=True)
+        if cpu_max is not None:
+            (root / "cpu.max").write_text(cpu_max + "\n")
+        (root / "job" / "cpu.max").write_text("max 100000\n")
+        (root / "self").write_text("0::/job\n")
+        monkeypatch.setattr(driver.os, "sched_getaffinity", lambda pid: set(range(affinity)))
+        monkeypatch.setattr(driver, "CGROUP_ROOT", root)
+        monkeypatch.setattr(driver, "PROC_CGROUP", root / "self")
+
+    return set_
+
+
+@pytest.mark.parametrize(
+    ("affinity", "cpu_max", "usable"),
+    [
+        (64, "max 100000", 64),  # no quota: the affinity mask
+        (64, "200000 100000", 2),  # a quota of two CPUs' time
+        (64, "150000 100000", 1),  # 1.5 CPUs: rounded down
+        (64, "50000 100000", 1),  # less than one: still one
+        (3, "800000 100000", 3),  # the affinity is smaller
+        (6, None, 6),  # no cgroup v2 file
+        (6, "garbage", 6),
+    ],
+)
+def test_usable_cpus_reads_affinity_and_the_cgroup_quota(cpus, affinity, cpu_max, usable):
+    from slides.sweep.driver import cap_workers, usable_cpus
+
+    cpus(affinity, cpu_max)
+    assert usable_cpus() == usable
+    assert cap_workers(0) == (min(usable, 8), None)  # the default: one per CPU, at most 8
+    n, note = cap_workers(1000, what="--workers")
+    assert n == usable and note == (
+        f"note: --workers 1000 capped at {usable}, the CPUs this process may use"
+    )
+    assert cap_workers(1) == (1, None)
+    with pytest.raises(SlidesError, match="expected 0"):
+        cap_workers(-3)
+
+
+def test_a_nested_cgroup_quota_counts(cpus, tmp_path):
+    from slides.sweep import driver
+
+    cpus(64, "max 100000")
+    (driver.CGROUP_ROOT / "job" / "cpu.max").write_text("300000 100000\n")
+    assert driver.usable_cpus() == 3
+
+
+def test_sweep_workers_1000_starts_only_the_usable_cpus(tmp_path, cpus, cheap, monkeypatch):
+    from slides.sweep import driver
+
+    cpus(64, "200000 100000")
+    started = []
+    real = driver.ProcessPoolExecutor
+
+    def pool(**kw):
+        started.append(kw["max_workers"])
+        return real(**kw)
+
+    monkeypatch.setattr(driver, "ProcessPoolExecutor", pool)
+    s = study(tmp_path, "w", grid(2, 2, 2))
+    r = invoke("sweep", s, "--results", tmp_path / "res", "--no-progress", "--workers", 1000)
+    assert r.exit_code == 0, r.output
+    assert "note: --workers 1000 capped at 2, the CPUs this process may use" in r.stderr
+    assert started == [2]
+    assert "8 cases, 8 evaluated now" in r.stdout

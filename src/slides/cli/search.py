@@ -18,18 +18,22 @@ def search(
     continuous: bool = typer.Option(
         False, "--continuous", help="Search numeric value lists as continuous ranges."
     ),
-    workers: int = typer.Option(0, "--workers", "-j", help="Local processes (0 = one per core)."),
+    workers: int = typer.Option(
+        0,
+        "--workers",
+        "-j",
+        help="Local processes (0 = one per usable CPU, at most 8); capped at the usable CPUs.",
+    ),
     progress: bool = typer.Option(True, "--progress/--no-progress", help=PROGRESS_HELP),
 ):
     """Maximise the machine cut-off under the constraints; compare with the best grid case.
 
     Writes results/<study>/search.md (search-continuous.md with --continuous).
     """
-    import os
-
     from slides.files import atomic_write, make_folder
     from slides.io.readers.study import load_study
     from slides.io.studies import check_search_output
+    from slides.sweep.driver import cap_workers
     from slides.sweep.ranking import rank
     from slides.sweep.run import STORE, study_folder
     from slides.sweep.search import report_markdown
@@ -52,7 +56,9 @@ def search(
                 err=True,
             )
 
-        n = workers or max(1, min(os.cpu_count() or 1, 8))
+        n, note = cap_workers(workers, what="--workers")
+        if note:
+            typer.echo(note, err=True)
         res = run_search(
             st,
             base,

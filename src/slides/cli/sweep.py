@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import typer
@@ -11,17 +10,21 @@ from slides.cli import app, fail
 from slides.errors import SlidesError
 
 
-def _default_workers() -> int:
-    return max(1, min(os.cpu_count() or 1, 8))
-
-
 @app.command()
 def sweep(
     files: list[Path] = typer.Argument(..., help="Design files and study files, mixed."),
     results: Path = typer.Option(Path("results"), help="Folder for results/<study>/."),
-    workers: int = typer.Option(0, "--workers", "-j", help="Local processes (0 = one per core)."),
+    workers: int = typer.Option(
+        0,
+        "--workers",
+        "-j",
+        help="Local processes (0 = one per usable CPU, at most 8); capped at the CPUs "
+        "this process may use (affinity, cgroup quota).",
+    ),
     dask_workers: int | None = typer.Option(
-        None, "--dask-workers", help="Start a local Dask cluster with N workers."
+        None,
+        "--dask-workers",
+        help="Start a local Dask cluster with N workers (capped at the usable CPUs).",
     ),
     scheduler: str | None = typer.Option(
         None, "--scheduler", help="Use an existing Dask scheduler, tcp://HOST:PORT."
@@ -47,10 +50,16 @@ def sweep(
 ):
     """Evaluate every design (resuming from each study's store) and rank by machine cut-off."""
     from slides.io.studies import sweep_paths
-    from slides.sweep.driver import memory_budget_from_env, parse_memory_budget
+    from slides.sweep.driver import cap_workers, memory_budget_from_env, parse_memory_budget
 
-    n = workers or _default_workers()
     try:
+        n, note = cap_workers(workers, what="--workers")
+        notes = [note]
+        if dask_workers and not scheduler:  # a local cluster's; a remote one's are its own
+            dask_workers, note = cap_workers(dask_workers, what="--dask-workers")
+            notes.append(note)
+        for note in filter(None, notes):
+            typer.echo(note, err=True)
         budget = parse_memory_budget(memory_budget) if memory_budget else memory_budget_from_env()
         out = sweep_paths(
             files,

@@ -30,8 +30,9 @@ import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
+from pathlib import Path
 
-from slides.errors import SlidesError
+from slides.errors import SlidesError, ValidationError
 from slides.sweep.cases import Case
 from slides.sweep.evaluate import evaluate_batch
 from slides.sweep.store import CaseStore
@@ -48,6 +49,65 @@ class SchedulerError(SlidesError):
     """The Dask scheduler given by ``--scheduler`` cannot be reached."""
 
     code = "E140"
+
+
+#: the cgroup v2 hierarchy, where ``cpu.max`` holds a CPU quota ("max 100000": none;
+#: "200000 100000": two CPUs' worth of time per period)
+CGROUP_ROOT = Path("/sys/fs/cgroup")
+#: this process's cgroup (the line ``0::/PATH``)
+PROC_CGROUP = Path("/proc/self/cgroup")
+#: workers by default: one per usable CPU, at most this many
+DEFAULT_MAX_WORKERS = 8
+
+
+def _cgroup_cpus() -> int | None:
+    """Whole CPUs the cgroup v2 quota allows (the smallest ``cpu.max`` from the root of
+    the hierarchy down to this process's cgroup, rounded down, at least 1), or None
+    when no quota is set or none can be read."""
+    rel = ""
+    with contextlib.suppress(OSError, UnicodeDecodeError):
+        for line in PROC_CGROUP.read_text().splitlines():
+            if line.startswith("0::"):
+                rel = line[3:].strip().strip("/")
+    folders = [CGROUP_ROOT]
+    for part in [p for p in rel.split("/") if p and p != ".."]:
+        folders.append(folders[-1] / part)
+    best = None
+    for folder in folders:
+        try:
+            quota, period = (folder / "cpu.max").read_text().split()[:2]
+            cpus = max(1, int(quota) // int(period)) if quota != "max" else None
+        except (OSError, ValueError, UnicodeDecodeError, ZeroDivisionError):
+            continue  # no such file, "max", or not a cgroup v2 quota
+        if cpus is not None:
+            best = cpus if best is None else min(best, cpus)
+    return best
+
+
+def usable_cpus() -> int:
+    """CPUs this process may use: its CPU affinity (``os.sched_getaffinity``, where the
+    system has it) and the cgroup v2 quota (:func:`_cgroup_cpus`); never
+    ``os.cpu_count()`` alone, which counts the machine's CPUs, not this container's."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        n = os.cpu_count() or 1
+    quota = _cgroup_cpus()
+    return max(1, n if quota is None else min(n, quota))
+
+
+def cap_workers(requested: int, *, what: str = "--workers") -> tuple[int, str | None]:
+    """(workers to start, a note or None) for ``requested`` local processes: 0 means one
+    per usable CPU (at most :data:`DEFAULT_MAX_WORKERS`); more than :func:`usable_cpus`
+    is capped there, with a one-line note saying so. Negative is a ValidationError."""
+    if requested < 0:
+        raise ValidationError(f"expected 0 (one per CPU) or more, got {requested}", field=what)
+    cpus = usable_cpus()
+    if requested == 0:
+        return min(cpus, DEFAULT_MAX_WORKERS), None
+    if requested > cpus:
+        return cpus, (f"note: {what} {requested} capped at {cpus}, the CPUs this process may use")
+    return requested, None
 
 
 #: seconds between a pool worker's checks that its parent is alive (the portable fallback)
@@ -296,6 +356,10 @@ def run_cases(
     ``SLIDES_MEMORY_BUDGET`` or :data:`slides.stages.tuning.MEMORY_BUDGET`).
     """
     memory_budget = memory_budget or memory_budget_from_env()
+    # local processes never outnumber the CPUs (the CLI says so when it caps them)
+    workers = min(max(1, workers), usable_cpus())
+    if dask_workers and not scheduler:
+        dask_workers = min(dask_workers, usable_cpus())
     t0 = time.perf_counter()
     have = store.keys()
     seen: dict[str, str] = {}

@@ -134,11 +134,12 @@ def search(
     cache: dict[str, dict] = {}
     state = {"evals": 0, "history": []}
     pool = None
+    from slides.sweep.driver import usable_cpus, worker_init
+
+    workers = min(workers, usable_cpus())  # never more processes than CPUs
     if workers > 1:
         import multiprocessing as mp
         import os
-
-        from slides.sweep.driver import worker_init
 
         # workers exit with the search (kill -9 included), as the sweep's do
         pool = mp.get_context("fork").Pool(
