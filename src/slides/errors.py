@@ -13,13 +13,34 @@ interrupted.
 from __future__ import annotations
 
 
+#: Longest message an error prints (a value that echoes a huge input is cut here).
+MAX_MESSAGE = 400
+
+
+def shorten(text: str, limit: int = MAX_MESSAGE) -> str:
+    """``text`` on one line, cut to ``limit`` characters with an ellipsis.
+
+    >>> shorten("a" * 10, 5)
+    'aaaa…'
+    """
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
 class SlidesError(Exception):
-    """Base class: ``code`` is stable across releases, ``exit_code`` is the CLI's."""
+    """Base class: ``code`` is stable across releases, ``exit_code`` is the CLI's.
+
+    The message is kept on one line and at most :data:`MAX_MESSAGE` characters, and so
+    are the source and field it names.
+    """
 
     code = "E000"
     exit_code = 2
 
     def __init__(self, message: str, *, source: str | None = None, field: str | None = None):
+        message = shorten(message)
+        source = None if source is None else shorten(source, 200)
+        field = None if field is None else shorten(field, 200)
         self.message = message
         self.source = source
         self.field = field

@@ -19,13 +19,134 @@ that writes a file may use it.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
+import stat
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO
 
-from slides.errors import InputFileError, OutputFileError
+from slides.errors import InputFileError, OutputFileError, ValidationError
+
+#: Largest text file read whole: a design, study, manifest or README (1 MiB). A YAML
+#: file of that size parses in about a second and needs some 50 MB.
+MAX_TEXT_BYTES = 1 << 20
+#: Largest measurement data file (CSV, UFF, ``.frf``, trace), 64 MiB: its points are
+#: read into arrays of about 50 bytes per value (README, "Limits").
+MAX_DATA_BYTES = 64 << 20
+
+
+def _mib(n: int) -> str:
+    return f"{n / (1 << 20):.3g} MiB"
+
+
+def resolved(path: str | Path, *, what: str | None = None) -> Path:
+    """``Path(path).resolve()``, with a symlink loop as one InputFileError line.
+
+    >>> resolved("configs/..").name == Path.cwd().name
+    True
+    """
+    try:
+        return Path(path).resolve()
+    except (RuntimeError, OSError) as exc:  # Python 3.11: RuntimeError("Symlink loop ...")
+        raise InputFileError(
+            f"is a symlink loop ({exc}); expected a file", source=str(path), field=what
+        ) from None
+
+
+def read_bytes(path: str | Path, *, limit: int = MAX_TEXT_BYTES, what: str = "file") -> bytes:
+    """Read a regular file of at most ``limit`` bytes, checked before reading.
+
+    A missing file, a folder, a device, FIFO or socket (``/dev/zero``, a pipe: they
+    would hang or never end), a symlink loop, a file larger than ``limit`` or one that
+    cannot be read is one :class:`~slides.errors.InputFileError` line naming the file.
+    The size is checked from the file's metadata first, then the read stops at
+    ``limit + 1`` bytes, so a file that grows while it is read cannot exceed it.
+    """
+    p = str(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise InputFileError("file not found", source=p) from None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise InputFileError("is a symlink loop; expected a file", source=p) from None
+        raise InputFileError(f"cannot read file ({exc.strerror})", source=p) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputFileError("is a folder, expected a file", source=p)
+    if not stat.S_ISREG(st.st_mode):
+        raise InputFileError(
+            "is not a regular file (a device, pipe or socket); expected a file", source=p
+        )
+    if st.st_size > limit:
+        raise InputFileError(
+            f"is {_mib(st.st_size)}, more than the {_mib(limit)} a {what} may have",
+            source=p,
+        )
+    try:
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise InputFileError(f"cannot read file ({exc.strerror})", source=p) from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):  # replaced since the stat above
+            raise InputFileError("is not a regular file; expected a file", source=p)
+        chunks, n = [], 0
+        while n <= limit:
+            b = os.read(fd, min(1 << 20, limit + 1 - n))
+            if not b:
+                break
+            chunks.append(b)
+            n += len(b)
+    except OSError as exc:
+        raise InputFileError(f"cannot read file ({exc.strerror})", source=p) from None
+    finally:
+        os.close(fd)
+    if n > limit:
+        raise InputFileError(f"is more than the {_mib(limit)} a {what} may have", source=p)
+    return b"".join(chunks)
+
+
+def safe_name(name: str, *, what: str, source: str | None = None) -> str:
+    """``name`` when it is one plain file name, which cannot leave the folder it is put in.
+
+    Refused with one :class:`~slides.errors.ValidationError` line: empty, ``.``, ``..``,
+    anything with a path separator or a NUL, or longer than 120 characters.
+
+    >>> safe_name("study-screw-lead", what="name")
+    'study-screw-lead'
+    """
+    bad = (
+        not isinstance(name, str)
+        or name.strip(".") == ""
+        or len(name) > 120
+        or any(c in name for c in ("/", "\\", "\x00"))
+        or os.path.isabs(name)
+    )
+    if bad:
+        raise ValidationError(
+            f"{name!r} is not a plain name (no '/', '\\', '.' or '..'); a name never names a path",
+            source=source,
+            field=what,
+        )
+    return name
+
+
+def inside(folder: str | Path, name: str, *, what: str, source: str | None = None) -> Path:
+    """``folder / name`` for a plain ``name`` (:func:`safe_name`): every path a command
+    builds from data (a study name, an FRF id) lies inside the folder the user named."""
+    return Path(folder) / safe_name(name, what=what, source=source)
+
+
+def check_count(value, *, what: str, low: int = 1, high: int) -> int:
+    """A size option (``--points``, a grid's points) within ``low..high``, before any work.
+
+    >>> check_count(2000, what="--points", high=100_000)
+    2000
+    """
+    if not (low <= value <= high):
+        raise ValidationError(f"{value:,} is outside the bound {low}..{high:,}", field=what)
+    return int(value)
 
 
 def same_file(a: str | Path, b: str | Path) -> bool:
@@ -49,7 +170,7 @@ def check_output(
     what: str = "output",
     inputs: Iterable[str | Path] = (),
     suffixes: Iterable[str] | None = None,
-    overwrite: bool = True,
+    overwrite: bool = False,
 ) -> Path:
     """Check that ``path`` can be written, before any work is done.
 
@@ -66,7 +187,9 @@ def check_output(
         Extensions the writer supports (lower case, with the dot, e.g. ``(".png",)``);
         ``None`` accepts any.
     overwrite : bool
-        When False, an existing file is refused (``--force`` sets it True).
+        When False (the default), an existing file is refused; ``--overwrite`` sets it
+        True. Files a command owns (a sweep's ``ranking.md`` and store, ``slides
+        table``'s results) pass True.
 
     Returns
     -------
@@ -98,7 +221,7 @@ def check_output(
                 field=what,
             )
     if p.exists() and not overwrite:
-        raise OutputFileError("exists (use --force to replace it)", source=str(p), field=what)
+        raise OutputFileError("exists (use --overwrite to replace it)", source=str(p), field=what)
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise OutputFileError(f"folder {parent} does not exist", source=str(p), field=what)
@@ -116,6 +239,7 @@ def check_folder(
     names: Iterable[str] = (),
     inputs: Iterable = (),
     suffixes: Iterable[str] | None = None,
+    overwrite: bool = False,
 ) -> Path:
     """Check a folder the command writes files ``names`` into, before any work.
 
@@ -142,7 +266,13 @@ def check_folder(
                 "folder is read-only; nothing was changed", source=str(f), field=what
             )
         for n in names:
-            check_output(f / n, what=what, inputs=inputs, suffixes=suffixes)
+            check_output(
+                inside(f, n, what=what),
+                what=what,
+                inputs=inputs,
+                suffixes=suffixes,
+                overwrite=overwrite,
+            )
         return f
     up = f.parent if str(f.parent) else Path(".")
     while not up.exists():
@@ -220,18 +350,11 @@ def atomic_write(path: str | Path, data: str | bytes) -> Path:
     return Path(path)
 
 
-def read_text(path: str | Path) -> str:
-    """Read a text input as UTF-8; a missing, unreadable, binary or non-UTF-8 file is
-    one :class:`~slides.errors.InputFileError` line (file, what was expected)."""
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise InputFileError("file not found", source=str(path)) from None
-    except IsADirectoryError:
-        raise InputFileError("is a folder, expected a file", source=str(path)) from None
-    except OSError as exc:
-        raise InputFileError(f"cannot read file ({exc.strerror})", source=str(path)) from None
+def read_text(path: str | Path, *, limit: int = MAX_TEXT_BYTES, what: str = "text file") -> str:
+    """Read a text input as UTF-8 (:func:`read_bytes`: a regular file of at most
+    ``limit`` bytes); a missing, unreadable, binary or non-UTF-8 file is one
+    :class:`~slides.errors.InputFileError` line (file, what was expected)."""
+    raw = read_bytes(path, limit=limit, what=what)
     if b"\x00" in raw:
         raise InputFileError("is a binary file, expected UTF-8 text", source=str(path))
     try:

@@ -39,7 +39,7 @@ from pydantic import ValidationError as PydanticValidationError
 
 from slides.effects import cross_coupling, registry
 from slides.effects.base import AxisContext, Effect
-from slides.errors import EffectError, ModelError
+from slides.errors import EffectError, InfeasibleDesignError, ModelError
 from slides.model.design import Axis, Gains, Machine
 from slides.model.effects import SLOTS
 from slides.plant.loop import LoopBlocks, loop_blocks
@@ -381,6 +381,32 @@ class AxisResult:
     def stable(self) -> bool:
         return self.closed_loop is not None and self.closed_loop.stable
 
+    def loop_problem(self) -> str | None:
+        """Why the axis has no closed loop to analyse, or None: no stable tuning, or the
+        design's own gains make the loop unstable (the Nyquist verdict of ``slides run``)."""
+        if self.closed_loop is None:
+            return self.tuning.reason if self.tuning else "not evaluated"
+        if not self.closed_loop.stable:
+            return "closed loop unstable at the given gains (Nyquist)"
+        return None
+
+    def require_loop(self) -> ClosedLoopResult:
+        """The axis's stable closed loop: what every analysis of the design runs on.
+
+        Raises
+        ------
+        InfeasibleDesignError
+            (exit 3) one line with :meth:`loop_problem`: no analysis gives numbers from
+            an unstable loop or from an axis without one.
+        """
+        why = self.loop_problem()
+        if why is not None:
+            raise InfeasibleDesignError(
+                f"{why}; nothing to analyse (no numbers from an unstable loop)",
+                field=f"axes.{self.name}",
+            )
+        return self.closed_loop
+
 
 @dataclass(frozen=True)
 class MachineResult:
@@ -416,10 +442,8 @@ class MachineResult:
     def problems(self) -> list[str]:
         out = []
         for n, a in self.axes.items():
-            if a.closed_loop is None:
-                out.append(f"{n}: {a.tuning.reason if a.tuning else 'not evaluated'}")
-            elif not a.stable:
-                out.append(f"{n}: closed loop unstable at the given gains (Nyquist)")
+            if a.loop_problem() is not None:
+                out.append(f"{n}: {a.loop_problem()}")
             for c in a.constraints.violated:
                 out.append(f"{n}: {c.name} violated: {c.reason}")
         return out

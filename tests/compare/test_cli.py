@@ -83,10 +83,11 @@ def test_calibrate_writes_a_better_design_and_never_the_input(nut, design_path, 
     ]
     got = json.loads(invoke("compare", new, nut.manifest, "--json").stdout)["summary"]["error"]
     assert got < 0.2 * old
-    # an existing output is refused without --force, kept byte for byte
+    # an existing output is refused without --overwrite (--force: its alias), kept byte
+    # for byte
     kept = digest(new)
     r = calibrate(new)
-    assert r.exit_code != 0 and "--force" in r.stderr and digest(new) == kept
+    assert r.exit_code != 0 and "--overwrite" in r.stderr and digest(new) == kept
     assert len(r.stderr.strip().splitlines()) == 1
     # ... and the input file is never the output, even with --force
     r = calibrate(design_path, "--force")

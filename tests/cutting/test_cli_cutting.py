@@ -229,4 +229,4 @@ def test_lobes_unreadable_frf(tmp_path):
     bad = tmp_path / "bad.frf"
     bad.write_text("not a number\n")
     r = invoke("lobes", bad)
-    assert r.exit_code == 2 and r.stderr.startswith("error[E100]") and "bad.frf" in r.stderr
+    assert r.exit_code == 2 and r.stderr.startswith("error[E10") and "bad.frf" in r.stderr

@@ -268,11 +268,11 @@ def test_fig_4_20_x_axis(evaluated):
         assert sb.reference_compliance > sa.reference_compliance
 
 
-def test_no_closed_loop_is_a_model_error(evaluated):
-    from slides.errors import ModelError
+def test_no_closed_loop_is_refused_as_infeasible(evaluated):
+    from slides.errors import InfeasibleDesignError
 
     a = evaluated["hembrug100"].axes["z"]
-    with pytest.raises(ModelError, match="no closed loop"):
+    with pytest.raises(InfeasibleDesignError, match="nothing to analyse"):
         dist.axis_disturbance(replace(a, closed_loop=None))
 
 

@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from slides.errors import ModelError
 from slides.model.design import Gains
 from slides.physics import drive
 from slides.physics.disturbance import thesis_compliance, thesis_plant, translational_gains
@@ -297,16 +296,11 @@ def axis_disturbance(
 
     Raises
     ------
-    ModelError
-        The axis has no closed loop (no stable tuning).
+    InfeasibleDesignError
+        The axis has no stable closed loop (:meth:`~slides.pipeline.AxisResult.require_loop`).
     """
     if gains is None:
-        if axis.closed_loop is None:
-            raise ModelError(
-                "no closed loop to reject disturbances with (no stable tuning)",
-                field=f"axes.{axis.name}",
-            )
-        gains = axis.closed_loop.gains
+        gains = axis.require_loop().gains
     blocks, mech = axis.blocks, axis.mechanics
     omega = default_omega(blocks) if omega is None else np.asarray(omega, float)
     s = 1j * omega

@@ -327,9 +327,10 @@ def track_axis(
 
     Raises
     ------
+    InfeasibleDesignError
+        No ``gains`` were given and the axis has no stable closed loop.
     TuningError
-        The axis has no closed loop and no ``gains`` were given, or ``tune_for`` finds
-        no gains within the limits.
+        ``tune_for`` finds no gains within the limits.
     """
     fc = kwargs.pop("cutoff_hz", None)
     if tune_for is not None:
@@ -338,9 +339,8 @@ def track_axis(
         )
         gains, fc = tuned.gains, tuned.cutoff_hz
     elif gains is None:
-        if axis.closed_loop is None:
-            raise TuningError("no closed loop to track with (no stable tuning)", field=axis.name)
-        gains, fc = axis.closed_loop.gains, axis.closed_loop.cutoff_hz
+        loop = axis.require_loop()  # InfeasibleDesignError (exit 3): none, or unstable
+        gains, fc = loop.gains, loop.cutoff_hz
     return track(axis.blocks, gains, label=label or axis.name, cutoff_hz=fc, **kwargs)
 
 

@@ -36,3 +36,31 @@ def infeasible(source, problems: list[str]) -> InfeasibleDesignError:
     return InfeasibleDesignError(
         f"evaluated, not feasible: {'; '.join(problems[:3])}{more}", source=str(source)
     )
+
+
+OVERWRITE_HELP = "Replace an output file that exists (otherwise it is refused)."
+
+
+def overwrite_option(*aliases: str):
+    """The one ``--overwrite`` flag every command that writes a user-named file has."""
+    return typer.Option(False, "--overwrite", *aliases, help=OVERWRITE_HELP)
+
+
+def given(ctx: typer.Context, name: str) -> bool:
+    """True when the option ``name`` (its parameter name) was given on the command line
+    (or by an environment variable), not left at its default."""
+    src = ctx.get_parameter_source(name)  # by name: typer may vendor its own click
+    return src is not None and src.name not in ("DEFAULT", "DEFAULT_MAP")
+
+
+def only_with(ctx: typer.Context, names: dict[str, str], *, acts: bool, needs: str) -> None:
+    """Refuse options that would be accepted and then ignored: each of ``names``
+    (parameter name -> option spelling) given while ``acts`` is False is one line, exit 2
+    ("--mc acts only with --kc11")."""
+    from slides.errors import ValidationError
+
+    if acts:
+        return
+    for name, spelled in names.items():
+        if given(ctx, name):
+            raise ValidationError(f"acts only {needs}; drop it or add what it needs", field=spelled)

@@ -30,7 +30,12 @@ def calibrate(
         "--positions",
         help="Fit on these position labels only (e.g. A,E,I); hold out the rest.",
     ),
-    force: bool = typer.Option(False, "--force", help="Overwrite OUT if it exists."),
+    overwrite: bool = typer.Option(
+        False,
+        "--overwrite",
+        "--force",
+        help="Replace OUT and the report if they exist (--force: the old spelling).",
+    ),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
     report: Path | None = typer.Option(None, "--report", help="Write a Markdown report (.md)."),
     nut_direction: int = typer.Option(-1, "--nut-direction", help=NUT_HELP),
@@ -47,7 +52,7 @@ def calibrate(
 
     try:
         if report is not None:  # --out is checked by calibrate_files, also before work
-            check_report(report, inputs=[*input_files(design, manifest), out])
+            check_report(report, inputs=[*input_files(design, manifest), out], overwrite=overwrite)
         result, path = calibrate_files(
             design,
             manifest,
@@ -55,7 +60,7 @@ def calibrate(
             out=out,
             positions=positions.split(",") if positions else None,
             options=fit_options(nut_direction, min_coherence),
-            overwrite=force,
+            overwrite=overwrite,
             progress=progress_printer(progress),
         )
         typer.echo(f"wrote {path}", err=True)

@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import overwrite_option
 from slides.errors import SlidesError, ValidationError
 
 
@@ -63,6 +64,7 @@ def compare(
     min_coherence: float = typer.Option(
         0.2, "--min-coherence", help="Drop FRF points below this coherence, in [0, 1]."
     ),
+    overwrite: bool = overwrite_option(),
 ):
     """Compare DESIGN with the measurements of MANIFEST: errors per FRF, band, position, peak."""
     import os
@@ -77,9 +79,18 @@ def compare(
         if plots is not None:
             from slides.io.plots.compare import file_names
 
-            check_folder(plots, what="--plots", names=file_names(_frf_ids(manifest)), inputs=inputs)
+            check_folder(
+                plots,
+                what="--plots",
+                names=file_names(_frf_ids(manifest)),
+                inputs=inputs,
+                overwrite=overwrite,
+            )
+            from slides.io.plots.figures import check_plotting
+
+            check_plotting()
         if report is not None:
-            check_report(report, inputs=inputs)
+            check_report(report, inputs=inputs, overwrite=overwrite)
         result = compare_files(
             design, manifest, options=fit_options(nut_direction, min_coherence, bands)
         )

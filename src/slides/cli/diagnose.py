@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
-from slides.cli._common import PROGRESS_HELP, progress_printer
+from slides.cli._common import PROGRESS_HELP, overwrite_option, progress_printer
 from slides.cli.compare import NUT_HELP, fit_options
 from slides.errors import SlidesError
 
@@ -29,6 +29,7 @@ def diagnose(
         0.2, "--min-coherence", help="Drop FRF points below this coherence, in [0, 1]."
     ),
     progress: bool = typer.Option(True, "--progress/--no-progress", help=PROGRESS_HELP),
+    overwrite: bool = overwrite_option(),
 ):
     """Try every library effect not yet on, fit it, rank by BIC, switch the best on, repeat."""
     from slides.compare.report import diagnosis_markdown, diagnosis_text
@@ -38,7 +39,7 @@ def diagnose(
 
     try:
         if report is not None:
-            check_report(report, inputs=input_files(design, manifest))
+            check_report(report, inputs=input_files(design, manifest), overwrite=overwrite)
         result = diagnose_files(
             design,
             manifest,

@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import overwrite_option
 from slides.errors import SlidesError, ValidationError
 
 
@@ -35,6 +36,7 @@ def disturbance(
         help="Write the compliance (.png, .pdf or .svg); with both axes one file per axis, "
         "NAME-z and NAME-x.",
     ),
+    overwrite: bool = overwrite_option(),
 ):
     """Dynamic compliance cutting force -> slide (thesis §2.3.2 eq. 2.11, sampled cascade)."""
     from slides.analyses.disturbance import machine_disturbance
@@ -52,10 +54,10 @@ def disturbance(
         targets = {}
         if plot is not None:
             inputs = design_inputs(design) + ([] if compare is None else design_inputs(compare))
-            check_plot(plot, inputs=inputs)  # the extension, before the per-axis names
+            check_plot(plot, inputs=inputs, overwrite=True)  # the extension only
             for n in names:
                 t = plot if len(names) == 1 else plot.with_name(f"{plot.stem}-{n}{plot.suffix}")
-                targets[n] = check_plot(t, inputs=inputs)
+                targets[n] = check_plot(t, inputs=inputs, overwrite=overwrite)
         runs = []
         for path in [design] + ([compare] if compare is not None else []):
             machine = load_machine(path)

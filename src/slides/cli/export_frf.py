@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import overwrite_option
 from slides.cli.spindle import quantity
 from slides.errors import SlidesError, ValidationError
 
@@ -28,6 +29,7 @@ def export_frf(
     ),
     step: str = typer.Option("1Hz", "--step", help="Frequency step (linear grid)."),
     as_json: bool = typer.Option(False, "--json", help="Print a JSON summary."),
+    overwrite: bool = overwrite_option(),
 ):
     """Closed-loop dynamic compliance [m/N] of an axis as frequency / real / imaginary columns."""
     import numpy as np
@@ -40,7 +42,13 @@ def export_frf(
     from slides.pipeline import evaluate
 
     try:
-        check_output(out, what="--out", inputs=design_inputs(design), suffixes=SUFFIXES)
+        check_output(
+            out,
+            what="--out",
+            inputs=design_inputs(design),
+            suffixes=SUFFIXES,
+            overwrite=overwrite,
+        )
         if axis not in ("z", "x"):
             raise ValidationError(f"expected z or x, got {axis!r}", field="axis")
         if point not in ("slide", "tool"):

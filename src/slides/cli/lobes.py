@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import given, only_with, overwrite_option
 from slides.cli.spindle import quantity, speed_range
 from slides.errors import InputFileError, SlidesError, ValidationError
 
@@ -16,6 +17,7 @@ FRF_SUFFIXES = (".frf", ".txt", ".csv")
 
 @app.command()
 def lobes(
+    ctx: typer.Context,
     source: Path = typer.Argument(
         ..., help="Design YAML, or an FRF file (.frf/.txt tab-separated, .csv; Hz, Re, Im m/N)."
     ),
@@ -43,6 +45,7 @@ def lobes(
     plot: Path | None = typer.Option(
         None, "--plot", help="Write the lobe diagram (.png, .pdf or .svg)."
     ),
+    overwrite: bool = overwrite_option(),
 ):
     """Limiting depth of cut vs spindle speed from the tool-point FRF, and the stable pockets."""
     from slides.analyses.chatter import axis_lobes, frf_lobes
@@ -50,10 +53,22 @@ def lobes(
     from slides.physics.chatter import kienzle_stiffness
     from slides.physics.cutting import check_positive
 
+    is_frf = source.suffix.lower() in FRF_SUFFIXES
     try:
+        only_with(ctx, {"mc": "--mc", "feed": "--feed"}, acts=kc11 is not None, needs="with --kc11")
+        only_with(
+            ctx,
+            {"cutting_stiffness": "--cutting-stiffness"},
+            acts=kc11 is None,
+            needs="without --kc11 (which sets K from --feed and --mc)",
+        )
+        only_with(
+            ctx, {"axis": "--axis", "point": "--point"}, acts=not is_frf, needs="with a design"
+        )
         if plot is not None:
-            is_frf = source.suffix.lower() in FRF_SUFFIXES
-            check_plot(plot, inputs=[source] if is_frf else design_inputs(source))
+            check_plot(
+                plot, inputs=[source] if is_frf else design_inputs(source), overwrite=overwrite
+            )
         if axis not in ("z", "x"):
             raise ValidationError(f"expected z or x, got {axis!r}", field="axis")
         if point not in ("slide", "tool"):
@@ -71,8 +86,8 @@ def lobes(
         else:
             k = quantity(cutting_stiffness, "N/m^2", "cutting-stiffness")
             check_positive(k, "cutting-stiffness", "N/m^2")
-        w = speed_range(speeds, points)
-        if source.suffix.lower() in FRF_SUFFIXES:
+        w = speed_range(speeds, points, points_given=given(ctx, "points"))
+        if is_frf:
             from slides.io.readers.frf_export import read_frf
 
             try:

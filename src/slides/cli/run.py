@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import overwrite_option
 from slides.errors import SlidesError
 
 
@@ -18,6 +19,7 @@ def run(
     plot: Path | None = typer.Option(
         None, "--plot", help="Write Bode plots of both axes (.png, .pdf or .svg)."
     ),
+    overwrite: bool = overwrite_option(),
 ):
     """Evaluate DESIGN: eigenfrequencies, plant, closed loop (auto-tuned), constraints.
 
@@ -32,7 +34,7 @@ def run(
 
     try:
         if plot is not None:
-            check_plot(plot, inputs=design_inputs(design))
+            check_plot(plot, inputs=design_inputs(design), overwrite=overwrite)
         result = evaluate(load_machine(design))
         if as_json:
             typer.echo(json.dumps(machine_dict(result), indent=2))

@@ -26,26 +26,41 @@ def quantity(text: str, unit: str, option: str) -> float:
         raise UnitError(str(exc), field=option) from None
 
 
-def speed_range(text: str, points: int, option: str = "speeds") -> np.ndarray:
+#: Most spindle speeds one command evaluates (``--points``, a list): about 0.3 GB for
+#: ``spindle`` (every harmonic of every speed) and 0.15 GB for ``lobes``.
+MAX_SPEEDS = 10_000
+
+
+def speed_range(
+    text: str, points: int, option: str = "speeds", *, points_given: bool = True
+) -> np.ndarray:
     """``"100..3000rpm"`` (``points`` speeds, linear), ``"800,1200rpm"`` or ``"1500rpm"`` [rad/s].
 
-    A unit on one end applies to the other; a bare number is rad/s (SI).
+    A unit on one end applies to the other; a bare number is rad/s (SI). ``points``
+    (at most :data:`MAX_SPEEDS`) acts only with a range: given with a list it is refused.
     """
-    out = _speeds(text.strip(), points, option)
+    from slides.files import check_count
+
+    text = text.strip()
+    if ".." in text:
+        check_count(points, what="--points", low=2, high=MAX_SPEEDS)
+    if text.count(",") >= MAX_SPEEDS:
+        raise ValidationError(f"more than {MAX_SPEEDS:,} speeds", field=option)
+    out = _speeds(text, points, option)
     if out.size == 0 or np.any(out <= 0):
         from slides.physics.cutting import OperatingPointError
 
         raise OperatingPointError(f"must be positive, got {text!r}", field=option)
+    if ".." not in text and points_given:
+        raise ValidationError("acts only with a range A..B of --speeds", field="--points")
     return out
 
 
 def _speeds(text: str, points: int, option: str) -> np.ndarray:
     if ".." in text:
         lo, hi = (p.strip() for p in text.split("..", 1))
-        unit = "".join(c for c in hi if c.isalpha() or c == "/") or "".join(
-            c for c in lo if c.isalpha() or c == "/"
-        )
-        num = lambda p: p if any(c.isalpha() for c in p) else f"{p} {unit}".strip()  # noqa: E731
+        unit = _unit(hi) or _unit(lo)
+        num = lambda p: p if _unit(p) else f"{p} {unit}".strip()  # noqa: E731
         a, b = quantity(num(lo), "rad/s", option), quantity(num(hi), "rad/s", option)
         if points < 2:
             raise ValidationError(f"must be >= 2 for a range, got {points}", field="points")
@@ -53,13 +68,18 @@ def _speeds(text: str, points: int, option: str) -> np.ndarray:
             raise ValidationError(f"the range must increase, got {text!r}", field=option)
         return np.linspace(a, b, points)
     parts = [p.strip() for p in text.split(",") if p.strip()]
-    unit = "".join(c for c in parts[-1] if c.isalpha() or c == "/") if parts else ""
+    unit = _unit(parts[-1]) if parts else ""
     return np.array(
-        [
-            quantity(p if any(c.isalpha() for c in p) else f"{p} {unit}".strip(), "rad/s", option)
-            for p in parts
-        ]
+        [quantity(p if _unit(p) else f"{p} {unit}".strip(), "rad/s", option) for p in parts]
     )
+
+
+def _unit(text: str) -> str:
+    """The unit written after a number (``"1e9rpm"`` -> ``"rpm"``; ``"300"`` -> ``""``)."""
+    import re
+
+    m = re.match(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*(.*)$", text)
+    return (m.group(3) if m else text).strip()
 
 
 def clocks(text: str, option: str) -> dict:
@@ -77,6 +97,7 @@ def clocks(text: str, option: str) -> dict:
 
 @app.command()
 def spindle(
+    ctx: typer.Context,
     design: Path = typer.Argument(..., help="Design YAML file."),
     interruptions: int = typer.Option(
         4, "--interruptions", help="Cutting interruptions per revolution N."
@@ -102,21 +123,26 @@ def spindle(
     ),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
     plot: Path | None = typer.Option(None, "--plot", help="Write the map (.png, .pdf or .svg)."),
+    overwrite: bool = typer.Option(
+        False, "--overwrite", help="Replace an output file that exists (otherwise it is refused)."
+    ),
 ):
     """Slide error vs spindle speed for an interrupted cut (thesis eq. 3.3/3.4) and speed windows."""
     from slides.analyses.disturbance import axis_disturbance
     from slides.analyses.spindle import spindle_advice
+    from slides.cli._common import given, only_with
     from slides.io.outputs import check_plot, design_inputs
     from slides.io.readers.designs import load_machine
     from slides.pipeline import evaluate
 
     try:
+        only_with(ctx, {"factor": "--factor"}, acts=threshold is None, needs="without --threshold")
         if plot is not None:
-            check_plot(plot, inputs=design_inputs(design))
+            check_plot(plot, inputs=design_inputs(design), overwrite=overwrite)
         if axis not in ("z", "x"):
             raise ValidationError(f"expected z or x, got {axis!r}", field="axis")
         f0 = quantity(force, "N", "force")
-        w = speed_range(speeds, points)
+        w = speed_range(speeds, points, points_given=given(ctx, "points"))
         lim = None if threshold is None else quantity(threshold, "m", "threshold")
         machine = load_machine(design)
         dist = axis_disturbance(evaluate(machine).axes[axis])

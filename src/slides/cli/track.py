@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import overwrite_option
 from slides.cli.spindle import clocks, quantity
 from slides.errors import SlidesError, ValidationError
 
@@ -42,6 +43,7 @@ def with_clocks(machine, text: str, option: str):
 
 @app.command()
 def track(
+    ctx: typer.Context,
     design: Path = typer.Argument(..., help="Design YAML file."),
     axis: str = typer.Option("x", "--axis", help="The axis that follows eq. 4.3 (x in §4.2)."),
     clock_pair: str | None = typer.Option(
@@ -67,6 +69,7 @@ def track(
     plot: Path | None = typer.Option(
         None, "--plot", help="Polar contour and roundness (.png, .pdf or .svg)."
     ),
+    overwrite: bool = overwrite_option(),
 ):
     """Eccentric turning through the closed position loop: circle fit as in Table 4.3.
 
@@ -76,16 +79,22 @@ def track(
     import math
 
     from slides.analyses.tracking import OBJECTIVES, check_geometry, track_axis
-    from slides.cli._common import infeasible
-    from slides.errors import TuningError
+    from slides.cli._common import infeasible, only_with
+    from slides.errors import InfeasibleDesignError, TuningError
     from slides.io.outputs import check_plot, design_inputs
     from slides.io.readers.designs import load_machine
     from slides.pipeline import evaluate
 
     try:
+        only_with(
+            ctx,
+            {"compare_clocks": "--compare-clocks"},
+            acts=compare is not None,
+            needs="with --compare",
+        )
         if plot is not None:
             inputs = design_inputs(design) + ([] if compare is None else design_inputs(compare))
-            check_plot(plot, inputs=inputs)
+            check_plot(plot, inputs=inputs, overwrite=overwrite)
         if axis not in ("z", "x"):
             raise ValidationError(f"expected z or x, got {axis!r}", field="axis")
         geom = {
@@ -101,6 +110,9 @@ def track(
             raise ValidationError(
                 f"expected {' or '.join(OBJECTIVES)}, got {objective!r}", field="objective"
             )
+        only_with(
+            ctx, {"objective": "--objective"}, acts=tune_for is not None, needs="with --tune-for"
+        )
         runs, problems = [], []
         for path, cl, opt in (
             (design, clock_pair, "clocks"),
@@ -125,7 +137,7 @@ def track(
                         **geom,
                     )
                 )
-            except TuningError as exc:  # evaluated, but nothing to track with: exit 3
+            except (TuningError, InfeasibleDesignError) as exc:  # nothing to track with: exit 3
                 raise infeasible(path, [f"{axis}: {exc.message}"]) from None
             if not result.feasible:
                 problems.append((path, result.problems()))

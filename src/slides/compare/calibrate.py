@@ -118,10 +118,14 @@ def resolve(
     spec = ModelSpec.from_machine(machine)
     free: list[FreeParameter] = []
     effect_names = {n: s for s in SLOTS for n in registry.known(s)[s] if n != "none"}
+    seen: set[str] = set()
     for raw in names:
         name = raw.strip()
         if not name:
             continue
+        if name in seen:
+            raise ValidationError(f"{name} is given twice; name each parameter once", field="--fit")
+        seen.add(name)
         if name.startswith("axes."):
             p = prm.design_parameter(machine, name)
             if p.axis not in data.axes:

@@ -401,6 +401,13 @@ def compare(
     CompareResult
     """
     data = data or ds.build_dataset(measurements, machine, options)
+    if data.empty:  # as diagnose and calibrate: no empty comparison
+        from slides.errors import ValidationError
+
+        reasons = "; ".join(f"{i}: {r}" for i, r in data.skipped[:3])
+        raise ValidationError(
+            "no measurement the model can be compared with" + (f" ({reasons})" if reasons else "")
+        )
     spec = spec or msp.ModelSpec.from_machine(machine)
     obj = rsd.Objective(spec, (), data, options, amplitudes=True)
     ev = obj.evaluate(())

@@ -260,12 +260,55 @@ def _get_path(obj, path: str):
     return obj
 
 
+#: Axis field paths (prefixes) that are continuous physical parameters of the model's
+#: FRFs, so a fit may move them: geometry, material, stiffnesses, damping, masses,
+#: inertias, the motor constant, the current loop, delays and filters.
+FITTABLE = (
+    "screw.diameter",
+    "screw.lead",
+    "screw.length",
+    "screw.effective_length",
+    "screw.root_diameter",
+    "screw.ball_diameter",
+    "screw.material.",
+    "stiffness.",
+    "masses.",
+    "motor.rotor_inertia",
+    "motor.coupling_inertia",
+    "motor.torque_constant",
+    "drive.current_loop.bandwidth",
+    "drive.current_loop.damping",
+    "drive.position_feedback_delay",
+    "drive.speed_feedback_delay",
+    "drive.filters.",
+)
+
+#: Why the other fields are not fitted (first matching prefix).
+NOT_FITTABLE = (
+    ("drive.", "a drive setting (clock, DSC) the design states, not a physical parameter"),
+    ("controller.", "a controller gain the design states, not a physical parameter"),
+    ("tuning.", "a tuning limit, not a physical parameter"),
+    ("", "does not enter the model's FRFs (a rating, limit or duty value)"),
+)
+
+
+def _fittable(path: str) -> str | None:
+    """None when the axis field ``path`` may be fitted, else why not."""
+    if any(path == p or (p.endswith(".") and path.startswith(p)) for p in FITTABLE):
+        return None
+    return next(why for prefix, why in NOT_FITTABLE if path.startswith(prefix))
+
+
 def design_parameter(machine: Machine, key: str) -> FreeParameter:
-    """A design field ``axes.<axis>.<path>`` as a free parameter (``DESIGN_RANGE`` bounds)."""
+    """A design field ``axes.<axis>.<path>`` as a free parameter (``DESIGN_RANGE`` bounds);
+    only a continuous physical parameter (:data:`FITTABLE`) is accepted."""
     parts = key.split(".")
     if len(parts) < 3 or parts[0] != "axes" or parts[1] not in ("z", "x"):
         raise ValidationError(f"design parameter {key!r}: expected axes.<z|x>.<field path>")
     axis, path = parts[1], ".".join(parts[2:])
+    why = _fittable(path)
+    if why is not None:
+        raise ValidationError(f"{key} cannot be fitted: {why}", field="--fit")
     try:
         value = _get_path(machine.axis(axis), path)
     except AttributeError:

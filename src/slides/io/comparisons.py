@@ -15,6 +15,7 @@ from slides.compare import Options
 from slides.compare.calibrate import Calibration, calibrate
 from slides.compare.diagnose import DiagnoseOptions, Diagnosis, diagnose
 from slides.compare.metrics import CompareResult, compare
+from slides.errors import InputFileError
 from slides.io.outputs import design_inputs, manifest_inputs
 from slides.io.readers.designs import load_machine
 from slides.io.readers.manifest import load_measurements
@@ -22,8 +23,22 @@ from slides.io.writers.design import check_design_output, write_design
 
 
 def load(design, manifest):
-    """``(machine, measurements)`` from a design file and a measurement manifest."""
-    return load_machine(design), load_measurements(manifest)
+    """``(machine, measurements)`` from a design file and a measurement manifest.
+
+    Raises
+    ------
+    InputFileError
+        The manifest lists no measurement (no FRF, peak table or mode table): compare,
+        diagnose and calibrate all refuse it, naming the file.
+    """
+    machine, data = load_machine(design), load_measurements(manifest)
+    if not (data.frfs or data.peak_tables or data.mode_tables):
+        raise InputFileError(
+            "lists no measurement (frfs, peak_tables and mode_tables are empty); "
+            "expected at least one to compare with",
+            source=str(manifest),
+        )
+    return machine, data
 
 
 def compare_files(design, manifest, *, options: Options = Options()) -> CompareResult:

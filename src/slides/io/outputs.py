@@ -21,7 +21,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from slides.errors import SlidesError
-from slides.files import check_output
+from slides.files import check_output, resolved
 
 #: Formats matplotlib writes for every plot (chosen by the extension).
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -32,13 +32,11 @@ DESIGN_SUFFIXES = (".yaml", ".yml")
 
 
 def _yaml_mapping(path: Path) -> dict | None:
-    import yaml
-
-    from slides.files import read_text
+    from slides.io.readers.yaml_files import read_yaml
 
     try:
-        data = yaml.safe_load(read_text(path))
-    except (SlidesError, yaml.YAMLError, ValueError):
+        data = read_yaml(path)
+    except SlidesError:
         return None
     return data if isinstance(data, dict) else None
 
@@ -52,14 +50,20 @@ def design_inputs(path: str | Path) -> list[Path]:
     ['hembrug100-z40-8-x32-8.yaml', 'hembrug100.yaml']
     """
     out = [Path(path)]
-    seen = {Path(path).resolve()}
+    try:
+        seen = {resolved(path)}
+    except SlidesError:
+        return out
     p = Path(path)
     while True:
         data = _yaml_mapping(p)
         parent = None if data is None else data.get("extends")
         if not isinstance(parent, str):
             return out
-        p = (p.parent / parent).resolve()
+        try:
+            p = resolved(p.parent / parent)
+        except SlidesError:
+            return out
         if p in seen:
             return out
         seen.add(p)
@@ -83,11 +87,22 @@ def manifest_inputs(path: str | Path) -> list[Path]:
     return out
 
 
-def check_plot(path: str | Path, *, what: str = "--plot", inputs: Iterable = ()) -> Path:
-    """:func:`~slides.files.check_output` for a plot (``.png``, ``.pdf`` or ``.svg``)."""
-    return check_output(path, what=what, inputs=inputs, suffixes=PLOT_SUFFIXES)
+def check_plot(
+    path: str | Path, *, what: str = "--plot", inputs: Iterable = (), overwrite: bool = False
+) -> Path:
+    """:func:`~slides.files.check_output` for a plot (``.png``, ``.pdf`` or ``.svg``),
+    and that matplotlib can plot (:func:`slides.io.plots.figures.check_plotting`)."""
+    from slides.io.plots.figures import check_plotting
+
+    out = check_output(path, what=what, inputs=inputs, suffixes=PLOT_SUFFIXES, overwrite=overwrite)
+    check_plotting()
+    return out
 
 
-def check_report(path: str | Path, *, what: str = "--report", inputs: Iterable = ()) -> Path:
+def check_report(
+    path: str | Path, *, what: str = "--report", inputs: Iterable = (), overwrite: bool = False
+) -> Path:
     """:func:`~slides.files.check_output` for a Markdown report (``.md``)."""
-    return check_output(path, what=what, inputs=inputs, suffixes=REPORT_SUFFIXES)
+    return check_output(
+        path, what=what, inputs=inputs, suffixes=REPORT_SUFFIXES, overwrite=overwrite
+    )

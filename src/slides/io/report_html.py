@@ -417,7 +417,12 @@ def report_target_inputs(target: Path, *, study: Path | None = None) -> list[Pat
 
 
 def write_report(
-    target: Path, out: Path, *, study: Path | None = None, fields: str | None = None
+    target: Path,
+    out: Path,
+    *,
+    study: Path | None = None,
+    fields: str | None = None,
+    overwrite: bool = False,
 ) -> Report:
     """Check ``out`` (``.html``, not an input), build the report of ``target`` (a results
     folder or a design file) and write it atomically; ``fields`` limits the explain
@@ -429,7 +434,11 @@ def write_report(
         what="--out",
         inputs=report_target_inputs(target, study=study),
         suffixes=(".html",),
+        overwrite=overwrite,
     )
+    from slides.io.plots.figures import check_plotting
+
+    check_plotting()  # the report embeds plots
     target = Path(target)
     if target.is_dir():
         src = study_source(target, study=study)

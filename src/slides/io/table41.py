@@ -43,7 +43,7 @@ def check_outputs(out: str | Path, *, readme: str | Path | None = None) -> str |
     str or None
         The README's text (to refresh its block once the table is computed).
     """
-    check_folder(out, what="--out", names=OUTPUTS)
+    check_folder(out, what="--out", names=OUTPUTS, overwrite=True)  # files it owns
     if readme is None:
         return None
     text = read_text(readme)
@@ -51,7 +51,7 @@ def check_outputs(out: str | Path, *, readme: str | Path | None = None) -> str |
         with_readme_block(text, "title\n\n")  # are the markers there?
     except ValueError as exc:
         raise InputFileError(str(exc).splitlines()[0], source=str(readme)) from None
-    check_output(readme, what="--readme")
+    check_output(readme, what="--readme", overwrite=True)  # only its own block changes
     return text
 
 

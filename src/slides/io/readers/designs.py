@@ -6,7 +6,8 @@ from pathlib import Path
 
 from slides.effects.registry import machine_from_data
 from slides.errors import ValidationError
-from slides.io.readers.yaml_files import read_yaml
+from slides.files import resolved
+from slides.io.readers.yaml_files import check_kind, read_yaml
 from slides.model.design import Machine
 from slides.model.validation import deep_merge
 
@@ -19,7 +20,7 @@ def resolve_extends(path: str | Path, data: dict, _seen=()) -> dict:
     p = Path(path)
     if not isinstance(parent, str):
         raise ValidationError("expected a file path", source=str(path), field="extends")
-    ppath = (p.parent / parent).resolve()
+    ppath = resolved(p.parent / parent, what="extends")
     if ppath in _seen:
         raise ValidationError("extends forms a cycle", source=str(path), field="extends")
     pdata = resolve_extends(ppath, read_yaml(ppath), (*_seen, ppath))
@@ -30,6 +31,8 @@ def resolve_extends(path: str | Path, data: dict, _seen=()) -> dict:
 def load_machine(path: str | Path) -> Machine:
     """Read, resolve ``extends`` and validate one design file
     (:func:`slides.effects.registry.machine_from_data`)."""
-    data = resolve_extends(path, read_yaml(path))
+    raw = read_yaml(path)
+    check_kind(raw, "design", source=str(path))
+    data = resolve_extends(path, raw)
     data.pop("kind", None) if data.get("kind") == "design" else None
     return machine_from_data(data, source=str(path))

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from slides.errors import StudyError
 from slides.io.readers.designs import resolve_extends
-from slides.io.readers.yaml_files import read_yaml
+from slides.io.readers.yaml_files import check_kind, read_yaml
 from slides.sweep.study import Study, check_study, study_from_data
 
 
@@ -19,6 +19,7 @@ def load_study(path: str | Path, data: dict | None = None) -> tuple[Study, dict]
     """
     p = Path(path)
     data = read_yaml(p) if data is None else data
+    check_kind(data, "study", source=str(p))  # a design or manifest given here
     study = study_from_data(data, source=str(p))
     if isinstance(study.base, str):
         bp = p.parent / study.base

@@ -1,4 +1,11 @@
-"""Read YAML files: UTF-8 text, a duplicate key refused, every problem one line."""
+"""Read YAML files: UTF-8 text, a duplicate key refused, every problem one line.
+
+Bounded: a file is at most :data:`slides.files.MAX_TEXT_BYTES`, and its aliases may
+expand to at most :data:`MAX_NODES` nodes (a 4 KB file of nested anchors, "billion
+laughs", would otherwise expand to gigabytes once validated or copied). An integer
+too long for Python's int conversion (over 4300 digits) is kept as its text, so the
+field it was given for reports it as a bad value.
+"""
 
 from __future__ import annotations
 
@@ -17,6 +24,10 @@ class DuplicateKeyError(yaml.constructor.ConstructorError):
     def __init__(self, key, first, again):
         super().__init__(problem=f"duplicate key {key!r}", problem_mark=again)
         self.key, self.first, self.again = key, first, again
+
+
+#: Most nodes a YAML document may have once its aliases are expanded.
+MAX_NODES = 200_000
 
 
 class UniqueKeyLoader(yaml.SafeLoader):
@@ -41,11 +52,69 @@ class UniqueKeyLoader(yaml.SafeLoader):
                 seen[key] = key_node.start_mark
         return super().construct_mapping(node, deep=deep)
 
+    def construct_yaml_int(self, node):
+        try:
+            return super().construct_yaml_int(node)
+        except ValueError:  # more digits than int() converts: the field says what is wrong
+            return self.construct_scalar(node)
+
+
+UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", UniqueKeyLoader.construct_yaml_int)
+
+
+def expanded_size(node, limit: int = MAX_NODES) -> int:
+    """Nodes of ``node`` with every alias expanded (each shared node counted at each use),
+    computed once per distinct node; stops counting above ``limit``."""
+    memo: dict[int, int] = {}
+    order, stack = [], [node]
+    while stack:  # children before parents, without recursion
+        n = stack.pop()
+        if id(n) in memo:
+            continue
+        memo[id(n)] = -1
+        order.append(n)
+        if isinstance(n, yaml.SequenceNode):
+            stack.extend(n.value)
+        elif isinstance(n, yaml.MappingNode):
+            for k, v in n.value:
+                stack.extend((k, v))
+    for n in reversed(order):
+        if isinstance(n, yaml.SequenceNode):
+            kids = n.value
+        elif isinstance(n, yaml.MappingNode):
+            kids = [x for kv in n.value for x in kv]
+        else:
+            kids = ()
+        memo[id(n)] = min(limit + 1, 1 + sum(max(memo[id(k)], 1) for k in kids))
+    return memo[id(node)]
+
+
+def _load(text: str):
+    loader = UniqueKeyLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        if expanded_size(node) > MAX_NODES:
+            raise _TooLarge
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
+class _TooLarge(Exception):
+    pass
+
 
 def parse_yaml(text: str, *, source: str) -> Any:
     """YAML text -> Python data; bad YAML or a duplicate key is one InputFileError line."""
     try:
-        return yaml.load(text, Loader=UniqueKeyLoader)  # a SafeLoader subclass
+        return _load(text)  # UniqueKeyLoader: a SafeLoader subclass
+    except _TooLarge:
+        raise InputFileError(
+            f"YAML aliases expand to more than {MAX_NODES:,} values; expected a design-sized file",
+            source=source,
+        ) from None
     except DuplicateKeyError as exc:
         raise InputFileError(
             f"line {exc.again.line + 1}: duplicate key {exc.key!r} (first at line "
@@ -71,3 +140,42 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise InputFileError("expected a YAML mapping at the top level", source=str(path))
     return data
+
+
+#: What each kind of file is for, said when a file of one kind is given for another.
+_USE = {
+    "design": "a design goes to `slides run` (or to `slides sweep` as one case)",
+    "study": "a study goes to `slides sweep` or `slides search`",
+    "measurements": "a manifest goes after the design: `slides compare|diagnose|calibrate "
+    "DESIGN MANIFEST`",
+}
+
+
+def file_kind(data: dict) -> str | None:
+    """The kind of a YAML mapping: its ``kind`` field, else guessed from its keys
+    (``axes``: a design; ``variables`` and ``base``: a study; ``frfs``, ``peak_tables``
+    or ``machine``: a measurement manifest); None when nothing says."""
+    kind = data.get("kind")
+    if isinstance(kind, str):
+        return kind
+    if "variables" in data and "base" in data:
+        return "study"
+    if any(k in data for k in ("frfs", "peak_tables", "mode_tables", "machine")):
+        return "measurements"
+    if "axes" in data or "extends" in data:
+        return "design"
+    return None
+
+
+def check_kind(data: dict, expected: str, *, source: str) -> None:
+    """Refuse a file of another kind with one line that says what it is and where it goes
+    ("is a study file (kind: study), expected a design; a study goes to `slides sweep`")."""
+    found = file_kind(data)
+    if found is None or found == expected or found not in _USE:
+        return
+    name = {"measurements": "measurement manifest"}
+    raise InputFileError(
+        f"is a {name.get(found, found)} (kind: {found}), expected a "
+        f"{name.get(expected, expected)}; {_USE[found]}",
+        source=source,
+    )

@@ -33,8 +33,13 @@ SUFFIXES = (*TEXT_SUFFIXES, ".csv")
 CSV_HEADER = "frequency_hz,real_m_per_n,imag_m_per_n"
 
 
+#: Most lines an exported FRF may have (about 60 MB of text and 50 MB of memory).
+MAX_LINES = 1_000_000
+
+
 def linear_grid(f_min: float, f_max: float, step: float) -> np.ndarray:
-    """``f_min, f_min + step, ... <= f_max`` [Hz], validated (all positive, ``f_min < f_max``).
+    """``f_min, f_min + step, ... <= f_max`` [Hz], validated (all positive, ``f_min < f_max``,
+    at most :data:`MAX_LINES` points: checked before the grid is made).
 
     Examples
     --------
@@ -46,8 +51,14 @@ def linear_grid(f_min: float, f_max: float, step: float) -> np.ndarray:
             raise ValidationError(f"must be positive, got {v:g} Hz", field=name)
     if f_max <= f_min:
         raise ValidationError(f"must exceed fmin {f_min:g} Hz, got {f_max:g} Hz", field="fmax")
-    n = int(np.floor((f_max - f_min) / step + 1e-9)) + 1
-    return f_min + step * np.arange(n)
+    n = np.floor((f_max - f_min) / step + 1e-9) + 1
+    if not n <= MAX_LINES:
+        raise ValidationError(
+            f"gives {n:,.0f} lines from {f_min:g} to {f_max:g} Hz, more than {MAX_LINES:,}; "
+            "use a larger step",
+            field="step",
+        )
+    return f_min + step * np.arange(int(n))
 
 
 def write_frf(path, frequency_hz, compliance, *, fmt: str | None = None) -> Path:

@@ -1,0 +1,429 @@
+"""Issue 21 (second hardening pass) through the CLI: each row of its table, one test or more.
+
+Every row's expectation: one line ``error[CODE]: ...`` and exit 2 (3 for an evaluated
+design without a stable loop), nothing written or replaced, and the class behind the
+row fixed in one place (``slides.files``: names, sizes, regular files, ``--overwrite``;
+``AxisResult.require_loop``: the stable-loop verdict; ``cli._common.only_with``:
+options that would be ignored). Sweep rows (1, 4, 10, 12) are in
+``tests/sweep/test_hardening.py``, data readers (6, 13, 20) in
+``tests/io/test_bounded_readers.py``.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from slides.cli import app
+
+runner = CliRunner()
+
+
+def invoke(*args, env=None):
+    return runner.invoke(app, [str(a) for a in args], env=env)
+
+
+def one_line(r, *words, code=2):
+    assert r.exit_code == code, r.output
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error["), r.stderr
+    assert "Traceback" not in r.output
+    for w in words:
+        assert w in lines[0], (w, lines[0])
+    return lines[0]
+
+
+def _design(tmp_path, configs, body="", name="d.yaml"):
+    p = tmp_path / name
+    p.write_text(f"extends: {configs / 'hembrug100.yaml'}\nname: d\n" + body)
+    return p
+
+
+# --- row 2: an existing output is refused unless --overwrite -------------------------------
+def _existing(tmp_path, name):
+    p = tmp_path / name
+    p.write_text("a user's own file\n")
+    return p
+
+
+CASES = {  # command line with {out}; the option that names the output
+    "run": ("run {design} --plot {out}", "out.png", "--plot"),
+    "lobes": ("lobes {design} --plot {out}", "out.png", "--plot"),
+    "disturbance": ("disturbance {design} --axis z --plot {out}", "out.png", "--plot"),
+    "spindle": ("spindle {design} --plot {out}", "out.png", "--plot"),
+    "track": ("track {design} --plot {out}", "out.png", "--plot"),
+    "export-frf": ("export-frf {design} --out {out}", "out.frf", "--out"),
+    "report": ("report {design} --out {out}", "out.html", "--out"),
+    "compare": ("compare {design} {manifest} --report {out}", "out.md", "--report"),
+}
+
+
+@pytest.mark.parametrize("cmd", list(CASES))
+def test_row2_an_existing_output_is_refused_without_overwrite(tmp_path, configs, cmd):
+    line, name, option = CASES[cmd]
+    out = _existing(tmp_path, name)
+    manifest = configs / "measurements" / "hembrug100" / "manifest.yaml"
+    design = configs / ("hembrug100-measured.yaml" if cmd == "compare" else "hembrug100.yaml")
+    args = line.format(design=design, out=out, manifest=manifest).split()
+    one_line(invoke(*args), str(out), option, "exists (use --overwrite to replace it)")
+    assert out.read_text() == "a user's own file\n"
+
+
+@pytest.mark.parametrize("cmd", ["run", "export-frf"])
+def test_row2_overwrite_replaces_it(tmp_path, configs, cmd):
+    line, name, _ = CASES[cmd]
+    out = _existing(tmp_path, name)
+    r = invoke(*line.format(design=configs / "hembrug100.yaml", out=out).split(), "--overwrite")
+    assert r.exit_code == 0, r.output
+    assert out.read_bytes() != b"a user's own file\n"
+
+
+def test_row2_compare_plots_folder_refuses_existing_plots(tmp_path, configs):
+    from slides.io.plots.compare import file_names
+
+    folder = tmp_path / "plots"
+    folder.mkdir()
+    name = file_names([], peaks=True)[0]  # peaks.png: always written
+    (folder / name).write_text("mine")
+    r = invoke(
+        "compare",
+        configs / "hembrug100-measured.yaml",
+        configs / "measurements" / "hembrug100" / "manifest.yaml",
+        "--plots",
+        folder,
+    )
+    one_line(r, name, "--overwrite")
+    assert (folder / name).read_text() == "mine"
+
+
+def test_row2_calibrate_force_stays_an_alias_of_overwrite(tmp_path, configs):
+    out = _existing(tmp_path, "cal.yaml")
+    args = (
+        "calibrate",
+        configs / "hembrug100-measured.yaml",
+        configs / "measurements" / "hembrug100" / "manifest.yaml",
+        "--fit",
+        "axes.x.stiffness.side_plate",
+        "--out",
+        out,
+        "--no-progress",
+    )
+    one_line(invoke(*args), str(out), "--overwrite")
+    assert out.read_text() == "a user's own file\n"
+    r = invoke(*args, "--force")
+    assert r.exit_code == 0, r.output
+    assert "extends" in out.read_text()
+
+
+# --- row 3: extends through a symlink loop -------------------------------------------------
+def test_row3_extends_through_a_symlink_loop(tmp_path):
+    (tmp_path / "a.yaml").symlink_to(tmp_path / "b.yaml")
+    (tmp_path / "b.yaml").symlink_to(tmp_path / "a.yaml")
+    d = tmp_path / "d.yaml"
+    d.write_text("extends: a.yaml\nname: d\n")
+    one_line(invoke("run", d), "a.yaml", "symlink loop")
+
+
+def test_row3_a_design_that_is_a_symlink_loop(tmp_path):
+    (tmp_path / "a.yaml").symlink_to(tmp_path / "a.yaml")
+    one_line(invoke("run", tmp_path / "a.yaml"), "a.yaml", "symlink loop")
+
+
+# --- row 5: a 5000-digit integer -----------------------------------------------------------
+def test_row5_a_5000_digit_integer_names_its_field(tmp_path, configs):
+    p = _design(tmp_path, configs, "axes:\n  z:\n    masses:\n      nut: " + "1" * 5000 + "\n")
+    line = one_line(invoke("run", p), str(p), "axes.z.masses.nut")
+    assert len(line) < 600
+
+
+# --- row 7: MPLBACKEND=bogus ---------------------------------------------------------------
+def _slides(*args, env=None, timeout=120):
+    return subprocess.run(
+        [sys.executable, "-m", "slides.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        env={**os.environ, **(env or {})},
+        timeout=timeout,
+    )
+
+
+def test_row7_a_bad_mplbackend_fails_only_the_plot_step_before_work(tmp_path, configs):
+    env = {"MPLBACKEND": "bogus"}
+    r = _slides("run", configs / "hembrug100.yaml", env=env)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "b.png"
+    r = _slides("run", configs / "hembrug100.yaml", "--plot", out, env=env)
+    assert r.returncode == 2, r.stderr
+    (line,) = r.stderr.strip().splitlines()
+    assert "MPLBACKEND='bogus'" in line and line.startswith("error[")
+    assert r.stdout == ""  # refused before the evaluation printed anything
+    assert not out.exists()
+
+
+# --- rows 8 and 11: bounds on every size option --------------------------------------------
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (("lobes", "{d}", "--points", "10000000"), ("--points", "2..10,000")),
+        (("spindle", "{d}", "--points", "100000000"), ("--points", "2..10,000")),
+        (("export-frf", "{d}", "--out", "{o}", "--step", "1uHz"), ("step", "1,000,000")),
+        (("lobes", "{d}", "--speeds", "1," * 10_001 + "1rpm"), ("speeds", "10,000")),
+    ],
+)
+def test_rows8_11_size_options_are_bounded_before_work(tmp_path, configs, args, words):
+    o = tmp_path / "f.frf"
+    args = [a.format(d=configs / "hembrug100.yaml", o=o) for a in args]
+    t0 = time.perf_counter()
+    one_line(invoke(*args), *words)
+    assert time.perf_counter() - t0 < 30  # no evaluation on a grid of that size
+    assert not o.exists()
+
+
+def test_row8_11_bounds_hold_in_a_memory_limited_process(tmp_path, configs):
+    """The bound is checked before any allocation: under a 1.5 GB address-space limit
+    (the pre-fix code asked for 7-446 GiB) every command answers with one line."""
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (1_500_000_000, 1_500_000_000))
+
+    d = configs / "hembrug100.yaml"
+    for args in (
+        ["lobes", d, "--points", "10000000"],
+        ["export-frf", d, "--out", tmp_path / "x.csv", "--step", "1uHz"],
+    ):
+        r = subprocess.run(
+            [sys.executable, "-m", "slides.cli", *map(str, args)],
+            capture_output=True,
+            text=True,
+            preexec_fn=limit,
+            timeout=120,
+        )
+        assert r.returncode == 2, r.stderr[-500:]
+        assert len(r.stderr.strip().splitlines()) == 1, r.stderr[-500:]
+
+
+# --- row 9: billion laughs -----------------------------------------------------------------
+def test_row9_nested_aliases_are_refused_quickly_with_a_short_message(tmp_path, configs):
+    s = f"extends: {configs / 'hembrug100.yaml'}\nname: d\n"
+    s += "x0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n"
+    for i in range(1, 9):
+        s += f"x{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]\n"
+    p = tmp_path / "laughs.yaml"
+    p.write_text(s)
+    assert p.stat().st_size < 4096
+    t0 = time.perf_counter()
+    line = one_line(invoke("run", p), str(p), "aliases expand to more than")
+    assert time.perf_counter() - t0 < 5
+    assert len(line) < 300
+
+
+def test_row9_an_error_that_echoes_a_huge_value_stays_short(tmp_path, configs):
+    p = _design(tmp_path, configs, "description: [" + ", ".join(["x" * 50] * 2000) + "]\n")
+    line = one_line(invoke("run", p), "description")
+    assert len(line) <= 700
+
+
+# --- row 13: only regular files, size bounded ----------------------------------------------
+@pytest.mark.parametrize("cmd", ["run", "explain"])
+def test_row13_dev_zero_is_refused(cmd):
+    one_line(invoke(cmd, "/dev/zero"), "/dev/zero", "not a regular file")
+
+
+def test_row13_a_fifo_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "d.yaml"
+    os.mkfifo(fifo)
+    r = _slides("run", fifo, timeout=60)  # the old code blocked here forever
+    assert r.returncode == 2
+    assert "not a regular file" in r.stderr
+
+
+def test_row13_a_manifest_that_is_a_fifo(tmp_path, configs):
+    fifo = tmp_path / "m.yaml"
+    os.mkfifo(fifo)
+    r = _slides("compare", configs / "hembrug100.yaml", fifo, timeout=60)
+    assert r.returncode == 2 and "not a regular file" in r.stderr
+
+
+def test_row13_a_design_over_the_size_limit_is_refused_before_reading(tmp_path, configs):
+    from slides.files import MAX_TEXT_BYTES
+
+    p = _design(tmp_path, configs, "# " + "x" * MAX_TEXT_BYTES + "\n")
+    one_line(invoke("run", p), str(p), "MiB")
+
+
+# --- row 14: no numbers from an unstable loop ----------------------------------------------
+UNSTABLE = "axes:\n  z:\n    controller: {kxp: 900, kvp: 30, tn: 0.3 ms}\n"
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("run", "{d}"),
+        ("lobes", "{d}", "--axis", "z"),
+        ("disturbance", "{d}", "--axis", "z"),
+        ("spindle", "{d}", "--axis", "z"),
+        ("export-frf", "{d}", "--axis", "z", "--out", "{o}"),
+        ("track", "{d}", "--axis", "z"),
+    ],
+)
+def test_row14_every_analysis_refuses_an_unstable_loop(tmp_path, configs, args):
+    d = _design(tmp_path, configs, UNSTABLE)
+    o = tmp_path / "u.frf"
+    r = invoke(*[a.format(d=d, o=o) for a in args])
+    assert r.exit_code == 3, r.output
+    line = r.stderr.strip().splitlines()[-1]
+    assert line.startswith("error[E220]") and "unstable at the given gains" in line, line
+    if args[0] != "run":  # run prints its report first; the analyses print no numbers
+        assert r.stdout.strip() == "", r.stdout
+    assert not o.exists()
+
+
+def test_row14_the_verdict_is_the_one_of_run(configs, tmp_path):
+    from slides.io.readers.designs import load_machine
+    from slides.pipeline import evaluate
+
+    res = evaluate(load_machine(_design(tmp_path, configs, UNSTABLE)))
+    assert not res.feasible and not res.axes["z"].stable
+    assert res.axes["x"].require_loop() is res.axes["x"].closed_loop
+    with pytest.raises(Exception, match="unstable at the given gains"):
+        res.axes["z"].require_loop()
+
+
+# --- row 15: compare on a manifest with no data --------------------------------------------
+def test_row15_compare_refuses_a_manifest_without_data(tmp_path, configs):
+    m = tmp_path / "manifest.yaml"
+    m.write_text(f"kind: measurements\nname: empty\nmachine: {configs / 'hembrug100.yaml'}\n")
+    one_line(invoke("compare", configs / "hembrug100.yaml", m), str(m))
+
+
+# --- row 16: calibrate --fit ---------------------------------------------------------------
+@pytest.mark.parametrize(
+    "fit, words",
+    [
+        ("axes.x.stiffness.side_plate,axes.x.stiffness.side_plate", ("given twice",)),
+        ("axes.x.drive.speed_clock", ("cannot be fitted", "drive setting")),
+        ("axes.x.controller.kvp", ("cannot be fitted", "controller gain")),
+        ("axes.x.nut.dynamic_load_rating", ("cannot be fitted",)),
+    ],
+)
+def test_row16_calibrate_refuses_duplicates_and_non_physical_fields(tmp_path, configs, fit, words):
+    out = tmp_path / "cal.yaml"
+    r = invoke(
+        "calibrate",
+        configs / "hembrug100-measured.yaml",
+        configs / "measurements" / "hembrug100" / "manifest.yaml",
+        "--fit",
+        fit,
+        "--out",
+        out,
+        "--no-progress",
+    )
+    one_line(r, "--fit", *words)
+    assert not out.exists()
+
+
+# --- row 17: a file of the wrong kind ------------------------------------------------------
+@pytest.mark.parametrize(
+    "cmd, file, words",
+    [
+        ("run", "study-screw-lead.yaml", ("is a study", "expected a design", "slides sweep")),
+        ("explain", "study-screw-lead.yaml", ("is a study", "expected a design")),
+        (
+            "run",
+            "measurements/hembrug100/manifest.yaml",
+            ("is a measurement manifest", "expected a design", "slides compare"),
+        ),
+    ],
+)
+def test_row17_a_file_of_another_kind_says_what_it_is(configs, cmd, file, words):
+    one_line(invoke(cmd, configs / file), *words)
+
+
+def test_row17_a_design_given_for_a_study(configs):
+    one_line(invoke("search", configs / "hembrug100.yaml"), "is a design", "expected a study")
+
+
+def test_row17_a_design_given_for_a_manifest(configs):
+    r = invoke("compare", configs / "hembrug100.yaml", configs / "hembrug100.yaml")
+    one_line(r, "is a design", "expected a measurement manifest")
+
+
+# --- row 18: every option acts or is refused -----------------------------------------------
+@pytest.mark.parametrize(
+    "args, option",
+    [
+        (("lobes", "{d}", "--mc", "0.3"), "--mc"),
+        (("lobes", "{d}", "--feed", "0.1mm"), "--feed"),
+        (("lobes", "{d}", "--kc11", "1800N/mm^2", "--feed", "0.1mm", "--cutting-stiffness", "1"), "--cutting-stiffness"),
+        (("lobes", "{frf}", "--axis", "x"), "--axis"),
+        (("lobes", "{d}", "--speeds", "1000,2000rpm", "--points", "50"), "--points"),
+        (("spindle", "{d}", "--speeds", "1500rpm", "--points", "50"), "--points"),
+        (("spindle", "{d}", "--threshold", "0.05um", "--factor", "3"), "--factor"),
+        (("track", "{d}", "--objective", "profile"), "--objective"),
+        (("track", "{d}", "--compare-clocks", "1kHz/16kHz"), "--compare-clocks"),
+        (("report", "{d}", "--out", "{o}", "--study", "{d}"), "--study"),
+    ],
+)  # fmt: skip
+def test_row18_an_option_that_would_be_ignored_is_refused(tmp_path, configs, args, option):
+    frf = tmp_path / "tool.frf"
+    frf.write_text("10\t1e-8\t0\n20\t1e-8\t-1e-9\n")
+    o = tmp_path / "r.html"
+    args = [a.format(d=configs / "hembrug100.yaml", frf=frf, o=o) for a in args]
+    one_line(invoke(*args), option, "acts only")
+
+
+def test_row18_the_same_options_act_where_they_should(configs):
+    d = configs / "hembrug100.yaml"
+    r = invoke("lobes", d, "--kc11", "1800N/mm^2", "--feed", "0.1mm", "--mc", "0.3", "--json")
+    assert r.exit_code == 0, r.output
+    assert invoke("spindle", d, "--speeds", "1000..2000rpm", "--points", "50").exit_code == 0
+
+
+def test_row18_a_unit_on_a_speed_in_exponent_notation(configs):
+    # "1e4rpm" read its unit as "erpm" before
+    r = invoke("lobes", configs / "hembrug100.yaml", "--speeds", "100..1e4rpm", "--points", "50")
+    assert r.exit_code == 0, r.output
+
+
+# --- row 19: the case store's model fingerprint --------------------------------------------
+def test_row19_the_fingerprint_covers_what_the_evaluation_imports(tmp_path):
+    import shutil
+
+    import slides
+    from slides.fingerprint import fingerprint_of, model_files
+
+    src = Path(slides.__file__).parent
+    root = tmp_path / "slides"
+    shutil.copytree(src, root, ignore=shutil.ignore_patterns("__pycache__"))
+    files = model_files(root=root)
+    rel = {str(f.relative_to(root)) for f in files}
+    for needed in (
+        "plant/structural.py",
+        "plant/loop.py",
+        "stages/tuning/limits.py",
+        "physics/drive.py",
+        "effects/torsion.py",
+        "pipeline.py",
+        "sweep/evaluate.py",
+    ):
+        assert needed in rel, needed  # fmt: skip
+    assert not any(r.startswith(("cli/", "io/")) for r in rel), sorted(rel)
+    base = fingerprint_of(files, root)
+    for f in files:  # one changed byte in any module it covers changes the fingerprint
+        if f.suffix != ".py":
+            continue
+        old = f.read_bytes()
+        f.write_bytes(old + b"\n")
+        assert fingerprint_of(files, root) != base, f
+        f.write_bytes(old)
+    assert fingerprint_of(model_files(root=root), root) == base
+    cli = root / "cli" / "run.py"
+    cli.write_bytes(cli.read_bytes() + b"\n")
+    assert fingerprint_of(model_files(root=root), root) == base  # the CLI is not the model
