@@ -12,7 +12,6 @@ interrupted.
 
 from __future__ import annotations
 
-
 #: Longest message an error prints (a value that echoes a huge input is cut here).
 MAX_MESSAGE = 400
 

@@ -86,7 +86,7 @@ def compare(
                 inputs=inputs,
                 overwrite=overwrite,
             )
-            from slides.io.plots.figures import check_plotting
+            from slides.io.outputs import check_plotting
 
             check_plotting()
         if report is not None:

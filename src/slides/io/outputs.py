@@ -20,7 +20,7 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from slides.errors import SlidesError
+from slides.errors import OutputFileError, SlidesError
 from slides.files import check_output, resolved
 
 #: Formats matplotlib writes for every plot (chosen by the extension).
@@ -92,11 +92,40 @@ def check_plot(
 ) -> Path:
     """:func:`~slides.files.check_output` for a plot (``.png``, ``.pdf`` or ``.svg``),
     and that matplotlib can plot (:func:`slides.io.plots.figures.check_plotting`)."""
-    from slides.io.plots.figures import check_plotting
-
     out = check_output(path, what=what, inputs=inputs, suffixes=PLOT_SUFFIXES, overwrite=overwrite)
     check_plotting()
     return out
+
+
+def check_plotting():
+    """Check, before any work, that matplotlib can be imported to write plots; returns
+    ``matplotlib.pyplot`` on the non-interactive Agg backend.
+
+    matplotlib validates ``MPLBACKEND`` when it is imported: a value that names no
+    backend (``MPLBACKEND=bogus``) makes every plot fail. Commands that write a plot call
+    this first (through :func:`check_plot`), so the problem is one line and exit 2 before
+    the work; commands without plots never import matplotlib.
+
+    Raises
+    ------
+    OutputFileError
+        One line naming the variable, its value and what to do.
+    """
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except (ValueError, ImportError) as exc:
+        backend = os.environ.get("MPLBACKEND")
+        why = (
+            f"MPLBACKEND={backend!r} names no matplotlib backend; unset it or set it to agg "
+            "(slides writes plot files with Agg)"
+            if backend is not None
+            else f"matplotlib cannot be imported ({exc})"
+        )
+        raise OutputFileError(f"cannot plot: {why}", field="--plot") from None
+    return plt
 
 
 def check_report(

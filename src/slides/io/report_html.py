@@ -436,7 +436,7 @@ def write_report(
         suffixes=(".html",),
         overwrite=overwrite,
     )
-    from slides.io.plots.figures import check_plotting
+    from slides.io.outputs import check_plotting
 
     check_plotting()  # the report embeds plots
     target = Path(target)

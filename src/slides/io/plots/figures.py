@@ -11,44 +11,12 @@ from __future__ import annotations
 from pathlib import Path
 
 
-def check_plotting() -> None:
-    """Check, before any work, that matplotlib can be imported to write plots.
-
-    matplotlib validates ``MPLBACKEND`` when it is imported: a value that names no
-    backend (``MPLBACKEND=bogus``) makes every plot fail. Commands that write a plot call
-    this first (through :func:`slides.io.outputs.check_plot`), so the problem is one line
-    and exit 2 before the work; commands without plots never import matplotlib.
-
-    Raises
-    ------
-    OutputFileError
-        One line naming the variable, its value and what to do.
-    """
-    pyplot()
-
-
 def pyplot():
     """``matplotlib.pyplot`` on the non-interactive Agg backend (imported on first use);
-    a bad ``MPLBACKEND`` is one :class:`~slides.errors.OutputFileError` line."""
-    import os
+    a bad ``MPLBACKEND`` is one line (:func:`slides.io.outputs.check_plotting`)."""
+    from slides.io.outputs import check_plotting
 
-    from slides.errors import OutputFileError
-
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except (ValueError, ImportError) as exc:
-        backend = os.environ.get("MPLBACKEND")
-        why = (
-            f"MPLBACKEND={backend!r} names no matplotlib backend; unset it or set it to agg "
-            "(slides writes plot files with Agg)"
-            if backend is not None
-            else f"matplotlib cannot be imported ({exc})"
-        )
-        raise OutputFileError(f"cannot plot: {why}", field="--plot") from None
-    return plt
+    return check_plotting()
 
 
 def save_figure(fig, path, *, dpi: int = 110) -> Path:
