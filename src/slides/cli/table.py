@@ -16,7 +16,9 @@ def table(
     out: Path = typer.Option(Path("results"), help="Folder to write table_4_1.csv/.md."),
     check: bool = typer.Option(False, "--check", help="Exit 1 if the files differ."),
     readme: Path | None = typer.Option(
-        None, "--readme", help="Also refresh the table block of this README (between markers)."
+        None,
+        "--readme",
+        help="Also refresh (with --check: also check) the table block of this README.",
     ),
 ):
     """Regenerate the thesis's Table 4.1 from the model, with its error against the thesis."""
@@ -30,7 +32,7 @@ def table(
         rows = files41.compute_files(configs)
         files = files41.table_files(rows)
         if check:
-            stale = files41.stale_outputs(out, files)
+            stale = files41.stale_outputs(out, files, readme=readme)
             if stale:
                 raise CheckError(
                     f"{', '.join(stale)} differ from what the code computes; run `slides table`",

@@ -55,9 +55,19 @@ def check_outputs(out: str | Path, *, readme: str | Path | None = None) -> str |
     return text
 
 
-def stale_outputs(out: str | Path, files: dict[str, str]) -> list[str]:
-    """The names of ``files`` whose copy in ``out`` is missing, unreadable or differs."""
+def stale_outputs(
+    out: str | Path, files: dict[str, str], *, readme: str | Path | None = None
+) -> list[str]:
+    """The names of ``files`` whose copy in ``out`` is missing, unreadable or differs,
+    and ``readme`` when its table block differs from the table (``--check --readme``)."""
     stale = []
+    if readme is not None:
+        text = read_text(readme)
+        try:
+            if with_readme_block(text, files["table_4_1.md"]) != text:
+                stale.append(str(readme))
+        except ValueError as exc:
+            raise InputFileError(str(exc).splitlines()[0], source=str(readme)) from None
     for name, text in files.items():
         try:
             same = read_text(Path(out) / name) == text
