@@ -427,3 +427,23 @@ def test_row19_the_fingerprint_covers_what_the_evaluation_imports(tmp_path):
     cli = root / "cli" / "run.py"
     cli.write_bytes(cli.read_bytes() + b"\n")
     assert fingerprint_of(model_files(root=root), root) == base  # the CLI is not the model
+
+
+def test_row18_table_check_with_readme_checks_the_readme_block(tmp_path):
+    """``--readme`` with ``--check`` was accepted and ignored: now a stale block is found."""
+    root = Path(__file__).resolve().parents[2]
+    text = (root / "README.md").read_text(encoding="utf-8")
+    head, rest = text.split("<!-- table_4_1 begin", 1)
+    block, tail = rest.split("<!-- table_4_1 end -->", 1)
+    stale = tmp_path / "README.md"
+    stale.write_text(
+        head
+        + "<!-- table_4_1 begin"
+        + block.replace("|", "| ", 3)
+        + "<!-- table_4_1 end -->"
+        + tail
+    )
+    r = invoke("table", "--configs", root / "configs", "--out", root / "results", "--check",
+               "--readme", stale)  # fmt: skip
+    assert r.exit_code == 1, r.output
+    assert str(stale) in r.stderr
