@@ -209,3 +209,110 @@ def test_sweep_workers_1000_starts_only_the_usable_cpus(tmp_path, cpus, cheap, m
     assert "note: --workers 1000 capped at 2, the CPUs this process may use" in r.stderr
     assert started == [2]
     assert "8 cases, 8 evaluated now" in r.stdout
+
+
+# --- item 2: a full disk is one line; the store stays consistent and the sweep resumes ---
+def stored(db: Path) -> dict:
+    import sqlite3
+
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    try:
+        assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        return {k: rec for k, rec in con.execute("SELECT key, record FROM cases")}
+    finally:
+        con.close()
+
+
+def test_a_full_disk_mid_sweep_is_one_line_and_the_sweep_resumes(tmp_path, cheap, monkeypatch):
+    # SQLite's own "database or disk is full" (SQLITE_FULL): a store allowed a few more
+    # pages than it has when the sweep opens it (PRAGMA max_page_count)
+    from slides.sweep.store import CaseStore
+
+    s = study(tmp_path, "full", grid(4, 4, 2))  # 32 cases, batches of 8
+    res = tmp_path / "res"
+    db = res / "full" / "store.sqlite"
+    init = CaseStore.__init__
+
+    def small_disk(self, *a, **k):
+        init(self, *a, **k)
+        (pages,) = self.db.execute("PRAGMA page_count").fetchone()
+        self.db.execute(f"PRAGMA max_page_count = {pages + 3}")
+
+    with monkeypatch.context() as m:
+        m.setattr(CaseStore, "__init__", small_disk)
+        r = invoke("sweep", s, "--results", res, "--no-progress", "-j", 1)
+    line = one_error_line(r)
+    assert line.startswith(f"error[E123]: {db}: the disk is full (database or disk is full)")
+    assert "free space and run the same command again to resume" in line
+    kept = stored(db)
+    assert 0 < len(kept) < 32 and len(kept) % 8 == 0  # whole batches only
+    assert not (res / "full" / "ranking.md").exists()
+    first = {k for batch in cheap for k in batch}
+    assert set(kept) <= first
+    cheap.clear()
+    r = invoke("sweep", s, "--results", res, "--no-progress", "-j", 1)
+    assert r.exit_code == 0, r.output
+    assert f"32 cases, {32 - len(kept)} evaluated now, {len(kept)} from the store" in r.stdout
+    again = {k for batch in cheap for k in batch}
+    assert not again & set(kept)  # the cases recorded before were not evaluated again
+    final = stored(db)
+    assert len(final) == 32 and all(final[k] == v for k, v in kept.items())
+
+
+def test_a_failed_batch_is_rolled_back_whole(tmp_path, cheap, monkeypatch):
+    # the insert fails on the 6th case, mid-way through the second batch of 4: its
+    # first cases must not stay (one transaction per batch)
+    import sqlite3
+
+    from slides.io.studies import collect, run_group
+    from slides.sweep.store import CaseStore, StoreFullError
+
+    s = study(tmp_path, "roll", grid(4, 4, 2))
+    (g,), _ = collect([s])
+    insert, calls = CaseStore._insert, []
+
+    def failing(self, *a):
+        calls.append(1)
+        if len(calls) == 6:
+            raise sqlite3.OperationalError("database or disk is full")
+        return insert(self, *a)
+
+    with monkeypatch.context() as m:
+        m.setattr(CaseStore, "_insert", failing)
+        with pytest.raises(StoreFullError, match="the 4 cases recorded before are kept"):
+            run_group(g, tmp_path / "res", progress=False, workers=1, batch=4)
+    assert len(stored(tmp_path / "res" / "roll" / "store.sqlite")) == 4
+    (g,), _ = collect([s])
+    out = run_group(g, tmp_path / "res", progress=False, workers=1, batch=4)
+    assert (out.stats.evaluated, out.stats.from_store) == (28, 4)
+
+
+@pytest.mark.parametrize("where", ["file", "plot"])
+def test_no_space_for_the_ranking_files_is_one_line(tmp_path, cheap, monkeypatch, where):
+    import errno
+    import os
+
+    from slides.io.plots import pareto
+
+    def no_space(*a, **k):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    s = study(tmp_path, "nospace", grid(2, 2, 2))
+    res = tmp_path / "res"
+    with monkeypatch.context() as m:
+        if where == "file":
+            m.setattr("slides.files.os.fsync", no_space)
+        else:
+            m.setattr(pareto, "save_figure", no_space)
+        r = invoke("sweep", s, "--results", res, "--no-progress", "-j", 1)
+    line = one_error_line(r)
+    assert line.startswith(f"error[E130]: {res / 'nospace'}: cannot write the ranking files: ")
+    assert "No space left on device" in line and "nothing was replaced" in line
+    assert "free space and run the same command again" in line
+    assert sorted(p.name for p in (res / "nospace").iterdir()) == [
+        "store.sqlite",
+        "store.sqlite.lock",
+    ]
+    r = invoke("sweep", s, "--results", res, "--no-progress", "-j", 1)
+    assert r.exit_code == 0 and "8 cases, 0 evaluated now, 8 from the store" in r.stdout
+    assert (res / "nospace" / "ranking.md").exists()

@@ -17,12 +17,14 @@ in-memory core (groups, the store, the ranking) is :mod:`slides.sweep.run`.
 from __future__ import annotations
 
 import contextlib
+import errno
+import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from slides.errors import SlidesError, StudyError
-from slides.files import atomic_write, check_folder, check_output, inside
+from slides.errors import OutputFileError, SlidesError, StudyError
+from slides.files import atomic_open, check_folder, check_output, inside
 from slides.io.readers.designs import load_machine
 from slides.io.readers.study import load_study
 from slides.io.readers.yaml_files import read_yaml
@@ -39,7 +41,7 @@ from slides.sweep.run import (
     study_folder,
 )
 from slides.sweep.search import SearchResult, search
-from slides.sweep.store import SIDECARS
+from slides.sweep.store import SIDECARS, is_full
 from slides.sweep.study import generate, is_study
 
 OUTPUTS = ("ranking.csv", "ranking.md", "pareto.png")
@@ -138,22 +140,44 @@ def run_group(
     return StudyOutcome(g.name, folder, stats, ranking, files)
 
 
+def _not_written(folder: Path, why: str, *, full: bool) -> OutputFileError:
+    again = "free space and run" if full else "run"
+    return OutputFileError(
+        f"cannot write the ranking files: {why}; nothing was replaced: {again} the same "
+        "command again to write them (the store holds every case)",
+        source=str(folder),
+    )
+
+
 def write_outputs(folder: Path, ranking: Ranking, title: str) -> list[Path]:
-    """ranking.csv, ranking.md and pareto.png, each rendered in full first and then
-    written atomically (a temporary file renamed into place)."""
+    """ranking.csv, ranking.md and pareto.png, each written to a temporary file in
+    ``folder`` and renamed into place only when all three are whole: a failure (a full
+    disk included: one :class:`~slides.errors.OutputFileError` line) leaves the previous
+    files as they were, and the store, complete, lets the same command write them."""
     from slides.io.plots import pareto
     from slides.io.writers.results import ranking_csv, ranking_markdown
 
-    with tempfile.TemporaryDirectory(prefix="slides-plot-") as tmp:  # a private scratch
-        png = pareto.pareto_plot(ranking, Path(tmp) / "pareto.png", title=title).read_bytes()
-    out = []
-    for name, data in (
-        ("ranking.csv", ranking_csv(ranking)),
-        ("ranking.md", ranking_markdown(ranking, title=title)),
-        ("pareto.png", png),
-    ):
-        out.append(atomic_write(folder / name, data))
-    return out
+    paths = [inside(folder, name, what="--results") for name in OUTPUTS]
+    try:
+        with tempfile.TemporaryDirectory(prefix="slides-plot-") as tmp:  # a private scratch
+            png = pareto.pareto_plot(ranking, Path(tmp) / "pareto.png", title=title).read_bytes()
+        texts = {
+            "ranking.csv": ranking_csv(ranking),
+            "ranking.md": ranking_markdown(ranking, title=title),
+        }
+        with contextlib.ExitStack() as renames:  # each renamed as the stack closes
+            for path in paths:
+                data = texts.get(path.name, png)
+                f = renames.enter_context(
+                    atomic_open(path, "wb" if isinstance(data, bytes) else "w")
+                )
+                f.write(data)
+    except OSError as exc:
+        raise _not_written(folder, exc.strerror or str(exc), full=is_full(exc)) from None
+    except OutputFileError as exc:  # the plot's scratch file (its message has the reason)
+        full = any(os.strerror(e) in exc.message for e in (errno.ENOSPC, errno.EDQUOT))
+        raise _not_written(folder, f"pareto.png: {exc.message}", full=full) from None
+    return paths
 
 
 def sweep_paths(

@@ -32,7 +32,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
-from slides.errors import SlidesError, ValidationError
+from slides.errors import SlidesError, StoreError, ValidationError
 from slides.sweep.cases import Case
 from slides.sweep.evaluate import evaluate_batch
 from slides.sweep.store import CaseStore
@@ -436,13 +436,19 @@ def run_cases(
                 done = list(inflight)
             for fut in done:
                 inflight.remove(fut)
-                for key, rec in fut.result():
+                recs = fut.result()
+                for key, rec in recs:
                     rec.update(meta.get(key, {}))
-                    store.put(key, rec)
-                    evaluated += 1
-                    if bar is not None:
-                        bar.update(1)
+                store.put_many(recs)  # one transaction: the whole batch, or none of it
+                evaluated += len(recs)
+                if bar is not None:
+                    bar.update(len(recs))
         engine.shutdown()
+    except StoreError:  # a full disk: stop the workers; the store keeps what it holds
+        engine.shutdown(cancel=True, futures=inflight)
+        if bar is not None:
+            bar.close()
+        raise
     except KeyboardInterrupt:
         stop.ignore()  # a second signal must not cut the clean-up short
         engine.shutdown(cancel=True, futures=inflight)

@@ -1,8 +1,10 @@
 """SQLite case store: one row per case keyed by the design hash, committed as it finishes.
 
-WAL journal, one transaction per case (a Ctrl-C or ``kill -9`` loses no finished case),
-``INSERT OR IGNORE`` on the key; a file that is not a slides store is refused, never
-overwritten. A read-only store can still be read; a busy, corrupt or foreign one, or an
+WAL journal, one transaction per finished batch (a Ctrl-C or ``kill -9`` loses no
+finished case), ``INSERT OR IGNORE`` on the key; a write that fails (a full disk) rolls
+its transaction back and is one line (:class:`StoreFullError`), the cases recorded
+before stay and the same command resumes. A file that is not a slides store is refused,
+never overwritten. A read-only store can still be read; a busy, corrupt or foreign one, or an
 empty main file whose ``-wal`` holds cases, each has its own one-line error or
 recovery: ``slides/docs/case-store.md``.
 """
@@ -10,6 +12,7 @@ recovery: ``slides/docs/case-store.md``.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import shutil
@@ -34,6 +37,40 @@ class StoreBusyError(StoreError):
     """Another ``slides sweep`` holds the store's lock."""
 
     code = "E122"
+
+
+class StoreFullError(StoreError):
+    """The disk (or the store's quota) is full: the batch being recorded was rolled
+    back, every case recorded before stays, and the same command resumes."""
+
+    code = "E123"
+
+
+def is_full(exc: BaseException) -> bool:
+    """True when ``exc`` says the disk or a quota is full (SQLite's ``SQLITE_FULL``,
+    ``database or disk is full``; an OSError ENOSPC or EDQUOT)."""
+    if isinstance(exc, OSError):
+        return exc.errno in (errno.ENOSPC, errno.EDQUOT)
+    name = getattr(exc, "sqlite_errorname", "") or ""
+    if name:
+        return name.startswith("SQLITE_FULL")
+    return "database or disk is full" in str(exc).lower()
+
+
+def write_error(exc: BaseException, path: str | Path, *, kept: int | None = None) -> StoreError:
+    """The one-line error of a failed write to the store at ``path``; ``kept``: the cases
+    it still holds (the failed transaction rolled back)."""
+    why = (getattr(exc, "strerror", None) or str(exc) or type(exc).__name__).splitlines()[0]
+    held = "" if kept is None else f"; the {kept} cases recorded before are kept"
+    if is_full(exc):
+        return StoreFullError(
+            f"the disk is full ({why}){held}: free space and run the same command again to resume",
+            source=str(path),
+        )
+    return StoreError(
+        f"cannot write the case store ({why}){held}: run the same command again to resume",
+        source=str(path),
+    )
 
 
 VERSION = 1
@@ -109,7 +146,10 @@ class CaseStore:
         except sqlite3.Error as exc:
             if _access_error(exc):
                 raise _read_only(p, str(exc)) from None
+            if is_full(exc):
+                raise write_error(exc, p) from None
             raise StoreError(_CORRUPT + "; refusing to overwrite it", source=str(p)) from None
+        self._seq: int | None = None  # the next case's sequence number, once read
         try:
             if self._tables():
                 self._check()
@@ -121,6 +161,8 @@ class CaseStore:
             self.db.close()
             if _access_error(exc):
                 raise _read_only(p, str(exc)) from None
+            if is_full(exc):  # a full disk is not a corrupt store
+                raise write_error(exc, p) from None
             raise StoreError(_CORRUPT + "; refusing to overwrite it", source=str(p)) from None
         except StoreError:
             self.db.close()
@@ -173,16 +215,54 @@ class CaseStore:
 
     def set_meta(self, **values: str) -> None:
         """Record study-level settings (e.g. the Pareto ``objective`` and ``sense``)."""
-        self.db.executemany(
-            "INSERT OR REPLACE INTO meta VALUES (?, ?)", [(k, str(v)) for k, v in values.items()]
-        )
+        try:
+            self.db.executemany(
+                "INSERT OR REPLACE INTO meta VALUES (?, ?)",
+                [(k, str(v)) for k, v in values.items()],
+            )
+        except sqlite3.Error as exc:
+            raise write_error(exc, self.path) from None
 
     def keys(self) -> set[str]:
         return {k for (k,) in self.db.execute("SELECT key FROM cases")}
 
     def put(self, key: str, record: dict) -> bool:
         """Record one finished case (one transaction). False if it was already there."""
-        (seq,) = self.db.execute("SELECT COALESCE(MAX(seq), 0) + 1 FROM cases").fetchone()
+        return self.put_many([(key, record)]) == 1
+
+    def put_many(self, items) -> int:
+        """Record finished cases ``(key, record)`` in one transaction: all of them or,
+        when a write fails (a full disk), none, and the cases recorded before stay.
+        Returns how many were new (a key already stored is left as it is).
+
+        Raises
+        ------
+        StoreFullError, StoreError
+            One line: the disk is full, or another write error; the store is consistent.
+        """
+        try:
+            if self._seq is None:
+                (self._seq,) = self.db.execute(
+                    "SELECT COALESCE(MAX(seq), 0) + 1 FROM cases"
+                ).fetchone()
+            seq, new = self._seq, 0
+            self.db.execute("BEGIN IMMEDIATE")
+            try:
+                for key, record in items:
+                    if self._insert(key, seq, record):
+                        seq, new = seq + 1, new + 1
+                self.db.execute("COMMIT")
+            except BaseException:
+                if self.db.in_transaction:  # SQLite may have rolled back already
+                    self.db.execute("ROLLBACK")
+                raise
+        except sqlite3.Error as exc:
+            self._seq = None
+            raise write_error(exc, self.path, kept=self._count()) from None
+        self._seq = seq
+        return new
+
+    def _insert(self, key: str, seq: int, record: dict) -> bool:
         cur = self.db.execute(
             "INSERT OR IGNORE INTO cases VALUES (?, ?, ?, ?, ?, ?)",
             (
@@ -207,6 +287,12 @@ class CaseStore:
 
     def __len__(self) -> int:
         return self.db.execute("SELECT COUNT(*) FROM cases").fetchone()[0]
+
+    def _count(self) -> int | None:
+        try:
+            return len(self)
+        except sqlite3.Error:
+            return None
 
     def close(self):
         self.db.close()
