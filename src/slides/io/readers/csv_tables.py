@@ -12,14 +12,18 @@ import numpy as np
 
 from slides.errors import MeasurementDataError
 from slides.io.readers.csv_rows import (
+    CsvFile,
     Row,
     cell_choice,
     cell_number,
+    cell_si,
     cell_text,
     check_coherence,
     check_increasing,
-    read_rows,
+    first_true,
+    read_numeric_table,
     require_columns,
+    scaled,
 )
 from slides.model.manifest import ModeTableEntry, PeakColumns, PeakTableEntry, Travel
 from slides.model.measurements import FrfData, MeasuredMode, ModeTable, Peak, PeakTable
@@ -60,7 +64,29 @@ def read_frf_csv(path: str | Path, *, scale: float = 1.0) -> FrfData:
         a negative magnitude, coherence outside [0, 1].
     """
     p = Path(path)
-    header, rows = read_rows(p)
+    table = read_numeric_table(p, lambda header: _frf_columns(p, header))
+    freq = table.columns[FRF_FREQUENCY]
+    check_increasing(table, FRF_FREQUENCY)
+    if FRF_FORMS[1][0] in table.columns:
+        mag, phase = (table.columns[c] for c in FRF_FORMS[1])
+        i = first_true(mag < 0)
+        if i is not None:
+            raise table.fail(
+                i, f"magnitude {mag[i]:g} is negative; expected a linear magnitude (not dB)"
+            )
+        with np.errstate(over="ignore", invalid="ignore"):
+            h = mag * np.exp(1j * np.radians(phase))
+    else:
+        h = table.columns["real"] + 1j * table.columns["imag"]
+    h = scaled(h, scale, table.where, str(p))
+    coh = table.columns.get(FRF_COHERENCE)
+    if coh is not None:
+        check_coherence(p, coh, table.where)
+    return FrfData(frequency=freq, h=h, coherence=coh, source=str(p))
+
+
+def _frf_columns(p: Path, header: list[str]) -> list[str]:
+    """The columns an FRF CSV's header names, in reading order; a bad header is one line."""
     forms = [form for form in FRF_FORMS if any(c in header for c in form)]
     if len(forms) > 1:
         raise MeasurementDataError(
@@ -81,25 +107,7 @@ def read_frf_csv(path: str | Path, *, scale: float = 1.0) -> FrfData:
             f"{' or '.join(' + '.join(f) for f in FRF_FORMS)}, optional {FRF_COHERENCE}",
             source=str(p),
         )
-    columns = [FRF_FREQUENCY, *form] + ([FRF_COHERENCE] if FRF_COHERENCE in header else [])
-    table = np.array([[cell_number(p, r, c) for c in columns] for r in rows])  # first bad row first
-    freq, a, b = table[:, 0], table[:, 1], table[:, 2]
-    coh = table[:, 3] if FRF_COHERENCE in header else None
-    check_increasing(p, rows, freq, FRF_FREQUENCY)
-    if form == FRF_FORMS[1]:
-        for i, m in enumerate(a):
-            if m < 0:
-                raise MeasurementDataError(
-                    f"{rows[i].where}: magnitude {m:g} is negative; expected a linear "
-                    "magnitude (not dB)",
-                    source=str(p),
-                )
-        h = a * np.exp(1j * np.radians(b))
-    else:
-        h = a + 1j * b
-    if coh is not None:
-        check_coherence(p, rows, coh)
-    return FrfData(frequency=freq, h=h * scale, coherence=coh, source=str(p))
+    return [FRF_FREQUENCY, *form] + ([FRF_COHERENCE] if FRF_COHERENCE in header else [])
 
 
 def read_peak_table(
@@ -134,10 +142,10 @@ def read_peak_table(
         a peak frequency repeated within one measurement.
     """
     p = Path(path)
-    header, rows = read_rows(p)
+    table = CsvFile(p)
     cols = spec.columns
     require_columns(
-        p, header, [getattr(cols, name) for name in PeakColumns.model_fields], "a peak table"
+        p, table.header, [getattr(cols, name) for name in PeakColumns.model_fields], "a peak table"
     )
     to_m = unit_factor(spec.position_unit, "m")
     to_hz = unit_factor(spec.frequency_unit, "Hz")
@@ -146,7 +154,8 @@ def read_peak_table(
     peaks: list[Peak] = []
     first_of: dict[str, Peak] = {}
     label_at: dict[str, Peak] = {}
-    for r in rows:
+    seen: dict[tuple[str, float], Peak] = {}
+    for r in table.rows():
         series = cell_number(p, r, cols.series, integer=True)
         point = cell_choice(p, r, cols.measurement_point, points)
         direction = cell_choice(p, r, cols.direction, ("x", "y", "z"))
@@ -158,10 +167,10 @@ def read_peak_table(
             point_kind=spec.points[point],
             direction=direction,
             position_label=cell_text(p, r, cols.position),
-            x_position=cell_number(p, r, cols.x_position) * to_m,
-            z_position=cell_number(p, r, cols.z_position) * to_m,
-            frequency=cell_number(p, r, cols.frequency) * to_hz,
-            amplitude=cell_number(p, r, cols.amplitude) * to_si,
+            x_position=cell_si(p, r, cols.x_position, to_m),
+            z_position=cell_si(p, r, cols.z_position, to_m),
+            frequency=cell_si(p, r, cols.frequency, to_hz),
+            amplitude=cell_si(p, r, cols.amplitude, to_si),
             output=spec.output_for(spec.points[point], direction),
             line=r.line,
         )
@@ -194,13 +203,13 @@ def read_peak_table(
             "position",
             ("x_position", "z_position"),
         )
-        for q in peaks:
-            if q.measurement == peak.measurement and q.frequency == peak.frequency:
-                raise MeasurementDataError(
-                    f"{r.where}: measurement {peak.measurement!r} lists {peak.frequency:g} Hz "
-                    f"twice (also line {q.line})",
-                    source=str(p),
-                )
+        q = seen.setdefault((peak.measurement, peak.frequency), peak)
+        if q is not peak:
+            raise MeasurementDataError(
+                f"{r.where}: measurement {peak.measurement!r} lists {peak.frequency:g} Hz "
+                f"twice (also line {q.line})",
+                source=str(p),
+            )
         peaks.append(peak)
     return PeakTable(
         id=spec.id,
@@ -250,18 +259,19 @@ def read_mode_table(path: str | Path, spec: ModeTableEntry) -> ModeTable:
         pair listed twice.
     """
     p = Path(path)
-    header, rows = read_rows(p)
+    table = CsvFile(p)
     cols = spec.columns
     names = [cols.mode, cols.axis, cols.frequency] + ([cols.predicted] if cols.predicted else [])
-    require_columns(p, header, names, "a mode table")
+    require_columns(p, table.header, names, "a mode table")
     to_hz = unit_factor(spec.frequency_unit, "Hz")
     modes: list[MeasuredMode] = []
-    for r in rows:
+    seen: dict[tuple[str, str], MeasuredMode] = {}
+    for r in table.rows():
         mode = MeasuredMode(
             mode=cell_text(p, r, cols.mode),
             axis=cell_choice(p, r, cols.axis, ("x", "z")),
-            frequency=cell_number(p, r, cols.frequency) * to_hz,
-            predicted=cell_number(p, r, cols.predicted) * to_hz if cols.predicted else None,
+            frequency=cell_si(p, r, cols.frequency, to_hz),
+            predicted=cell_si(p, r, cols.predicted, to_hz) if cols.predicted else None,
             line=r.line,
         )
         for value, column in ((mode.frequency, cols.frequency), (mode.predicted, cols.predicted)):
@@ -269,12 +279,12 @@ def read_mode_table(path: str | Path, spec: ModeTableEntry) -> ModeTable:
                 raise MeasurementDataError(
                     f"{r.where}: column {column!r} must be positive", source=str(p)
                 )
-        for m in modes:
-            if (m.mode, m.axis) == (mode.mode, mode.axis):
-                raise MeasurementDataError(
-                    f"{r.where}: mode {mode.mode!r} on axis {mode.axis!r} is listed twice "
-                    f"(also line {m.line})",
-                    source=str(p),
-                )
+        m = seen.setdefault((mode.mode, mode.axis), mode)
+        if m is not mode:
+            raise MeasurementDataError(
+                f"{r.where}: mode {mode.mode!r} on axis {mode.axis!r} is listed twice "
+                f"(also line {m.line})",
+                source=str(p),
+            )
         modes.append(mode)
     return ModeTable(id=spec.id, modes=tuple(modes), source=str(p), notes=spec.notes)

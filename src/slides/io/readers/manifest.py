@@ -10,6 +10,7 @@ in a data file names the file and where in it.
 from __future__ import annotations
 
 import os
+import stat
 from pathlib import Path
 
 from pydantic import ValidationError as PydanticValidationError
@@ -18,7 +19,7 @@ from slides.errors import InputFileError, SlidesError, UnitError, ValidationErro
 from slides.io.readers.csv_tables import read_frf_csv, read_mode_table, read_peak_table
 from slides.io.readers.traces import frf_from_time_series, read_time_series_csv
 from slides.io.readers.uff import read_frf_uff
-from slides.io.readers.yaml_files import read_yaml
+from slides.io.readers.yaml_files import check_kind, read_yaml
 from slides.model.manifest import Manifest
 from slides.model.measurements import Frf, MeasurementSet
 from slides.model.quantities import QUANTITIES, unit_factor
@@ -48,6 +49,7 @@ def load_manifest(path: str | Path) -> Manifest:
         travel.
     """
     data = read_yaml(path)
+    check_kind(data, "measurements", source=str(path))  # a design or study given here
     try:
         return Manifest.model_validate(data)
     except PydanticValidationError as exc:
@@ -84,10 +86,19 @@ def load_measurements(manifest_path: str | Path) -> MeasurementSet:
     base = path.parent
 
     def resolve(rel: str, field: str) -> Path:
-        p = Path(os.path.normpath(base / rel))
-        if not p.is_file():
+        try:
+            p = Path(os.path.normpath(base / rel))
+            st = p.stat()
+        except (OSError, ValueError):  # missing, a symlink loop, a NUL in the name
             raise InputFileError(
-                f"file {rel!r} not found (looked for {p})", source=str(path), field=field
+                f"file {rel!r} not found (looked for {base / rel})", source=str(path), field=field
+            ) from None
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "a device, pipe or socket"
+            raise InputFileError(
+                f"{p} is {kind}, not a regular file; expected a data file",
+                source=str(path),
+                field=field,
             )
         return p
 

@@ -11,7 +11,12 @@ from pathlib import Path
 import numpy as np
 
 from slides.errors import MeasurementDataError
-from slides.io.readers.csv_rows import cell_number, read_rows, require_columns
+from slides.io.readers.csv_rows import (
+    NumericTable,
+    first_true,
+    read_numeric_table,
+    require_columns,
+)
 from slides.model.measurements import FrfData
 from slides.physics.signal import h1_estimate
 
@@ -71,7 +76,23 @@ def read_time_series_csv(
         Missing/unknown columns, bad cells, a time step that does not match the rate.
     """
     p = Path(path)
-    header, rows = read_rows(p)
+    table = read_numeric_table(p, lambda header: _trace_columns(p, header))
+    x = _scaled(table, TRACE_COLUMNS[0], input_scale)
+    y = _scaled(table, TRACE_COLUMNS[1], output_scale)
+    t = table.columns.get(TRACE_TIME)
+    if t is not None:
+        dt = 1.0 / sample_rate
+        with np.errstate(over="ignore", invalid="ignore"):
+            step = np.diff(t)
+            i = first_true(~(np.abs(step - dt) <= 0.01 * dt))
+        if i is not None:
+            raise table.fail(
+                i + 1, f"time step {step[i]:g} s does not match 1 / sample_rate = {dt:g} s"
+            )
+    return TimeSeries(excitation=x, response=y, sample_rate=sample_rate, source=str(p))
+
+
+def _trace_columns(p: Path, header: list[str]) -> list[str]:
     require_columns(p, header, list(TRACE_COLUMNS), "a trace (input, output, optional time_s)")
     unknown = [c for c in header if c not in (*TRACE_COLUMNS, TRACE_TIME)]
     if unknown:
@@ -79,20 +100,21 @@ def read_time_series_csv(
             f"unknown column(s) {', '.join(unknown)}; expected input, output, optional time_s",
             source=str(p),
         )
-    columns = [*TRACE_COLUMNS] + ([TRACE_TIME] if TRACE_TIME in header else [])
-    table = np.array([[cell_number(p, r, c) for c in columns] for r in rows])
-    x, y = table[:, 0] * input_scale, table[:, 1] * output_scale
-    if TRACE_TIME in header:
-        t = table[:, 2]
-        dt = 1.0 / sample_rate
-        for i in range(1, len(t)):
-            if abs((t[i] - t[i - 1]) - dt) > 0.01 * dt:
-                raise MeasurementDataError(
-                    f"{rows[i].where}: time step {t[i] - t[i - 1]:g} s does not match "
-                    f"1 / sample_rate = {dt:g} s",
-                    source=str(p),
-                )
-    return TimeSeries(excitation=x, response=y, sample_rate=sample_rate, source=str(p))
+    return [*TRACE_COLUMNS] + ([TRACE_TIME] if TRACE_TIME in header else [])
+
+
+def _scaled(table: NumericTable, column: str, factor: float) -> np.ndarray:
+    """A column times its unit factor to SI; a sample that overflows is one line."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = table.columns[column] * factor
+    i = first_true(~np.isfinite(out))
+    if i is not None:
+        raise table.fail(
+            i,
+            f"column {column!r}: {table.columns[column][i]:g} times the unit factor "
+            f"{factor:g} is not a finite number",
+        )
+    return out
 
 
 def frf_from_time_series(
