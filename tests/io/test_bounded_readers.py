@@ -364,3 +364,36 @@ def test_an_frf_that_overflows_in_si_is_one_line(tmp_path):
     with pytest.raises(MeasurementDataError) as info:
         read_frf_csv(p, scale=1000.0)
     one_line(info.value, "line 3 (data row 2): value 1e+308", "not a finite number")
+
+
+def test_pyuffs_private_copy_is_removed(tmp_path, monkeypatch):
+    import tempfile
+
+    import pyuff
+
+    f = np.arange(1.0, 9.0)
+    common = {
+        "binary": 0,
+        "rsp_node": 1,
+        "rsp_dir": 3,
+        "ref_node": 1,
+        "ref_dir": 3,
+        "x": f,
+        "abscissa_spacing": 1,
+        "abscissa_spec_data_type": 18,
+        "orddenom_spec_data_type": 13,
+    }
+    good = tmp_path / "x.uff"
+    pyuff.UFF(str(good)).write_sets(
+        [pyuff.prepare_58(func_type=func, data=data, **common) for func, data in
+         ((1, f), (4, f * (1 + 1j)), (6, f / 10))],
+        mode="add",
+    )  # fmt: skip
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    assert read_frf_uff(good, dataset=1, coherence_dataset=2).h.size == 8
+    with pytest.raises(MeasurementDataError) as info:
+        read_frf_uff(good, dataset=0)  # a time response
+    one_line(info.value, f"{good}: dataset 0 has function type 1")
+    assert list(scratch.iterdir()) == []

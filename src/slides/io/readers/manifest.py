@@ -86,12 +86,12 @@ def load_measurements(manifest_path: str | Path) -> MeasurementSet:
     base = path.parent
 
     def resolve(rel: str, field: str) -> Path:
+        p = Path(os.path.normpath(base / rel))
         try:
-            p = Path(os.path.normpath(base / rel))
             st = p.stat()
         except (OSError, ValueError):  # missing, a symlink loop, a NUL in the name
             raise InputFileError(
-                f"file {rel!r} not found (looked for {base / rel})", source=str(path), field=field
+                f"file {rel!r} not found (looked for {p})", source=str(path), field=field
             ) from None
         if not stat.S_ISREG(st.st_mode):
             kind = "a folder" if stat.S_ISDIR(st.st_mode) else "a device, pipe or socket"

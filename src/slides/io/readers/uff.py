@@ -42,14 +42,21 @@ def _private_copy(path: Path) -> Iterator[str]:
     """The path of a private copy of ``path`` (read with :func:`~slides.files.read_bytes`),
     removed afterwards."""
     raw = read_bytes(path, limit=MAX_DATA_BYTES, what="UFF file")
-    with tempfile.TemporaryDirectory(prefix="slides-uff-") as tmp:
-        copy = os.path.join(tmp, "data.uff")
+    try:
+        tmp = tempfile.TemporaryDirectory(prefix="slides-uff-")
+    except OSError as exc:  # no usable temporary folder
+        raise InputFileError(
+            f"cannot make a temporary folder for pyuff's copy ({exc})", source=str(path)
+        ) from None
+    with tmp as folder:
+        copy = os.path.join(folder, "data.uff")
         try:
             with open(copy, "wb") as f:
                 f.write(raw)
-        except OSError as exc:
+        except OSError as exc:  # the temporary folder is full
             raise InputFileError(
-                f"cannot copy the file for pyuff into {tmp} ({exc.strerror})", source=str(path)
+                f"cannot copy the file for pyuff into {folder} ({exc.strerror})",
+                source=str(path),
             ) from None
         del raw
         yield copy
