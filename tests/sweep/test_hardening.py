@@ -316,3 +316,315 @@ def test_no_space_for_the_ranking_files_is_one_line(tmp_path, cheap, monkeypatch
     r = invoke("sweep", s, "--results", res, "--no-progress", "-j", 1)
     assert r.exit_code == 0 and "8 cases, 0 evaluated now, 8 from the store" in r.stdout
     assert (res / "nospace" / "ranking.md").exists()
+
+
+# --- item 3: huge studies are refused without --max-cases; sweeps stream ---------------
+HUGE = grid(100, 100, 100)  # 1,000,000 cases
+
+
+@pytest.fixture
+def built(monkeypatch):
+    """How many cases were built (validated designs), by :func:`slides.sweep.study._case`."""
+    from slides.sweep import study as st
+
+    calls = []
+    real = st._case
+
+    def counting(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(st, "_case", counting)
+    return calls
+
+
+def test_a_million_case_study_is_refused_without_max_cases_before_any_case(tmp_path, built):
+    import time
+
+    s = study(tmp_path, "huge", HUGE)
+    t0 = time.perf_counter()
+    r = invoke("sweep", s, "--results", tmp_path / "res", "--no-progress")
+    seconds = time.perf_counter() - t0
+    line = one_error_line(r)
+    assert line == (
+        f"error[E110]: {s}: the study has 1,000,000 cases, more than the 100,000 run without "
+        "asking; give --max-cases 1000000 to run them all"
+    )
+    assert not built and not (tmp_path / "res").exists()
+    assert seconds < 1.0, seconds  # counted, never generated
+    r = invoke("sweep", s, "--results", tmp_path / "res", "--no-progress", "--max-cases", 500_000)
+    assert "more than --max-cases 500,000; give --max-cases 1000000" in one_error_line(r)
+    for bad in (0, 2_000_000):
+        r = invoke("sweep", s, "--results", tmp_path / "res", "--max-cases", bad)
+        assert "--max-cases: " in one_error_line(r) and "outside the bound 1..1,000,000" in r.stderr
+
+
+def test_search_evaluations_are_bounded_like_cases(tmp_path):
+    # (maxiter + 1) x popsize x dims evaluations: 1001 x 200 x 3 = 600,600
+    s = study(tmp_path, "wide", grid(3, 3, 3) + "search: {maxiter: 1000, popsize: 200}\n")
+    r = invoke("search", s, "--results", tmp_path / "res", "--no-progress")
+    line = one_error_line(r)
+    assert line == (
+        f"error[E110]: {s}: the search makes up to 600,600 evaluations, more than the 100,000 "
+        "run without asking; give --max-cases 600600 to run them all"
+    )
+    assert not (tmp_path / "res").exists()
+
+
+def test_max_cases_lets_a_million_cases_through_lazily(tmp_path, built):
+    from slides.io.studies import collect
+    from slides.sweep.study import cases_at
+
+    s = study(tmp_path, "huge", HUGE)
+    (g,), errors = collect([s], max_cases=1_000_000)
+    assert not errors and len(g.cases) == 1_000_000
+    assert len(built) == 1  # the first case, to know the study has a valid design
+    it = iter(g.cases)
+    first = [next(it) for _ in range(3)]
+    assert len(built) == 4 and [c.label for c in first] == [
+        "huge-00000",
+        "huge-00001",
+        "huge-00002",
+    ]
+    (last,) = cases_at(g.cases.study, g.cases.base, [999_999])
+    assert last.label == "huge-999999" and len(built) == 5
+    m = last.machine
+    assert (m.axes.z.screw.diameter, m.axes.x.screw.diameter, m.axes.z.screw.lead) == pytest.approx(
+        (20.99e-3, 16.99e-3, 5.99e-3)
+    )
+
+
+@pytest.mark.parametrize("sampling", ["", "sampling: {method: sobol, n: 16, seed: 3}\n"])
+def test_cases_at_builds_the_cases_generate_yields(tmp_path, sampling):
+    from slides.sweep.study import cases_at, generate
+
+    s = study(tmp_path, "g", grid(2, 3, 4) + sampling)
+    from slides.io.readers.study import load_study
+
+    st, base = load_study(s)
+    every = list(generate(st, base))
+    picked = list(cases_at(st, base, [13, 0, 7, 13, 99, -1]))
+    assert [c.label for c in picked] == ["g-00000", "g-00007", "g-00013"]
+    assert [c.key for c in picked] == [every[i].key for i in (0, 7, 13)]
+
+
+class Synthetic:
+    """``n`` cases of distinct stand-in designs (what the driver, :func:`fake_batch` and
+    the ranking read of a design, without its validation): a sweep's own memory."""
+
+    def __init__(self, n: int):
+        self.n = n
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __iter__(self):
+        from types import SimpleNamespace as NS
+
+        from slides.sweep.cases import Case
+
+        def axis(d, lead):
+            return NS(
+                screw=NS(diameter=d * 1e-3, lead=lead * 1e-3),
+                drive=NS(position_clock=500.0, speed_clock=8000.0, dsc=False),
+            )
+
+        for i in range(self.n):
+            dz, dx, lead = 16 + i % 37, 16 + (i // 37) % 41, 5 + i % 11
+            m = NS(axes=NS(z=axis(dz, lead), x=axis(dx, lead)))
+            m.model_dump = lambda dz=dz, dx=dx, **k: {"axes": {"z": {"d": dz}, "x": {"d": dx}}}
+            yield Case(f"{i:016x}", f"syn-{i:06d}", m, {"i": str(i)})
+
+
+#: the bound this package documents: a sweep, ``slides show`` and ``slides report`` need
+#: at most this many bytes per case beyond a fixed working set (measured: about 100-180
+#: for a sweep, chiefly the dict of the keys seen, 30 for show, 75-100 for the report)
+BYTES_PER_CASE = 400
+
+
+def peaks(tmp_path, cases) -> tuple[dict, dict]:
+    """Peak traced memory [bytes] of sweeping ``cases`` (a Group's) into a new store and
+    writing ranking.csv, ranking.md and pareto.png; of ``slides show`` on it; of
+    ``slides report`` of it; and what each returned."""
+    import gc
+    import tracemalloc
+
+    from slides.io.report_html import write_report
+    from slides.io.studies import run_group
+    from slides.sweep.run import Group, show
+
+    g = Group(f"n{len(cases)}", "Synthetic", cases)
+    folder = tmp_path / "res" / g.name
+    steps = {
+        "sweep": lambda: run_group(g, tmp_path / "res", progress=False, workers=1),
+        "show": lambda: show(folder),
+        "report": lambda: write_report(folder, tmp_path / f"{g.name}.html", overwrite=True),
+    }
+    out, peak = {}, {}
+    for name, step in steps.items():
+        gc.collect()
+        tracemalloc.start()
+        try:
+            out[name] = step()
+            peak[name] = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+    return peak, out
+
+
+def check_bytes_per_case(tmp_path, small, large) -> dict:
+    peaks(tmp_path, Synthetic(50))  # imports and caches, once
+    low, _ = peaks(tmp_path, small)
+    high, out = peaks(tmp_path, large)
+    n = len(large)
+    assert out["sweep"].stats.evaluated == n
+    _, ranking, stored = out["show"]
+    assert stored == n == ranking.total and len(ranking.feasible) == 30
+    assert out["report"].cases == n
+    per_case = {step: (high[step] - low[step]) / (n - len(small)) for step in low}
+    assert all(v < BYTES_PER_CASE for v in per_case.values()), (per_case, low, high)
+    return per_case
+
+
+def test_memory_per_case_is_bounded(tmp_path, cheap, monkeypatch):
+    # the fixed working set made small (a window of 128 designs, 50 report rows per
+    # status), so that 300 cases fill it and what grows from 300 to 3,000 is per case
+    from slides.io import report_html
+    from slides.sweep import driver
+
+    monkeypatch.setattr(driver, "WINDOW", 128)
+    monkeypatch.setattr(report_html, "REPORT_ROWS", 50)
+    check_bytes_per_case(tmp_path, Synthetic(300), Synthetic(3_000))
+
+
+@pytest.mark.slow
+def test_memory_per_case_is_bounded_for_a_real_study(tmp_path, cheap):
+    # the study's own designs, generated and validated (the evaluation stays cheap),
+    # with the shipped working set: 2,000 against 20,000 cases
+    from slides.io.readers.study import load_study
+    from slides.sweep.study import StudyCases
+
+    def cases(n_x, n_lead):
+        s = study(tmp_path, f"g{n_lead}", grid(10, n_x, n_lead), file=f"g{n_lead}.yaml")
+        st, base = load_study(s)
+        return StudyCases(st, base, source=str(s))
+
+    print(check_bytes_per_case(tmp_path, cases(10, 20), cases(20, 100)))
+
+
+# --- the windows, the store's order and the top-k ranking stay exact --------------------
+DUPLICATED = (  # 12 cases; z = 20.0 mm is z = 20 mm again: cases 8-11 repeat 0-3
+    "variables:\n"
+    "  - field: axes.z.screw.diameter\n    values: [20 mm, 25 mm, 20.0 mm]\n"
+    "  - field: axes.x.screw.diameter\n    values: [16 mm, 18 mm]\n"
+    "  - field: [axes.z.screw.lead, axes.x.screw.lead]\n    values: [5 mm, 6 mm]\n"
+)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_duplicates_across_windows_are_found_and_aliased(tmp_path, cheap, monkeypatch, workers):
+    from slides.io.studies import collect, run_group
+    from slides.sweep import driver
+
+    s = study(tmp_path, "d", DUPLICATED)
+    whole = run_group(collect([s])[0][0], tmp_path / "whole", progress=False, workers=1)
+    monkeypatch.setattr(driver, "WINDOW", 4)  # each first case is recorded, or in flight
+    (g,), _ = collect([s])
+    out = run_group(g, tmp_path / "win", progress=False, workers=workers, batch=2)
+    for o in (whole, out):
+        st = o.stats
+        assert (st.total, st.evaluated, st.n_duplicates) == (8, 8, 4)
+        assert st.duplicates == tuple(f"d-{8 + i:05d} = d-{i:05d}" for i in range(4))
+    csv = "d/ranking.csv"
+    assert (tmp_path / "win" / csv).read_bytes() == (tmp_path / "whole" / csv).read_bytes()
+    rows = (tmp_path / "win" / csv).read_text()
+    assert all(f"d-{8 + i:05d}" in rows for i in range(4))  # in the aliases column
+    again = run_group(collect([s])[0][0], tmp_path / "win", progress=False, workers=1)
+    assert (again.stats.evaluated, again.stats.from_store, again.stats.n_duplicates) == (0, 8, 4)
+    assert (tmp_path / "win" / csv).read_bytes() == (tmp_path / "whole" / csv).read_bytes()
+
+
+def _records(seed: int, n: int) -> list[dict]:
+    import random
+
+    rnd = random.Random(seed)
+    out = []
+    for i in range(n):
+        status = rnd.choice(["feasible", "feasible", "infeasible", "unstable", "failed", "odd"])
+        cut = rnd.choice([None, 0.0, 50.0, 50.0, round(rnd.uniform(10, 90), 1)])
+        out.append(
+            {
+                "key": f"{rnd.getrandbits(64):016x}",
+                "name": rnd.choice(["a", "b", "é", "Z", f"n{i}"]),
+                "status": status,
+                "cutoff_hz": cut,
+                "z_diameter_mm": rnd.choice([16.0, 20.0, 25.0]),
+                "x_diameter_mm": rnd.choice([16.0, 20.0]),
+                f"var:v{i % 3}": "x",
+            }
+        )
+    return out
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_store_ranks_in_the_order_rank_sorts(tmp_path, seed):
+    # the SQL order (slides.sweep.store.ORDER) is the ranking's (slides.sweep.ranking.ORDER)
+    import numpy as np
+
+    from slides.sweep.ranking import rank, rank_sorted
+    from slides.sweep.store import CaseStore
+
+    recs = _records(seed, 300)
+    with CaseStore(tmp_path / "s.sqlite", "st", model="m") as store:
+        store.put_many((r["key"], {k: v for k, v in r.items() if k != "key"}) for r in recs)
+        full = rank(recs)
+        assert [r["key"] for r in store.rows()] == [r["key"] for _, r in full.rows()]
+        for top in (None, 3):
+            part = rank_sorted(store.rows, objective="screw_diameter_sum_mm", top=top)
+            assert part.counts == full.counts and part.var_columns == full.var_columns
+            for s in ("feasible", "infeasible", "unstable", "failed"):
+                want = [r["key"] for r in getattr(full, s)][:top]
+                assert [r["key"] for r in getattr(part, s)] == want
+            assert [r["key"] for r in part.pareto] == [r["key"] for r in full.pareto][:top]
+            assert part.n_pareto == len(full.pareto)
+            for name, (x, y) in part.points.items():
+                fx, fy = full.points[name]
+                assert np.array_equal(x, fx) and np.array_equal(y, fy)
+
+
+def test_ranking_md_lists_the_top_rows_and_counts_the_rest(tmp_path):
+    from slides.io.writers.results import ranking_csv, ranking_markdown
+    from slides.sweep.ranking import rank, rank_sorted
+
+    design = {
+        "z_lead_mm": 6.0,
+        "x_lead_mm": 6.0,
+        "position_clock_hz": 500.0,
+        "speed_clock_hz": 8000.0,
+        "z_mass_ratio": 0.2,
+        "x_mass_ratio": 0.1,
+        "reason": "z: dn violated",
+    }
+    recs = [dict(r, **design, status="infeasible") for r in _records(7, 80)] + [
+        dict(r, **design, status="feasible", cutoff_hz=i, z_cutoff_hz=i, x_cutoff_hz=i + 1.0)
+        for i, r in enumerate(_records(8, 90), 1)
+    ]
+    full = rank(recs)
+    part = rank_sorted(lambda: (r for _, r in full.rows()), top=30)
+    assert part.counts == {"feasible": 90, "infeasible": 80, "unstable": 0, "failed": 0}
+    assert len(part.feasible) == len(part.infeasible) == 30 and not part.complete
+    md = ranking_markdown(part, title="t")
+    assert md == ranking_markdown(full, title="t")  # the same file from the top 30 alone
+    assert "(top 30 of 90)" in md and "- ... and 50 more (see ranking.csv)" in md
+    with pytest.raises(ValueError, match="holds only its top records"):
+        ranking_csv(part)
+    assert ranking_csv(part, rows=full.rows()) == ranking_csv(full)
+
+
+def test_the_help_says_the_limits_the_code_has():
+    from slides.sweep.study import CASES_CEILING, MAX_CASES
+
+    for command in ("sweep", "search"):
+        r = invoke(command, "--help")
+        text = " ".join(r.stdout.replace("│", " ").split())
+        assert f"more than {MAX_CASES:,}" in text and f"at most {CASES_CEILING:,}" in text

@@ -25,6 +25,11 @@ def search(
         help="Local processes (0 = one per usable CPU, at most 8); capped at the usable CPUs.",
     ),
     progress: bool = typer.Option(True, "--progress/--no-progress", help=PROGRESS_HELP),
+    max_cases: int | None = typer.Option(
+        None,
+        "--max-cases",
+        help="Allow a search of more than 100,000 evaluations (up to N; at most 1,000,000).",
+    ),
 ):
     """Maximise the machine cut-off under the constraints; compare with the best grid case.
 
@@ -34,20 +39,15 @@ def search(
     from slides.io.readers.study import load_study
     from slides.io.studies import check_search_output
     from slides.sweep.driver import cap_workers
-    from slides.sweep.ranking import rank
-    from slides.sweep.run import STORE, study_folder
+    from slides.sweep.run import best_stored, study_folder
     from slides.sweep.search import report_markdown
     from slides.sweep.search import search as run_search
-    from slides.sweep.store import read_store
 
     try:
         st, base = load_study(study)
         folder = study_folder(results, st.name)
         out = check_search_output(folder, continuous=continuous, inputs=[study])  # before work
-        grid_best = None
-        store = folder / STORE
-        if store.exists():  # read only: a read-only or running store is fine
-            grid_best = rank(read_store(store).records).best
+        grid_best = best_stored(folder)  # read only: a read-only or running store is fine
 
         def say(gen, evals, best):
             typer.echo(
@@ -67,6 +67,7 @@ def search(
             workers=n,
             grid_best=grid_best,
             progress=say if progress else None,
+            max_cases=max_cases,
         )
         text = report_markdown(res)
         make_folder(folder, what="--results")

@@ -47,6 +47,11 @@ def sweep(
         help="Memory of one batch of designs tuned together, e.g. 512MB "
         "(default: SLIDES_MEMORY_BUDGET, else 256 MiB).",
     ),
+    max_cases: int | None = typer.Option(
+        None,
+        "--max-cases",
+        help="Run a study of more than 100,000 cases (up to N; at most 1,000,000).",
+    ),
 ):
     """Evaluate every design (resuming from each study's store) and rank by machine cut-off."""
     from slides.io.studies import sweep_paths
@@ -72,6 +77,7 @@ def sweep(
             progress=progress,
             connect_timeout=connect_timeout,
             memory_budget=budget,
+            max_cases=max_cases,
         )
     except SlidesError as exc:
         fail(exc)
@@ -85,12 +91,15 @@ def sweep(
             + (f", {st.invalid} invalid" if st.invalid else "")
             + (f" ({st.rate:.1f} designs/s)" if st.evaluated else "")
         )
-        if st.duplicates:
+        if st.n_duplicates:
+            more = st.n_duplicates - len(st.duplicates)
             typer.echo(
-                f"   {len(st.duplicates)} duplicate design(s) evaluated once: "
+                f"   {st.n_duplicates} duplicate design(s) evaluated once: "
                 + "; ".join(st.duplicates)
+                + (f"; and {more} more" if more else "")
             )
-        if not r.feasible:
+        n = r.counts
+        if not n["feasible"]:
             typer.echo("   no design is feasible")
         else:
             typer.echo(f"   {'#':>3}  {'name':32s} {'cut-off':>8}  {'z':>6}  {'x':>6}  kxp set by")
@@ -100,11 +109,11 @@ def sweep(
                     f"{rec['z_cutoff_hz']:6.1f}  {rec['x_cutoff_hz']:6.1f}  "
                     f"{rec.get('kxp_limiting_axis') or '-'}"
                 )
-        bad = len(r.infeasible) + len(r.unstable) + len(r.failed)
+        bad = n["infeasible"] + n["unstable"] + n["failed"]
         if bad:
             typer.echo(
-                f"   {len(r.infeasible)} infeasible, {len(r.unstable)} without stable tuning, "
-                f"{len(r.failed)} failed (see ranking.md)"
+                f"   {n['infeasible']} infeasible, {n['unstable']} without stable tuning, "
+                f"{n['failed']} failed (see ranking.md)"
             )
             for rec in (r.infeasible + r.unstable + r.failed)[:5]:
                 typer.echo(f"     - {rec.get('name')}: {rec.get('reason')}")
@@ -129,11 +138,12 @@ def show(
         name, r, n = show_study(folder, objective=objective)
     except SlidesError as exc:
         fail(exc)
+    c = r.counts
     typer.echo(
-        f"study {name}: {n} cases stored: {len(r.feasible)} feasible, {len(r.infeasible)} "
-        f"infeasible, {len(r.unstable)} without stable tuning, {len(r.failed)} failed"
+        f"study {name}: {n} cases stored: {c['feasible']} feasible, {c['infeasible']} "
+        f"infeasible, {c['unstable']} without stable tuning, {c['failed']} failed"
     )
-    if not r.feasible:
+    if not c["feasible"]:
         typer.echo("no design is feasible")
     for i, rec in enumerate(r.feasible[:10], 1):
         typer.echo(
@@ -144,4 +154,5 @@ def show(
         typer.echo(
             f"Pareto front vs {r.objective}: "
             + ", ".join(f"{p['name']} ({p['cutoff_hz']:.1f} Hz)" for p in r.pareto)
+            + (f", and {r.n_pareto - len(r.pareto)} more" if r.n_pareto > len(r.pareto) else "")
         )

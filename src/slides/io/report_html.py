@@ -48,6 +48,9 @@ COLUMNS = (
 )
 #: best designs shown with Bode plots and utilisations
 TOP = 3
+#: rows of each status group the ranking table shows (the first in ``ranking.csv``, which
+#: holds them all); a study's ranking is read one row at a time, never whole
+REPORT_ROWS = 1000
 #: sensitivities listed in the explain summary
 SENSITIVITIES = 10
 
@@ -92,6 +95,14 @@ class Source:
     objective: str
     sense: str
     inputs: tuple
+    #: the ranking of a study's ``ranking.csv`` (its first rows per status group)
+    ranking: object = None
+    #: how many cases the ranking has (``records`` may hold fewer)
+    total: int | None = None
+
+    @property
+    def count(self) -> int:
+        return len(self.records) if self.total is None else self.total
 
 
 def _esc(x) -> str:
@@ -113,19 +124,82 @@ def _value(text: str):
         return text
 
 
-def read_ranking(folder: Path) -> list[dict]:
-    """The records of ``folder/ranking.csv`` (numbers as floats, yes/no as booleans)."""
-    path = folder / "ranking.csv"
+def _ranking_file(folder: Path) -> Path:
+    path = Path(folder) / "ranking.csv"
     if not path.is_file():
         raise InputFileError(
             "no ranking.csv here; expected a study folder written by slides sweep "
             "(results/<study>) or a design file",
             source=str(folder),
         )
-    rows = list(csv.DictReader(read_text(path).splitlines()))
-    if not rows or "cutoff_hz" not in rows[0]:
+    return path
+
+
+def ranking_rows(path: Path):
+    """The records of a ``ranking.csv`` one at a time (numbers as floats, yes/no as
+    booleans): a study's ranking may be larger than memory should hold."""
+    try:
+        with open(path, encoding="utf-8-sig", newline="") as f:
+            rows = csv.DictReader(f)
+            if not rows.fieldnames or "cutoff_hz" not in rows.fieldnames:
+                raise InputFileError("not a slides ranking (no cutoff_hz column)", source=str(path))
+            for r in rows:
+                yield {k: _value(v) for k, v in r.items()}
+    except UnicodeDecodeError:
+        raise InputFileError(
+            "is not UTF-8 text; expected a ranking.csv", source=str(path)
+        ) from None
+    except (OSError, csv.Error) as exc:
+        raise InputFileError(f"cannot read the ranking ({exc})", source=str(path)) from None
+
+
+def read_ranking(folder: Path) -> list[dict]:
+    """The records of ``folder/ranking.csv``, in memory (a small ranking)."""
+    path = _ranking_file(folder)
+    rows = list(ranking_rows(path))
+    if not rows:
         raise InputFileError("not a slides ranking (no cutoff_hz column)", source=str(path))
-    return [{k: _value(v) for k, v in r.items()} for r in rows]
+    return rows
+
+
+def _study_machines(st, base, recs, want: int, *, source: str) -> dict:
+    """Case key -> Machine of the first ``want`` of ``recs`` (in their order) that are
+    cases of the study ``st``. Each is built alone from its position (its name is
+    ``<study>-<position>``), so a large study is never generated whole; only a record
+    whose position does not give its key (the study changed since the sweep) is looked
+    for among all the study's cases, one case at a time."""
+    from slides.sweep.study import cases_at, generate
+
+    prefix = f"{st.name}-"
+    found: dict = {}  # key -> Machine, or None when its position holds another design
+    done = 0
+    while done < len(recs) and sum(found.get(r.get("key")) is not None for r in recs[:done]) < want:
+        chunk, done = recs[done : done + 16], done + 16  # a few at a time: the first suffice
+        at = {}
+        for r in chunk:
+            name = str(r.get("name") or "")
+            if name.startswith(prefix) and name[len(prefix) :].isdigit():
+                at[int(name[len(prefix) :])] = r.get("key")
+        for c in cases_at(st, base, at, source=source):
+            if c.machine is not None and at[int(c.label[len(prefix) :])] == c.key:
+                found[c.key] = c.machine
+        for r in chunk:
+            found.setdefault(r.get("key"), None)
+    # an invalid design has no machine (its key says so): never looked for
+    missing = {
+        k
+        for r in recs[:done]
+        if found.get(k := r.get("key")) is None and not str(k).startswith("invalid-")
+    }
+    if missing:  # not where their names say: look for them among all the cases
+        for c in generate(st, base, source=source):
+            if c.key in missing and c.machine is not None:
+                found[c.key] = c.machine
+                missing.discard(c.key)
+                if not missing:
+                    break
+    chosen = [r.get("key") for r in recs[:done] if found.get(r.get("key")) is not None]
+    return {k: found[k] for k in chosen[:want]}
 
 
 def _find_study(folder: Path, study: Path | None) -> Path | None:
@@ -165,18 +239,29 @@ def _design_files(folder: Path) -> dict:
 def study_source(folder: Path, *, study: Path | None = None) -> Source:
     """A results folder, its study file (found or given) and the designs of its cases."""
     from slides.io.readers.study import load_study
-    from slides.sweep.ranking import DEFAULT_OBJECTIVE
-    from slides.sweep.study import generate
+    from slides.sweep.ranking import DEFAULT_OBJECTIVE, rank_sorted
 
     folder = Path(folder)
-    records = read_ranking(folder)
+    csv_path = _ranking_file(folder)
     path = _find_study(folder, study)
     objective, sense = DEFAULT_OBJECTIVE, "min"
-    inputs = [folder / "ranking.csv"]
+    inputs = [csv_path]
+    st = base = None
     if path is not None:
         st, base = load_study(path)
-        machines = {c.key: c.machine for c in generate(st, base, source=str(path)) if c.machine}
         objective, sense = st.pareto.objective, st.pareto.sense
+    # ranking.csv is in ranking order: streamed, its first rows of each status kept
+    ranking = rank_sorted(
+        lambda: ranking_rows(csv_path), objective=objective, sense=sense, top=REPORT_ROWS
+    )
+    if not ranking.total:
+        raise InputFileError("not a slides ranking (no cutoff_hz column)", source=str(csv_path))
+    records = [*ranking.feasible, *ranking.infeasible, *ranking.unstable, *ranking.failed]
+    if st is not None:
+        src = str(path)
+        machines = _study_machines(st, base, ranking.feasible, TOP, source=src)
+        if not machines:  # no feasible case to show: the first case that is one
+            machines = _study_machines(st, base, records, 1, source=src)
         title = st.description or f"Study {st.name}"
         text = read_text(path)
         name = str(path)
@@ -186,7 +271,19 @@ def study_source(folder: Path, *, study: Path | None = None) -> Source:
         title = "Design files ranked by machine cut-off" if machines else f"Study {folder.name}"
         name = "design files" if machines else "(study file not found; give --study)"
         text = "\n".join(f"{m.name}" for m in machines.values())
-    return Source(title, "study", records, name, text, machines, objective, sense, tuple(inputs))
+    return Source(
+        title,
+        "study",
+        records,
+        name,
+        text,
+        machines,
+        objective,
+        sense,
+        tuple(inputs),
+        ranking=ranking,
+        total=ranking.total,
+    )
 
 
 def design_source(path: Path) -> Source:
@@ -352,16 +449,24 @@ def _render(src: Source, *, top: int, fields: str | None) -> tuple[str, list[dic
     from slides.fingerprint import model_fingerprint
     from slides.pipeline import evaluate
 
-    ranking = _ranking(src.records, src.objective, src.sense)
+    ranking = src.ranking or _ranking(src.records, src.objective, src.sense)
+    n = ranking.counts
+    rows = [*ranking.feasible, *ranking.infeasible, *ranking.unstable, *ranking.failed]
+    shown = (
+        ""
+        if len(rows) == src.count
+        else f" The table shows the first {REPORT_ROWS} of each status ({len(rows)} rows);"
+        " ranking.csv has every case."
+    )
     body = [
         f"<h1>{_esc(src.title)}</h1>",
         f"<p id='model-version'>slides {_esc(slides.__version__)}, model "
-        f"{_esc(model_fingerprint())}; {len(src.records)} case(s): "
-        f"{len(ranking.feasible)} feasible, {len(ranking.infeasible)} infeasible, "
-        f"{len(ranking.unstable)} without a stable tuning, {len(ranking.failed)} failed. "
-        "Click a column head to sort.</p>",
+        f"{_esc(model_fingerprint())}; {src.count} case(s): "
+        f"{n['feasible']} feasible, {n['infeasible']} infeasible, "
+        f"{n['unstable']} without a stable tuning, {n['failed']} failed. "
+        f"Click a column head to sort.{_esc(shown)}</p>",
         "<h2 id='ranking-h'>Ranking</h2>",
-        ranking_table([*ranking.feasible, *ranking.infeasible, *ranking.unstable, *ranking.failed]),
+        ranking_table(rows),
         "<h2 id='pareto-h'>Pareto front</h2>",
     ]
     if src.kind == "study":
@@ -452,4 +557,4 @@ def write_report(
     page, best = _render(src, top=TOP, fields=fields)
     path = atomic_write(out, page)
     names = tuple(str(r.get("name")) for r in best)
-    return Report(path, len(src.records), names, names[0] if names else None)
+    return Report(path, src.count, names, names[0] if names else None)

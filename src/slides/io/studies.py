@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from slides.errors import OutputFileError, SlidesError, StudyError
-from slides.files import atomic_open, check_folder, check_output, inside
+from slides.files import atomic_open, check_count, check_folder, check_output, inside
 from slides.io.readers.designs import load_machine
 from slides.io.readers.study import load_study
 from slides.io.readers.yaml_files import read_yaml
@@ -42,7 +42,7 @@ from slides.sweep.run import (
 )
 from slides.sweep.search import SearchResult, search
 from slides.sweep.store import SIDECARS, is_full
-from slides.sweep.study import generate, is_study
+from slides.sweep.study import CASES_CEILING, StudyCases, case_count, check_size, is_study
 
 OUTPUTS = ("ranking.csv", "ranking.md", "pareto.png")
 
@@ -62,28 +62,43 @@ class SweepOutcome:
     errors: tuple[str, ...]
 
 
-def study_group(path: Path, data: dict, names: set[str]) -> Group:
-    """The group of one study file (``data``: its mapping); ``names``: the studies so far."""
+def study_group(path: Path, data: dict, names: set[str], *, max_cases: int | None = None) -> Group:
+    """The group of one study file (``data``: its mapping); ``names``: the studies so far.
+
+    Its cases are counted, not generated (:func:`~slides.sweep.study.check_size`: more
+    than :data:`~slides.sweep.study.MAX_CASES` need ``max_cases``, ``--max-cases``) and
+    are generated lazily while the sweep runs; here only as many as it takes to find a
+    valid design (a study of invalid designs only is refused)."""
     study, base = load_study(path, data)
     if study.name in names or study.name == DESIGNS:
         raise StudyError(f"two studies are named {study.name!r}", source=str(path), field="name")
-    names.add(study.name)
-    cases = list(generate(study, base, source=str(path)))
-    if not cases:
+    count = check_size(case_count(study), max_cases=max_cases, source=str(path))
+    if not count:
         raise StudyError("the study generates no case (an empty sweep)", source=str(path))
-    if all(c.machine is None for c in cases):
+    cases = StudyCases(study, base, source=str(path))
+    first = None
+    for c in cases:
+        first = first or c
+        if c.machine is not None:
+            break
+    else:
         raise StudyError(
-            f"every case is an invalid design ({len(cases)} of {len(cases)}); "
-            f"the first, {cases[0].label}: {cases[0].error}",
+            f"every case is an invalid design ({count} of {count}); "
+            f"the first, {first.label}: {first.error}",
             source=str(path),
         )
+    names.add(study.name)
     po, ps = study.pareto.objective, study.pareto.sense
     title = study.description or f"Study {study.name}"
     return Group(study.name, title, cases, po, ps, own_objective=po, own_sense=ps)
 
 
-def collect(paths: list[str | Path]) -> tuple[list[Group], list[str]]:
-    """Validate every input; returns the groups to run and the one-line errors."""
+def collect(
+    paths: list[str | Path], *, max_cases: int | None = None
+) -> tuple[list[Group], list[str]]:
+    """Validate every input; returns the groups to run and the one-line errors.
+    ``max_cases``: ``--max-cases``, the most cases a study may have (default
+    :data:`~slides.sweep.study.MAX_CASES`)."""
     designs = Group(DESIGNS, "Design files ranked by machine cut-off")
     groups: list[Group] = []
     errors: list[str] = []
@@ -93,7 +108,7 @@ def collect(paths: list[str | Path]) -> tuple[list[Group], list[str]]:
         try:
             data = read_yaml(p)
             if is_study(data):
-                groups.append(study_group(p, data, names))
+                groups.append(study_group(p, data, names, max_cases=max_cases))
             else:
                 m = load_machine(p)
                 designs.cases.append(Case(design_key(m), m.name, m, {"file": p.name}))
@@ -135,8 +150,13 @@ def run_group(
         preflight(g, results)
         with locked(g, results, fresh=fresh):
             return run_group(g, results, fresh=fresh, is_locked=True, **engine)
-    stats, ranking = evaluate_group(g, folder, fresh=fresh, **engine)
-    files = tuple(write_outputs(folder, ranking, g.title))
+    files: list[Path] = []
+
+    def write(ranking: Ranking, rows) -> None:  # ranking.csv streams every case
+        files.extend(write_outputs(folder, ranking, g.title, rows=rows))
+
+    stats, ranking = evaluate_group(g, folder, fresh=fresh, then=write, **engine)
+    files = tuple(files)
     return StudyOutcome(g.name, folder, stats, ranking, files)
 
 
@@ -149,29 +169,30 @@ def _not_written(folder: Path, why: str, *, full: bool) -> OutputFileError:
     )
 
 
-def write_outputs(folder: Path, ranking: Ranking, title: str) -> list[Path]:
+def write_outputs(folder: Path, ranking: Ranking, title: str, *, rows=None) -> list[Path]:
     """ranking.csv, ranking.md and pareto.png, each written to a temporary file in
     ``folder`` and renamed into place only when all three are whole: a failure (a full
     disk included: one :class:`~slides.errors.OutputFileError` line) leaves the previous
-    files as they were, and the store, complete, lets the same command write them."""
+    files as they were, and the store, complete, lets the same command write them.
+
+    ``rows``: ``(status group, record)`` of every ranked case in ranking order, streamed
+    into ``ranking.csv`` (default: the ranking's own, when it holds every case)."""
     from slides.io.plots import pareto
-    from slides.io.writers.results import ranking_csv, ranking_markdown
+    from slides.io.writers.results import ranking_markdown, write_ranking_csv
 
     paths = [inside(folder, name, what="--results") for name in OUTPUTS]
     try:
         with tempfile.TemporaryDirectory(prefix="slides-plot-") as tmp:  # a private scratch
             png = pareto.pareto_plot(ranking, Path(tmp) / "pareto.png", title=title).read_bytes()
-        texts = {
-            "ranking.csv": ranking_csv(ranking),
-            "ranking.md": ranking_markdown(ranking, title=title),
-        }
+        md = ranking_markdown(ranking, title=title)
         with contextlib.ExitStack() as renames:  # each renamed as the stack closes
-            for path in paths:
-                data = texts.get(path.name, png)
-                f = renames.enter_context(
-                    atomic_open(path, "wb" if isinstance(data, bytes) else "w")
-                )
-                f.write(data)
+            files = {
+                p.name: renames.enter_context(atomic_open(p, "wb" if p.suffix == ".png" else "w"))
+                for p in paths
+            }
+            write_ranking_csv(files["ranking.csv"], ranking, rows)
+            files["ranking.md"].write(md)
+            files["pareto.png"].write(png)
     except OSError as exc:
         raise _not_written(folder, exc.strerror or str(exc), full=is_full(exc)) from None
     except OutputFileError as exc:  # the plot's scratch file (its message has the reason)
@@ -192,16 +213,20 @@ def sweep_paths(
     objective: str | None = None,
     connect_timeout: float = 5.0,
     memory_budget: int | None = None,
+    max_cases: int | None = None,
 ) -> SweepOutcome:
     """Evaluate and rank every input; ``objective`` ("FIELD" or "FIELD:max") overrides
     each study's Pareto objective; ``memory_budget`` [bytes] bounds a batch of designs
-    tuned together (:func:`slides.sweep.driver.run_cases`). Nothing is evaluated or
-    written unless every check in the module docstring passes (a bad input file is
-    reported and skipped)."""
+    tuned together (:func:`slides.sweep.driver.run_cases`); ``max_cases``
+    (``--max-cases``) lets a study have more than :data:`~slides.sweep.study.MAX_CASES`
+    cases. Nothing is evaluated or written unless every check in the module docstring
+    passes (a bad input file is reported and skipped)."""
+    if max_cases is not None:
+        check_count(max_cases, what="--max-cases", high=CASES_CEILING)
     override = objective_option(objective) if objective else None
     if scheduler:
         check_scheduler(scheduler, timeout=connect_timeout)
-    groups, errors = collect(paths)
+    groups, errors = collect(paths, max_cases=max_cases)
     if override:
         for g in groups:
             g.objective, g.sense = override

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import itertools
 import json
 import math
 import os
@@ -28,8 +29,9 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Collection, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from slides.errors import SlidesError, StoreError, ValidationError
@@ -212,7 +214,11 @@ class RunStats:
     evaluated: int
     invalid: int
     seconds: float
+    #: the first :data:`DUPLICATES_SHOWN` duplicates, "label = first label"
     duplicates: tuple[str, ...] = ()
+    n_duplicates: int = 0
+    #: the distinct keys of the cases run (what a ranking of this run ranks)
+    keys: Collection[str] = field(default=(), repr=False, compare=False)
 
     @property
     def rate(self) -> float:
@@ -337,8 +343,86 @@ def _done(fut) -> bool:
     return fut.done() if hasattr(fut, "done") else True
 
 
+#: cases classified at a time (stored already? a duplicate? an invalid design?) and
+#: sorted so that designs sharing an axis share a batch; only one window's designs are in
+#: memory at once (some 25 kB each), whatever the size of the study
+WINDOW = 1024
+#: duplicate designs a sweep names (the rest are counted)
+DUPLICATES_SHOWN = 20
+
+
+class _Plan:
+    """Which cases of a stream to evaluate, a window at a time.
+
+    Remembers each distinct key seen (the one per-case cost: a dict of 16-character
+    keys, about 100 bytes a case), whether this run evaluates it, and the labels and
+    variables of the cases classified but not yet recorded.
+    """
+
+    def __init__(self, store: CaseStore):
+        self.store = store
+        self.seen: dict[str, bool] = {}  # key -> evaluated by this run
+        self.pending: dict[str, tuple[str, dict]] = {}  # key -> (label, extra record fields)
+        self.duplicates: list[str] = []
+        self.n_duplicates = self.from_store = self.invalid = self.todo = self.classified = 0
+
+    def classify(self, chunk: list[Case]) -> list[Case]:
+        """The cases of ``chunk`` to evaluate; the others are counted (stored already),
+        recorded (invalid designs) or named as duplicates of their first case."""
+        self.classified += len(chunk)
+        firsts, dups, labels = [], [], {}
+        for c in chunk:
+            if c.key in self.seen or c.key in labels:
+                dups.append(c)
+            else:
+                labels[c.key] = c.label
+                firsts.append(c)
+        have = self.store.have(c.key for c in firsts)
+        todo, invalid = [], []
+        for c in firsts:
+            self.seen[c.key] = False
+            if c.key in have:
+                self.from_store += 1
+            elif c.machine is None:
+                invalid.append(
+                    (c.key, {"name": c.label, "status": "failed", "reason": c.error, **_vars(c)})
+                )
+            else:
+                self.seen[c.key] = True
+                self.pending[c.key] = (c.label, _vars(c))
+                todo.append(c)
+        if invalid:
+            self.store.put_many(invalid)
+            self.invalid += len(invalid)
+        for c in dups:  # "label = first label": the first keeps the record, the rest are aliases
+            pending = self.pending.get(c.key)
+            first = labels.get(c.key) or (pending[0] if pending else self.store.label(c.key))
+            self.n_duplicates += 1
+            if len(self.duplicates) < DUPLICATES_SHOWN:
+                self.duplicates.append(f"{c.label} = {first}")
+            if not self.seen[c.key]:
+                continue  # the first came from the store: its record is as it was
+            if pending is not None:
+                extra = pending[1]
+                extra["aliases"] = ", ".join(filter(None, [extra.get("aliases"), c.label]))
+            else:  # the first is recorded already (an earlier window)
+                self.store.add_alias(c.key, c.label)
+        self.todo += len(todo)
+        return todo
+
+
+def _windows(cases: Iterable[Case]) -> Iterator[tuple[list[Case], bool]]:
+    """(up to :data:`WINDOW` cases, whether they are the last), pulled lazily."""
+    it = iter(cases)
+    chunk = list(itertools.islice(it, WINDOW))
+    while chunk:
+        peek = list(itertools.islice(it, 1))  # one case ahead, not a window
+        yield chunk, not peek
+        chunk = peek + list(itertools.islice(it, WINDOW - 1)) if peek else []
+
+
 def run_cases(
-    cases: list[Case],
+    cases: Iterable[Case],
     store: CaseStore,
     *,
     workers: int = 1,
@@ -348,11 +432,15 @@ def run_cases(
     progress: bool = True,
     label: str = "",
     memory_budget: int | None = None,
+    total: int | None = None,
 ) -> RunStats:
     """Evaluate every case not yet in ``store``; record each batch as it finishes.
 
-    ``batch`` cases go to an engine at a time (default :func:`batch_for`); each batch's
-    tuning runs vectorised within ``memory_budget`` [bytes] (default
+    ``cases`` is any iterable (a generator, a :class:`~slides.sweep.study.StudyCases`):
+    it is read :data:`WINDOW` cases at a time, as the engines need them, never whole;
+    ``total`` (default ``len(cases)`` when it has one) sizes the progress bar and the
+    batches. ``batch`` cases go to an engine at a time (default :func:`batch_for`);
+    each batch's tuning runs vectorised within ``memory_budget`` [bytes] (default
     ``SLIDES_MEMORY_BUDGET`` or :data:`slides.stages.tuning.MEMORY_BUDGET`).
     """
     memory_budget = memory_budget or memory_budget_from_env()
@@ -360,69 +448,68 @@ def run_cases(
     workers = min(max(1, workers), usable_cpus())
     if dask_workers and not scheduler:
         dask_workers = min(dask_workers, usable_cpus())
+    if total is None and hasattr(cases, "__len__"):
+        total = len(cases)
     t0 = time.perf_counter()
-    have = store.keys()
-    seen: dict[str, str] = {}
-    todo, invalid, from_store, dups = [], 0, 0, []
-    for c in cases:
-        if c.key in seen:
-            dups.append(f"{c.label} = {seen[c.key]}")
-            continue
-        seen[c.key] = c.label
-        if c.key in have:
-            from_store += 1
-        elif c.machine is None:
-            store.put(c.key, {"name": c.label, "status": "failed", "reason": c.error, **_vars(c)})
-            invalid += 1
-        else:
-            todo.append(c)
-    meta = {c.key: _vars(c) for c in todo}
-    for d in dups:  # "label = first label": the first keeps the record, the rest are aliases
-        alias, first = d.split(" = ", 1)
-        key = next((c.key for c in todo if c.label == first), None)
-        if key is not None:
-            meta[key]["aliases"] = ", ".join(filter(None, [meta[key].get("aliases"), alias]))
-    # the validated design itself (a frozen model pickles as it is): no re-validation;
-    # designs that share an axis go to the same batch, where they share its searches
-    # (slides.stages.tuning.tune_machines): the order of evaluation, never a result
-    payloads = [(c.key, c.label, c.machine) for c in sorted(todo, key=_sharing_key)]
-    if batch is None:
-        # a batch is recorded when it returns: big enough to vectorise the tuning, small
-        # enough that every worker gets several (progress, interrupts, load balance)
-        n = (dask_workers or 2) if scheduler else (dask_workers or workers)
-        batch = batch_for(len(payloads), n, memory_budget)
-    batches = [payloads[i : i + batch] for i in range(0, len(payloads), batch)]
+    plan = _Plan(store)
+    n_engines = (dask_workers or 2) if scheduler else (dask_workers or workers)
     bar = None
-    if progress and payloads:
-        from tqdm import tqdm
 
-        tqdm.monitor_interval = 0
-        bar = tqdm(
-            total=len(payloads),
-            unit="case",
-            file=sys.stderr,
-            desc=label or "sweep",
-            dynamic_ncols=True,
-            mininterval=0.5,
-        )
+    def batches() -> Iterator[list]:
+        nonlocal batch, bar
+        for chunk, last in _windows(cases):
+            todo = plan.classify(chunk)
+            if bar is not None:
+                bar.total = plan.todo + max(0, (total or 0) - plan.classified)
+                bar.refresh()
+            if not todo:
+                continue
+            # the validated design itself (a frozen model pickles as it is): no
+            # re-validation; designs that share an axis go to the same batch, where they
+            # share its searches (slides.stages.tuning.tune_machines): the order of
+            # evaluation, never a result
+            payloads = [(c.key, c.label, c.machine) for c in sorted(todo, key=_sharing_key)]
+            del todo, chunk
+            if batch is None:
+                # a batch is recorded when it returns: big enough to vectorise the tuning,
+                # small enough that every worker gets several (progress, interrupts)
+                size = len(payloads) if last and plan.classified <= WINDOW else (total or 0)
+                batch = batch_for(max(size, len(payloads)), n_engines, memory_budget)
+            if bar is None and progress:
+                from tqdm import tqdm
+
+                tqdm.monitor_interval = 0
+                bar = tqdm(
+                    total=plan.todo + max(0, (total or 0) - plan.classified),
+                    unit="case",
+                    file=sys.stderr,
+                    desc=label or "sweep",
+                    dynamic_ncols=True,
+                    mininterval=0.5,
+                )
+            for a in range(0, len(payloads), batch):
+                yield payloads[a : a + batch]
+
     task = functools.partial(evaluate_batch, memory_budget=memory_budget)
     evaluated = 0
     inflight: list = []
     stop = _Terminate()
-    engine = _Serial()
+    engine = None
     try:
         stop.install()  # SIGTERM is handled like Ctrl-C (before any worker is started)
-        if payloads:
-            engine = _engine(workers, dask_workers, scheduler)
-        queue = iter(batches)
+        queue = batches()
         # a serial engine evaluates a batch when it is submitted: one at a time, so each is
         # recorded as it finishes (a kill loses at most the batch under way)
-        limit = 1 if isinstance(engine, _Serial) else max(2, 2 * max(workers, dask_workers or 1))
+        limit = 1
         while True:
             while len(inflight) < limit:
                 nxt = next(queue, None)
                 if nxt is None:
                     break
+                if engine is None:  # started with the first batch: none for a resumed sweep
+                    engine = _engine(workers, dask_workers, scheduler)
+                    if not isinstance(engine, _Serial):
+                        limit = max(2, 2 * max(workers, dask_workers or 1))
                 inflight.append(engine.submit(task, nxt))
             if not inflight:
                 break
@@ -438,20 +525,23 @@ def run_cases(
                 inflight.remove(fut)
                 recs = fut.result()
                 for key, rec in recs:
-                    rec.update(meta.get(key, {}))
+                    rec.update(plan.pending.pop(key, ("", {}))[1])
                 store.put_many(recs)  # one transaction: the whole batch, or none of it
                 evaluated += len(recs)
                 if bar is not None:
                     bar.update(len(recs))
-        engine.shutdown()
+        if engine is not None:
+            engine.shutdown()
     except StoreError:  # a full disk: stop the workers; the store keeps what it holds
-        engine.shutdown(cancel=True, futures=inflight)
+        if engine is not None:
+            engine.shutdown(cancel=True, futures=inflight)
         if bar is not None:
             bar.close()
         raise
     except KeyboardInterrupt:
         stop.ignore()  # a second signal must not cut the clean-up short
-        engine.shutdown(cancel=True, futures=inflight)
+        if engine is not None:
+            engine.shutdown(cancel=True, futures=inflight)
         if bar is not None:
             bar.close()
         exc = Interrupted(
@@ -466,7 +556,14 @@ def run_cases(
     if bar is not None:
         bar.close()
     return RunStats(
-        len(seen), from_store, evaluated, invalid, time.perf_counter() - t0, tuple(dups)
+        len(plan.seen),
+        plan.from_store,
+        evaluated,
+        plan.invalid,
+        time.perf_counter() - t0,
+        tuple(plan.duplicates),
+        plan.n_duplicates,
+        keys=plan.seen,
     )
 
 

@@ -19,10 +19,19 @@ import numpy as np
 
 from slides.effects.registry import machine_from_data
 from slides.errors import StudyError
+from slides.files import check_count
 from slides.model.units import registry
 from slides.sweep.cases import design_key
 from slides.sweep.evaluate import evaluate_payload
-from slides.sweep.study import Study, apply, field_paths, range_values, unit_of
+from slides.sweep.study import (
+    CASES_CEILING,
+    Study,
+    apply,
+    check_size,
+    field_paths,
+    range_values,
+    unit_of,
+)
 
 
 @dataclass(frozen=True)
@@ -113,6 +122,13 @@ def score(rec: dict) -> float:
     return 10_000.0
 
 
+def most_evaluations(study: Study, dims: int) -> int:
+    """The most designs differential evolution evaluates: its population (``popsize``
+    per dimension, at least 5) in the first generation and each of ``maxiter`` more."""
+    s = study.search
+    return (s.maxiter + 1) * max(5, s.popsize * max(1, dims))
+
+
 def search(
     study: Study,
     base: dict,
@@ -122,17 +138,31 @@ def search(
     workers: int = 1,
     grid_best: dict | None = None,
     progress=None,
+    max_cases: int | None = None,
 ) -> SearchResult:
     """Maximise the machine cut-off of ``study`` (``base``: its resolved base design, as
     :func:`slides.io.readers.study.load_study` returns them) under its constraints;
-    ``source`` names the study in an error."""
+    ``source`` names the study in an error. A search of more than
+    :data:`~slides.sweep.study.MAX_CASES` evaluations (:func:`most_evaluations`) needs
+    ``max_cases`` (``--max-cases``). Memory: the best record, and a score per distinct
+    design evaluated (the cache that spares a revisited design its tuning)."""
     from scipy.optimize import differential_evolution
 
     dims = dimensions(study, continuous=continuous)
     if not dims:
         raise StudyError("the study has no variable to search", source=source)
-    cache: dict[str, dict] = {}
-    state = {"evals": 0, "history": []}
+    if max_cases is not None:
+        check_count(max_cases, what="--max-cases", high=CASES_CEILING)
+    n = most_evaluations(study, len(dims))
+    check_size(
+        n,
+        max_cases=max_cases,
+        source=source,
+        what="the search makes up to {n} evaluations",
+        smaller="a smaller search.maxiter or search.popsize",
+    )
+    cache: dict[str, float] = {}  # design key -> score
+    state = {"evals": 0, "history": [], "best": None, "best_score": np.inf}
     pool = None
     from slides.sweep.driver import usable_cpus, worker_init
 
@@ -163,7 +193,8 @@ def search(
                 m = machine_from_data(data, source="search")
             except Exception as exc:  # an invalid combination is a failed case
                 key = f"invalid:{vals}"
-                cache.setdefault(key, {"status": "failed", "reason": str(exc)})
+                cache.setdefault(key, score({"status": "failed", "reason": str(exc)}))
+                state["best_score"] = min(state["best_score"], cache[key])
                 keys.append(key)
                 continue
             key = design_key(m)
@@ -174,13 +205,18 @@ def search(
         results = pool.map(evaluate_payload, payloads) if pool else map(evaluate_payload, payloads)
         for key, rec in results:
             rec["values"] = {d.label: str(v) for d, v in zip(dims, todo[key][3], strict=True)}
-            cache[key] = rec
+            cache[key] = sc = score(rec)
+            state["best_score"] = min(state["best_score"], sc)
+            best = state["best"]
+            if rec.get("status") == "feasible" and rec.get("cutoff_hz"):
+                if best is None or rec["cutoff_hz"] > best["cutoff_hz"]:
+                    state["best"] = rec  # the first of equal cut-offs, as max() picks it
         state["evals"] += len(payloads)
-        scores = np.array([score(cache[k]) for k in keys])
+        scores = np.array([cache[k] for k in keys])
         return scores if x.ndim == 2 else scores[0]
 
     def callback(*args, **kwargs):
-        best = min((score(r) for r in cache.values()), default=np.inf)
+        best = state["best_score"]
         state["history"].append(-best if best < 0 else None)
         if progress:
             progress(len(state["history"]), state["evals"], -best if best < 0 else None)
@@ -206,8 +242,7 @@ def search(
         if pool is not None:
             pool.close()
             pool.join()
-    feasible = [r for r in cache.values() if r.get("status") == "feasible" and r.get("cutoff_hz")]
-    best = max(feasible, key=lambda r: r["cutoff_hz"]) if feasible else None
+    best = state["best"]
     return SearchResult(
         study=study.name,
         best=best,

@@ -285,6 +285,41 @@ class CaseStore:
                 out.append(r)
         return out
 
+    def have(self, keys) -> set[str]:
+        """Those of ``keys`` already stored (asked in chunks: never every stored key)."""
+        keys, out = list(keys), set()
+        for a in range(0, len(keys), 500):
+            part = keys[a : a + 500]
+            marks = ", ".join("?" * len(part))
+            out.update(
+                k for (k,) in self.db.execute(f"SELECT key FROM cases WHERE key IN ({marks})", part)
+            )
+        return out
+
+    def label(self, key: str) -> str | None:
+        """The name a stored case was recorded under, or None."""
+        row = self.db.execute("SELECT label FROM cases WHERE key = ?", (key,)).fetchone()
+        return None if row is None else row[0]
+
+    def add_alias(self, key: str, alias: str) -> None:
+        """Add ``alias`` to the ``aliases`` of the stored case ``key`` (a duplicate of it
+        found after it was recorded), in one transaction."""
+        try:
+            row = self.db.execute("SELECT record FROM cases WHERE key = ?", (key,)).fetchone()
+            if row is None:
+                return
+            rec = json.loads(row[0])
+            rec["aliases"] = ", ".join(filter(None, [rec.get("aliases"), alias]))
+            self.db.execute(
+                "UPDATE cases SET record = ? WHERE key = ?", (json.dumps(rec, sort_keys=True), key)
+            )
+        except sqlite3.Error as exc:
+            raise write_error(exc, self.path, kept=self._count()) from None
+
+    def rows(self, keys=None) -> Iterator[dict]:
+        """Every record (of ``keys``) in ranking order, streamed (:func:`ranked_rows`)."""
+        return ranked_rows(self.db, keys)
+
     def __len__(self) -> int:
         return self.db.execute("SELECT COUNT(*) FROM cases").fetchone()[0]
 
@@ -446,68 +481,158 @@ class StoredStudy:
         return self.meta.get("sense")
 
 
-def _read(uri: str, p: Path) -> StoredStudy:
-    db = sqlite3.connect(uri, uri=True)
+#: SQL of each status group of a ranking: which rows, in which order; the same order as
+#: :data:`slides.sweep.ranking.ORDER` (a test checks it), so a ranking streams from the
+#: store, sorted by SQLite (on disk when large), never held whole in memory
+ORDER = {
+    "feasible": (
+        "status = 'feasible'",
+        "-COALESCE(json_extract(record, '$.cutoff_hz'), 0.0), key, label",
+    ),
+    "infeasible": (
+        "status = 'infeasible'",
+        "-COALESCE(json_extract(record, '$.cutoff_hz'), 0.0), key, label",
+    ),
+    "unstable": ("status = 'unstable'", "label, key"),
+    "failed": ("status NOT IN ('feasible', 'infeasible', 'unstable')", "label, key"),
+}
+
+
+def _record(key: str, text: str) -> dict:
+    r = json.loads(text)
+    r["key"] = key
+    return r
+
+
+def ranked(db: sqlite3.Connection, status: str, keys=None) -> Iterator[dict]:
+    """The records of one status group, in ranking order, one at a time; ``keys``: only
+    those (a study's current cases; a store may hold cases of an earlier version)."""
+    from slides.sweep.ranking import ORDER as PY_ORDER
+
+    where, order = ORDER[status]
     try:
+        cur = db.execute(f"SELECT key, record FROM cases WHERE {where} ORDER BY {order}")
+    except sqlite3.OperationalError:  # a record SQLite's JSON cannot read: sort here
+        recs = [
+            _record(k, t) for k, t in db.execute(f"SELECT key, record FROM cases WHERE {where}")
+        ]
+        recs.sort(key=PY_ORDER[status])
+        yield from (r for r in recs if keys is None or r["key"] in keys)
+        return
+    for key, text in cur:
+        if keys is None or key in keys:
+            yield _record(key, text)
+
+
+def ranked_rows(db: sqlite3.Connection, keys=None) -> Iterator[dict]:
+    """Every record in ranking order: the feasible, infeasible, unstable, failed groups."""
+    for status in ORDER:
+        yield from ranked(db, status, keys)
+
+
+class StoreReader:
+    """An open, read-only view of a store (:func:`reading`): its study, settings, and
+    its records streamed one at a time."""
+
+    def __init__(self, db: sqlite3.Connection, path: Path):
+        self.db, self.path = db, path
         if not db.execute("SELECT name FROM sqlite_master").fetchall():
-            raise StoreError("holds no study yet (a sweep may be creating it)", source=str(p))
-        meta = dict(db.execute("SELECT key, value FROM meta").fetchall())
-        if meta.get("format") != FORMAT:
-            raise StoreError("foreign SQLite file, not a slides case store", source=str(p))
-        rows = db.execute("SELECT key, record FROM cases ORDER BY seq").fetchall()
-    finally:
-        db.close()
-    out = []
-    for key, rec in rows:
-        r = json.loads(rec)
-        r["key"] = key
-        out.append(r)
-    return StoredStudy(meta.get("study", ""), meta, out)
+            raise StoreError("holds no study yet (a sweep may be creating it)", source=str(path))
+        self.meta = dict(db.execute("SELECT key, value FROM meta").fetchall())
+        if self.meta.get("format") != FORMAT:
+            raise StoreError("foreign SQLite file, not a slides case store", source=str(path))
+        self.study = self.meta.get("study", "")
+
+    @property
+    def objective(self) -> str | None:
+        return self.meta.get("objective")
+
+    @property
+    def sense(self) -> str | None:
+        return self.meta.get("sense")
+
+    def __len__(self) -> int:
+        return self.db.execute("SELECT COUNT(*) FROM cases").fetchone()[0]
+
+    def records(self) -> Iterator[dict]:
+        """Every record in the order it was stored."""
+        for key, text in self.db.execute("SELECT key, record FROM cases ORDER BY seq"):
+            yield _record(key, text)
+
+    def rows(self, keys=None) -> Iterator[dict]:
+        """Every record (of ``keys``) in ranking order (:func:`ranked_rows`)."""
+        return ranked_rows(self.db, keys)
 
 
-def _read_copy(p: Path) -> StoredStudy:
-    """Read a private copy of the store and its WAL (SQLite cannot share it here)."""
-    with tempfile.TemporaryDirectory(prefix="slides-store-") as tmp:
-        work = Path(tmp)
-        if p.stat().st_size == 0:
-            db = _rebuild_from_wal(p, work)
-        else:
-            db = work / p.name
-            shutil.copyfile(p, db)
-            if _nonempty(_side(p, "-wal")):
-                shutil.copyfile(_side(p, "-wal"), _side(db, "-wal"))
-        return _read(_uri(db), p)
+def _copy(p: Path, work: Path) -> Path:
+    """A private copy of the store and its WAL in ``work`` (SQLite cannot share it here)."""
+    if p.stat().st_size == 0:
+        return _rebuild_from_wal(p, work)
+    db = work / p.name
+    shutil.copyfile(p, db)
+    if _nonempty(_side(p, "-wal")):
+        shutil.copyfile(_side(p, "-wal"), _side(db, "-wal"))
+    return db
 
 
-def read_store(path: str | Path) -> StoredStudy:
-    """The study, settings and records of an existing store, without writing anything.
+def _open(p: Path, stack: contextlib.ExitStack) -> StoreReader:
+    def connect(uri: str) -> StoreReader:
+        db = sqlite3.connect(uri, uri=True)
+        stack.callback(db.close)
+        return StoreReader(db, p)
+
+    def copy() -> StoreReader:
+        work = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="slides-store-")))
+        return connect(_uri(_copy(p, work)))
+
+    if p.stat().st_size == 0:
+        if _nonempty(_side(p, "-wal")):
+            return copy()
+        raise StoreError("is empty: no case is stored", source=str(p))
+    try:
+        return connect(_uri(p, mode="ro"))
+    except sqlite3.OperationalError as exc:
+        if not _access_error(exc):
+            raise
+    # read-only folder or file: SQLite cannot create the -shm index it wants
+    if _nonempty(_side(p, "-wal")):
+        return copy()  # immutable=1 would ignore the cases in the WAL
+    return connect(_uri(p, mode="ro", immutable="1"))
+
+
+@contextlib.contextmanager
+def reading(path: str | Path) -> Iterator[StoreReader]:
+    """An existing store open for reading (:class:`StoreReader`), never written.
 
     Works on a read-only file or folder, with or without a ``-wal`` holding cases, and
-    on a store whose main file is empty but whose WAL holds them.
+    on a store whose main file is empty but whose WAL holds them (a private copy, kept
+    while the reader is open). Unreadable, corrupt or foreign: one StoreError line.
     """
     p = Path(path)
     if not p.exists():
         raise StoreError("no case store here", source=str(p))
     if p.is_dir():
         raise StoreError("is a folder, expected a case store", source=str(p))
-    try:
-        if p.stat().st_size == 0:
-            if _nonempty(_side(p, "-wal")):
-                return _read_copy(p)
-            raise StoreError("is empty: no case is stored", source=str(p))
+    with contextlib.ExitStack() as stack:
         try:
-            return _read(_uri(p, mode="ro"), p)
-        except sqlite3.OperationalError as exc:
-            if not _access_error(exc):
-                raise
-        # read-only folder or file: SQLite cannot create the -shm index it wants
-        if _nonempty(_side(p, "-wal")):
-            return _read_copy(p)  # immutable=1 would ignore the cases in the WAL
-        return _read(_uri(p, mode="ro", immutable="1"), p)
-    except OSError as exc:
-        raise StoreError(f"cannot read the case store ({exc.strerror})", source=str(p)) from None
-    except sqlite3.DatabaseError:
-        raise StoreError(_CORRUPT, source=str(p)) from None
+            reader = _open(p, stack)
+        except OSError as exc:
+            raise StoreError(
+                f"cannot read the case store ({exc.strerror})", source=str(p)
+            ) from None
+        except sqlite3.DatabaseError:
+            raise StoreError(_CORRUPT, source=str(p)) from None
+        try:
+            yield reader
+        except sqlite3.DatabaseError:  # while its records were streamed
+            raise StoreError(_CORRUPT, source=str(p)) from None
+
+
+def read_store(path: str | Path) -> StoredStudy:
+    """The study, settings and every record of an existing store, in memory (a small
+    store; :func:`reading` streams them), without writing anything."""
+    with reading(path) as st:
+        return StoredStudy(st.study, st.meta, list(st.records()))
 
 
 def open_existing(path: str | Path) -> tuple[str, list[dict]]:

@@ -187,6 +187,13 @@ def check_field(path: str, paths: dict) -> Any:
 # --- values --------------------------------------------------------------------------------
 #: most values one range may give (a grid's total is checked separately)
 MAX_RANGE_VALUES = 1_000_000
+#: most cases a sweep runs unless ``--max-cases`` asks for more. The cases are generated
+#: as the sweep needs them and its memory grows by under 400 bytes a case (about 170
+#: measured: the keys seen) beyond a fixed working set, but 100 000 designs take hours
+#: to tune: a typo in a grid should not start them
+MAX_CASES = 100_000
+#: most cases any study may have (``--max-cases`` up to this)
+CASES_CEILING = 1_000_000
 
 
 def _unit_text(v) -> str:
@@ -388,7 +395,7 @@ def check_study(study: Study, base: dict, *, source: str = "<study>") -> None:
 
 
 def _assignments(study: Study, path: str) -> tuple[list[list[Any]], list[str]]:
-    """Per variable, the list of values (grid) or the qmc-sampled values."""
+    """Per variable, its list of grid values (each range read once)."""
     paths = field_paths()
     per_var = []
     for i, v in enumerate(study.variables):
@@ -401,7 +408,61 @@ def _assignments(study: Study, path: str) -> tuple[list[list[Any]], list[str]]:
     return per_var, [v.label for v in study.variables]
 
 
-def _qmc(study: Study) -> list[list[Any]]:
+def _range_count(study: Study, i: int) -> int:
+    v = study.variables[i]
+    if v.range.num is not None:
+        return v.range.num
+    unit = unit_of(field_paths()[v.fields[0]])
+    return len(range_values(v.range, unit, f"variables.{i}.range")[3])
+
+
+def case_count(study: Study) -> int:
+    """How many cases the study has, counted, not generated: the product of each
+    variable's number of values (a grid) or the sample size ``n`` (sobol, lhs)."""
+    if study.sampling.method != "grid":
+        return study.sampling.n
+    total = 1
+    for i, v in enumerate(study.variables):
+        total *= len(v.values) if v.values is not None else _range_count(study, i)
+    return total
+
+
+def check_size(
+    count: int,
+    *,
+    max_cases: int | None = None,
+    source: str = "<study>",
+    what: str = "the study has {n} cases",
+    smaller: str = "fewer values or a smaller sample",
+) -> int:
+    """``count`` cases when a sweep may run them: at most :data:`MAX_CASES`, or at most
+    ``max_cases`` when the user gave ``--max-cases`` (itself at most
+    :data:`CASES_CEILING`). Otherwise one StudyError line naming the count and the
+    option (``what``: how to say the count; ``smaller``: what would fit the ceiling)."""
+    said = what.format(n=f"{count:,}")
+    if count > CASES_CEILING:
+        raise StudyError(
+            f"{said}, more than the {CASES_CEILING:,} any may have; expected {smaller}",
+            source=source,
+        )
+    if max_cases is None and count > MAX_CASES:
+        raise StudyError(
+            f"{said}, more than the {MAX_CASES:,} run without asking; "
+            f"give --max-cases {count} to run them all",
+            source=source,
+        )
+    if max_cases is not None and count > max_cases:
+        raise StudyError(
+            f"{said}, more than --max-cases {max_cases:,}; give --max-cases {count} "
+            "to run them all",
+            source=source,
+        )
+    return count
+
+
+def _samples(study: Study):
+    """The qmc design's unit samples, ``n`` x variables (8 bytes per value: a
+    Latin hypercube is stratified over all ``n`` at once, so it is drawn whole)."""
     from scipy.stats import qmc
 
     d = len(study.variables)
@@ -411,15 +472,19 @@ def _qmc(study: Study) -> list[list[Any]]:
         if s.method == "sobol"
         else qmc.LatinHypercube(d, seed=s.seed)
     )
-    u = eng.random(s.n)
+    return eng.random(s.n)
+
+
+def _qmc_values(study: Study):
+    """``values(row)``: one case's values from its unit sample (each range read once)."""
     paths = field_paths()
-    ends = {  # each range read once, not once per sample
+    ends = {
         i: range_values(v.range, unit_of(paths[v.fields[0]]), f"variables.{i}.range")[:3]
         for i, v in enumerate(study.variables)
         if v.values is None
     }
-    rows = []
-    for row in u:
+
+    def values(row) -> list[Any]:
         vals = []
         for i, v in enumerate(study.variables):
             if v.values is not None:
@@ -427,8 +492,16 @@ def _qmc(study: Study) -> list[list[Any]]:
             else:
                 a, b, unit = ends[i]
                 vals.append(_with_unit(a + row[i] * (b - a), unit))
-        rows.append(vals)
-    return rows
+        return vals
+
+    return values
+
+
+def _qmc(study: Study):
+    """The qmc cases' values, one case at a time."""
+    values = _qmc_values(study)
+    for row in _samples(study):
+        yield values(row)
 
 
 def _own_path(data: dict, path: str) -> None:
@@ -464,32 +537,67 @@ def apply(study: Study, base: dict, values: list[Any]) -> dict:
 
 
 def generate(study: Study, base: dict, *, source: str = "<study>"):
-    """Yield the study's cases in a deterministic order (grid or qmc)."""
+    """Yield the study's cases in a deterministic order (grid or qmc), one at a time:
+    a case is built when it is asked for, never the whole study at once."""
+    check_size(case_count(study), max_cases=CASES_CEILING, source=source)
     if study.sampling.method == "grid":
         per_var, _ = _assignments(study, source)
         combos = itertools.product(*per_var)
-        total = 1
-        for vals in per_var:
-            total *= len(vals)
-        if total > 1_000_000:
-            raise StudyError(f"grid has {total} cases (more than 1,000,000)", source=source)
     else:
         combos = _qmc(study)
     for i, vals in enumerate(combos):
-        vals = list(vals)
-        data = apply(study, base, vals)
-        label = f"{study.name}-{i:05d}"
-        data["name"] = label
-        variables = {v.label: _pretty(x) for v, x in zip(study.variables, vals, strict=True)}
-        try:
-            m = machine_from_data(data, source=label)
-        except SlidesError as exc:
-            yield Case(
-                key=f"invalid-{label}",
-                label=label,
-                machine=None,
-                variables=variables,
-                error=exc.line(),
-            )
-            continue
-        yield Case(key=design_key(m), label=label, machine=m, variables=variables)
+        yield _case(study, base, i, list(vals))
+
+
+def cases_at(study: Study, base: dict, indices, *, source: str = "<study>"):
+    """The cases of ``generate`` at positions ``indices`` (in increasing order), each
+    built directly from its position, without generating the others."""
+    count = case_count(study)
+    want = sorted({int(i) for i in indices if 0 <= int(i) < count})
+    if not want:
+        return
+    if study.sampling.method == "grid":
+        per_var, _ = _assignments(study, source)
+        for i in want:
+            vals, rest = [], i
+            for values in reversed(per_var):  # the last variable changes fastest
+                rest, j = divmod(rest, len(values))
+                vals.append(values[j])
+            yield _case(study, base, i, vals[::-1])
+    else:
+        values, rows = _qmc_values(study), _samples(study)
+        for i in want:
+            yield _case(study, base, i, values(rows[i]))
+
+
+def _case(study: Study, base: dict, i: int, vals: list) -> Case:
+    data = apply(study, base, vals)
+    label = f"{study.name}-{i:05d}"
+    data["name"] = label
+    variables = {v.label: _pretty(x) for v, x in zip(study.variables, vals, strict=True)}
+    try:
+        m = machine_from_data(data, source=label)
+    except SlidesError as exc:
+        return Case(
+            key=f"invalid-{label}",
+            label=label,
+            machine=None,
+            variables=variables,
+            error=exc.line(),
+        )
+    return Case(key=design_key(m), label=label, machine=m, variables=variables)
+
+
+class StudyCases:
+    """A study's cases as a re-iterable sequence: ``len()`` is counted
+    (:func:`case_count`), each iteration generates them afresh (:func:`generate`)."""
+
+    def __init__(self, study: Study, base: dict, *, source: str = "<study>"):
+        self.study, self.base, self.source = study, base, source
+        self._n = case_count(study)
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __iter__(self):
+        return generate(self.study, self.base, source=self.source)

@@ -8,26 +8,19 @@ from slides.io.plots.figures import pyplot, save_figure
 
 
 def pareto_plot(ranking, path: Path, *, title: str) -> Path:
-    """Feasible designs (grey), Pareto front (line) and infeasible designs (x)."""
+    """Feasible designs (grey), Pareto front (line) and infeasible designs (x), every
+    one of them, from the ranking's point arrays."""
     from slides.sweep.ranking import objective_value
 
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.8))
     obj = ranking.objective
-
-    def pts(recs):
-        xs, ys = [], []
-        for r in recs:
-            v = objective_value(r, obj)
-            if v is not None and r.get("cutoff_hz") is not None:
-                xs.append(v)
-                ys.append(r["cutoff_hz"])
-        return xs, ys
-
-    x, y = pts(ranking.feasible)
-    ax.scatter(x, y, s=10, color="0.6", label=f"feasible ({len(ranking.feasible)})")
-    xi, yi = pts(ranking.infeasible)
-    if xi:
+    n = ranking.counts
+    # every design's point (the ranking's arrays: the records of the top designs only)
+    x, y = ranking.points["feasible"]
+    ax.scatter(x, y, s=10, color="0.6", label=f"feasible ({n['feasible']})")
+    xi, yi = ranking.points["infeasible"]
+    if len(xi):
         ax.scatter(
             xi,
             yi,
@@ -35,10 +28,10 @@ def pareto_plot(ranking, path: Path, *, title: str) -> Path:
             marker="x",
             color="tab:red",
             alpha=0.5,
-            label=f"infeasible ({len(ranking.infeasible)})",
+            label=f"infeasible ({n['infeasible']})",
         )
-    px, py = pts(ranking.pareto)
-    if px:
+    px, py = ranking.points["pareto"]
+    if len(px):
         ax.step(px, py, where="post", color="tab:blue", lw=1.5)
         ax.scatter(px, py, s=28, color="tab:blue", zorder=3, label=f"Pareto front ({len(px)})")
     if ranking.best:
@@ -56,6 +49,6 @@ def pareto_plot(ranking, path: Path, *, title: str) -> Path:
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
-    if not ranking.feasible:
+    if not n["feasible"]:
         ax.text(0.5, 0.5, "no feasible design", transform=ax.transAxes, ha="center", fontsize=14)
     return save_figure(fig, path)
