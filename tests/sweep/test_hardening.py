@@ -628,3 +628,30 @@ def test_the_help_says_the_limits_the_code_has():
         r = invoke(command, "--help")
         text = " ".join(r.stdout.replace("│", " ").split())
         assert f"more than {MAX_CASES:,}" in text and f"at most {CASES_CEILING:,}" in text
+
+
+def test_no_space_to_sort_the_ranking_is_one_line(tmp_path):
+    # SQLite sorts a large ranking in temporary files, which can fill the disk too
+    import sqlite3
+
+    from slides.sweep.store import CaseStore, StoreFullError
+
+    class FullWhenSorting:
+        def __init__(self, db):
+            self.db = db
+
+        def execute(self, sql, *a):
+            if "ORDER BY" in sql:
+                raise sqlite3.OperationalError("database or disk is full")
+            return self.db.execute(sql, *a)
+
+    with CaseStore(tmp_path / "s.sqlite", "st", model="m") as store:
+        store.put("k", {"name": "a", "status": "feasible", "cutoff_hz": 50.0})
+        store.db = FullWhenSorting(store.db)
+        with pytest.raises(StoreFullError) as err:
+            list(store.rows())
+        store.db = store.db.db
+    assert err.value.line() == (
+        f"{tmp_path / 's.sqlite'}: cannot sort the cases to rank them (database or disk is "
+        "full): free space and run the same command again (every case is stored)"
+    )

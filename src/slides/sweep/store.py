@@ -318,7 +318,7 @@ class CaseStore:
 
     def rows(self, keys=None) -> Iterator[dict]:
         """Every record (of ``keys``) in ranking order, streamed (:func:`ranked_rows`)."""
-        return ranked_rows(self.db, keys)
+        return ranked_rows(self.db, keys, path=self.path)
 
     def __len__(self) -> int:
         return self.db.execute("SELECT COUNT(*) FROM cases").fetchone()[0]
@@ -504,30 +504,47 @@ def _record(key: str, text: str) -> dict:
     return r
 
 
-def ranked(db: sqlite3.Connection, status: str, keys=None) -> Iterator[dict]:
+def ranked(db: sqlite3.Connection, status: str, keys=None, *, path=None) -> Iterator[dict]:
     """The records of one status group, in ranking order, one at a time; ``keys``: only
-    those (a study's current cases; a store may hold cases of an earlier version)."""
+    those (a study's current cases; a store may hold cases of an earlier version).
+
+    Raises
+    ------
+    StoreFullError, StoreError
+        One line when SQLite cannot sort (its temporary files fill the disk); every
+        case stays in the store.
+    """
     from slides.sweep.ranking import ORDER as PY_ORDER
 
     where, order = ORDER[status]
     try:
-        cur = db.execute(f"SELECT key, record FROM cases WHERE {where} ORDER BY {order}")
-    except sqlite3.OperationalError:  # a record SQLite's JSON cannot read: sort here
-        recs = [
-            _record(k, t) for k, t in db.execute(f"SELECT key, record FROM cases WHERE {where}")
-        ]
-        recs.sort(key=PY_ORDER[status])
-        yield from (r for r in recs if keys is None or r["key"] in keys)
-        return
-    for key, text in cur:
-        if keys is None or key in keys:
-            yield _record(key, text)
+        try:
+            cur = db.execute(f"SELECT key, record FROM cases WHERE {where} ORDER BY {order}")
+        except sqlite3.OperationalError as exc:
+            if is_full(exc):
+                raise
+            # a record SQLite's JSON cannot read: sort here, in memory
+            rows = db.execute(f"SELECT key, record FROM cases WHERE {where}")
+            recs = sorted((_record(k, t) for k, t in rows), key=PY_ORDER[status])
+            yield from (r for r in recs if keys is None or r["key"] in keys)
+            return
+        for key, text in cur:
+            if keys is None or key in keys:
+                yield _record(key, text)
+    except sqlite3.OperationalError as exc:
+        if not is_full(exc):
+            raise
+        raise StoreFullError(
+            f"cannot sort the cases to rank them ({exc}): free space and run the same "
+            "command again (every case is stored)",
+            source=None if path is None else str(path),
+        ) from None
 
 
-def ranked_rows(db: sqlite3.Connection, keys=None) -> Iterator[dict]:
+def ranked_rows(db: sqlite3.Connection, keys=None, *, path=None) -> Iterator[dict]:
     """Every record in ranking order: the feasible, infeasible, unstable, failed groups."""
     for status in ORDER:
-        yield from ranked(db, status, keys)
+        yield from ranked(db, status, keys, path=path)
 
 
 class StoreReader:
@@ -561,7 +578,7 @@ class StoreReader:
 
     def rows(self, keys=None) -> Iterator[dict]:
         """Every record (of ``keys``) in ranking order (:func:`ranked_rows`)."""
-        return ranked_rows(self.db, keys)
+        return ranked_rows(self.db, keys, path=self.path)
 
 
 def _copy(p: Path, work: Path) -> Path:
