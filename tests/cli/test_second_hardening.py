@@ -447,3 +447,35 @@ def test_row18_table_check_with_readme_checks_the_readme_block(tmp_path):
                "--readme", stale)  # fmt: skip
     assert r.exit_code == 1, r.output
     assert str(stale) in r.stderr
+
+
+def test_row7_a_sweep_checks_matplotlib_before_any_case(tmp_path, configs):
+    """A sweep writes pareto.png last: with a bad MPLBACKEND it used to evaluate every
+    case and then fail; now one line before the first case, nothing written."""
+    res = tmp_path / "res"
+    r = _slides("sweep", configs / "hembrug100.yaml", "--results", res, "--no-progress",
+                env={"MPLBACKEND": "bogus"})  # fmt: skip
+    assert r.returncode == 2, r.stderr
+    assert "MPLBACKEND='bogus'" in r.stderr.strip().splitlines()[-1]
+    assert not res.exists()
+
+
+@pytest.mark.parametrize(
+    "args, option",
+    [
+        (("--connect-timeout", "3"), "--connect-timeout"),
+        (("--scheduler", "tcp://127.0.0.1:1", "--dask-workers", "2"), "--dask-workers"),
+        (("--dask-workers", "2", "--workers", "2"), "--workers"),
+    ],
+)
+def test_row18_sweep_options_that_would_be_ignored(tmp_path, configs, args, option):
+    res = tmp_path / "res"
+    r = invoke("sweep", configs / "hembrug100.yaml", "--results", res, "--no-progress", *args)
+    one_line(r, option, "acts only")
+    assert not res.exists()
+
+
+def test_row8_a_memory_budget_beyond_the_machine_is_refused(tmp_path, configs):
+    r = invoke("sweep", configs / "hembrug100.yaml", "--results", tmp_path / "r",
+               "--memory-budget", "1000000GB")  # fmt: skip
+    one_line(r, "--memory-budget", "this machine's")

@@ -39,9 +39,9 @@ def test_memory_budget_sizes(text, value):
     assert parse_memory_budget(text) == value
 
 
-@pytest.mark.parametrize("text", ["lots", "-5MB", "1kb", "nan", "12 parsecs"])
+@pytest.mark.parametrize("text", ["lots", "-5MB", "1kb", "nan", "12 parsecs", "1EB", "1e15GB"])
 def test_a_bad_memory_budget_names_its_field(text):
-    with pytest.raises(SlidesError, match="at least 1 MiB") as err:
+    with pytest.raises(SlidesError, match="from 1 MiB to this machine") as err:
         parse_memory_budget(text)
     assert err.value.field == "--memory-budget"
 

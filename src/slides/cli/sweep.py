@@ -12,6 +12,7 @@ from slides.errors import SlidesError
 
 @app.command()
 def sweep(
+    ctx: typer.Context,
     files: list[Path] = typer.Argument(..., help="Design files and study files, mixed."),
     results: Path = typer.Option(Path("results"), help="Folder for results/<study>/."),
     workers: int = typer.Option(
@@ -54,10 +55,29 @@ def sweep(
     ),
 ):
     """Evaluate every design (resuming from each study's store) and rank by machine cut-off."""
+    from slides.cli._common import only_with
     from slides.io.studies import sweep_paths
     from slides.sweep.driver import cap_workers, memory_budget_from_env, parse_memory_budget
 
     try:
+        only_with(
+            ctx,
+            {"connect_timeout": "--connect-timeout"},
+            acts=bool(scheduler),
+            needs="with --scheduler",
+        )
+        only_with(
+            ctx,
+            {"dask_workers": "--dask-workers"},
+            acts=not scheduler,
+            needs="without --scheduler (a remote scheduler has its own workers)",
+        )
+        only_with(
+            ctx,
+            {"workers": "--workers"},
+            acts=not (scheduler or dask_workers),
+            needs="without Dask (--dask-workers or --scheduler set the workers)",
+        )
         n, note = cap_workers(workers, what="--workers")
         notes = [note]
         if dask_workers and not scheduler:  # a local cluster's; a remote one's are its own

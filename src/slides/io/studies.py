@@ -129,7 +129,11 @@ def check_search_output(folder: Path, *, continuous: bool = False, inputs=()) ->
 
 def preflight(g: Group, results: Path) -> None:
     """What can go wrong with a study's folder, checked before any work and before its
-    lock is taken: a read-only folder or file, an output that is a folder."""
+    lock is taken: a read-only folder or file, an output that is a folder, matplotlib
+    unable to draw ``pareto.png`` (a bad ``MPLBACKEND``)."""
+    from slides.io.outputs import check_plotting
+
+    check_plotting()
     folder = study_folder(results, g.name)
     check_folder(folder, what="--results")
     if not folder.exists():

@@ -171,8 +171,15 @@ BATCHES_PER_WORKER = 4
 def parse_memory_budget(text: str, *, field: str = "--memory-budget") -> int:
     """A memory size in bytes from ``268435456``, ``256MB``, ``256 MiB`` or ``1GB``.
 
-    At least 1 MiB; anything else is a :class:`SlidesError` naming ``field``.
+    At least 1 MiB and at most this machine's physical memory (a batch that large
+    would not fit); anything else is a :class:`ValidationError` naming ``field``.
     """
+    from slides.errors import ValidationError
+
+    try:
+        top = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        top = 2**40
     units = {"": 1, "b": 1, "kb": 10**3, "mb": 10**6, "gb": 10**9}
     units.update(kib=2**10, mib=2**20, gib=2**30)
     text = str(text).strip()
@@ -182,9 +189,10 @@ def parse_memory_budget(text: str, *, field: str = "--memory-budget") -> int:
         value = float(num) * units[unit]
     except (ValueError, KeyError):
         value = float("nan")
-    if not (math.isfinite(value) and value >= 2**20):
-        raise SlidesError(
-            f"expected a memory size of at least 1 MiB such as 256MB, got {text!r}",
+    if not (math.isfinite(value) and 2**20 <= value <= top):
+        raise ValidationError(
+            f"expected a memory size from 1 MiB to this machine's {top / 2**30:.0f} GiB, "
+            f"such as 256MB, got {text!r}",
             field=field,
         )
     return int(value)
