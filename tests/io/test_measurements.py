@@ -327,7 +327,7 @@ BAD_MANIFESTS = [
     ("peak_tables.0.amplitude_unit", "mm/(N*m)", UnitError, "peak_tables.0.amplitude_unit", "slide_acceleration / motor_torque"),
     ("peak_tables.0.position_unit", "Hz", UnitError, "peak_tables.0.position_unit", "convertible to m"),
     ("travel.x", ["200 mm", "0 mm"], ValidationError, "travel.x", "min < max"),
-    ("kind", "design", ValidationError, "kind", "'measurements'"),
+    ("kind", "banana", ValidationError, "kind", "'measurements'"),  # kind: design: test_second_hardening
 ]  # fmt: skip
 
 
