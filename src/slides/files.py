@@ -161,7 +161,27 @@ def same_file(a: str | Path, b: str | Path) -> bool:
     try:
         return os.path.samefile(a, b)
     except OSError:
-        return Path(a).resolve() == Path(b).resolve()
+        try:
+            return Path(a).resolve() == Path(b).resolve()
+        except (OSError, RuntimeError):  # a symlink loop is no input's path
+            return False
+
+
+def _no_loop(p: Path, what: str) -> None:
+    """An output path under a symlink loop is one OutputFileError line, before any work."""
+    try:
+        p.resolve()
+        up = p
+        while not up.exists() and up != up.parent:  # a missing part of the path
+            up = up.parent
+        if up != p and os.path.islink(up) and not up.exists():
+            raise OSError(errno.ELOOP, "dangling or looping symlink")
+    except (OSError, RuntimeError):  # Python 3.11: RuntimeError("Symlink loop ...")
+        raise OutputFileError(
+            "lies under a symlink loop or a dangling symlink; expected a path through real folders",
+            source=str(p),
+            field=what,
+        ) from None
 
 
 def check_output(
@@ -202,6 +222,7 @@ def check_output(
         One line naming the option, the path and what was expected.
     """
     p = Path(path)
+    _no_loop(p, what)
     if suffixes is not None:
         allowed = tuple(s.lower() for s in suffixes)
         if p.suffix.lower() not in allowed:
@@ -254,6 +275,7 @@ def check_folder(
         One line naming the option, the path and what was expected.
     """
     f = Path(folder)
+    _no_loop(f, what)
     inputs = list(inputs)
     for q in inputs:
         if Path(q).exists() and same_file(f, q):

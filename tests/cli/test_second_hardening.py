@@ -479,3 +479,20 @@ def test_row8_a_memory_budget_beyond_the_machine_is_refused(tmp_path, configs):
     r = invoke("sweep", configs / "hembrug100.yaml", "--results", tmp_path / "r",
                "--memory-budget", "1000000GB")  # fmt: skip
     one_line(r, "--memory-budget", "this machine's")
+
+
+@pytest.mark.parametrize("kind", ["plot", "plots", "out"])
+def test_row3_an_output_under_a_symlink_loop_is_one_line_before_work(tmp_path, configs, kind):
+    (tmp_path / "l1").symlink_to(tmp_path / "l2")
+    (tmp_path / "l2").symlink_to(tmp_path / "l1")
+    d = configs / "hembrug100.yaml"
+    args = {
+        "plot": ("run", d, "--plot", tmp_path / "l1" / "x.png"),
+        "plots": ("compare", configs / "hembrug100-measured.yaml",
+                  configs / "measurements" / "hembrug100" / "manifest.yaml",
+                  "--plots", tmp_path / "l1" / "sub"),
+        "out": ("export-frf", d, "--out", tmp_path / "l1"),
+    }[kind]  # fmt: skip
+    r = invoke(*args)
+    one_line(r, "symlink loop")
+    assert r.stdout == ""

@@ -109,8 +109,9 @@ def write_all(result, folder) -> dict[str, list[Path]]:
     The folder is created if missing (the command checked it first with
     :func:`slides.files.check_folder`). Returns ``{frf id or "peaks": [paths]}``.
     """
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    from slides.files import make_folder
+
+    folder = make_folder(folder, what="--plots")
     out: dict[str, list[Path]] = {}
     opts = result.options
     for f in result.frfs:
