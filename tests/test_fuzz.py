@@ -31,6 +31,7 @@ import typing
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
@@ -50,6 +51,9 @@ from slides.model.manifest import ModeTableEntry, PeakTableEntry, Travel
 from slides.model.quantities import QUANTITIES
 from slides.model.units import to_si
 from slides.sweep.study import field_paths, generate, unit_of
+
+#: a numpy warning would be a second line on the CLI's stderr: every one is a failure
+pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / "configs" / "hembrug100.yaml"
@@ -434,6 +438,18 @@ def _study_cases(path: Path):
     }
 )
 @example(study={"kind": "study", "name": "s", "base": {"name": "x"}, "variables": [X_DIAMETER]})
+@example(
+    study={
+        "kind": "study",
+        "name": "s",
+        "base": str(BASE),
+        "variables": [{"field": [], "values": [1]}],
+    }
+).xfail(
+    raises=IndexError,
+    reason="slides.sweep.study: a variable with an empty field list passes check_study and "
+    "Variable.label indexes it; drop this xfail once study.py refuses it with one line",
+)
 @example(
     study={
         "kind": "study",
@@ -904,6 +920,12 @@ def _trace_frf(path, *, sample_rate, scale, segment_length):
     scale=1e3,
     segment_length=16,
 )
+@example(
+    content=("input,output\n" + "".join(f"{i % 5}e200,{i % 7}\n" for i in range(64))).encode(),
+    sample_rate=1000.0,
+    scale=1.0,
+    segment_length=16,
+)  # finite samples whose spectra overflow: a NaN H1
 def test_fuzz_trace_reader(content, sample_rate, scale, segment_length):
     data = _read(
         "t.csv",
@@ -913,8 +935,7 @@ def test_fuzz_trace_reader(content, sample_rate, scale, segment_length):
         scale=scale,
         segment_length=segment_length,
     )
-    if data is not None:
-        _strictly_increasing(data.frequency)
+    _good_frf(data)
 
 
 # peak and mode tables -------------------------------------------------------

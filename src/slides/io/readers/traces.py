@@ -130,6 +130,22 @@ def frf_from_time_series(
     >>> frf = frf_from_time_series(x, 2.5 * x, sample_rate=1000.0, segment_length=256)
     >>> bool(np.allclose(frf.h, 2.5)), frf.source
     (True, '<arrays>')
+
+    Raises
+    ------
+    MeasurementDataError
+        What :func:`~slides.physics.signal.h1_estimate` refuses, and an estimate that is
+        not finite (samples so large that their spectra overflow).
     """
-    est = h1_estimate(excitation, response, sample_rate=sample_rate, source=source, **options)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+        est = h1_estimate(excitation, response, sample_rate=sample_rate, source=source, **options)
+    i = first_true(~(np.isfinite(est.h) & np.isfinite(est.coherence)))
+    if i is not None:  # the spectra square the samples: beyond about 1e150 they overflow
+        peak = max(float(np.max(np.abs(excitation))), float(np.max(np.abs(response))))
+        raise MeasurementDataError(
+            f"the H1 estimate at {est.frequency[i]:g} Hz is not a finite number: samples "
+            f"up to {peak:g} overflow its spectra; give the trace in a unit that keeps "
+            "them well below 1e150",
+            source=source,
+        )
     return FrfData(frequency=est.frequency, h=est.h, coherence=est.coherence, source=source)
