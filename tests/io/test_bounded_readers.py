@@ -397,3 +397,20 @@ def test_pyuffs_private_copy_is_removed(tmp_path, monkeypatch):
         read_frf_uff(good, dataset=0)  # a time response
     one_line(info.value, f"{good}: dataset 0 has function type 1")
     assert list(scratch.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("name", "line"),
+    [
+        ("wide_header.csv", ",".join(f"c{i}" for i in range(200_000))),  # distinct names
+        ("commas.csv", "," * (8 * MiB)),  # one line of 8 MiB, no newline
+    ],
+)
+def test_a_line_of_very_many_cells_is_refused_before_it_is_split(tmp_path, name, line):
+    p = tmp_path / name
+    p.write_text(line)
+    with bounded():  # the old header check compared every name with all before it
+        out, peak = peak_of(lambda: read_frf_csv(p))
+    assert isinstance(out, MeasurementDataError)
+    one_line(out, str(p), "line 1:", "cells; expected at most 1,000")
+    assert peak < 3 * p.stat().st_size + 8 * MiB  # never a list of its cells

@@ -29,6 +29,9 @@ from slides.files import MAX_DATA_BYTES, read_bytes
 #: Most data rows of a table read into Python objects (peak and mode tables): some
 #: 1 KB each, so at most about 100 MB. A thesis-sized table has a few hundred.
 MAX_TABLE_ROWS = 100_000
+#: Most cells a line may have: a data file has a handful of columns, and a line of a
+#: million commas must not become a list of a million strings.
+MAX_COLUMNS = 1000
 #: Bytes decoded and split at a time: the lines of one block are the only list.
 _BLOCK = 1 << 20
 _BOM = b"\xef\xbb\xbf"
@@ -47,32 +50,33 @@ def data_lines(path: Path, *, what: str = "measurement data file") -> Iterator[t
     if b"\x00" in raw:
         raise MeasurementDataError("is a binary file, expected UTF-8 text", source=str(path))
     start = len(_BOM) if raw.startswith(_BOM) else 0
+    view = memoryview(raw)
     if not raw.isascii():
         lineno = 0
-        for block in _blocks(raw, start):
+        for a, b in _blocks(raw, start):
             try:
-                block.decode("utf-8")
+                str(view[a:b], "utf-8")
             except UnicodeDecodeError as exc:
-                line = lineno + block[: exc.start].count(b"\n") + 1
+                line = lineno + raw.count(b"\n", a, a + exc.start) + 1
                 raise MeasurementDataError(
-                    f"is not UTF-8 text (byte 0x{block[exc.start]:02x} at line {line}); "
+                    f"is not UTF-8 text (byte 0x{raw[a + exc.start]:02x} at line {line}); "
                     "save it as UTF-8",
                     source=str(path),
                 ) from None
-            lineno += block.count(b"\n")
+            lineno += raw.count(b"\n", a, b)
     lineno = 0
-    for block in _blocks(raw, start):
-        for line in block.decode("utf-8").splitlines():
+    for a, b in _blocks(raw, start):
+        for line in str(view[a:b], "utf-8").splitlines():
             lineno += 1
             yield lineno, line
 
 
-def _blocks(raw: bytes, start: int) -> Iterator[bytes]:
-    """``raw[start:]`` in pieces of about :data:`_BLOCK` bytes, each ending after a newline
-    (a newline byte is never inside a multi-byte UTF-8 character)."""
+def _blocks(raw: bytes, start: int) -> Iterator[tuple[int, int]]:
+    """``(a, b)``: ``raw[start:]`` in pieces ``raw[a:b]`` of about :data:`_BLOCK` bytes,
+    each ending after a newline (never inside a multi-byte UTF-8 character)."""
     while start < len(raw):
         end = raw.find(b"\n", start + _BLOCK) + 1 or len(raw)
-        yield raw[start:end]
+        yield start, end
         start = end
 
 
@@ -86,6 +90,11 @@ def content_lines(path: Path, **kwargs) -> Iterator[tuple[int, str]]:
 
 def split_cells(path: Path, lineno: int, line: str, delimiter: str = ",") -> list[str]:
     """The stripped cells of one line (CSV quoting with ``"``), or one error line."""
+    n = line.count(delimiter) + 1
+    if n > MAX_COLUMNS:
+        raise MeasurementDataError(
+            f"line {lineno}: {n:,} cells; expected at most {MAX_COLUMNS:,}", source=str(path)
+        )
     if '"' not in line:
         return [c.strip() for c in line.split(delimiter)]
     try:
@@ -122,17 +131,19 @@ class CsvFile:
             raise MeasurementDataError("no header line: the file is empty", source=str(path))
         self.header_line, text = first
         cells = split_cells(path, self.header_line, text, delimiter)
+        seen: set[str] = set()
         for i, name in enumerate(cells):
             if not name:
                 raise MeasurementDataError(
                     f"line {self.header_line} (header): column {i + 1} has no name",
                     source=str(path),
                 )
-            if name in cells[:i]:
+            if name in seen:
                 raise MeasurementDataError(
                     f"line {self.header_line} (header): column {name!r} appears twice",
                     source=str(path),
                 )
+            seen.add(name)
         self.header = cells
 
     def _no_rows(self) -> MeasurementDataError:
