@@ -445,11 +445,7 @@ def _study_cases(path: Path):
         "base": str(BASE),
         "variables": [{"field": [], "values": [1]}],
     }
-).xfail(
-    raises=IndexError,
-    reason="slides.sweep.study: a variable with an empty field list passes check_study and "
-    "Variable.label indexes it; drop this xfail once study.py refuses it with one line",
-)
+)  # the long campaign's counterexample: an empty field list (IndexError before)
 @example(
     study={
         "kind": "study",

@@ -56,6 +56,13 @@ class Variable(_Frozen):
     values: list[Any] | None = None
     range: Range | None = None
 
+    @field_validator("field", mode="before")
+    @classmethod
+    def _some(cls, v):
+        if isinstance(v, list) and not v:
+            raise ValueError("an empty list of fields; give one field path or several")
+        return v
+
     @model_validator(mode="after")
     def _one(self) -> Variable:
         if (self.values is None) == (self.range is None):
