@@ -55,14 +55,16 @@ def resolved(path: str | Path, *, what: str | None = None) -> Path:
         ) from None
 
 
-def read_bytes(path: str | Path, *, limit: int = MAX_TEXT_BYTES, what: str = "file") -> bytes:
-    """Read a regular file of at most ``limit`` bytes, checked before reading.
+def read_bytes(path: str | Path, *, limit: int = MAX_TEXT_BYTES, what: str = "file") -> bytearray:
+    """Read a regular file of at most ``limit`` bytes, checked before reading; the bytes
+    are read once into place (a ``bytearray``: the memory of the file, not twice it).
 
     A missing file, a folder, a device, FIFO or socket (``/dev/zero``, a pipe: they
     would hang or never end), a symlink loop, a file larger than ``limit`` or one that
     cannot be read is one :class:`~slides.errors.InputFileError` line naming the file.
     The size is checked from the file's metadata first, then the read stops at
-    ``limit + 1`` bytes, so a file that grows while it is read cannot exceed it.
+    ``limit + 1`` bytes, so a file that grows while it is read cannot exceed it (one that
+    grew is refused: read it again).
     """
     p = str(path)
     try:
@@ -89,22 +91,27 @@ def read_bytes(path: str | Path, *, limit: int = MAX_TEXT_BYTES, what: str = "fi
     except OSError as exc:
         raise InputFileError(f"cannot read file ({exc.strerror})", source=p) from None
     try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):  # replaced since the stat above
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):  # replaced since the stat above
             raise InputFileError("is not a regular file; expected a file", source=p)
-        chunks, n = [], 0
-        while n <= limit:
-            b = os.read(fd, min(1 << 20, limit + 1 - n))
-            if not b:
-                break
-            chunks.append(b)
-            n += len(b)
+        buf = bytearray(min(st.st_size, limit) + 1)  # read in place: the bytes once
+        with memoryview(buf) as view:
+            n = 0
+            while n < len(buf):
+                got = os.readv(fd, [view[n:]])
+                if not got:
+                    break
+                n += got
     except OSError as exc:
         raise InputFileError(f"cannot read file ({exc.strerror})", source=p) from None
     finally:
         os.close(fd)
     if n > limit:
         raise InputFileError(f"is more than the {_mib(limit)} a {what} may have", source=p)
-    return b"".join(chunks)
+    if n == len(buf):  # more than its size said: it grew while it was read
+        raise InputFileError("changed while it was read; read it again", source=p)
+    del buf[n:]
+    return buf
 
 
 def safe_name(name: str, *, what: str, source: str | None = None) -> str:

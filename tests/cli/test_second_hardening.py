@@ -496,3 +496,35 @@ def test_row3_an_output_under_a_symlink_loop_is_one_line_before_work(tmp_path, c
     r = invoke(*args)
     one_line(r, "symlink loop")
     assert r.stdout == ""
+
+
+def test_row11_lobes_of_an_frf_file_is_bounded_in_points(tmp_path):
+    """Every lobe is evaluated at every FRF point: a 64 MiB file took 5.4 GB; now a file
+    of more than MAX_FRF_POINTS points is one line before the lobes are computed."""
+    import numpy as np
+
+    from slides.analyses.chatter import MAX_FRF_POINTS
+
+    f = np.linspace(1.0, 4000.0, MAX_FRF_POINTS + 1)
+    g = 1e-8 / (1 - (f / 120) ** 2 + 0.1j * f / 120)
+    p = tmp_path / "big.frf"
+    np.savetxt(p, np.c_[f, g.real, g.imag], delimiter="\t")
+    one_line(invoke("lobes", p), "big.frf", f"{MAX_FRF_POINTS:,}")
+
+
+def test_sobol_with_n_not_a_power_of_two_prints_no_warning(tmp_path, configs):
+    import warnings
+
+    from slides.io.readers.study import load_study
+    from slides.sweep.study import generate
+
+    s = tmp_path / "s.yaml"
+    s.write_text(
+        f"kind: study\nname: s\nbase: {configs / 'hembrug100.yaml'}\n"
+        "sampling: {method: sobol, n: 5, seed: 1}\n"
+        "variables:\n  - {field: axes.z.screw.diameter, range: {start: 20 mm, stop: 40 mm, num: 3}}\n"
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        study, base = load_study(s)
+        assert len(list(generate(study, base))) == 5

@@ -79,12 +79,27 @@ class ChatterResult:
         }
 
 
+#: Most FRF points the lobes of a file are computed from: every lobe (up to 200) is
+#: evaluated at every point, so memory grows with lobes x points (about 0.3 GB here; a
+#: 64 MiB file of 1.7 million points took 5.4 GB).
+MAX_FRF_POINTS = 50_000
+
+
 def frf_lobes(
     frequency_hz, compliance, *, stiffness, speeds, orientation=1.0, source="FRF"
 ) -> ChatterResult:
-    """Lobes of a given (measured or exported) FRF [Hz, m/N] over ``speeds`` [rad/s]."""
+    """Lobes of a given (measured or exported) FRF [Hz, m/N] over ``speeds`` [rad/s];
+    at most :data:`MAX_FRF_POINTS` points (one ValidationError line, before any work)."""
+    from slides.errors import ValidationError
+
     mu = check_orientation(orientation)
     f = np.asarray(frequency_hz, float)
+    if f.size > MAX_FRF_POINTS:
+        raise ValidationError(
+            f"has {f.size:,} points, more than the {MAX_FRF_POINTS:,} the lobes are computed "
+            "from (memory grows with lobes x points); give a coarser FRF",
+            source=str(source),
+        )
     lb = ch.stability_lobes(
         2 * np.pi * f, mu * np.asarray(compliance), stiffness=stiffness, speeds=speeds
     )

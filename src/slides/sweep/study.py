@@ -479,7 +479,11 @@ def _samples(study: Study):
         if s.method == "sobol"
         else qmc.LatinHypercube(d, seed=s.seed)
     )
-    return eng.random(s.n)
+    import warnings
+
+    with warnings.catch_warnings():  # Sobol's balance note for an n not a power of 2 would
+        warnings.simplefilter("ignore", UserWarning)  # be a stray stderr line; n is the user's
+        return eng.random(s.n)
 
 
 def _qmc_values(study: Study):
