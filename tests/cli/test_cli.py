@@ -197,6 +197,7 @@ def test_schema_is_json():
     assert "variables" in json.loads(r.stdout)["properties"]
 
 
+@pytest.mark.slow  # computes Table 4.1 twice (10 s); CI's own step runs it
 def test_table_check_detects_drift(configs, tmp_path):
     # (that --check passes on current files is CI's own `slides table --check` step)
     out = tmp_path / "res"

@@ -429,6 +429,7 @@ def test_row19_the_fingerprint_covers_what_the_evaluation_imports(tmp_path):
     assert fingerprint_of(model_files(root=root), root) == base  # the CLI is not the model
 
 
+@pytest.mark.slow  # computes Table 4.1 (5 s)
 def test_row18_table_check_with_readme_checks_the_readme_block(tmp_path):
     """``--readme`` with ``--check`` was accepted and ignored: now a stale block is found."""
     root = Path(__file__).resolve().parents[2]

@@ -486,6 +486,7 @@ def check_bytes_per_case(tmp_path, small, large) -> dict:
     return per_case
 
 
+@pytest.mark.slow  # 8 s; the default run keeps the refusal before any case is built
 def test_memory_per_case_is_bounded(tmp_path, cheap, monkeypatch):
     # the fixed working set made small (a window of 128 designs, 50 report rows per
     # status), so that 300 cases fill it and what grows from 300 to 3,000 is per case
