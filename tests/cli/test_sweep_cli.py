@@ -109,6 +109,7 @@ def read_only(tmp_path):
         p.chmod(mode)
 
 
+@pytest.mark.slow  # 8 s
 def test_read_only_results_are_refused_as_read_only_never_as_corrupt(tmp_path, read_only):
     # issue 10 item 6: on a read-only results folder `sweep`, `search` called a valid
     # store "corrupt or foreign file" (a user may then --fresh or delete good data);

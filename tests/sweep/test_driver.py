@@ -88,7 +88,9 @@ def _launch(study, results):
     )
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize(
+    "sig", [signal.SIGKILL, signal.SIGINT, pytest.param(signal.SIGTERM, marks=pytest.mark.slow)]
+)  # SIGTERM's run (5 s) in the slow step
 def test_interrupt_then_resume(tmp_path, make_study, sig):
     # issue 4: interrupting (kill -9 or Ctrl-C) loses no finished case; the re-run
     # evaluates only what is missing; no case appears twice. Issue 10 item 7: SIGTERM

@@ -116,7 +116,9 @@ def _resume_completes(study, results, db, kept, *engine):
     assert set(kept) <= set(final)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+@pytest.mark.parametrize(
+    "sig", [signal.SIGKILL, pytest.param(signal.SIGTERM, marks=pytest.mark.slow)]
+)  # SIGTERM's run (6 s) in the slow step: the default run keeps kill -9
 def test_pool_workers_die_with_the_sweep(tmp_path, make_study, reap, sig):
     # issue 10 item 7: kill -9 or SIGTERM of `slides sweep --workers 2` used to leave
     # both pool workers computing (seen alive 35 minutes later)
