@@ -1,6 +1,6 @@
 """``slides spindle DESIGN.yaml``: slide error vs spindle speed of an interrupted cut, and advice.
 
-Also holds the small argument parsers the issue-6 commands share (quantities with
+Also holds the small argument parsers the cutting commands share (quantities with
 units, speed ranges, clock pairs).
 """
 

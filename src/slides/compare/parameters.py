@@ -187,7 +187,7 @@ class FreeParameter:
 RATE_FIELD = "nut_rate"
 
 #: A fitted bearing-to-nut span may reach this multiple of the design's screw length: the
-#: design's length may be wrong, and a diagnosis reports the field (issue 12).
+#: design's length may be wrong, and a diagnosis reports the field.
 SPAN_REACH = 3.0
 
 

@@ -1,4 +1,4 @@
-"""``slides report``: one self-contained HTML file a colleague can open (issue 15).
+"""``slides report``: one self-contained HTML file a colleague can open.
 
 For a study folder (``results/<study>``, its ``ranking.csv``) or one design file: the
 ranking (sortable, a few lines of inline JavaScript), the Pareto front, the best

@@ -17,7 +17,7 @@ from slides.model.effects import EffectsSpec
 from slides.model.units import quantity
 from slides.physics import catalogue as cat
 
-# Physical ranges (issue 10): every number is finite and inside a generous range of
+# Physical ranges: every number is finite and inside a generous range of
 # real machines, so an absurd value (``diameter: 1e300 m``) is one validation line, not
 # an overflow deep in the model. The ranges are far wider than any cross-slide; they
 # only keep the arithmetic meaningful. Each field's description (and ``slides schema``)

@@ -13,7 +13,7 @@ translational equivalent ``rotor_mass``, eq. 1.31) are free: the nut spring acts
 ``u_slide - u_screw(s) - q`` with ``q = lead / (2 pi) theta``.
 
 Used to test the hypothesis that the z 1852-1868 Hz peak of thesis Appendix A is the
-screw's axial mode rather than its second torsional mode (issue 12, see
+screw's axial mode rather than its second torsional mode (see
 tests/compare/test_appendix_a_1867.py).
 """
 

@@ -164,7 +164,7 @@ def check_scheduler(address: str, *, timeout: float = 5.0) -> None:
 
 
 #: batches per engine worker at least, so progress, interrupts and load balance stay fine
-#: (4: a batch is big enough that designs sharing an axis share its search, issue 14)
+#: (4: a batch is big enough that designs sharing an axis share its search)
 BATCHES_PER_WORKER = 4
 
 

@@ -1,4 +1,4 @@
-"""Independent checks of the frequency-domain closed loop (issue 3, items 3 and 7).
+"""Independent checks of the frequency-domain closed loop (time domain, python-control).
 
 * :mod:`slides.verify.timesim`: multirate time-domain simulation of the sampled
   P-PI cascade driving the continuous two-mass plant, with a stepped-sine

@@ -4,7 +4,7 @@ Every gain set of the grid is scored with the closed loop's own arithmetic on th
 grid (:func:`slides.stages.closed_loop.position_loops`, ``margins``, ``cutoff`` and the
 Nyquist verdicts on the contour of ``verify_stability_many``: what ``closed_loop``
 computes) and the tuner's limit check (``within_limits``); nothing of the tuner's search
-or its closed-form limits is used. The default grid is issue 20's: 56 kxp (30-400 1/s),
+or its closed-form limits is used. The default grid: 56 kxp (30-400 1/s),
 22 kvp (0.05-20 N m s/rad) and 16 Tn (0.3-30 ms), each kept within the design's
 admissible box (:class:`slides.stages.tuning.Box`). The machine's best takes one kxp
 for both axes (thesis ch. 4 assumption 7) and each axis's best speed loop at it.
@@ -29,7 +29,7 @@ from slides.stages.closed_loop import (
 )
 from slides.stages.tuning import Box
 
-#: issue 20's grid: (start, stop, points) of kxp [1/s], kvp [N m s/rad], Tn [s]
+#: the default grid: (start, stop, points) of kxp [1/s], kvp [N m s/rad], Tn [s]
 KXP_GRID = (30.0, 400.0, 56)
 KVP_GRID = (0.05, 20.0, 22)
 TN_GRID = (0.3e-3, 30e-3, 16)
@@ -45,7 +45,7 @@ class Grid:
 
 
 def default_grid(blocks: LoopBlocks, limits: Tuning, refine: int = 1) -> Grid:
-    """Issue 20's log grids (``refine`` times their points each), each kept within the
+    """The default log grids (``refine`` times their points each), each kept within the
     axis's admissible box."""
     box = Box.of(blocks, limits)
 

@@ -1,4 +1,4 @@
-"""Held-out designs for the tuner's checks (issue 20 item 8): a baseline design (the
+"""Held-out designs for the tuner's checks against brute force: a baseline design (the
 shipped configs/hembrug100.yaml) with its screws, clocks, DSC, nut stiffness, slide mass
 and effects changed, drawn with a fixed seed from the study's space, and the study's
 best design with its nut stiffness stepped.
@@ -52,7 +52,7 @@ def design(
 
 
 def study_designs(base: Machine, n: int, seed: int) -> list[tuple[str, Machine]]:
-    """``n`` designs drawn with ``seed`` from the study's space (issue 20 item 8): screws
+    """``n`` designs drawn with ``seed`` from the study's space: screws
     16-50 mm, leads 5-16 mm (one for both axes), both clock pairs, DSC on and off, nut
     stiffness +-15 %, slide mass +-10 %, each effect of :data:`EFFECTS` on or off."""
     rng = np.random.default_rng(seed)
@@ -81,7 +81,7 @@ def near_best(
     base: Machine, steps=(0.92, 0.94, 0.96, 0.98, 1.0, 1.02)
 ) -> list[tuple[str, Machine]]:
     """The study's best design (z 40-10, x 20-10, 1 kHz / 16 kHz, DSC) with its nut
-    stiffness scaled (issue 20: where the old tuner jumped)."""
+    stiffness scaled (where a staircase tuner jumped)."""
     return [
         (
             f"best nut x{f:.2f}",

@@ -1,4 +1,4 @@
-"""The P-PI cascade assembled from python-control objects (issue 3, item 7).
+"""The P-PI cascade assembled from python-control objects: a peer of the closed loop.
 
 A peer of :mod:`slides.stages.closed_loop` for the filter-free loop: the same signal
 chain (thesis §2.3.1, fig. 2.16), but every block is a ``control`` system and every

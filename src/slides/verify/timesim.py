@@ -1,4 +1,4 @@
-"""Multirate time-domain simulation of the sampled P-PI cascade (issue 3, item 3).
+"""Multirate time-domain simulation of the sampled P-PI cascade (a check of the loop).
 
 The frequency-domain stage :mod:`slides.stages.closed_loop` treats the sampled loop
 quasi-continuously (aliases neglected). This module checks that by simulating the

@@ -1,4 +1,4 @@
-"""Plots of issue 6 (matplotlib, Agg): dynamic compliance, spindle map, eccentric turning."""
+"""Plots of the cutting analyses (matplotlib, Agg): dynamic compliance, spindle map, eccentric turning."""
 
 from __future__ import annotations
 

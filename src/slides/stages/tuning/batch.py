@@ -313,7 +313,7 @@ def _set_limiting(out, machines, memory_budget):
 def _fixed_polish(designs, plans, ids, own_dense, joint_dense, slot, memory_budget):
     """Every axis of the designs ``ids`` refined on the dense grid at the design's kxp (the
     weakest axis's own one if own-limited: that axis is its own optimum): each axis alone
-    at that kxp, for its own best cut-off there (issue 20 item 5). Returns per design a
+    at that kxp, for its own best cut-off there. Returns per design a
     :class:`Polished` of its refined axes in order (None if one fails the check)."""
     groups, owners = [], []
     for i in ids:
