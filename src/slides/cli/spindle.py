@@ -13,6 +13,7 @@ import numpy as np
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import overwrite_option
 from slides.errors import SlidesError, UnitError, ValidationError
 
 
@@ -123,9 +124,7 @@ def spindle(
     ),
     as_json: bool = typer.Option(False, "--json", help="Print machine-readable JSON."),
     plot: Path | None = typer.Option(None, "--plot", help="Write the map (.png, .pdf or .svg)."),
-    overwrite: bool = typer.Option(
-        False, "--overwrite", help="Replace an output file that exists (otherwise it is refused)."
-    ),
+    overwrite: bool = overwrite_option(),
 ):
     """Slide error vs spindle speed for an interrupted cut (thesis eq. 3.3/3.4) and speed windows."""
     from slides.analyses.disturbance import axis_disturbance
