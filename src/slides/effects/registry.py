@@ -30,6 +30,7 @@ from slides.effects import current_loop as current_loop
 from slides.effects import friction as friction
 from slides.effects import hydrostatics as hydrostatics
 from slides.effects import presliding as presliding
+from slides.effects import rocking as rocking
 from slides.effects import sensors as sensors
 from slides.effects import tool_structure as tool_structure
 from slides.effects import torsion as torsion

@@ -23,6 +23,7 @@ SLOTS: tuple[str, ...] = (
     "friction",
     "current_loop",
     "hydrostatics",
+    "rocking",
     "cross_coupling",
 )
 
@@ -35,6 +36,8 @@ SLOT_DESCRIPTIONS: dict[str, str] = {
     "friction": "effect adding friction on the motor side and at the slide",
     "current_loop": "effect replacing the current-loop model (and an actuator dead time)",
     "hydrostatics": "effect adding the slide's rigid-body modes on its hydrostatic guides",
+    "rocking": "effect letting the slide pitch on its guideways, driven and seen off its centre "
+    "of mass",
     "cross_coupling": "effect coupling the other axis's axial mode into this feed",
 }
 

@@ -35,6 +35,7 @@ class TorsionSpec:
     nut_position: float
     elements: int
     damping_ratio: float
+    nut_restraint: float = 0.0  # [N m/rad], parallel to the chain at the nut
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,44 @@ class RigidBodySpec:
     def tool_per_nut_force(self, s) -> np.ndarray:
         """Tool displacement along x, y, z per nut force [m/N], shape ``(len(s), 3)``."""
         return rb.modal_response(s, self.frequencies, self.damping, self.load, self.output)
+
+
+@dataclass(frozen=True)
+class RockingSpec:
+    """The slide's pitch on its guideways, coupled both ways to the drive (SI).
+
+    The slide body (mass ``m2b`` less a tool mode's share) pitches about its centre of
+    mass; heights are along the guide plane's normal, positive above the centre of mass
+    (:mod:`slides.physics.rocking`).
+
+    Attributes
+    ----------
+    inertia : float
+        Pitch inertia about the centre of mass ``J`` [kg m^2].
+    stiffness : float
+        Guideway pitch stiffness ``k_theta`` [N m/rad].
+    damping : float
+        Guideway pitch damping ``c_theta`` [N m s/rad].
+    drive_offset : float
+        Height of the drive line (where the nut pushes) ``h_d`` [m].
+    scale_offset : float
+        Height of the linear scale's reading head ``h_s`` [m].
+    tool_offset : float
+        Height of the tool point (where a tool mode hangs, where a tool force acts)
+        ``h_t`` [m].
+    """
+
+    inertia: float
+    stiffness: float
+    damping: float
+    drive_offset: float
+    scale_offset: float
+    tool_offset: float
+
+    @property
+    def frequency_hz(self) -> float:
+        """Pitch frequency of the slide with its translation held, sqrt(k_theta / J) [Hz]."""
+        return float(np.sqrt(self.stiffness / self.inertia) / (2 * np.pi))
 
 
 @dataclass(frozen=True)
@@ -137,7 +176,9 @@ class CrossAxisSpec:
             tool_mass,
         )
 
-    def extend(self, mass, stiffness, damping, *, nut: int, g: float, tool=None):
+    def extend(
+        self, mass, stiffness, damping, *, nut: int, g: float, tool=None, slide=None, base=None
+    ):
         """The axis's matrices with the other mode's degrees of freedom added.
 
         Parameters
@@ -152,6 +193,11 @@ class CrossAxisSpec:
         tool : (float, float) or None
             Stiffness [N/m] and damping [N s/m] of the tool mode whose coordinate is the
             last one (it stays last), or None without a tool mode.
+        slide, base : ndarray, shape (n,), or None
+            Rows reading ``g`` times the slide's feed translation (its centre of mass, the
+            motion the other slide rides on) and ``g`` times the feed motion of the point
+            the tool mode hangs on; None: the nut's coordinate (a slide that does not
+            pitch, :class:`RockingSpec`).
 
         Returns
         -------
@@ -175,7 +221,13 @@ class CrossAxisSpec:
         m, k, c = out
         q = new[0]
         m[q, q] = self.mass
-        m[nut, q] = m[q, nut] = self.coupling * self.coupling_mass / g
+        if slide is None:
+            m[nut, q] = m[q, nut] = self.coupling * self.coupling_mass / g
+        else:  # the cross mass couples q with the slide's translation, a row of coordinates
+            row = np.zeros(n)
+            row[old] = slide
+            m[:, q] += self.coupling * self.coupling_mass / g * row
+            m[q, :] += self.coupling * self.coupling_mass / g * row
         if self.rotary_mass is None:
             k[q, q] += self.stiffness
             c[q, q] += self.damping
@@ -190,7 +242,11 @@ class CrossAxisSpec:
             # (t - x) g: add kt / g^2 (v v^T - w w^T) with v = w - g kappa e_q
             t = n - 1
             w = np.zeros(n)
-            w[t], w[nut] = 1.0, -1.0
+            if base is None:
+                w[t], w[nut] = 1.0, -1.0
+            else:
+                w[old] = -np.asarray(base, float)
+                w[t] += 1.0
             v = w.copy()
             v[q] = -g * self.coupling
             for mat, val in ((k, tool[0]), (c, tool[1])):
@@ -213,7 +269,9 @@ class DriveSpec:
     ``k_guide, c_guide`` tie the slide body to the frame along the feed through its guides
     (a spring [N/m] and a viscous damper [N s/m], e.g. the pre-sliding stiffness of
     roller or sliding guideways); 0 for guides that carry no feed force at rest (the
-    thesis's hydrostatic pads, §1.3).
+    thesis's hydrostatic pads, §1.3); they act through the slide's centre of mass.
+    ``rocking`` lets the slide body pitch on its guideways, driven by the nut off its
+    centre of mass and seen at the scale and the tool (:class:`RockingSpec`, two-way).
     """
 
     feed: str
@@ -231,6 +289,7 @@ class DriveSpec:
     cross: CrossAxisSpec | None = None
     k_guide: float = 0.0
     c_guide: float = 0.0
+    rocking: RockingSpec | None = None
 
     @classmethod
     def from_mechanics(cls, mech: AxisMechanics, feed: str) -> DriveSpec:
@@ -259,6 +318,7 @@ class DriveSpec:
             and self.tool is None
             and self.rigid_body is None
             and self.cross is None
+            and self.rocking is None
             and self.b1 == 0.0
             and self.b2 == 0.0
             and not self.has_guide
@@ -310,6 +370,7 @@ class DriveSpec:
             lead=self.lead,
             damping_ratio=t.damping_ratio,
             motor_viscous=self.b1,
+            nut_restraint=t.nut_restraint,
         )
 
     def slide_and_tool_masses(self) -> tuple[float, float]:

@@ -17,6 +17,7 @@ import numpy as np
 
 from slides import kept
 from slides.physics import drive
+from slides.physics import rocking as rk
 from slides.physics import structure as st
 from slides.physics import substructure as sub
 from slides.physics.lti import Rational
@@ -169,7 +170,8 @@ class Plant:
 
         A force input gives ``motor_angle``, ``motor_speed``, ``slide_position`` and
         ``tool_position`` (the tool along the feed). ``tool_force`` without a tool degree
-        of freedom (:attr:`has_tool_dof`) acts on the slide.
+        of freedom (:attr:`has_tool_dof`) acts on the slide (of a pitching slide: at its
+        tool point, whose lever pitches it; ``slide_force`` acts on its drive line).
         """
         s = np.asarray(s, complex)
         if input == "motor_torque":
@@ -178,7 +180,8 @@ class Plant:
             else:
                 r = {k: v.copy() for k, v in self._torque(s).items()}
         elif input in ("slide_force", "tool_force"):
-            at = "tool" if input == "tool_force" and self.has_tool_dof else "slide"
+            tool_point = self.has_tool_dof or self.spec.rocking is not None
+            at = "tool" if input == "tool_force" and tool_point else "slide"
             r = self._two_mass_force(s) if self.is_two_mass else self._matrix_force(s, at)
         else:
             raise ValueError(f"input must be one of {', '.join(INPUTS)}, got {input!r}")
@@ -268,6 +271,8 @@ class Plant:
 
     def _receptances(self, s):
         spec = self.spec
+        if spec.rocking is not None:
+            return self._direct_torque(s)
         shape = s.shape
         s = s.ravel()
         y11a, y12a, y21a, y22a, y22b, y32b = self.substructure_receptances(s)
@@ -303,9 +308,14 @@ class Plant:
         Substructure A, the slide mass, the other axis's mode (its degrees of freedom
         before the tool's) and the tool DOF last; angle-equivalent coordinates. The
         rigid-body modes are one-way and not in them; an uncoupled other mode
-        (``coupling = 0``) is not observable from this axis and is left out.
+        (``coupling = 0``) is not observable from this axis and is left out. A pitching
+        slide adds its pitch coordinate after substructure A (:meth:`_assembled_rocking`).
         """
         a, spec = self._substructure_a, self.spec
+        if spec.rocking is not None:
+            if "rocking" not in self._cache:  # the matrices are never changed
+                self._cache["rocking"] = self._assembled_rocking()
+            return self._cache["rocking"]
         r2 = 1.0 / spec.g**2
         ms, mt = spec.slide_and_tool_masses()
         n = a["mass"].shape[0] + (1 if mt > 0 else 0)
@@ -339,6 +349,8 @@ class Plant:
         """
         g = self.spec.g
         a = self.assembled()
+        if self.spec.rocking is not None:
+            return self._rocking_force(s, a, at)
         nut = a["nut"]
         n = a["mass"].shape[0]
         tool = n - 1 if self.has_tool_dof else nut
@@ -355,6 +367,175 @@ class Plant:
             "motor_angle": x[:, a["motor"]].reshape(s.shape),
             "slide_position": (x[:, nut] / g).reshape(s.shape),
             "tool_position": (x[:, tool] / g).reshape(s.shape),
+        }
+
+    # --- a slide that pitches (RockingSpec): the assembled matrices, solved directly ---------
+    def _assembled_rocking(self) -> dict:
+        """:meth:`assembled` with the slide's pitch (:class:`~slides.plant.spec.RockingSpec`).
+
+        The slide's coordinates are the nut's (the contact point ``x_c`` on the drive line,
+        shared with substructure A) and the pitch ``theta`` as ``u = g L theta`` (``L =
+        sqrt(J / m_s)``, so that both carry masses of one order), right after A; the
+        slide's matrices are :func:`slides.physics.rocking.slide_matrices` (the guides'
+        feed spring and dampers through the centre of mass). A tool mode hangs on the
+        tool point ``x_c + (h_t - h_d) theta``; the other axis's mode rides on the
+        centre of mass ``x_c - h_d theta``.
+        """
+        a, spec, p = self._substructure_a, self.spec, self.spec.rocking
+        g = spec.g
+        ms, mt = spec.slide_and_tool_masses()
+        length = float(np.sqrt(p.inertia / ms))
+        na = a["mass"].shape[0]
+        b, u = a["nut"], na
+        n = na + 1 + (1 if mt > 0 else 0)
+        m, k, c = (np.zeros((n, n)) for _ in range(3))
+        m[:na, :na] = a["mass"]
+        k[:na, :na] = a["stiffness"]
+        c[:na, :na] = a["damping_relative"] + a["damping_absolute"]
+        ms2, cs2, ks2 = rk.slide_matrices(
+            ms,
+            p.inertia,
+            p.stiffness,
+            p.damping,
+            p.drive_offset,
+            translational_stiffness=spec.k_guide,
+            translational_damping=spec.b2 + spec.c_guide,
+        )
+        scale = np.diag([1.0 / g, 1.0 / (g * length)])  # (x_c, theta) per (q_b, u)
+        idx = np.ix_([b, u], [b, u])
+        for mat, part in ((m, ms2), (c, cs2), (k, ks2)):
+            mat[idx] += scale @ part @ scale
+
+        def row(offset):  # g times the feed motion at ``offset``, per coordinate
+            r = np.zeros(n)
+            r[b], r[u] = rk.point_row(offset, p.drive_offset) / np.array([1.0, length])
+            return r
+
+        tool_point, centre = row(p.tool_offset), row(0.0)
+        tool = None
+        if mt > 0:
+            t = spec.tool
+            w = -tool_point
+            w[n - 1] += 1.0
+            kt, ct = mt * t.frequency**2, 2 * t.damping_ratio * t.frequency * mt
+            m[n - 1, n - 1] = mt / g**2
+            k += kt / g**2 * np.outer(w, w)
+            c += ct / g**2 * np.outer(w, w)
+            tool = (kt, ct)
+        out = {
+            "motor": a["motor"],
+            "nut": b,
+            "pitch": u,
+            "scale_row": row(p.scale_offset),
+            "tool_row": tool_point,
+            "cross": None,
+        }
+        if spec.cross is not None and spec.cross.coupling != 0:
+            keep = n - 1 if mt > 0 else n
+            m, k, c = spec.cross.extend(
+                m,
+                k,
+                c,
+                nut=b,
+                g=g,
+                tool=tool,
+                slide=centre,
+                base=tool_point if mt > 0 else None,
+            )
+            grow = np.zeros(m.shape[0])
+            for name in ("scale_row", "tool_row"):
+                r = grow.copy()
+                r[:keep] = out[name][:keep]
+                out[name] = r
+            out["cross"] = keep
+        out.update(mass=m, stiffness=k, damping=c, a_size=na)
+        return out
+
+    def _rocking_solve(self, s, a, rhs_row):
+        """Displacements of every coordinate per unit generalised load ``rhs_row``."""
+        ss = np.asarray(s, complex).ravel()
+        z = (
+            a["mass"][None] * (ss * ss)[:, None, None]
+            + a["damping"][None] * ss[:, None, None]
+            + a["stiffness"][None]
+        )
+        rhs = np.broadcast_to(np.asarray(rhs_row, complex), (ss.size, rhs_row.size))[..., None]
+        return ss, np.linalg.solve(z, rhs)[..., 0]
+
+    def _rocking_tool(self, ss, a, x):
+        """The tool's feed and other-axis motion [m] from the coordinates ``x``."""
+        spec, g = self.spec, self.spec.g
+        n = a["mass"].shape[0]
+        zero = np.zeros(ss.shape, complex)
+        q = a["cross"]
+        upper = zero if q is None else spec.cross.coupling * x[:, q]
+        other = zero if q is None else np.sqrt(1.0 - spec.cross.coupling**2) * x[:, q]
+        if self.has_tool_dof:
+            feed = x[:, n - 1] / g
+        else:
+            feed = x @ a["tool_row"] / g + upper
+            if spec.tool is not None:  # a massless tool mode: base excitation
+                t = spec.tool
+                w, z = t.frequency, t.damping_ratio
+                feed = feed * (w * w + 2 * z * w * ss) / (ss * ss + 2 * z * w * ss + w * w)
+        return feed, other
+
+    def _direct_torque(self, s):
+        """The motor-torque column of a pitching slide, by a direct solve (module doc)."""
+        spec, g = self.spec, self.spec.g
+        shape = s.shape
+        a = self.assembled()
+        n = a["mass"].shape[0]
+        load = np.zeros(n)
+        load[a["motor"]] = 1.0  # unit torque on the motor
+        ss, x = self._rocking_solve(s, a, load)
+        na, b = a["a_size"], a["nut"]
+        # the nut's force on the slide: substructure A's unbalanced load at the nut
+        za = (
+            self._substructure_a["mass"][b] * (ss * ss)[:, None]
+            + (
+                self._substructure_a["damping_relative"][b]
+                + self._substructure_a["damping_absolute"][b]
+            )
+            * ss[:, None]
+            + self._substructure_a["stiffness"][b]
+        )
+        nut = -g * np.sum(za * x[:, :na], axis=1)
+        feed, other = self._rocking_tool(ss, a, x)
+        tool = {d: np.zeros(ss.shape, complex) for d in DIRECTIONS}
+        tool[spec.feed] = tool[spec.feed] + feed
+        if spec.cross is not None:
+            tool[spec.cross.direction] = tool[spec.cross.direction] + other
+        if spec.rigid_body is not None:
+            extra = spec.rigid_body.tool_per_nut_force(ss) * nut[:, None]
+            for i, d in enumerate(DIRECTIONS):
+                tool[d] = tool[d] + extra[:, i]
+        out = {
+            "motor_angle": x[:, a["motor"]],
+            "slide_position": x @ a["scale_row"] / g,
+            "tool_position": tool[spec.feed],
+            "nut_force": nut,
+        }
+        out.update({f"tool_position_{d}": v for d, v in tool.items()})
+        return {k: v.reshape(shape) for k, v in out.items()}
+
+    def _rocking_force(self, s, a, at: str) -> dict[str, np.ndarray]:
+        """Force column of a pitching slide: at the drive line (``slide``) or the tool."""
+        g = self.spec.g
+        n = a["mass"].shape[0]
+        load = np.zeros(n)
+        if at != "tool":
+            load[a["nut"]] = 1.0 / g  # on the slide at the drive line, as without pitch
+        elif self.has_tool_dof:
+            load[n - 1] = 1.0 / g
+        else:
+            load = a["tool_row"] / g  # at the tool point: its moment pitches the slide
+        ss, x = self._rocking_solve(s, a, load)
+        feed = x[:, n - 1] / g if self.has_tool_dof else x @ a["tool_row"] / g
+        return {
+            "motor_angle": x[:, a["motor"]].reshape(s.shape),
+            "slide_position": (x @ a["scale_row"] / g).reshape(s.shape),
+            "tool_position": feed.reshape(s.shape),
         }
 
     # --- poles and modes ----------------------------------------------------------------

@@ -1,0 +1,226 @@
+"""rocking.pitch.v1: the slide pitching on its guideways, driven and seen off its centre of mass."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from slides.effects import registry
+from slides.effects import rocking as R
+from slides.model.effects import SLOTS
+from slides.physics import rocking as rk
+from slides.physics import substructure as sub
+from slides.plant.spec import RockingSpec
+from slides.plant.structural import Plant
+
+from .conftest import hooked
+
+W = 2 * np.pi * np.geomspace(1.0, 4000.0, 300)
+S = 1j * W
+
+
+def _spec(axes, name="z", **kw):
+    """The two-mass spec of the baseline axis with the chain's damping off (undamped roots)."""
+    return replace(axes[name][2].spec, **kw)
+
+
+def test_registered_in_its_own_slot_after_hydrostatics():
+    eff = registry.get("rocking", "rocking.pitch.v1")
+    assert eff is R.EFFECT and eff.module == "slides.effects.rocking"
+    assert SLOTS.index("hydrostatics") < SLOTS.index("rocking") < SLOTS.index("cross_coupling")
+    assert eff.docs.startswith("``rocking.pitch.v1``") and "hydrostatics.rigid_body.v1" in eff.docs
+    assert "1.9" in eff.source and "Altintas" in eff.source
+    R.Params.model_validate(eff.null_values())
+
+
+@pytest.mark.parametrize("name", ["z", "x"])
+def test_the_null_leaves_the_plant_bit_identical(axes, name):
+    # identity: zero offsets are the effect's off state; the hook returns the spec unchanged
+    base = axes[name][2]
+    on = hooked(axes, name, (R, R.Params(**R.EFFECT.null_values())))
+    assert on.spec == base.spec and on.spec.rocking is None
+    for inp in ("motor_torque", "slide_force", "tool_force"):
+        a, b = on.frfs(W, inp), base.frfs(W, inp)
+        assert all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_a_drive_line_through_the_centre_of_mass_leaves_the_pitch_unobservable(axes):
+    # the pitch modelled (a RockingSpec) but neither driven nor seen: every FRF equals the
+    # substructured plant's without it (direct solve against eq. 2.5: 1e-9 is rounding),
+    # and the pitch mode is decoupled, at sqrt(k_theta / J) exactly
+    from slides.effects import tool_structure as TS
+
+    for steps in ((), ((TS, TS.Params()),)):
+        base = hooked(axes, "z", *steps)
+        p = RockingSpec(13.96, 13.96 * (2 * np.pi * 700.0) ** 2, 3000.0, 0.0, 0.0, 0.0)
+        on = Plant(replace(base.spec, rocking=p))
+        for inp in ("motor_torque", "slide_force", "tool_force"):
+            a, b = on.frfs(W, inp), base.frfs(W, inp)
+            for k in a:
+                assert np.allclose(a[k], b[k], rtol=1e-9, atol=1e-9 * np.abs(b[k]).max()), k
+        extra = np.setdiff1d(
+            np.round(on.modal_frequencies(), 6), np.round(base.modal_frequencies(), 6)
+        )
+        assert extra == pytest.approx([p.frequency_hz], rel=1e-9)
+
+
+def test_the_coupled_pitch_modes_are_the_hand_derived_eigenproblem(axes):
+    # undamped, no guides: the motor held (zeros of torque -> motor angle) leaves nut and
+    # slide on the chain k with the slide pitching, a 2-DOF eigenproblem in (x_c, theta):
+    # M = [[m2a + m, -m h_d], [-m h_d, J + m h_d^2]], K = diag(k, k_theta) (Lagrange,
+    # thesis eq. 1.9-1.11). The motor free adds m1 on the chain (3 DOF).
+    spec = _spec(axes, c=0.0)
+    h_d, rho, f = -0.15, 0.2, 800.0
+    j = spec.m2b * rho**2
+    k_theta = j * (2 * np.pi * f) ** 2
+    pl = Plant(replace(spec, rocking=RockingSpec(j, k_theta, 0.0, h_d, 0.0, 0.0)))
+    m, m2a, k = spec.m2b, spec.m2a, spec.k
+    held_m = np.array([[m2a + m, -m * h_d], [-m * h_d, j + m * h_d**2]])
+    held_k = np.diag([k, k_theta])
+    free_m = np.zeros((3, 3))
+    free_m[0, 0], free_m[1:, 1:] = spec.m1, held_m
+    free_k = np.zeros((3, 3))
+    free_k[:2, :2] = k * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    free_k[2, 2] = k_theta
+    for mm, kk, got in (
+        (held_m, held_k, pl.poles_and_zeros()[1]),
+        (free_m, free_k, pl.poles_and_zeros()[0]),
+    ):
+        lam = np.linalg.eigvals(np.linalg.solve(mm, kk)).real
+        want = np.sort(np.sqrt(lam[lam > 1e-6 * lam.max()]))
+        w = np.sort(np.abs(got[got.imag > 0]))
+        assert w == pytest.approx(want, rel=1e-9)
+    # the coupling is real: the held pitch mode moves off sqrt(k_theta / J) (the contact
+    # point's inertia m h_d^2 lowers it, the chain stiffens the nut's side)
+    assert abs(pl.modal_frequencies()[-1] / f - 1) > 1e-3
+
+
+def test_the_direct_solve_is_the_substructured_plant(axes):
+    # identity: substructure B of the pitching slide, slides.physics.rocking.slide_receptances
+    # at the drive line, scale and tool, joined to A by eq. 2.5 (motor, interface force,
+    # then each channel from the interface force), equals the direct solve of the assembled
+    # matrices (rounding: 1e-9)
+    from slides.effects import torsion as T
+
+    for steps in ((), ((T, T.Params()),)):
+        base = hooked(axes, "z", *steps)
+        j = base.spec.m2b * 0.2**2
+        p = RockingSpec(
+            j, j * (2 * np.pi * 750.0) ** 2, 2 * 0.04 * j * 2 * np.pi * 750.0, -0.12, -0.04, 0.3
+        )
+        pl = Plant(replace(base.spec, rocking=p))
+        y11a, y12a, y21a, y22a, _, _ = base.substructure_receptances(S)
+        yb = rk.slide_receptances(
+            S,
+            base.spec.m2b,
+            p.inertia,
+            p.stiffness,
+            p.damping,
+            p.drive_offset,
+            [p.drive_offset, p.scale_offset, p.tool_offset],
+        )
+        y11, _, _ = sub.join(y11a, y12a, y21a, y22a, yb[0], yb[0])
+        nut = y21a / (y22a + yb[0])
+        got = pl.response(S)
+        for key, want in (
+            ("motor_angle", y11),
+            ("nut_force", nut),
+            ("slide_position", yb[1] * nut),
+            ("tool_position", yb[2] * nut),
+        ):
+            rtol = 1e-7 if steps else 1e-9  # the torsional shaft's floating modes: 1e-7
+            assert np.allclose(got[key], want, rtol=rtol, atol=0), key
+
+
+def test_reciprocity_and_symmetry(axes):
+    # Maxwell-Betti on the whole axis: a force on the drive line -> motor angle equals
+    # motor torque -> the drive line's motion (the scale put on the drive line), and a force
+    # at the tool point -> motor angle equals torque -> tool; the assembled matrices are
+    # symmetric with a positive-definite mass and one rigid-body mode
+    spec = _spec(axes)
+    j = spec.m2b * 0.2**2
+    p = RockingSpec(j, j * (2 * np.pi * 800.0) ** 2, 500.0, -0.1, -0.1, 0.25)
+    pl = Plant(replace(spec, rocking=p))
+    t, fs, ft = pl.response(S), pl.response(S, "slide_force"), pl.response(S, "tool_force")
+    assert np.allclose(fs["motor_angle"], t["slide_position"], rtol=1e-9, atol=0)
+    assert np.allclose(ft["motor_angle"], t["tool_position"], rtol=1e-9, atol=0)
+    a = pl.assembled()
+    for key in ("mass", "stiffness", "damping"):
+        assert np.allclose(a[key], a[key].T, rtol=0, atol=1e-12 * np.abs(a[key]).max())
+    assert np.all(np.linalg.eigvalsh(a["mass"]) > 0)
+    ev = np.linalg.eigvalsh(a["stiffness"])
+    assert np.sum(np.abs(ev) < 1e-9 * ev.max()) == 1 and ev.min() > -1e-9 * ev.max()
+
+
+def test_channels_read_translation_plus_offset_times_pitch(axes):
+    # every channel on the slide is x + h theta of one motion: with B free (no guides), the
+    # tool over the centre-of-mass reading is 1 + h_t h_d m s^2 / (J s^2 + c s + k_theta)
+    # exactly; signs: a drive line below the centre of mass (h_d < 0) and the tool above
+    # it (h_t > 0) make the tool move more than the centre of mass below the pitch mode
+    # (the push's moment tips the top forward as the slide accelerates), a tool below it
+    # less
+    spec = _spec(axes)
+    m = spec.m2b
+    j = m * 0.2**2
+    for h_t in (0.3, -0.3):
+        p = RockingSpec(j, j * (2 * np.pi * 800.0) ** 2, 800.0, -0.1, 0.0, h_t)
+        r = Plant(replace(spec, rocking=p)).response(S)
+        ratio = r["tool_position"] / r["slide_position"]
+        want = 1 + h_t * p.drive_offset * m * S**2 / (j * S**2 + p.damping * S + p.stiffness)
+        assert np.allclose(ratio, want, rtol=1e-9, atol=0)
+        low = W < 2 * np.pi * 400.0
+        assert np.all((ratio[low].real > 1) == (h_t > 0))
+
+
+def test_composes_with_hydrostatics_and_the_other_structure_effects(axes, design_yaml):
+    # different slots: the one-way hydrostatic modes at the tool and the two-way pitch may
+    # both be on; with torsion, a tool mode and the other axis's mode every FRF is finite
+    # and the closed loops of the whole chain are stable
+    from slides.pipeline import evaluate
+
+    m = design_yaml(
+        """
+        effects:
+          torsion: torsion.coupled_screw.v1
+          tool_structure: tool_structure.tool_mode.v1
+          hydrostatics: hydrostatics.rigid_body.v1
+          rocking: {name: rocking.pitch.v1, params: {frequency: 800 Hz, drive_offset: -120 mm}}
+          cross_coupling: cross_coupling.other_axis.v1
+        """
+    )
+    r = evaluate(m)
+    assert r.stable
+    for name in ("z", "x"):
+        pl = r.axes[name].plant
+        assert pl.spec.rocking is not None and pl.spec.rigid_body is not None
+        for inp in ("motor_torque", "slide_force", "tool_force"):
+            assert all(np.all(np.isfinite(v)) for v in pl.frfs(W, inp).values())
+        # the hydrostatic modes stay one-way: the rigid body adds tool motion only
+        alone = Plant(replace(pl.spec, rigid_body=None)).response(S)
+        both = pl.response(S)
+        assert np.array_equal(alone["motor_angle"], both["motor_angle"])
+        tool = [f"tool_position_{d}" for d in "xyz"]
+        assert any(not np.allclose(alone[k], both[k]) for k in tool)
+
+
+def test_bounds_are_physical():
+    with pytest.raises(ValueError):
+        R.Params(frequency="10 Hz")
+    with pytest.raises(ValueError):
+        R.Params(drive_offset="1.5 m")
+    with pytest.raises(ValueError):
+        R.Params(damping_ratio=0.5)
+    p = R.Params(drive_offset="-80 mm", frequency="0.8 kHz")
+    assert p.drive_offset == pytest.approx(-0.08) and p.frequency == pytest.approx(800.0)
+
+
+def test_the_spec_from_the_parameters(axes):
+    # J = m2b rho^2, k_theta = J w^2, c_theta = 2 zeta J w (definitions of the parameters)
+    spec = axes["z"][2].spec
+    r = R.rocking_spec(spec, R.Params())
+    assert r.inertia == pytest.approx(spec.m2b * 0.2**2, rel=1e-12)
+    assert r.frequency_hz == pytest.approx(500.0, rel=1e-12)
+    assert r.damping == pytest.approx(2 * 0.05 * r.inertia * 2 * np.pi * 500.0, rel=1e-12)
+    assert (r.drive_offset, r.scale_offset, r.tool_offset) == (-0.1, -0.1, 0.25)
