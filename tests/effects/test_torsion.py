@@ -226,3 +226,73 @@ def test_yaml_switches_it_on(design_yaml):
     # reported cut-offs (Table 4.1 baseline without torsion: z 50, x 40 Hz): ~46 / ~42 Hz
     assert 35 < r.axes["z"].cutoff_hz < 55
     assert 35 < r.axes["x"].cutoff_hz < 50
+
+
+# --- the screw as a multi-element shaft; the nut restraint; the null ----------------------
+@pytest.mark.parametrize("name", ["z", "x"])
+@pytest.mark.parametrize("n", [8, 16])
+def test_second_mode_converges_with_elements(axes, name, n):
+    # the fitted drive of Table 3.3 (coupling and hub as test_both_modes_fit_with_screw_side_inertia)
+    # meshed with N and 2N elements: mode 2 agrees within 0.5 % (the brief's criterion; the
+    # mixed-inertia elements converge as h^2 at the hub-loaded end, h^4 along the shaft)
+    kc, jb = {"z": (19.86e3, 1.755e-4), "x": (13.00e3, 3.033e-5)}[name]
+    f = [
+        T.torsional_frequencies(
+            torsion_plant(axes, name, coupling_stiffness=kc, screw_side_inertia=jb, elements=m)
+        )[:2]
+        for m in (n, 2 * n)
+    ]
+    assert f[0][1] / f[1][1] - 1 == pytest.approx(0.0, abs=5e-3)
+    # and the error falls at least 3x per halving of h (h^2 or better: 4x)
+    f4 = T.torsional_frequencies(
+        torsion_plant(axes, name, coupling_stiffness=kc, screw_side_inertia=jb, elements=4 * n)
+    )[:2]
+    assert abs(f[1][1] - f4[1]) < 0.3 * abs(f[0][1] - f4[1])
+
+
+def test_nut_restraint_keeps_the_drive_floating():
+    # the restraint sits between the screw node at the nut and the nut, in parallel with
+    # k (l / 2 pi)^2: K e = 0 still (the screw turns freely), and 0 changes no bit
+    h, i = tp.shaft_elements(0.72, 0.36, 8)
+    kw = dict(
+        motor_inertia=7e-4,
+        screw_side_inertia=5e-5,
+        coupling_stiffness=2e4,
+        torsional_rigidity=5568.0,
+        inertia_per_length=8.08e-4,
+        element_lengths=h,
+        nut_node=i,
+        nut_mass=1.0,
+        axial_stiffness=1.6e8,
+        axial_damping=1.5e4,
+        lead=0.006,
+        damping_ratio=0.02,
+    )
+    d0, dz = tp.coupled_drive_matrices(**kw), tp.coupled_drive_matrices(**kw, nut_restraint=0.0)
+    for key in ("mass", "stiffness", "damping_relative", "damping_absolute"):
+        assert np.array_equal(d0[key], dz[key])
+    d = tp.coupled_drive_matrices(**kw, nut_restraint=50.0)
+    assert np.allclose(d["stiffness"] @ np.ones(d["stiffness"].shape[0]), 0.0, atol=1e-9)
+    a, b = 1 + i, d["nut"]
+    assert d["stiffness"][a, b] - d0["stiffness"][a, b] == pytest.approx(-50.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["z", "x"])
+def test_default_restraint_leaves_the_plant_unchanged(axes, name):
+    # nut_restraint defaults to 0: the same plant, bit for bit, as the restraint set to 0
+    w = 2 * np.pi * np.geomspace(10.0, 5000.0, 200)
+    p1 = torsion_plant(axes, name)
+    p2 = torsion_plant(axes, name, nut_restraint=0.0)
+    assert p1.spec == p2.spec
+    assert np.array_equal(p1.angle(1j * w), p2.angle(1j * w))
+
+
+@pytest.mark.parametrize("name", ["z", "x"])
+def test_null_is_the_two_mass_plant(axes, name):
+    # the effect's null (rigid coupling and screw, no restraint) is the two-mass plant of
+    # eq. 1.32 to 1e-3 up to 300 Hz (the criterion of tests/compare/diagnose/test_units.py)
+    ax, mech, p0 = axes[name]
+    pl = torsion_plant(axes, name, **T.EFFECT.null_values(ax))
+    s = 2j * np.pi * np.geomspace(1.0, 300.0, 60)
+    assert np.max(np.abs(pl.angle(s) / p0.angle(s) - 1)) < 1e-3
+    assert np.max(np.abs(pl.slide(s) / p0.slide(s) - 1)) < 1e-3

@@ -80,6 +80,23 @@ class Params(AxisParams):
             "taken from the motor side; unset: half the coupling inertia"
         ),
     ] = None
+    # Torsional restraint of the screw by the nut beyond the axial chain (the pre-rolling
+    # stiffness of its ball contacts), a spring in parallel with k (l / 2 pi)^2 (146 N m/rad
+    # on the Hembrug axes; physics.torsion.coupled_drive_matrices): it stiffens the chain
+    # by k_r (2 pi / l)^2, so the measured axial mode bounds it to ~15 N m/rad (+5 %,
+    # physics.torsion.nut_restraint_bound; the fits of compare.torsion_fit use that bound).
+    # 1e5 (~10 x the screw's G Ip / L) pins the screw at the nut; 0, the default, is the
+    # chain alone (the plant unchanged).
+    nut_restraint: Annotated[
+        quantity("N*m/rad"),
+        Field(
+            ge=0.0,
+            le=1.0e5,
+            description="torsional restraint of the screw by the nut beyond the axial chain "
+            "(in parallel with k (l / 2 pi)^2; the axial mode bounds it to ~15 N m/rad); 0: "
+            "none",
+        ),
+    ] = 0.0
     # Effective torsional rigidity of the screw as a multiple of its geometry's G Ip: a
     # real screw with a hardened case, a ball track and a journal of other diameters is
     # stiffer or softer in torsion than a plain shaft of its root diameter (Table 3.3's
@@ -206,6 +223,7 @@ def torsion_spec(p: Params, spec: DriveSpec, mech: AxisMechanics, axis=None) -> 
         nut_position=a,
         elements=p.elements,
         damping_ratio=p.damping_ratio,
+        nut_restraint=p.nut_restraint,
     )
 
 
@@ -225,6 +243,25 @@ def torsional_frequencies(plant: Plant, *, above: float | None = None) -> np.nda
         above = 1.5 * float(drive.structural_resonance_frequency(spec.k, spec.m1, spec.m2))
     f = plant.modal_frequencies()
     return f[f > above]
+
+
+def mode_shapes(t: TorsionSpec, *, elements: int | None = None):
+    """Modes of the drive ``t`` without the nut: frequencies [Hz], node positions [m], shapes.
+
+    The shaft is re-meshed with ``elements`` (default the spec's); the shapes have the
+    motor in row 0 and the shaft nodes from the driven end after it
+    (:func:`slides.physics.torsion.drive_modes`).
+    """
+    h, _ = tor.shaft_elements(t.length, t.nut_position, elements or t.elements)
+    f, v = tor.drive_modes(
+        motor_inertia=t.motor_inertia,
+        screw_side_inertia=t.screw_side_inertia,
+        coupling_stiffness=t.coupling_stiffness,
+        torsional_rigidity=t.torsional_rigidity,
+        inertia_per_length=t.inertia_per_length,
+        element_lengths=h,
+    )
+    return f, np.r_[0.0, np.cumsum(h)], v
 
 
 def suspects(axis, values: dict, positions) -> list[tuple[str, str]]:
@@ -319,6 +356,7 @@ EFFECT = Effect(
         "screw_inertia_factor": 1.0,
         "nut_position": 0.5 * axis.screw.length if axis else 0.36,
         "nut_rate": 0.0,  # the nut stays where it is: valid at every slide position
+        "nut_restraint": 0.0,
     },
     # 8 elements put the first two torsional modes within 0.1 % of the converged shaft
     # (937.1 / 1905.1 Hz vs 937.0 / 1906.7 Hz on the baseline z axis), far below the

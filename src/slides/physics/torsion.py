@@ -198,6 +198,7 @@ def coupled_drive_matrices(
     lead,
     damping_ratio,
     motor_viscous=0.0,
+    nut_restraint=0.0,
 ):
     """Matrices of the drive-train substructure A: motor, coupling, screw shaft, nut.
 
@@ -229,6 +230,10 @@ def coupled_drive_matrices(
     motor_viscous : float, optional
         Viscous friction on the motor side, translational equivalent b1 [N s/m]
         (thesis fig. 1.18).
+    nut_restraint : float, optional
+        Torsional restraint of the screw by the nut beyond the chain [N m/rad]: a spring
+        between the screw node at the nut and the nut, in parallel with
+        ``k (l / 2 pi)^2`` (see Notes); 0, the default, leaves the matrices unchanged.
 
     Returns
     -------
@@ -245,6 +250,16 @@ def coupled_drive_matrices(
     attached and held by its inertia this is the rotational impedance
     ``(l / 2 pi)^2 (k + c s) m2 s^2 / (m2 s^2 + c s + k)`` of the brief. A rigid coupling
     and a rigid screw collapse the model to the two-mass substructure A of eq. 2.8/2.9.
+
+    The nut restrains the screw's rotation only through the lead (a helical joint: the
+    screw turns freely while the nut follows it), so any restraint there (the
+    pre-rolling stiffness of its ball contacts) acts on the same relative motion
+    ``theta_a l / 2 pi - x_n`` as the chain: ``nut_restraint`` is a torsional spring in
+    parallel with ``k (l / 2 pi)^2``. The drive keeps its rigid-body mode (a spring to
+    the frame would stop the screw turning, and
+    :func:`~slides.physics.structure.floating_receptances` needs ``K e = 0``); above the
+    axial mode the slide is held by its inertia and the restraint grounds the screw at
+    the nut; below it the restraint stiffens the chain by ``nut_restraint (2 pi / l)^2``.
 
     Examples
     --------
@@ -278,6 +293,8 @@ def coupled_drive_matrices(
     pair = np.array([[1.0, -1.0], [-1.0, 1.0]])
     idx = np.ix_([a, b], [a, b])
     k[idx] += axial_stiffness * r2 * pair
+    if nut_restraint:
+        k[idx] += nut_restraint * pair
     c_rel[idx] += axial_damping * r2 * pair
     c_abs = np.zeros((n, n))
     c_abs[0, 0] = motor_viscous * r2
@@ -445,3 +462,153 @@ def coupled_shaft_frequencies(
         if len(out) == modes:
             break
     return np.array(out)
+
+
+#: Metal bellows couplings with clamping hubs for the journals of 25-40 mm screws:
+#: ``(size, rated torque T_KN [N m], bore range [m], torsional stiffness C_T [N m/rad],
+#: moment of inertia J of the whole coupling [kg m^2])``. Source: RINGFEDER Tech Paper
+#: "Metal Bellows Couplings RINGFEDER GWB AKN" (clamping hubs, short length), EN 08.2019,
+#: www.ringfeder.com; J is the catalogue's, "calculated with reference to the largest bore
+#: size" (a smaller bore leaves more hub material: J a little larger). Sizes 80 and 150
+#: share one body (bores to 42 mm); from size 200 the hubs take only >= 22 mm and are
+#: rated >= 10 x the peak torque of the Hembrug motors, so the table stops at 150. The
+#: thesis's drives use bellows couplings (§1.7, fig. 1.17); R+W's BK2 series has the same
+#: sizes and inertias of the same order.
+BELLOWS_COUPLINGS = (
+    (18, 22.0, (0.008, 0.026), 8.0e3, 0.05e-3),
+    (30, 36.0, (0.010, 0.030), 35.0e3, 0.11e-3),
+    (60, 75.0, (0.012, 0.035), 75.0e3, 0.29e-3),
+    (80, 95.0, (0.014, 0.042), 130.0e3, 0.87e-3),
+    (150, 180.0, (0.014, 0.042), 150.0e3, 0.87e-3),
+)
+BELLOWS_COUPLINGS_SOURCE = "RINGFEDER GWB AKN metal bellows couplings, Tech Paper EN 08.2019"
+
+
+def bellows_hub_inertia_range(peak_torque=0.0):
+    """Screw-side share of a catalogue bellows coupling's inertia that carries ``peak_torque`` [kg m^2].
+
+    Parameters
+    ----------
+    peak_torque : float
+        The motor's peak torque [N m]; sizes rated below it are left out (0: all sizes).
+
+    Returns
+    -------
+    (float, float)
+        Half the smallest and half the largest whole-coupling inertia J of the sizes in
+        :data:`BELLOWS_COUPLINGS` rated for ``peak_torque``.
+
+    Notes
+    -----
+    A bellows coupling is two hubs joined by a thin bellows, symmetric about the
+    bellows, so the screw-side hub and half the bellows carry half its J. The bearing
+    inner rings, a locknut and the journal add to this at the screw's driven end, so the
+    lower end is a floor for the hub alone.
+
+    Examples
+    --------
+    >>> [round(j * 1e6) for j in bellows_hub_inertia_range(24.0)]  # a 24 N m motor
+    [55, 435]
+    """
+    j = [c[4] for c in BELLOWS_COUPLINGS if c[1] >= peak_torque]
+    if not j:
+        raise ValueError(
+            f"no catalogue bellows coupling carries {peak_torque:g} N m "
+            f"(up to {BELLOWS_COUPLINGS[-1][1]:g} N m)"
+        )
+    return 0.5 * min(j), 0.5 * max(j)
+
+
+def nut_restraint_bound(axial_stiffness, lead, *, axial_shift=0.05):
+    """Largest torsional restraint at the nut that moves the axial mode by ``axial_shift`` [N m/rad].
+
+    Parameters
+    ----------
+    axial_stiffness : float
+        Axial chain k [N/m] (eq. 1.31).
+    lead : float
+        Screw lead l [m].
+    axial_shift : float
+        Allowed relative rise of the axial (two-mass) resonance [-].
+
+    Notes
+    -----
+    The nut restrains the screw's rotation only through the lead, in parallel with the
+    chain (:func:`coupled_drive_matrices`), so a restraint ``k_r`` stiffens the chain to
+    ``k + k_r (2 pi / l)^2`` and raises the resonance of eq. 1.33 by
+    ``sqrt(1 + k_r / (k (l / 2 pi)^2))``; the bound is
+    ``((1 + axial_shift)^2 - 1) k (l / 2 pi)^2``. Looser physical bounds agree in
+    direction: the pre-rolling (tangential) stiffness of a ball contact is below its
+    normal stiffness (Mindlin, J. Appl. Mech. 16, 1949: ``2 (1 - nu) / (2 - nu)`` ~ 0.82),
+    so ``k_r < 0.82 k_nut (l / 2 pi)^2``.
+
+    Examples
+    --------
+    >>> round(float(nut_restraint_bound(1.6e8, 0.006)), 1)  # the Hembrug chain, +5 %
+    15.0
+    """
+    r2 = (np.asarray(lead, float) / (2 * np.pi)) ** 2
+    return ((1.0 + axial_shift) ** 2 - 1.0) * np.asarray(axial_stiffness, float) * r2
+
+
+def drive_modes(
+    *,
+    motor_inertia,
+    screw_side_inertia,
+    coupling_stiffness,
+    torsional_rigidity,
+    inertia_per_length,
+    element_lengths,
+    pin_node=None,
+    pin_stiffness=0.0,
+):
+    """Torsional modes of motor, coupling and screw, the nut and slide left out.
+
+    Parameters
+    ----------
+    motor_inertia, screw_side_inertia, coupling_stiffness, torsional_rigidity, inertia_per_length, element_lengths
+        As in :func:`coupled_drive_matrices`.
+    pin_node : int, optional
+        Shaft node (0 = driven end) tied to the frame by ``pin_stiffness``.
+    pin_stiffness : float
+        Torsional spring from ``pin_node`` to the frame [N m/rad]: a thought experiment
+        of a nut that pins the screw (a real nut does not, see
+        :func:`coupled_drive_matrices`).
+
+    Returns
+    -------
+    frequencies : ndarray
+        Eigenfrequencies [Hz], ascending (the first 0 for the free drive).
+    shapes : ndarray, shape (n + 2, modes)
+        Mode shapes, rows: motor, then the shaft nodes from the driven end.
+
+    Notes
+    -----
+    The nut's chain ``k (l / 2 pi)^2`` is ~2 % of the screw's ``G Ip / L`` on the Hembrug
+    axes and moves these modes by < 0.3 % (tests/effects/test_torsion.py), so the free
+    drive's shapes are the shapes of the plant's torsional modes.
+
+    Examples
+    --------
+    >>> h = np.full(8, 0.09)
+    >>> f, v = drive_modes(motor_inertia=7e-4, screw_side_inertia=5e-5,
+    ...     coupling_stiffness=2e4, torsional_rigidity=5568.0, inertia_per_length=8.08e-4,
+    ...     element_lengths=h)
+    >>> v.shape, bool(abs(f[0]) < 1e-3)
+    ((10, 10), True)
+    """
+    from scipy.linalg import eigh
+
+    ks, ms = shaft_matrices(torsional_rigidity, inertia_per_length, element_lengths)
+    n = ks.shape[0] + 1
+    k = np.zeros((n, n))
+    m = np.zeros((n, n))
+    k[1:, 1:] = ks
+    m[1:, 1:] = ms
+    m[0, 0] = motor_inertia
+    m[1, 1] += screw_side_inertia
+    k[0:2, 0:2] += coupling_stiffness * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    if pin_node is not None:
+        k[1 + pin_node, 1 + pin_node] += pin_stiffness
+    w2, v = eigh(k, m)
+    return np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi), v
