@@ -224,3 +224,96 @@ def test_the_spec_from_the_parameters(axes):
     assert r.frequency_hz == pytest.approx(500.0, rel=1e-12)
     assert r.damping == pytest.approx(2 * 0.05 * r.inertia * 2 * np.pi * 500.0, rel=1e-12)
     assert (r.drive_offset, r.scale_offset, r.tool_offset) == (-0.1, -0.1, 0.25)
+
+
+#: the hidden pitch of the diagnosis test: a slide rocking at 800 Hz on its guides, driven
+#: 150 mm below its centre of mass, its scale 50 mm below and its tool 300 mm above it
+TRUTH = {
+    "frequency": 800.0,
+    "damping_ratio": 0.04,
+    "drive_offset": -0.15,
+    "scale_offset": -0.05,
+    "tool_offset": 0.3,
+}
+#: the measured transfers: the motor-side FRF, the linear scale per motor angle and the tool
+KINDS = {
+    "speed": ("motor_torque", "motor_speed", "(rad/s)/(N*m)"),
+    "slide": ("motor_angle", "slide_position", "m/rad"),
+    "tool": ("motor_torque", "tool_acceleration_z", "(m/s^2)/(N*m)"),
+}
+
+
+def _frf(inp, out, z, f):
+    from types import SimpleNamespace
+
+    return SimpleNamespace(
+        input=inp, output=out, axis="z", x_position=0.02, z_position=z, frequency=f
+    )
+
+
+def test_the_measured_channels_read_the_scale_and_the_tool(baseline):
+    # the comparison's FRFs (compare.model_frf) are the plant's channels: motor angle ->
+    # slide position is the scale over the motor angle, torque -> tool acceleration s^2
+    # times the tool point's motion
+    from slides.compare.model_frf import model_frf
+    from slides.pipeline import axis_model
+
+    eff = [("rocking/rocking.pitch.v1", {**TRUTH, "axes": ["z"]})]
+    f = np.geomspace(10.0, 2000.0, 50)
+    s = 2j * np.pi * f
+    r = axis_model(baseline, "z", effects=eff, position=(0.02, 0.3)).plant.response(s)
+    slide = model_frf(_frf("motor_angle", "slide_position", 0.3, f), baseline, effects=eff)
+    tool = model_frf(_frf("motor_torque", "tool_acceleration_z", 0.3, f), baseline, effects=eff)
+    assert np.allclose(slide, r["slide_position"] / r["motor_angle"], rtol=1e-12, atol=0)
+    assert np.allclose(tool, s * s * r["tool_position"], rtol=1e-12, atol=0)
+    # and they differ from the rigid slide's by more than 1 % near the pitch mode
+    rigid = model_frf(_frf("motor_angle", "slide_position", 0.3, f), baseline, effects=[])
+    assert np.max(np.abs(slide / rigid - 1)) > 0.01
+
+
+def test_diagnosis_names_the_rocking_slide(baseline, configs, tmp_path):
+    # synthetic data from the library's own model with the effect on (compare.model_frf),
+    # three z positions of Table 3.2, 1 % complex noise: the diagnosis restricted to the
+    # slot names rocking.pitch.v1, and recovers its parameters within 4 sigma (the same
+    # model: no model-form bias). The sign of all three heights together is not
+    # observable (the transfers hold h_d^2, h_s h_d and h_t h_d).
+    import csv
+
+    from slides.compare.diagnose import diagnose
+    from slides.compare.model_frf import model_frf
+    from slides.io.readers.manifest import load_measurements
+
+    eff = [("rocking/rocking.pitch.v1", {**TRUTH, "axes": ["z"]})]
+    f = np.geomspace(10.0, 2000.0, 200)
+    rng = np.random.default_rng(0)
+    entries = []
+    for i, z in enumerate((0.16, 0.288, 0.48)):
+        for kind, (inp, out, unit) in KINDS.items():
+            h = model_frf(_frf(inp, out, z, f), baseline, effects=eff)
+            h = h * (1 + 0.01 * (rng.normal(size=h.size) + 1j * rng.normal(size=h.size)) / 2**0.5)
+            with open(tmp_path / f"{kind}_{i}.csv", "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(["frequency_hz", "real", "imag"])
+                w.writerows(
+                    [f"{a:.10g}", f"{b.real:.10g}", f"{b.imag:.10g}"]
+                    for a, b in zip(f, h, strict=True)
+                )
+            entries.append(
+                f"  - {{id: z_{kind}_{i}, file: {kind}_{i}.csv, input: {inp}, output: {out}, "
+                f'unit: "{unit}", axis: z, x_position: 20 mm, z_position: {z * 1e3:g} mm}}'
+            )
+    manifest = tmp_path / "manifest.yaml"
+    manifest.write_text(
+        "kind: measurements\nname: rocking\ndescription: a rocking slide (synthetic)\n"
+        f"machine: {(configs / 'hembrug100.yaml').resolve()}\nfrfs:\n" + "\n".join(entries) + "\n"
+    )
+    d = diagnose(baseline, load_measurements(manifest), only={"rocking"})
+    first = d.rounds[0][0]
+    assert first.effect == "rocking.pitch.v1" and first.axis == "z" and first.accepted
+    assert first.error_after <= 0.1 * first.error_before and not d.unexplained
+    got = {q["field"]: q for q in first.parameters}
+    assert set(got) == set(TRUTH)
+    sign = np.sign(got["drive_offset"]["value"] / TRUTH["drive_offset"])
+    for name, truth in TRUTH.items():
+        value = got[name]["value"] * (sign if name.endswith("offset") else 1)
+        assert value == pytest.approx(truth, abs=4 * got[name]["sigma"] + 1e-6 * abs(truth)), name

@@ -150,7 +150,7 @@ EFFECT = Effect(
     ),
     structure=structure,
     needs=("masses.slide",),
-    fit=(("frequency", "damping_ratio", "drive_offset"), ("scale_offset", "tool_offset")),
+    fit=(("frequency", "damping_ratio", "drive_offset", "scale_offset"), ("tool_offset",)),
     nulls=lambda axis: {"drive_offset": 0.0, "scale_offset": 0.0, "tool_offset": 0.0},
     essential=("drive_offset",),
     module=__name__,
