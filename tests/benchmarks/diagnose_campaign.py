@@ -14,6 +14,17 @@ the goal figures (tests/campaign/score.py GOALS), the diagnose wall times and ev
 case; the same goes to ``DIR/summary.json``. The case set is deterministic from ``--seed``
 and cycles through the classes, so ``--n 30`` is a balanced subset of ``--n 200``.
 
+Speed benchmark (issue 9's goal: <= 3 s median and <= 6 s max of ``slides diagnose`` per
+12-FRF set)::
+
+    .venv/bin/python tests/benchmarks/diagnose_campaign.py --speed [--n 12] [--seed 0]
+
+plans ``--n`` (default 12, at least 10) sets of 12 FRFs (3 positions x the 4 FRF kinds)
+with the generator ``tests/campaign/cases.py speed_plan`` (every class in turn, the
+design's nominal values), runs them **one at a time** (1 worker: the quiet-machine
+figure) and prints per set the verdict, right / wrong, never worse and the wall time,
+then the median and the max against the goal.
+
 A benchmark that prints figures, not a test (tests/compare/diagnose/test_diagnose_campaign.py asserts the
 goals on 30 cases when SLIDES_CAMPAIGN=1). Importing this file does nothing.
 """
@@ -34,7 +45,7 @@ _BLAS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, default=200, help="number of cases (default 200)")
+    ap.add_argument("--n", type=int, help="number of cases (default 200; --speed: 12)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2, help="diagnose processes at once")
     ap.add_argument("--out", type=Path, help="folder for the cases and summary.json")
@@ -44,7 +55,12 @@ def main(argv=None) -> int:
     ap.add_argument("--spread", type=float, default=0.03, help="robust cases' nominal spread")
     ap.add_argument("--slides", help="command that runs the CLI (default: the venv's slides)")
     ap.add_argument("--generate-only", action="store_true", help="write the cases, run nothing")
+    ap.add_argument(
+        "--speed", action="store_true", help="the speed benchmark: 12-FRF sets, one at a time"
+    )
     args = ap.parse_args(argv)
+    if args.n is None:
+        args.n = 12 if args.speed else 200
 
     # the generator's small dense problems are slowest with threaded BLAS on a shared
     # machine; diagnose itself gets the environment as it was
@@ -56,16 +72,34 @@ def main(argv=None) -> int:
     from campaign import measure, run, score
 
     classes = args.classes.split(",") if args.classes else None
+    if args.speed and args.n < 10:
+        print("error: --speed: --n must be >= 10 sets", file=sys.stderr)
+        return 2
     try:
-        plan = cs.plan(
-            args.n, args.seed, classes=classes, robust_share=args.robust_share, spread=args.spread
-        )
+        if args.speed:
+            plan = cs.speed_plan(args.n, args.seed, classes=classes)
+        else:
+            plan = cs.plan(
+                args.n,
+                args.seed,
+                classes=classes,
+                robust_share=args.robust_share,
+                spread=args.spread,
+            )
     except ValueError as exc:
         print(f"error: --classes: {exc}", file=sys.stderr)
         return 2
-    out = args.out or Path(tempfile.mkdtemp(prefix=f"campaign-{args.seed}-"))
+    prefix = f"campaign-{'speed-' if args.speed else ''}{args.seed}-"
+    out = args.out or Path(tempfile.mkdtemp(prefix=prefix))
     out.mkdir(parents=True, exist_ok=True)
-    print(f"{len(plan)} cases in {out}", flush=True)
+    if args.speed:
+        print(
+            f"speed benchmark: {len(plan)} sets of 12 FRFs, generator tests/campaign/cases.py "
+            f"speed_plan, seed {args.seed}, one at a time, in {out}",
+            flush=True,
+        )
+    else:
+        print(f"{len(plan)} cases in {out}", flush=True)
 
     def written():
         for c in plan:
@@ -85,6 +119,33 @@ def main(argv=None) -> int:
             f"{'ok ' if not score.failed(v) else 'BAD'} {score.describe(v)}",
             flush=True,
         )
+
+    if args.speed:  # every set written first: the timed runs do nothing else
+        folders = list(written())
+        verdicts = run.run_all(
+            folders,
+            workers=1,
+            timeout=args.timeout,
+            command=args.slides,
+            env=run.child_env(saved),
+            echo=echo,
+        )
+        summary = {
+            "speed": score.speed_figures(verdicts),
+            "generator": "tests/campaign/cases.py speed_plan",
+            "seed": args.seed,
+            "sets": len(verdicts),
+            "cases": verdicts,
+        }
+        (out / "summary.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
+        print()
+        print(
+            score.format_speed(
+                verdicts, f"Speed benchmark, {len(verdicts)} sets (seed {args.seed})"
+            )
+        )
+        print(f"\nsummary: {out / 'summary.json'}")
+        return 0
 
     t0 = time.perf_counter()
     verdicts = run.run_all(

@@ -18,18 +18,25 @@ truth
     ``distributed`` one (40-120 torsional and 40-120 axial consistent-mass finite
     elements, the nut interpolated at its true position, bearings as springs); four
     damping forms (modal, Rayleigh, hysteretic, discrete dashpots); hidden physics the
-    library has an effect for (delay, torsion, nut span, tool mode, viscous friction)
-    and physics it has none for (encoder-head bracket, guideway rocking, motor mount).
+    library has an effect for (delay, torsion, nut span, tool mode, viscous friction, a
+    fixed-fixed screw with a thrust bearing at each end, the slide rocking on its
+    guideways seen through offset sensors) and physics it has none for (encoder-head
+    bracket, motor mount).
 cases
     Case classes with the effect(s) a right diagnosis names, randomised real-machine
     ranges and a deterministic plan stratified over classes, structures, damping forms,
-    sub-types and axes.
+    sub-types, axes and measurement styles; the speed benchmark's 12-FRF sets
+    (``speed_plan``).
 measure
     The H1-estimator noise model (1-5 % with a floor near anti-resonances, coherence
     from the estimator itself), frequency grids (log 150-500 or linear 400-800 points,
-    5-20 Hz to 2-4 kHz), and a case written as CSVs + manifest.yaml + truth.json.
+    5-20 Hz to 2-4 kHz); a lab-style time-domain H1 (periodic random torque, the
+    response through the truth's FRF, input and output noise on every channel,
+    Welch-averaged H1 and coherence from scipy.signal on 800 or 1600 analyser lines);
+    and a case written as CSVs + manifest.yaml + truth.json.
 score, run
-    Verdicts, confusion matrix and goal figures from diagnose's JSON; the subprocess
+    Verdicts (effect named, settings, never worse), confusion matrix, goal and speed
+    figures from diagnose's JSON; the subprocess
     runner (tests/benchmarks/diagnose_campaign.py is the command line).
 
 The nominal part of every truth (what its hidden effect does not touch) is the design

@@ -11,8 +11,12 @@ Stratification inside a class (``k`` the case's index in its class, ``c`` the cl
 index in :data:`CLASSES`): structure ``STRUCTURES[(k + c) % 2]``, damping form
 ``DAMPING_FORMS[(k // 2 + c) % 4]`` (every structure x form pair in 8 consecutive
 cases), sub-type ``k % 3`` (delay: position path / speed path / both; friction: motor /
-slide / both; outside: encoder head / guideway rocking / motor mount), axis x when
-``(k + c) % 5 == 4`` (else z), nut direction (``d a / d p``; -1 is the Hembrug z axis,
+slide / both) or ``k % 2`` (outside: encoder head / motor mount; rocking: near 800 Hz /
+200-900 Hz; fixed-fixed: far bearing softer / stiffer than the near one), axis x when
+``(k + c) % 5 == 4`` (else z; the new classes fixed-fixed and rocking: x when ``k % 3
+== 1``), measurement lab-style (time-domain H1, :func:`.measure.lab_h1`) for every case
+of the new classes and when ``(k + c) % 3 == 1`` for the others (else the
+frequency-domain H1 noise model, :func:`.measure.h1`), nut direction (``d a / d p``; -1 is the Hembrug z axis,
 diagnose's default) -1 when ``k % 4`` is 0 or 3, else +1 (both directions with both
 structures and within each damping-form pair), nominal values spread by ``spread`` (a
 "robust" case) when ``(k + 2 c) % P == P - 1`` with ``P = round(1 / robust_share)``.
@@ -38,9 +42,19 @@ Ranges (real-machine ranges, sources in brackets):
 * delay: 0.1-1 ms on the linear encoder, the motor encoder, or both.
 * friction: motor side 1e4-2e5 N s/m (translational; 0.009-0.18 N m s/rad at the 6 mm
   lead), slide 5e3-1e5 N s/m, log-uniform.
-* outside: encoder head 300-1500 Hz, participation 0.1-0.4; guideway rocking 200-900 Hz,
-  gyration radius 0.15-0.3 m, nut / encoder / tool offsets 3-10 / 5-20 / 10-35 cm;
-  motor mount 250-1200 Hz, housing 10-40 x the drive's rotary inertia; damping 1.5-5 %.
+* outside: encoder head 300-1500 Hz, participation 0.1-0.4; motor mount 250-1200 Hz,
+  housing 10-40 x the drive's rotary inertia; damping 1.5-5 %.
+* rocking (the slide pitching on its guideways, library ``rocking.pitch.v1``): pitch
+  frequency 700-900 Hz (half the cases: the issue's rigid-body mode near 800 Hz) or
+  200-900 Hz, gyration radius 0.15-0.3 m, nut / scale / tool offsets from the centre of
+  mass 3-10 / 5-20 / 10-35 cm of either sign, damping 1.5-5 %; always measured at the
+  linear scale and at the tool.
+* fixed-fixed (a second thrust bearing at the far end; the design file says
+  fixed-supported; library: ``axial_stiffness.nut_position.v1`` with ``settings.supports
+  = "fixed-fixed"``): far bearing + side plate 0.3-1 or 1-3 x the near one
+  (log-uniform), the bearings the design's screw length apart, the nut at 5-95 % of it
+  over the whole travel in either direction; the chain stiffness changing by >= 4 %
+  over the measured positions (the axial mode moves >= 2 %).
 
 Every hidden effect must be measurable: somewhere in the planned FRFs it changes the
 response by at least 10 % (log magnitude or phase); a draw that is not is redrawn.
@@ -67,7 +81,21 @@ CLASSES: dict[str, tuple[str, ...]] = {
     "outside": (),
     "torsion+nut_span": ("torsion.coupled_screw.v1", "axial_stiffness.nut_position.v1"),
     "delay+tool": ("sensors.delay.v1", "tool_structure.tool_mode.v1"),
+    "fixed_fixed": ("axial_stiffness.nut_position.v1",),
+    "rocking": ("rocking.pitch.v1",),
 }
+
+#: classes added with the fixed-fixed screw and the rocking slide (their own axis and
+#: measurement stratification, module docstring); the index of a class in CLASSES seeds
+#: its cases, so new classes are appended
+NEW_CLASSES = ("fixed_fixed", "rocking")
+
+#: label -> the candidate ``settings`` a right diagnosis reports (when it reports any)
+SETTINGS: dict[str, dict[str, str]] = {"fixed_fixed": {"supports": "fixed-fixed"}}
+
+#: how a case's FRFs are estimated (:mod:`.measure`): the frequency-domain H1 noise model,
+#: or a lab-style time-domain H1 (periodic random excitation, Welch, coherence)
+MEASUREMENTS = ("h1", "lab")
 
 #: FRF sets a test lab might take (kinds of :data:`truth.KINDS`); a class adds what it needs
 TEMPLATES = (
@@ -83,14 +111,24 @@ TEMPLATES = (
 
 DELAY_PATHS = ("position", "speed", "both")
 FRICTION_SIDES = ("motor", "slide", "both")
+#: sub-types of the outside class (physics no library effect has)
+OUTSIDE_SUBTYPES = tr.OUTSIDE_KINDS
+#: the rocking class: a pitch mode near 800 Hz (700-900 Hz, the issue's case), or 200-900 Hz
+ROCKING_BANDS = ("near_800", "wide")
+#: the fixed-fixed class: far bearing 0.3-1 x or 1-3 x the near one (log-uniform)
+FAR_BEARINGS = ("softer", "stiffer")
 
 
 @dataclass(frozen=True)
 class Case:
     """One planned measurement of one truth.
 
-    ``grid`` is ``{"spacing": "log" | "linear", "points", "fmin", "fmax"}`` [Hz];
-    ``noise`` ``{"sigma", "floor", "averages"}`` (:func:`.measure.h1`).
+    ``grid`` is ``{"spacing": "log" | "linear", "points", "fmin", "fmax"}`` [Hz], or
+    for a lab-style case ``{"spacing": "lines", "lines", "fmin", "fmax"}`` (an
+    analyser's ``lines`` lines of ``fmax / lines`` up to ``fmax``, those from ``fmin``
+    written); ``noise`` ``{"sigma", "floor", "averages"}`` (:func:`.measure.h1`), for
+    a lab-style case ``{"input", "floor", "encoder_floor", "averages"}`` (per record,
+    :func:`.measure.lab_h1`); ``measurement`` one of :data:`MEASUREMENTS`.
     """
 
     id: str
@@ -106,14 +144,25 @@ class Case:
     nominal_spread: float = 0.0
     subtype: str = ""
     expected: tuple[str, ...] = field(default=())
+    measurement: str = "h1"
+    speed: bool = False
 
     @property
     def axis(self) -> str:
         return self.truth.design.name
 
     @property
+    def settings(self) -> dict[str, str]:
+        """The candidate settings a right diagnosis reports (:data:`SETTINGS`)."""
+        return dict(SETTINGS.get(self.label, {}))
+
+    @property
     def frequency(self) -> np.ndarray:
         g = self.grid
+        if g["spacing"] == "lines":
+            df = g["fmax"] / g["lines"]
+            k0 = max(1, math.ceil(g["fmin"] / df - 1e-9))
+            return np.arange(k0, g["lines"] + 1) * df
         if g["spacing"] == "log":
             return np.geomspace(g["fmin"], g["fmax"], g["points"])
         return np.linspace(g["fmin"], g["fmax"], g["points"])
@@ -124,6 +173,13 @@ class Case:
 
     def outside_frequency(self) -> float | None:
         return self.truth.outside_frequency(self.mid_position)
+
+    def rocking_frequency(self) -> float | None:
+        return self.truth.rocking_frequency(self.mid_position)
+
+    @property
+    def frf_count(self) -> int:
+        return len(self.positions) * len(self.kinds)
 
 
 def plan(
@@ -169,6 +225,26 @@ def plan(
     ]
 
 
+#: the speed benchmark (tests/benchmarks/diagnose_campaign.py --speed): generator
+#: :func:`speed_plan`, seed 0, 12 sets of 12 FRFs
+SPEED_SEED = 0
+SPEED_SETS = 12
+
+
+def speed_plan(n: int = SPEED_SETS, seed: int = SPEED_SEED, *, classes=None) -> list[Case]:
+    """``n`` sets of 12 FRFs (3 positions x the 4 kinds) cycling through ``classes``
+    (default all of :data:`CLASSES`), at the design's nominal values
+    (:func:`make_case` with ``speed=True``, ``robust_share=0``)."""
+    names = list(CLASSES) if classes is None else list(classes)
+    unknown = [c for c in names if c not in CLASSES]
+    if unknown:
+        raise ValueError(f"unknown class {unknown[0]!r}; expected one of {list(CLASSES)}")
+    return [
+        make_case(names[i % len(names)], i // len(names), seed, robust_share=0.0, speed=True)
+        for i in range(n)
+    ]
+
+
 def make_case(
     label: str,
     k: int,
@@ -177,13 +253,21 @@ def make_case(
     robust_share: float = 0.2,
     spread: float = 0.03,
     nominal_spread: float = 0.0,
+    speed: bool = False,
 ) -> Case:
-    """Case ``k`` of class ``label`` (module docstring)."""
+    """Case ``k`` of class ``label`` (module docstring).
+
+    ``speed``: a set of the speed benchmark (:func:`speed_plan`): 3 positions x the 4
+    FRF kinds = 12 FRFs, drawn from its own stream ``[seed, c, k, 9]``, id
+    ``speed-<label>-<k>``.
+    """
     c = list(CLASSES).index(label)
-    rng = np.random.default_rng([seed, c, k])
+    rng = np.random.default_rng([seed, c, k, 9] if speed else [seed, c, k])
     structure = tr.STRUCTURES[(k + c) % 2]
     damping = tr.DAMPING_FORMS[(k // 2 + c) % 4]
-    axis = "x" if (k + c) % 5 == 4 else "z"
+    new = label in NEW_CLASSES
+    axis = "x" if ((k % 3 == 1) if new else ((k + c) % 5 == 4)) else "z"
+    measurement = "lab" if new or (k + c) % 3 == 1 else "h1"
     sub = k % 3
     period = max(1, round(1 / robust_share)) if robust_share > 0 else 0
     robust = bool(period) and (k + 2 * c) % period == period - 1
@@ -191,20 +275,34 @@ def make_case(
     d = AXES[axis].spread(rng, level)
     parts = set(label.split("+"))
     grid = _grid(rng, friction="friction" in parts)
-    positions = _positions(rng, d)
+    positions = _positions(rng, d, n=3 if speed else None)
     noise = {
         "sigma": float(rng.uniform(0.01, 0.05)),
         "floor": float(rng.uniform(0.01, 0.06)),
         "averages": int(rng.integers(20, 101)),
     }
+    if measurement == "lab":  # its own stream: the other draws stay as they were
+        lab = np.random.default_rng([seed, c, k, 2])
+        lines = 1600 if "friction" in parts else 800
+        grid = {"spacing": "lines", "lines": lines, "fmin": grid["fmin"], "fmax": grid["fmax"]}
+        noise = {  # per record (block): the average of n_d blocks is sqrt(n_d) cleaner
+            "input": float(lab.uniform(0.02, 0.1)),
+            "floor": float(lab.uniform(0.05, 0.2)),
+            "encoder_floor": float(lab.uniform(0.01, 0.05)),
+            "averages": noise["averages"],
+        }
     subtype = ""
     if "delay" in parts:
         subtype = DELAY_PATHS[sub]
     elif "friction" in parts:
         subtype = FRICTION_SIDES[sub]
     elif "outside" in parts:
-        subtype = tr.OUTSIDE_KINDS[sub]
-    kinds = _kinds(rng, parts, subtype)
+        subtype = OUTSIDE_SUBTYPES[k % len(OUTSIDE_SUBTYPES)]
+    elif "rocking" in parts:
+        subtype = ROCKING_BANDS[k % 2]
+    elif "fixed_fixed" in parts:
+        subtype = FAR_BEARINGS[k % 2]
+    kinds = tuple(tr.KINDS) if speed else _kinds(rng, parts, subtype)
     base = tr.Truth(
         d,
         structure=structure,
@@ -213,7 +311,7 @@ def make_case(
         screw_mass_share=float(rng.uniform(0.2, 0.45)),
     )
     case = Case(
-        id=f"{label}-{k:03d}",
+        id=f"speed-{label}-{k:03d}" if speed else f"{label}-{k:03d}",
         label=label,
         index=k,
         seed=seed,
@@ -226,6 +324,8 @@ def make_case(
         nominal_spread=level,
         subtype=subtype,
         expected=CLASSES[label],
+        measurement=measurement,
+        speed=speed,
     )
     for _ in range(200):
         t = _hidden(rng, base, parts, subtype, case)
@@ -245,11 +345,11 @@ def _grid(rng, *, friction: bool) -> dict:
     }
 
 
-def _positions(rng, d: AxisDesign) -> tuple[float, ...]:
+def _positions(rng, d: AxisDesign, n: int | None = None) -> tuple[float, ...]:
     lo, hi = d.travel
     span = hi - lo
     grid = np.arange(lo + 0.04 * span, hi - 0.04 * span + 1e-9, 0.001)
-    n = int(rng.integers(2, 5))
+    n = int(rng.integers(2, 5)) if n is None else n
     for _ in range(1000):
         p = np.sort(rng.choice(grid, n, replace=False))
         if np.diff(p).min() >= 0.12 * span and p[-1] - p[0] >= 0.4 * span:
@@ -271,8 +371,9 @@ def _kinds(rng, parts: set, subtype: str) -> tuple[str, ...]:
         need.append(("speed",))
     if subtype == "encoder_head":
         need.append(("slide_angle", "slide_torque"))
-    elif subtype == "rocking":
-        need.append(("slide_angle", "slide_torque", "tool"))
+    elif "rocking" in parts:  # seen at the linear scale and at the tool
+        need.append(("slide_angle", "slide_torque"))
+        need.append(("tool",))
     elif subtype == "motor_mount":
         need.append(("speed", "slide_angle"))
     for options in need:
@@ -355,25 +456,43 @@ def _hidden(rng, base: tr.Truth, parts: set, subtype: str, case: Case) -> tr.Tru
                 motor_at=str(rng.choice(("rotor", "screw"))),
             ),
         )
+    if "fixed_fixed" in parts:
+        direction = _direction(case.index)
+        length = d.length  # bearing to bearing: the design's screw
+        if direction < 0:
+            a0 = float(rng.uniform(hi + 0.05 * length, 0.95 * length))
+        else:
+            a0 = float(rng.uniform(0.05 * length, 0.95 * length - hi))
+        lo_r, hi_r = (0.3, 1.0) if subtype == "softer" else (1.0, 3.0)
+        ratio = math.exp(rng.uniform(math.log(lo_r), math.log(hi_r)))
+        ff = tr.FixedFixed(ratio * d.bearing_support, a0, direction)
+        t = replace(t, fixed_fixed=ff)
+        ks = [t.chain_stiffness(p) for p in case.positions]
+        if max(ks) / min(ks) < 1.04:  # the mode moves >= 2 % over the measured positions
+            return None
+    if "rocking" in parts:
+        sign = lambda: float(rng.choice((-1.0, 1.0)))  # noqa: E731
+        lo_f = 700.0 if subtype == "near_800" else 200.0
+        r = tr.Rocking(
+            float(rng.uniform(lo_f, 900.0)),
+            float(rng.uniform(0.015, 0.05)),
+            gyration_radius=float(rng.uniform(0.15, 0.3)),
+            nut_offset=sign() * float(rng.uniform(0.03, 0.1)),
+            encoder_offset=sign() * float(rng.uniform(0.05, 0.2)),
+            tool_offset=sign() * float(rng.uniform(0.1, 0.35)),
+        )
+        t = replace(t, rocking=r)
+        fr = t.rocking_frequency(case.mid_position)
+        if not 1.5 * fmin < fr < 0.8 * fmax:
+            return None
     if "outside" in parts:
         zeta = float(rng.uniform(0.015, 0.05))
-        sign = lambda: float(rng.choice((-1.0, 1.0)))  # noqa: E731
         if subtype == "encoder_head":
             o = tr.Outside(
                 "encoder_head",
                 float(rng.uniform(300.0, 1500.0)),
                 zeta,
                 participation=float(rng.uniform(0.1, 0.4)),
-            )
-        elif subtype == "rocking":
-            o = tr.Outside(
-                "rocking",
-                float(rng.uniform(200.0, 900.0)),
-                zeta,
-                gyration_radius=float(rng.uniform(0.15, 0.3)),
-                nut_offset=sign() * float(rng.uniform(0.03, 0.1)),
-                encoder_offset=sign() * float(rng.uniform(0.05, 0.2)),
-                tool_offset=sign() * float(rng.uniform(0.1, 0.35)),
             )
         else:
             o = tr.Outside(
@@ -402,6 +521,8 @@ PART_FIELDS = {
     "tool": ("tool",),
     "friction": ("friction",),
     "outside": ("outside",),
+    "fixed_fixed": ("fixed_fixed",),
+    "rocking": ("rocking",),
 }
 
 

@@ -15,6 +15,29 @@ A floor relative to the local level rather than to one number per FRF keeps the
 steeply falling position FRFs (80 dB per decade above the axial mode) measurable where
 a real test would make them so (by its excitation level and sensor choice).
 
+Lab-style time-domain H1 (:func:`lab_h1`, the cases whose ``measurement`` is ``"lab"``).
+What a test lab's analyser does, on time signals: periodic random excitation of the
+motor torque (each of ``n_d`` blocks one period of a new random signal, flat over the
+analyser's lines up to ``fmax``, the structure in steady state: its response is the
+circular convolution of the torque with the truth's impulse response, computed as
+``irfft(H X)``), every channel recorded with its own noise, and Welch-averaged H1 =
+Pxy / Pxx with the coherence |Pxy|^2 / (Pxx Pyy) from ``scipy.signal.csd / welch /
+coherence`` (rectangular window over one period: periodic excitation has no leakage, as
+an analyser's periodic-random mode). Channels, all taken at once per position: the
+measured torque (motor current x torque constant; white noise ``input``, 2-10 % of its
+per-line level in each record -- input noise biases H1 low by ``1 / (1 + input^2)``),
+the motor encoder's angle and speed, the linear scale and the tool accelerometer, each
+with an output noise whose spectrum is ``floor`` (5-20 %; the encoder:
+``encoder_floor``, 1-5 %) times the channel's 1/3-octave level (:func:`envelope`, as
+above) in each record. The levels are per record (a signal-to-noise ratio of 14-26 dB
+per line and record on the scale and the tool, 20-34 dB on the torque); the average of
+``n_d`` = 20-100 records is ``sqrt(n_d)`` cleaner: 0.5-3 % errors away from
+anti-resonances, as the frequency-domain model's ``sigma``. The
+``slide_angle`` FRF is the H1 from the encoder-angle channel to the scale channel, so
+the encoder's noise is its input noise. The lines written are those of ``fmax /
+lines`` from ``fmin`` to ``fmax`` (800 lines, 1600 for the friction classes, whose
+corner lies at 5-10 Hz).
+
 Files (:func:`write_case`): one CSV per FRF (``frequency_hz, real, imag, coherence``),
 ``manifest.yaml`` in the schema of ``slides schema measurements`` (the machine is the
 repository's configs/hembrug100.yaml by absolute path) and ``truth.json`` (class,
@@ -25,9 +48,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
+import scipy.signal as ss
 
 from . import truth as tr
 from .cases import CLASSES, Case
@@ -83,6 +108,109 @@ def h1(frequency, h_true, rng: np.random.Generator, *, sigma: float, floor: floa
     return sxy / sxx, np.abs(sxy) ** 2 / (sxx * syy)
 
 
+#: lab channels: which sensor each FRF kind reads as (input, output)
+LAB_PAIRS = {
+    "speed": ("torque", "speed"),
+    "slide_angle": ("angle", "scale"),
+    "slide_torque": ("torque", "scale"),
+    "tool": ("torque", "tool"),
+}
+
+
+def lab_channels(sensors: dict[str, np.ndarray], frequency) -> dict[str, np.ndarray]:
+    """Per motor torque, what each lab channel records (``torque`` 1; ``angle`` the motor
+    encoder, ``speed`` its derivative, ``scale`` the linear encoder, ``tool`` the tool
+    acceleration) from :meth:`.truth.Truth.sensors`."""
+    s = 2j * np.pi * np.asarray(frequency, float)
+    return {
+        "torque": np.ones(s.size, complex),
+        "angle": sensors["angle"],
+        "speed": s * sensors["angle"],
+        "scale": sensors["slide"],
+        "tool": s**2 * sensors["tool"],
+    }
+
+
+def lab_h1(
+    frequency,
+    channels: dict[str, np.ndarray],
+    pairs: dict[str, tuple[str, str]],
+    rng: np.random.Generator,
+    *,
+    noise: dict[str, float],
+    averages: int,
+    fmax: float,
+    lines: int,
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Lab-style time-domain H1 and coherence of ``pairs`` (module docstring).
+
+    Parameters
+    ----------
+    frequency : array_like
+        The analyser lines to return, multiples of ``fmax / lines`` [Hz] (increasing).
+    channels : dict
+        Channel name -> its response per unit excitation on ``frequency`` (``torque``
+        is the excitation itself, 1).
+    pairs : dict
+        Result name -> (input channel, output channel).
+    rng : numpy.random.Generator
+    noise : dict
+        Channel name -> noise level: for ``torque`` white at that share of its per-line
+        level, for the others that share of the channel's :func:`envelope` [-].
+    averages : int
+        Number of blocks (periods) averaged, ``n_d`` (>= 2).
+    fmax, lines : float, int
+        The analyser's band [Hz] and lines (resolution ``fmax / lines``).
+
+    Returns
+    -------
+    dict
+        Result name -> (H1 on ``frequency``, coherence on ``frequency``).
+    """
+    f = np.asarray(frequency, float)
+    df = fmax / lines
+    k = np.rint(f / df).astype(int)
+    if np.any(np.abs(k * df - f) > 1e-6 * df) or k.min() < 1 or k.max() > lines:
+        raise ValueError("frequency must be analyser lines k * fmax / lines, 1 <= k <= lines")
+    nperseg = 1 << int(math.ceil(math.log2(2.56 * lines)))  # the analyser's 2.56 x band
+    fs = nperseg * df
+    nd = int(averages)
+    nl = nperseg // 2 + 1
+
+    def spectrum(values):  # lines k of a one-period block, zero elsewhere
+        out = np.zeros(nl, complex)
+        out[k] = values
+        return out
+
+    def gauss(n):
+        return (rng.standard_normal(n) + 1j * rng.standard_normal(n)) / math.sqrt(2)
+
+    used = sorted({c for pair in pairs.values() for c in pair})
+    level = {
+        c: noise.get(c, 0.0) * (1.0 if c == "torque" else envelope(f, channels[c])) for c in used
+    }
+    records = {c: np.empty(nd * nperseg) for c in used}
+    for b in range(nd):
+        x = gauss(k.size)  # periodic random: a new random period per block
+        for c in used:
+            clean = x * channels[c]  # steady state: circular convolution, H X per line
+            if c == "torque":  # white over the whole band up to fs / 2
+                n = level[c] * gauss(nl)
+                n[0] = n[0].real
+                y = np.fft.irfft(spectrum(clean) + n, nperseg)
+            else:
+                y = np.fft.irfft(spectrum(clean + level[c] * gauss(k.size)), nperseg)
+            records[c][b * nperseg : (b + 1) * nperseg] = y
+    opts = dict(fs=fs, window="boxcar", nperseg=nperseg, noverlap=0, detrend=False)
+    out = {}
+    for name, (ci, co) in pairs.items():
+        _, pxx = ss.welch(records[ci], **opts)
+        _, pxy = ss.csd(records[ci], records[co], **opts)
+        _, coh = ss.coherence(records[ci], records[co], **opts)
+        out[name] = (pxy[k] / pxx[k], np.clip(coh[k], 0.0, 1.0))
+    return out
+
+
 def frf_id(case: Case, kind: str, i: int) -> str:
     return f"{case.axis}_{kind}_{i}"
 
@@ -92,12 +220,31 @@ def write_case(case: Case, folder, *, design: Path = DESIGN_FILE) -> Path:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     f = case.frequency
-    rng = np.random.default_rng([case.seed, list(CLASSES).index(case.label), case.index, 1])
+    c = list(CLASSES).index(case.label)
+    lab = case.measurement == "lab"
+    stream = (3 if lab else 1) + (10 if case.speed else 0)  # the speed sets: their own noise
+    rng = np.random.default_rng([case.seed, c, case.index, stream])
     entries = []
     for i, p in enumerate(case.positions):
-        frfs = case.truth.frfs(p, f)
+        if lab:
+            nz = case.noise
+            noise = {"torque": nz["input"], "angle": nz["encoder_floor"],
+                     "speed": nz["encoder_floor"], "scale": nz["floor"], "tool": nz["floor"]}  # fmt: skip
+            measured = lab_h1(
+                f,
+                lab_channels(case.truth.sensors(p, f), f),
+                {kind: LAB_PAIRS[kind] for kind in case.kinds},
+                rng,
+                noise=noise,
+                averages=nz["averages"],
+                fmax=case.grid["fmax"],
+                lines=case.grid["lines"],
+            )
+        else:
+            frfs = case.truth.frfs(p, f)
+            measured = {kind: h1(f, frfs[kind], rng, **case.noise) for kind in case.kinds}
         for kind in case.kinds:
-            h, coh = h1(f, frfs[kind], rng, **case.noise)
+            h, coh = measured[kind]
             name = f"{kind}_{i}.csv"
             data = np.column_stack([f, h.real, h.imag, coh])
             np.savetxt(
@@ -151,6 +298,9 @@ def truth_record(case: Case) -> dict:
         "class": case.label,
         "expected": list(case.expected),
         "subtype": case.subtype,
+        "settings": case.settings,
+        "measurement": case.measurement,
+        "frfs": case.frf_count,
         "axis": case.axis,
         "structure": t.structure,
         "damping": t.damping,
@@ -162,6 +312,7 @@ def truth_record(case: Case) -> dict:
         "grid": case.grid,
         "noise": case.noise,
         "outside_frequency": case.outside_frequency(),
+        "rocking_frequency": case.rocking_frequency(),
         "torsional_frequency": t.torsional_frequency(mid),
         "axial_frequency": {f"{p:g}": t.group_frequency("axial", p) for p in case.positions},
         "parameters": params,

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 import yaml
 
 HERE = Path(__file__).resolve().parent
@@ -182,6 +183,81 @@ def test_viscous_friction_flattens_the_motor_frf_at_low_frequency():
     assert np.all(np.abs(motor) < np.abs(plain))
 
 
+def _hand_fixed_fixed(d, a, length, k_far):
+    """The two-mass estimate (eq. 1.33) of a fixed-fixed screw, by hand: the near bearing in
+    series with EA / a and the far one with EA / (L - a), the two in parallel, then the nut."""
+    k1 = 1 / (1 / d.bearing_support + a / (d.youngs_modulus * d.root_area))
+    k2 = 1 / (1 / k_far + (length - a) / (d.youngs_modulus * d.root_area))
+    k = 1 / (1 / (k1 + k2) + 1 / d.nut_stiffness)
+    return math.sqrt(k * (d.m1 + d.m2) / (d.m1 * d.m2)) / (2 * math.pi)
+
+
+@pytest.mark.parametrize("axis", ["z", "x"])
+@pytest.mark.parametrize(("structure", "elements"), [("lumped", 40), ("distributed", 40),
+                                                     ("distributed", 120)])  # fmt: skip
+@pytest.mark.parametrize("far", [0.3, 3.0])
+def test_fixed_fixed_axial_mode_is_the_two_spans_in_parallel(axis, structure, elements, far):
+    """The axial mode against the hand formula at three positions. Lumped: the screw's
+    axial DOF (2e-3 of rho A L) is the only difference, < 1e-5. Distributed: the nut is
+    linearly interpolated inside an element, which leaves out at most the compliance
+    xi (1 - xi) h / EA <= h / (4 EA) between the element's nodes, so the mode is high
+    by at most k h / (8 EA) (k the chain stiffness) -- and not below the formula."""
+    d = design.AXES[axis]
+    ff = tr.FixedFixed(far * d.bearing_support, 0.6 if axis == "z" else 0.25, -1)
+    t = tr.Truth(d, structure=structure, axial_elements=elements, fixed_fixed=ff)
+    f = []
+    for p in np.linspace(*d.travel, 3):
+        ref = _hand_fixed_fixed(d, t.axial_nut(p), t.length, ff.far_support)
+        f.append(t.group_frequency("axial", p))
+        err = f[-1] / ref - 1
+        if structure == "lumped":
+            assert abs(err) < 1e-5
+        else:
+            bound = (
+                t.chain_stiffness(p) * t.length / elements / (8 * d.youngs_modulus * d.root_area)
+            )
+            assert -1e-5 < err <= bound
+    # the mode moves with the slide (the spans change), and the design's fixed-supported
+    # screw is the limit of a far bearing of no stiffness
+    assert max(f) / min(f) > 1.02
+    loose = replace(t, fixed_fixed=replace(ff, far_support=1e-3))
+    span = replace(t, fixed_fixed=None, nut_span=tr.NutSpan(ff.span_at_zero, ff.direction))
+    np.testing.assert_allclose(
+        loose.receptances(0.13, F)["slide"], span.receptances(0.13, F)["slide"], rtol=1e-6
+    )
+
+
+@pytest.mark.parametrize("structure", tr.STRUCTURES)
+def test_rocking_mode_is_the_hand_model_of_a_pitching_slide(structure):
+    """Rigid-body pitch of the slide (inertia m rho^2 on the guideways' stiffness), the nut
+    acting e_nut below the centre of mass: the hand model (rotor mass m1 -- chain spring
+    k -- the slide's two DOFs x, psi, the spring on x + e_nut psi) gives the coupled mode
+    within 1e-4 (lumped: 1e-5; distributed: the 60-element screw's interpolation)."""
+    d = design.Z
+    e_nut = -0.06
+    r = tr.Rocking(800.0, 0.03, gyration_radius=0.2, nut_offset=e_nut, encoder_offset=0.1,
+                   tool_offset=0.25)  # fmt: skip
+    t = tr.Truth(d, structure=structure, axial_elements=60, rocking=r)
+    ip = d.m2 * 0.2**2
+    m = np.diag([d.m1, d.m2, ip])
+    b = np.array([1.0, -1.0, -e_nut])
+    k = d.chain() * np.outer(b, b)
+    k[2, 2] += ip * (2 * np.pi * 800.0) ** 2
+    f_hand = np.sqrt(np.clip(sla.eigh(k, m, eigvals_only=True), 0, None)) / (2 * np.pi)
+    assert t.rocking_frequency(0.2) == pytest.approx(
+        f_hand[2], rel=1e-5 if structure == "lumped" else 1e-4
+    )
+    # seen at the scale and the tool; a drive line through the centre of mass does not
+    # excite it at all
+    plain = t.without("rocking").frfs(0.2, F)
+    on = t.frfs(0.2, F)
+    for kind in ("slide_torque", "tool"):
+        assert np.abs(np.log(on[kind] / plain[kind])).max() > 0.5
+    central = replace(t, rocking=replace(r, nut_offset=0.0)).frfs(0.2, F)
+    for kind in central:
+        np.testing.assert_allclose(central[kind], plain[kind], rtol=1e-9)
+
+
 # --------------------------------------------------------------------------- noise
 def test_noise_matches_its_nominal_sigma_and_the_coherence_agrees():
     rng = np.random.default_rng(1)
@@ -224,10 +300,65 @@ def test_noise_floor_raises_the_error_at_anti_resonances():
     assert coh[dip].mean() < coh[far].mean()
 
 
+def _lines(fmax=2000.0, lines=800, fmin=10.0):
+    df = fmax / lines
+    return np.arange(math.ceil(fmin / df), lines + 1) * df
+
+
+def _two_mass(f):
+    """A smooth two-mass position FRF (resonance 150 Hz, 3 %) [m/N]."""
+    s = 2j * np.pi * f
+    w = 2 * np.pi * 150.0
+    return (2 * 0.03 * w * s + w**2) / (s**2 * (s**2 + 2 * 0.03 * w * s + w**2)) / 350.0
+
+
+def test_lab_h1_is_the_frf_with_coherence_one_without_noise():
+    f = _lines()
+    h = _two_mass(f)
+    out = measure.lab_h1(f, {"torque": np.ones_like(h), "scale": h}, {"x": ("torque", "scale")},
+                         np.random.default_rng(0), noise={}, averages=3, fmax=2000.0, lines=800)  # fmt: skip
+    est, coh = out["x"]
+    np.testing.assert_allclose(est, h, rtol=1e-9)  # periodic excitation: no leakage
+    np.testing.assert_allclose(coh, 1.0, atol=1e-9)
+    with pytest.raises(ValueError, match="analyser lines"):
+        measure.lab_h1(f + 0.1, {"torque": np.ones_like(h), "scale": h},
+                       {"x": ("torque", "scale")}, np.random.default_rng(0), noise={},
+                       averages=3, fmax=2000.0, lines=800)  # fmt: skip
+
+
+def test_lab_h1_converges_as_averages_grow_with_the_textbook_bias_and_coherence():
+    """Input noise n_x and output noise n_y (relative to their signals per record): H1's
+    relative error has the variance (n_x^2 + n_y^2) / n_d (so it falls as 1 / sqrt(n_d)),
+    the bias -n_x^2 / (1 + n_x^2) (H1 is biased low by input noise) and the coherence
+    1 / ((1 + n_x^2)(1 + n_y^2)) (Bendat & Piersol, Random Data, 4th ed., §9.1-9.2)."""
+    f = _lines(lines=1600, fmin=5.0)
+    h = np.exp(-2j * np.pi * f * 1e-4) / (1 + f / 300.0)  # smooth: the envelope is |H|
+    nx, floor = 0.2, 0.1
+    ny = floor * measure.envelope(f, h) / np.abs(h)
+    chans = {"torque": np.ones_like(h), "y": h}
+    rms = {}
+    for nd in (8, 128):
+        est, coh = measure.lab_h1(f, chans, {"y": ("torque", "y")}, np.random.default_rng(nd),
+                                  noise={"torque": nx, "y": floor}, averages=nd, fmax=2000.0,
+                                  lines=1600)["y"]  # fmt: skip
+        e = est / h - 1
+        bias = -(nx**2) / (1 + nx**2)
+        rms[nd] = np.sqrt(np.mean(np.abs(e - bias) ** 2 / ((nx**2 + ny**2) / nd)))
+        if nd == 128:
+            assert np.mean(e.real) == pytest.approx(bias, abs=0.004)
+            expected = 1 / ((1 + nx**2) * (1 + ny**2))
+            assert np.median(coh / expected) == pytest.approx(1.0, abs=0.01)
+    # the error per line falls as 1 / sqrt(n_d): the normalised RMS stays ~1 (1600 lines:
+    # +/- 2 % sampling; n_d = 8 a few % above, the finite-average excess of 1 / sum |X|^2)
+    assert rms[128] == pytest.approx(1.0, abs=0.05)
+    assert rms[8] == pytest.approx(1.0, abs=0.15)
+
+
 # --------------------------------------------------------------------------- plan and files
 @pytest.fixture(scope="module")
 def plan18():
-    return cases.plan(18, seed=0)
+    """Two cases of every class (the name is from the nine-class plan)."""
+    return cases.plan(2 * len(cases.CLASSES), seed=0)
 
 
 def test_plan_is_deterministic_nested_and_balanced(plan18):
@@ -243,9 +374,32 @@ def test_plan_is_deterministic_nested_and_balanced(plan18):
     assert cases.make_case("torsion", 0, seed=1).truth != again[1].truth
     spans = [c.truth.nut_span.direction for c in plan18 if c.truth.nut_span is not None]
     assert sorted(spans) == [-1, -1, 1, 1]  # nut_span-000/001, torsion+nut_span-000/001
-    third = cases.make_case("outside", 2, seed=0)  # sub-types cycle with the index
-    kinds = {c.subtype for c in plan18 if c.label == "outside"} | {third.subtype}
-    assert kinds == set(tr.OUTSIDE_KINDS)
+    kinds = {c.subtype for c in plan18 if c.label == "outside"}  # sub-types cycle with k
+    assert kinds == set(cases.OUTSIDE_SUBTYPES)
+    assert {c.subtype for c in plan18 if c.label == "rocking"} == set(cases.ROCKING_BANDS)
+    assert {c.subtype for c in plan18 if c.label == "fixed_fixed"} == set(cases.FAR_BEARINGS)
+    # the new classes are all lab-style and on both axes; the old ones partly lab-style
+    new = [c for c in plan18 if c.label in cases.NEW_CLASSES]
+    assert {c.measurement for c in new} == {"lab"} and {c.axis for c in new} == {"x", "z"}
+    assert {c.measurement for c in plan18 if c.label not in cases.NEW_CLASSES} == {"h1", "lab"}
+
+
+def test_plan_and_files_are_deterministic(tmp_path):
+    a, b = cases.make_case("rocking", 1, seed=0), cases.make_case("rocking", 1, seed=0)
+    assert a == b and a.measurement == "lab"
+    for name, c in (("one", a), ("two", b)):
+        measure.write_case(c, tmp_path / name)
+    for f in sorted((tmp_path / "one").iterdir()):
+        assert f.read_bytes() == (tmp_path / "two" / f.name).read_bytes(), f.name
+
+
+def test_speed_plan_makes_12_frf_sets_of_every_class():
+    sets = cases.speed_plan(12, seed=0)
+    assert len(sets) == 12 and all(c.frf_count == 12 for c in sets)
+    assert {c.label for c in sets} == set(cases.CLASSES)
+    assert all(c.id.startswith("speed-") and not c.robust for c in sets)
+    assert sets[3] == cases.speed_plan(4, seed=0)[3]  # nested, deterministic
+    assert sets[3].truth != cases.make_case(sets[3].label, 0, seed=0).truth  # own stream
 
 
 def test_planned_effects_are_visible_and_within_their_ranges(plan18):
@@ -265,6 +419,20 @@ def test_planned_effects_are_visible_and_within_their_ranges(plan18):
             assert t.outside.kind == c.subtype
             fo = c.outside_frequency()
             assert 1.5 * c.grid["fmin"] < fo < 0.8 * c.grid["fmax"]
+        if c.label == "rocking":
+            r = t.rocking
+            lo = 700.0 if c.subtype == "near_800" else 200.0
+            assert lo <= r.frequency <= 900 and 0.15 <= r.gyration_radius <= 0.3
+            assert 0.03 <= abs(r.nut_offset) <= 0.1 and 0.05 <= abs(r.encoder_offset) <= 0.2
+            assert 0.1 <= abs(r.tool_offset) <= 0.35
+            assert "tool" in c.kinds and {"slide_angle", "slide_torque"} & set(c.kinds)
+        if c.label == "fixed_fixed":
+            ff = t.fixed_fixed
+            ratio = ff.far_support / t.design.bearing_support
+            assert (0.3 <= ratio <= 1.0) if c.subtype == "softer" else (1.0 <= ratio <= 3.0)
+            f = [t.group_frequency("axial", p) for p in c.positions]
+            assert max(f) / min(f) > 1.015  # the mode moves (chain >= 4 %)
+            assert c.settings == {"supports": "fixed-fixed"}
         for p in c.positions:
             assert 0 < t.axial_nut(p) <= t.length
 
@@ -279,7 +447,7 @@ def test_write_case_makes_a_manifest_the_csvs_and_the_truth(tmp_path):
     assert len(m["frfs"]) == len(c.positions) * len(c.kinds)
     for entry in m["frfs"]:
         data = np.loadtxt(manifest.parent / entry["file"], delimiter=",", skiprows=1)
-        assert data.shape == (c.grid["points"], 4)
+        assert data.shape == (c.frequency.size, 4)
         assert np.all(np.diff(data[:, 0]) > 0)
         assert np.all((data[:, 3] > 0) & (data[:, 3] <= 1))
         assert entry["axis"] == c.axis
@@ -332,6 +500,47 @@ def test_verdict_scores_the_goal_criteria():
     assert v["error_halved"]  # 10 dB before round 1, 0.5 dB after round 2
     failed = score.verdict(_truth("none"), None, error="timeout after 5 s")
     assert failed["said"] == "error" and not failed["top1"]
+
+
+def test_verdict_scores_never_worse_and_the_fixed_fixed_settings():
+    ok = {"candidates": [_cand("torsion.coupled_screw.v1", 1)], "error_before": 10.0,
+          "error_after": 1.0}  # fmt: skip
+    assert score.verdict(_truth("torsion"), ok)["never_worse"] is True
+    # an accepted candidate that raises its error, or a final error above the first
+    worse = {"candidates": [_cand("torsion.coupled_screw.v1", 1, before=1.0, after=1.2)]}
+    v = score.verdict(_truth("torsion"), worse)
+    assert v["never_worse"] is False and v["top1"] and score.failed(v)
+    final = {**ok, "error_after": 10.5}
+    assert score.verdict(_truth("torsion"), final)["never_worse"] is False
+    assert score.verdict(_truth("none"), None, error="x")["never_worse"] is None
+    # fixed-fixed: the nut-position effect, and supports fixed-fixed when settings are given
+    ff = {**_truth("fixed_fixed"), "settings": {"supports": "fixed-fixed"}}
+    nut = "axial_stiffness.nut_position.v1"
+
+    def said(**settings):
+        c = _cand(nut, 1)
+        if settings:
+            c["settings"] = settings["s"]
+        return score.verdict(ff, {"candidates": [c]})
+
+    assert said()["top1"] and said()["settings_right"]  # no settings key: the effect counts
+    right = said(s={"supports": "fixed-fixed"})
+    assert right["top1"] and right["settings_right"] and right["settings"]["supports"]
+    wrong = said(s={"supports": "fixed-supported"})
+    assert not wrong["top1"] and wrong["effect_named"] and wrong["settings_right"] is False
+    assert said(s={})["settings_right"] is False
+    fig = score.figures([right, wrong])
+    assert fig["effect_named"]["hits"] == 2 and fig["settings_right"]["hits"] == 1
+    assert score.verdict(_truth("torsion"), ok)["settings_right"] is None
+
+
+def test_speed_figures_against_the_goal():
+    vs = [score.verdict(_truth("torsion"), {"candidates": [_cand("torsion.coupled_screw.v1", 1)]},
+                        seconds=t) for t in (2.0, 2.5, 5.5)]  # fmt: skip
+    fig = score.speed_figures(vs)
+    assert fig["median"] == 2.5 and fig["max"] == 5.5 and fig["meets"]
+    assert not score.speed_figures([*vs, {**vs[0], "seconds": 6.5}])["meets"]
+    assert "median / max 2.50 s / 5.50 s" in score.format_speed(vs)
 
 
 def test_figures_and_confusion_count_cases():

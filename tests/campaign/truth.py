@@ -22,6 +22,17 @@ on a spring joined by substructuring):
     interpolation** at its true position (no node there). Without the torsion effect
     the torsional mesh is one rigid rotor, the axial mesh stays.
 
+A **fixed-fixed** screw (:class:`FixedFixed`; the design file says fixed-supported) has a
+second thrust bearing at the far end, its own stiffness in series with its own span:
+in the lumped structure the two branches (near bearing + ``EA / a``, far bearing +
+``EA / (L - a)``) act in parallel on the nut; in the distributed one the axial mesh gets
+a spring to ground at both ends. The nut then sits at ``a(p) = a0 + direction * p``
+(it moves with the slide), so the axial mode moves with position.
+
+A **rocking** slide (:class:`Rocking`): a pitch DOF ``psi`` of the slide on its
+guideways' rotational stiffness; the nut acts at ``x + e_nut psi``, the linear scale
+reads ``x + e_scale psi``, the tool ``x + e_tool psi`` (offsets from the centre of mass).
+
 The nut contact is the only link between rotation and translation: its extension is
 ``delta = u(a) + theta(a) / g - x_c`` (``g = 2 pi / lead``, ``x_c`` the slide's contact
 point), stiffness ``k_nut``.
@@ -34,7 +45,7 @@ what "no nut-span effect" means). The torsional nut point always moves with the 
 (``torsion.nut_at_zero + torsion.direction * p``); it matters only with torsion.
 
 Damping forms (:data:`DAMPING_FORMS`), applied per *group* of springs (axial chain,
-torsion, tool, outside), each group with a damping ratio at its own reference mode:
+torsion, tool, outside, rocking), each group with a damping ratio at its own reference mode:
 
 ``modal``       the drive train's own modes (rotor, coupling, screw, free at the nut)
                 each with the torsion group's ratio, ``C = M Phi diag(2 zeta w) Phi^T M``
@@ -46,7 +57,7 @@ torsion, tool, outside), each group with a damping ratio at its own reference mo
                 / omega_g`` (no mass term: the axis floats, ``alpha M`` would be friction
                 to ground);
 ``hysteretic``  ``K_g (1 + i eta_g)``, ``eta_g = 2 zeta_g`` (frequency-independent loss);
-``discrete``    dashpots on the contact springs only (coupling, tool, outside); the
+``discrete``    dashpots on the contact springs only (coupling, tool, outside, rocking); the
                 screw's torsional elements undamped.
 
 The axial chain is the nominal part: in every form it keeps the design's viscous
@@ -89,7 +100,7 @@ STRUCTURES = ("lumped", "distributed")
 #: Share of the screw's axial inertia kept in the nominal part (see the module docstring)
 AXIAL_MASS_FACTOR = 2e-3
 DAMPING_FORMS = ("modal", "rayleigh", "hysteretic", "discrete")
-OUTSIDE_KINDS = ("encoder_head", "rocking", "motor_mount")
+OUTSIDE_KINDS = ("encoder_head", "motor_mount")
 
 
 # --------------------------------------------------------------------------- hidden physics
@@ -173,30 +184,76 @@ class Friction:
 
 
 @dataclass(frozen=True)
+class FixedFixed:
+    """Thrust bearings at both ends of the screw (fixed-fixed; the design says fixed-supported).
+
+    The nut at ``a(p) = span_at_zero + direction * p`` from the driven end splits the
+    screw (bearing to bearing: the truth's screw length ``L``) into two spans, each in
+    series with its own bearing and side plate: ``k_near`` (the design's side plate and
+    bearings, or ``near_support``) with ``EA / a`` and ``far_support`` with ``EA / (L -
+    a)``; the two branches act in parallel on the nut (lumped), or the axial mesh has a
+    spring to ground at both ends (distributed). The axial mode moves with the slide
+    because ``a (L - a)`` does (stiffest with the nut at mid-screw).
+
+    Attributes
+    ----------
+    far_support : float
+        Far bearing and its side plate in series [N/m].
+    span_at_zero : float
+        Nut distance from the driven-end bearing at slide position 0 [m].
+    direction : {-1, 1}
+        Sign of ``d a / d p``.
+    near_support : float, optional
+        Driven-end bearing and side plate in series [N/m] (None: the design's).
+    """
+
+    far_support: float
+    span_at_zero: float
+    direction: int = -1
+    near_support: float | None = None
+
+
+@dataclass(frozen=True)
+class Rocking:
+    """The slide pitching on its guideways (a rigid-body mode; library: ``rocking.pitch.v1``).
+
+    Pitch inertia ``m_x rho^2`` (``m_x`` the slide's translating mass, ``rho`` the
+    gyration radius) on the guideways' rotational stiffness to ground, chosen so the
+    pitch alone (slide held in x) rings at ``frequency``. The drive line (the nut) acts
+    ``nut_offset`` from the pitch centre, so the screw force excites the pitch (it
+    lies below or above the centre of mass); the linear scale reads ``x +
+    encoder_offset * psi``, the tool ``x + tool_offset * psi`` [m, signed].
+    ``frequency`` is the local mode's own frequency [Hz]; the coupled one is in the
+    case's truth.json (``rocking_frequency``).
+    """
+
+    frequency: float
+    damping_ratio: float = 0.03
+    gyration_radius: float = 0.2
+    nut_offset: float = 0.06
+    encoder_offset: float = 0.1
+    tool_offset: float = 0.25
+
+
+@dataclass(frozen=True)
 class Outside:
     """Physics outside the library.
 
     ``encoder_head``  the linear encoder's reading head on a bracket: a base-excited
                       resonator, the reading ``x (1 - r s^2 / (s^2 + 2 z w s + w^2))``;
-    ``rocking``       the slide pitching on its guideway (inertia ``m_x rho^2``, guide
-                      rotational stiffness to ground); the nut acts ``nut_offset`` from
-                      the pitch centre, the encoder and tool read ``x + h psi``;
     ``motor_mount``   the motor housing (``inertia_ratio`` x the rotor-side inertia) on a
                       torsional mount to ground; the torque reacts on it and the encoder
                       reads rotor minus housing.
 
-    ``frequency`` is the local mode's own frequency [Hz]; the coupled one is in the
-    case's truth.json.
+    (The slide's guideway rocking, outside the library before ``rocking.pitch.v1``, is
+    :class:`Rocking`.) ``frequency`` is the local mode's own frequency [Hz]; the coupled
+    one is in the case's truth.json.
     """
 
     kind: str
     frequency: float
     damping_ratio: float = 0.03
     participation: float = 0.25
-    gyration_radius: float = 0.2
-    nut_offset: float = 0.06
-    encoder_offset: float = 0.1
-    tool_offset: float = 0.25
     inertia_ratio: float = 20.0
 
 
@@ -224,6 +281,8 @@ class Truth:
     delay: Delay | None = None
     friction: Friction | None = None
     outside: Outside | None = None
+    fixed_fixed: FixedFixed | None = None
+    rocking: Rocking | None = None
     _ref: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -233,6 +292,8 @@ class Truth:
             raise ValueError(f"damping {self.damping!r}; expected one of {DAMPING_FORMS}")
         if self.outside is not None and self.outside.kind not in OUTSIDE_KINDS:
             raise ValueError(f"outside kind {self.outside.kind!r}; expected {OUTSIDE_KINDS}")
+        if self.fixed_fixed is not None and self.nut_span is not None:
+            raise ValueError("fixed_fixed carries its own nut span: no nut_span with it")
 
     # ---- geometry ---------------------------------------------------------------------
     @property
@@ -241,9 +302,30 @@ class Truth:
 
     def axial_nut(self, p: float) -> float:
         """Where the axial mesh sees the nut at slide position ``p`` [m]."""
-        if self.nut_span is None:
+        span = self.nut_span or self.fixed_fixed
+        if span is None:
             return self.design.effective_length
-        return self.nut_span.span_at_zero + self.nut_span.direction * p
+        return span.span_at_zero + span.direction * p
+
+    def near_support(self) -> float:
+        """The driven-end thrust bearing and side plate in series [N/m]."""
+        ff = self.fixed_fixed
+        if ff is None or ff.near_support is None:
+            return self.design.bearing_support
+        return ff.near_support
+
+    def chain_stiffness(self, p: float) -> float:
+        """Static axial stiffness from the rotor to the slide's contact point [N/m]: the
+        support (one bearing branch, or two in parallel when fixed-fixed) and the nut in
+        series."""
+        d = self.design
+        a = self.axial_nut(p)
+        ff = self.fixed_fixed
+        if ff is None:
+            return d.chain(a)
+        k_sup = 1.0 / (1.0 / self.near_support() + 1.0 / d.screw_axial(a))
+        k_sup += 1.0 / (1.0 / ff.far_support + 1.0 / d.screw_axial(self.length - a))
+        return 1.0 / (1.0 / k_sup + 1.0 / d.nut_stiffness)
 
     def torsional_nut(self, p: float) -> float:
         """Where the torsional mesh sees the nut at slide position ``p`` [m]."""
@@ -269,6 +351,8 @@ class Truth:
             out["tool"] = (self.tool.damping_ratio, 2 * math.pi * self.tool.frequency)
         if self.outside is not None:
             out["outside"] = (self.outside.damping_ratio, 2 * math.pi * self.outside.frequency)
+        if self.rocking is not None:
+            out["rocking"] = (self.rocking.damping_ratio, 2 * math.pi * self.rocking.frequency)
         if self.torsion is not None:
             # provisional omega: the undamped assembly below reads only the zeta
             self._ref["groups"] = {**out, "torsion": (self.torsion.damping_ratio, 1.0)}
@@ -326,10 +410,13 @@ class Truth:
             b.spring("outside", {housing: 1.0}, kh, 2 * o.damping_ratio / _w(o.frequency) * kh)
         # -- axial chain
         a = self.axial_nut(p)
-        if not 0.0 < a <= length:
+        ff = self.fixed_fixed
+        if not 0.0 < a <= length or (ff is not None and a >= length):
             raise ValueError(f"axial nut point {a:g} m outside the screw (0, {length:g}]")
         if self.structure == "lumped":
-            k_sup = 1.0 / (1.0 / d.bearing_support + 1.0 / d.screw_axial(a))
+            k_sup = 1.0 / (1.0 / self.near_support() + 1.0 / d.screw_axial(a))
+            if ff is not None:  # the far branch in parallel
+                k_sup += 1.0 / (1.0 / ff.far_support + 1.0 / d.screw_axial(length - a))
             mu = self.screw_mass_share * self.axial_mass_factor
             u = b.dof("u_screw", mu * d.density * d.area * length)
             b.spring("axial", {u: 1.0}, k_sup)
@@ -342,7 +429,9 @@ class Truth:
             for i in range(n):
                 rho_a = self.axial_mass_factor * d.density * d.area
                 b.element("axial", nodes[i], nodes[i + 1], ea / h, rho_a * h)
-            b.spring("axial", {nodes[0]: 1.0}, d.bearing_support)
+            b.spring("axial", {nodes[0]: 1.0}, self.near_support())
+            if ff is not None:
+                b.spring("axial", {nodes[-1]: 1.0}, ff.far_support)
             nut_ax = _interpolate(nodes, h, a)
         # -- slide, tool, rocking
         tool = self.tool
@@ -351,14 +440,15 @@ class Truth:
         contact = {x: 1.0}
         reading = {x: 1.0}
         tool_point = {x: 1.0}
-        if o is not None and o.kind == "rocking":
-            ip = (d.nut_mass + d.slide_mass - m_tool) * o.gyration_radius**2
+        rk = self.rocking
+        if rk is not None:
+            ip = (d.nut_mass + d.slide_mass - m_tool) * rk.gyration_radius**2
             psi = b.dof("psi_slide", ip)
-            kp = ip * _w(o.frequency) ** 2
-            b.spring("outside", {psi: 1.0}, kp, 2 * o.damping_ratio / _w(o.frequency) * kp)
-            contact[psi] = o.nut_offset
-            reading[psi] = o.encoder_offset
-            tool_point[psi] = o.tool_offset
+            kp = ip * _w(rk.frequency) ** 2
+            b.spring("rocking", {psi: 1.0}, kp, 2 * rk.damping_ratio / _w(rk.frequency) * kp)
+            contact[psi] = rk.nut_offset
+            reading[psi] = rk.encoder_offset
+            tool_point[psi] = rk.tool_offset
         if tool is not None:
             xt = b.dof("x_tool", m_tool)
             kt = m_tool * _w(tool.frequency) ** 2
@@ -390,7 +480,7 @@ class Truth:
         return b.build(
             inputs=torque,
             outputs={"angle": angle, "slide": reading, "tool": tool_point},
-            axial_beta=d.axial_damping / d.chain(a),
+            axial_beta=d.axial_damping / self.chain_stiffness(p),
         )
 
     def _zeta_omega(self, group: str) -> tuple[float, float]:
@@ -416,6 +506,10 @@ class Truth:
         if self.outside.kind == "encoder_head":  # base-excited: no feedback on the structure
             return float(self.outside.frequency)
         return self.group_frequency("outside", p)
+
+    def rocking_frequency(self, p: float) -> float | None:
+        """The coupled frequency [Hz] of the slide's pitch mode at ``p`` (None without one)."""
+        return None if self.rocking is None else self.group_frequency("rocking", p)
 
     def torsional_frequency(self, p: float) -> float | None:
         """First mode dominated by torsional strain energy [Hz] (None without torsion)."""

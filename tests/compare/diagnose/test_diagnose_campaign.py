@@ -1,9 +1,10 @@
 """The fast subset of the diagnosis campaign, in CI.
 
-30 cases of tests/campaign (independent truth models of other structure than the library's:
-lumped and distributed screws, four damping forms, 1-5 % noise, 2-4 positions, varying FRF
-sets; 9 classes: none, 5 single library effects, outside the library, 2 two-effect
-combinations) run through ``slides diagnose configs/hembrug100.yaml MANIFEST --json``
+33 cases of tests/campaign (independent truth models of other structure than the library's:
+lumped and distributed screws, four damping forms, 1-5 % noise or lab-style time-domain H1
+with coherence, 2-4 positions, varying FRF sets; 11 classes, 3 cases each: none, 5 single
+library effects, outside the library, 2 two-effect combinations, a fixed-fixed screw and a
+rocking slide) run through ``slides diagnose configs/hembrug100.yaml MANIFEST --json``
 exactly as the external check runs it, and scored by tests/campaign/score.py on the cases at
 the design's nominal values against floors below the campaign's goals (:data:`FLOORS`; the
 goals, tests/campaign/score.py GOALS, are benchmark figures over 200 cases; the robust cases
@@ -11,7 +12,7 @@ are reported by the benchmark, not asserted).
 
 Slow (6-30 s of diagnosis per case, more on a loaded machine): skipped unless
 ``SLIDES_CAMPAIGN=1``. ``SLIDES_CAMPAIGN_WORKERS`` (default 2) sets the parallel
-diagnoses, ``SLIDES_CAMPAIGN_N`` (default 30) the number of cases. The full campaign with the confusion matrix is
+diagnoses, ``SLIDES_CAMPAIGN_N`` (default 33: three of every class) the number of cases. The full campaign with the confusion matrix is
 tests/benchmarks/diagnose_campaign.py.
 """
 
@@ -33,7 +34,7 @@ pytestmark = [
     ),
 ]
 
-N_FAST = int(os.environ.get("SLIDES_CAMPAIGN_N", "30"))  # CI's subset: >= 30 cases
+N_FAST = int(os.environ.get("SLIDES_CAMPAIGN_N", "33"))  # CI's subset: 3 x 11 classes
 
 
 @pytest.fixture(scope="module")
@@ -56,18 +57,19 @@ def campaign(tmp_path_factory):
     return score.figures(nominal), report
 
 
-#: CI's floors on the 30 cases: one case in 30 is 3-5 % of a figure, so the campaign's goals
+#: CI's floors on the 33 cases: one case in 33 is 3-5 % of a figure, so the campaign's goals
 #: (score.GOALS, measured on 200 cases by tests/benchmarks/diagnose_campaign.py and
-#: reported in the README) are not asserted on the subset; these catch a regression. On
-#: the subset the diagnosis of this commit gives top-1 25/25, no wrong acceptance,
-#: outside 2/2, error halved 18/19 (friction-000: 0.59 -> 0.31 dB, the distributed
-#: truth's structural floor), two rounds 5/5.
+#: reported in the README) are not asserted on the subset; these catch a regression.
+#: Never worse is not a rate but a rule: no accepted effect may raise a reported error, in
+#: every case. top-1 of a fixed-fixed case needs the nut-position effect and, when its
+#: candidate carries settings, ``supports == "fixed-fixed"`` (score.verdict).
 FLOORS = {
     "top1": (">=", 0.90),
     "wrong_acceptance": ("<=", 0.05),
     "outside_unexplained": (">=", 0.90),
     "error_halved": (">=", 0.90),
     "two_rounds": (">=", 0.80),
+    "never_worse": (">=", 1.0),
 }
 
 
