@@ -126,6 +126,9 @@ def _fill_every_store():
     quantities.unit_factor("mm", "m")
     fingerprint.model_fingerprint()
     optimiser._unit_halton(2, 8)
+    from slides.compare.diagnose import parallel
+
+    parallel._JOBS[-1] = []  # what a forked worker reads while a map runs (emptied after)
     return result
 
 

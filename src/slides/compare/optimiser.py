@@ -397,6 +397,12 @@ def _result(objective: Objective, final, nfev: int) -> FitResult:
     return FitResult(free, values, sigma, ev, nfev, final.message)
 
 
+def thinned_cost(objective: Objective, values) -> float:
+    """chi^2 at ``values`` [SI] on the data thinned as :func:`coarse` scans them."""
+    fast = objective.with_data(objective.data.thinned(objective.options.fast_points))
+    return _cost(fast, objective.coordinates(values))
+
+
 def _cost(objective: Objective, u) -> float:
     """chi^2 at fit coordinates ``u``; inf where the model cannot be evaluated."""
     ev = objective.evaluate(objective.values(u))

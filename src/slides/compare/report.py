@@ -246,23 +246,61 @@ def _params(c) -> str:
     )
 
 
+def _wrap(text: str, width: int = 96, indent: str = "        ") -> list[str]:
+    import textwrap
+
+    return textwrap.wrap(text, width, initial_indent=indent, subsequent_indent=indent) or []
+
+
+def _held(c) -> str:
+    h = c.held_out
+    if h is None:
+        return "-"
+    return f"{h.error_before:.3g} -> {h.error_after:.3g}"
+
+
 def diagnosis_text(d) -> str:
-    """Plain-text summary of a :class:`~slides.compare.diagnose.Diagnosis`."""
+    """Plain-text summary of a :class:`~slides.compare.diagnose.Diagnosis`: a verdict
+    table per round (candidate, slot, error before/after on the fitted and on held-out
+    data, evidence, the feature it explains, verdict and reason; the fitted parameters
+    with their uncertainty below the accepted unit and each unit fitted in full)."""
+    unit = d.before.unit
     lines = [
-        f"{d.design} vs {d.data}: error {d.before.value:.3g} -> {d.after.value:.3g} {d.before.unit} "
+        f"{d.design} vs {d.data}: error {d.before.value:.3g} -> {d.after.value:.3g} {unit} "
         f"(n = {d.n})"
     ]
     for rnd in d.rounds:
-        lines.append(f"round {rnd[0].round}:")
+        lines.append("")
+        lines.append(
+            f"round {rnd[0].round}: {len(rnd)} candidates "
+            f"(error {rnd[0].error_before:.3g} {unit}, BIC {rnd[0].bic_before:.6g})"
+        )
+        lines.append(
+            f"  {'':1}{'#':>2} {'candidate':<44} {'slot':<16} {'fitted [' + unit + ']':>17} "
+            f"{'held out':>17} {'dBIC':>10}  verdict"
+        )
         for c in rnd:
             mark = "*" if c.accepted else " "
-            band = "" if c.band is None else f" at {c.band[0]:.0f}-{c.band[1]:.0f} Hz"
+            verdict = "accepted" if c.accepted else c.note.split(":")[0]
             lines.append(
-                f" {mark}{c.rank:2d} {c.label:<42} {c.error_before:8.3g} -> {c.error_after:8.3g} "
-                f"dBIC {c.delta_bic:9.1f} explains {100 * c.explained:5.1f} %{band}"
+                f"  {mark}{c.rank:2d} {c.label:<44} {c.slot:<16} "
+                f"{c.error_before:8.3g} -> {c.error_after:<8.3g}"
+                f"{_held(c):>17} {c.delta_bic:10.4g}  {verdict}"
             )
+            if c.accepted or not c.scanned_only:
+                params = _params(c)
+                if params:
+                    lines += _wrap("parameters: " + params)
             if c.accepted:
-                lines.append(f"      {_params(c)}")
+                if c.arrangement:
+                    lines += _wrap(c.arrangement)
+                if c.explains:
+                    lines += _wrap("explains: " + "; ".join(e.split(",")[0] for e in c.explains))
+                lines += _wrap("why: " + c.note)
+            elif not c.scanned_only:
+                lines += _wrap("why: " + c.note)
+    if d.unexplained:
+        lines.append("")
     for u in d.unexplained:
         lines.append(u.text)
     for s in d.skipped:
@@ -302,6 +340,8 @@ def diagnosis_markdown(d, *, plots: dict | None = None) -> str:
             )
             out.append(f"- helps most in {band}: {c.where or '-'}")
             out.append(f"- fitted: {_params(c) or '-'}")
+            if getattr(c, "arrangement", ""):
+                out.append(f"- arrangement: {c.arrangement}")
             out.append(f"- its signature: {c.signature or '-'}")
             out.append("")
     else:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pytest
 
-from slides.compare.diagnose.run import WORSE_TOLERANCE, worse_errors
+from slides.compare.diagnose.held_out import WORSE_TOLERANCE, worse_errors
 from slides.compare.residuals import ErrorSummary
 
 

@@ -68,6 +68,7 @@ def _setup(unit: EffectUnit, model: FittedModel, context: FitContext, fields):
         context.data,
         context.fit_options,
         fields,
+        alternative=unit.alternative,
     )
 
 
@@ -76,11 +77,11 @@ def scan_unit(unit: EffectUnit, model: FittedModel, context: FitContext) -> Tria
     :class:`Trial` scored on its best scan point, ``scanned_only``)."""
     effect, axis = unit.effect, unit.axis
     machine, data, options = context.machine, context.data, context.fit_options
-    setup = _setup(unit, model, context, un.stages(unit.effect)[0])
+    setup = _setup(unit, model, context, un.stages(unit.effect, unit.alternative)[0])
     held = setup.held_spec
     new = setup.parameters
     objective = rsd.Objective(held, new, data, options)
-    null = _null_vector(new, effect.null_values(machine.axis(axis)))
+    null = _null_vector(new, unit.null_values(machine))
     extra = _extra_points(new, context.features) + ([null] if null is not None else [])
     best, _, nfev = opt.coarse(objective, extra=extra)
     ev = objective.evaluate(best[0])
@@ -102,6 +103,7 @@ def scan_unit(unit: EffectUnit, model: FittedModel, context: FitContext) -> Tria
         bic,
         scanned_only=True,
         scan_points=tuple(best),
+        alternative=unit.alternative,
     )
 
 
@@ -141,8 +143,8 @@ def fit_unit(
     best: Trial | None = None
     fields: tuple[str, ...] = ()
     earlier_stages: dict[str, float] = {}  # field -> value the best stage so far fitted
-    nulls = effect.null_values(machine.axis(axis))
-    for number, stage in enumerate(un.stages(effect)):
+    nulls = unit.null_values(machine)
+    for number, stage in enumerate(un.stages(effect, unit.alternative)):
         fields = fields + stage
         setup = _setup(unit, model, context, fields)
         new = tuple(
@@ -164,7 +166,15 @@ def fit_unit(
         fit, held = _hold_undetermined(fit, held, context)
         bic = opt.bic(fit.chi2, n, n_earlier + fit.k) if not fit.evaluation.failed else math.inf
         trial = Trial(
-            effect, axis, held, setup.earlier, setup.earlier_values, fit, bic, dropped=dropped
+            effect,
+            axis,
+            held,
+            setup.earlier,
+            setup.earlier_values,
+            fit,
+            bic,
+            dropped=dropped,
+            alternative=unit.alternative,
         )
         if best is not None and not (bic < best.bic):
             # the stage's parameters are not supported by the data: left at their
@@ -186,8 +196,19 @@ def _fit_stage(objective, new, stage, *, first: bool, starts, features) -> opt.F
         return opt.local(objective, points[:2], thin_iterations=12, full_iterations=6)
     base = np.array([p.start for p in new], float)
     extra = _extra_points(new, features, base) + _stage_grid(new, stage, base)
-    points, _, _ = opt.coarse(objective, extra=extra, keep=2)
+    points, best, _ = opt.coarse(objective, extra=extra, keep=2)
+    reference = opt.thinned_cost(objective, base)
+    if not best < reference * (1.0 - HOPELESS):
+        # no scan point of the stage beats the earlier stages' fit: the data do not
+        # support its parameters (the stage is dropped by the BIC); one short polish
+        return opt.local(objective, [base], thin_iterations=1, full_iterations=2)
     return opt.local(objective, points, thin_iterations=10, full_iterations=5)
+
+
+#: A later stage whose scan improves the earlier stages' chi^2 (on the thinned data) by
+#: less than this share is not fitted in full (as :func:`slides.compare.optimiser.fit`
+#: treats a hopeless scan)
+HOPELESS = 1e-3
 
 
 def _not_worse_than_null(objective, new, fit: opt.FitResult, null) -> opt.FitResult:

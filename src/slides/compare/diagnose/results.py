@@ -13,7 +13,7 @@ from slides.compare.dataset import Options
 from slides.compare.diagnose.signatures import Feature
 from slides.compare.model_spec import ModelSpec
 from slides.compare.parameters import FreeParameter
-from slides.effects.base import Effect
+from slides.effects.base import Alternative, Effect
 
 
 @dataclass(frozen=True)
@@ -57,6 +57,10 @@ class DiagnoseOptions:
         A paired peak further off than this is unexplained [%].
     reduces : float
         A candidate "reduces" an unexplained residual when it removes this share [-].
+    workers : int or None
+        Worker processes for a round's scans and full fits (None: ``SLIDES_WORKERS``, else
+        the cores, at most 4; 1: in this process); the result does not depend on it
+        (:mod:`.parallel`).
     """
 
     bic_threshold: float = 10.0
@@ -72,6 +76,7 @@ class DiagnoseOptions:
     unexplained_db: float = 1.0
     peak_tolerance_pct: float = 5.0
     reduces: float = 0.25
+    workers: int | None = None
 
 
 @dataclass(frozen=True)
@@ -139,17 +144,46 @@ class EffectUnit:
         The registered effect (its slot, name, fit stages and nulls).
     axis : str
         The axis it acts on.
+    alternative : Alternative or None
+        A discrete alternative to the design the unit tries (its settings held, e.g. the
+        screw's supports; :attr:`Effect.alternatives`); None: the effect as the design has it.
     """
 
     effect: Effect
     axis: str
+    alternative: Alternative | None = None
+
+    @property
+    def settings(self) -> dict:
+        """The settings held while the unit is on (``{}``: none)."""
+        return {} if self.alternative is None else self.alternative.settings
 
     @property
     def label(self) -> str:
-        return f"{self.effect.name} ({self.axis})"
+        return unit_label(self.effect.name, self.axis, self.settings)
+
+    def null_values(self, machine) -> dict[str, float]:
+        """The effect's nulls on this axis of ``machine``, the alternative's where it has them."""
+        nulls = self.effect.null_values(machine.axis(self.axis))
+        return nulls if self.alternative is None else {**nulls, **dict(self.alternative.nulls)}
 
     def to_dict(self) -> dict:
-        return {"effect": self.effect.name, "slot": self.effect.slot, "axis": self.axis}
+        return {
+            "effect": self.effect.name,
+            "slot": self.effect.slot,
+            "axis": self.axis,
+            "settings": self.settings,
+        }
+
+
+def unit_label(effect: str, axis: str, settings=None) -> str:
+    """``effect (axis)``, the settings beside the axis where a unit holds any.
+
+    >>> unit_label("axial_stiffness.nut_position.v1", "z", {"supports": "fixed-fixed"})
+    'axial_stiffness.nut_position.v1 (z, supports fixed-fixed)'
+    """
+    held = "".join(f", {k} {v}" for k, v in (settings or {}).items())
+    return f"{effect} ({axis}{held})"
 
 
 @dataclass(frozen=True, eq=False)
@@ -215,6 +249,8 @@ class Trial:
         The scan's best points, best first (where a full fit starts).
     dropped : tuple of str
         The unit's fields the data put back at their null, held there.
+    alternative : Alternative or None
+        The unit's discrete alternative to the design (:attr:`EffectUnit.alternative`).
     """
 
     effect: Effect
@@ -227,6 +263,7 @@ class Trial:
     scanned_only: bool = False
     scan_points: tuple = ()
     dropped: tuple[str, ...] = ()
+    alternative: Alternative | None = None
 
     @property
     def evaluation(self) -> rsd.Evaluation:
@@ -234,8 +271,8 @@ class Trial:
 
     @property
     def unit(self) -> EffectUnit:
-        """The unit tried (its effect and axis)."""
-        return EffectUnit(self.effect, self.axis)
+        """The unit tried (its effect, axis and alternative)."""
+        return EffectUnit(self.effect, self.axis, self.alternative)
 
     def to_dict(self) -> dict:
         return {
@@ -246,6 +283,66 @@ class Trial:
             "bic": self.bic,
             "scanned_only": self.scanned_only,
             "dropped": list(self.dropped),
+            "settings": self.unit.settings,
+        }
+
+
+@dataclass(frozen=True)
+class HeldOutCheck:
+    """A unit refitted on part of the data and judged on the rest (never worse, held out).
+
+    Attributes
+    ----------
+    by : str
+        What was held out: ``"positions B, D"`` or ``"every other frequency point"``.
+    error_before, error_after : float
+        The headline error on the held-out data, of the model without the unit and of the
+        unit refitted without them [``unit``].
+    chi2_before, chi2_after : float
+        Their chi^2 on the held-out data [-].
+    n : int
+        Held-out residuals.
+    margin : float
+        The fall of chi^2 the noise justifies: two standard deviations of a chi^2 of
+        ``n`` noise-normalised residuals, ``2 sqrt(2 n)`` [-].
+    unit : str
+    passes : bool
+        chi^2 falls by more than ``margin`` and the held-out error does not rise.
+    """
+
+    by: str
+    error_before: float
+    error_after: float
+    chi2_before: float
+    chi2_after: float
+    n: int
+    margin: float
+    unit: str
+    passes: bool
+
+    @property
+    def why(self) -> str:
+        """One sentence: why it fails (empty when it passes)."""
+        if self.passes:
+            return ""
+        return (
+            f"on held-out data ({self.by}) the error goes {self.error_before:.3g} -> "
+            f"{self.error_after:.3g} {self.unit} and chi2 falls by "
+            f"{self.chi2_before - self.chi2_after:.3g}, not beyond the noise's "
+            f"{self.margin:.3g}: it does not predict data it was not fitted on"
+        )
+
+    def to_dict(self) -> dict:
+        return {
+            "by": self.by,
+            "error_before": self.error_before,
+            "error_after": self.error_after,
+            "chi2_before": self.chi2_before,
+            "chi2_after": self.chi2_after,
+            "n": self.n,
+            "margin": self.margin,
+            "unit": self.unit,
+            "passes": self.passes,
         }
 
 
@@ -273,6 +370,9 @@ class Verdict:
         trial that passes is accepted.
     design_suspects : tuple of Suspect
         Design fields that, refitted instead of the unit, explain the data as well.
+    held_out : HeldOutCheck or None
+        The unit refitted without part of the data and judged there (made for the units
+        that pass everything else, best first, until one passes it).
     """
 
     delta_bic: float
@@ -283,9 +383,11 @@ class Verdict:
     removed: float
     passes: bool
     design_suspects: tuple[Suspect, ...] = ()
+    held_out: HeldOutCheck | None = None
 
     def to_dict(self) -> dict:
         return {
+            "held_out": None if self.held_out is None else self.held_out.to_dict(),
             "delta_bic": self.delta_bic,
             "explains": [f.describe() for f, _ in self.explains],
             "misses": [{"feature": f.describe(), "why": why} for f, why in self.misses],
@@ -354,6 +456,17 @@ class Candidate:
     fit : FitResult or None
         The fit behind the figures; its evaluation is what :mod:`.unexplained` asks
         whether the unit reduces a residual left at the end.
+    settings : dict
+        What the unit held besides the design (:attr:`EffectUnit.settings`; ``{}``: none).
+    arrangement : str
+        Where the unit is an alternative to the design's arrangement, what it says in the
+        design's words ("the screw behaves as held at both ends: supports fixed-fixed").
+    held_out : HeldOutCheck or None
+        Its error on data it was not fitted on (:class:`HeldOutCheck`), where made.
+    ambiguous_with : tuple of str
+        Other units of the round that pass as well, explain the same feature and are not
+        worse by the BIC threshold: the data do not tell them apart (their fits are among
+        the round's candidates).
     """
 
     effect: str
@@ -380,10 +493,14 @@ class Candidate:
     suspects: tuple[Suspect, ...] = ()
     scanned_only: bool = False
     fit: opt.FitResult | None = field(repr=False, default=None)
+    settings: dict = field(default_factory=dict)
+    arrangement: str = ""
+    held_out: HeldOutCheck | None = None
+    ambiguous_with: tuple[str, ...] = ()
 
     @property
     def label(self) -> str:
-        return f"{self.effect} ({self.axis})"
+        return unit_label(self.effect, self.axis, self.settings)
 
     @property
     def k(self) -> int:
@@ -415,6 +532,10 @@ class Candidate:
             "note": self.note,
             "suspect_fields": [s.to_dict() for s in self.suspects],
             "scanned_only": self.scanned_only,
+            "settings": dict(self.settings),
+            "arrangement": self.arrangement,
+            "held_out": None if self.held_out is None else self.held_out.to_dict(),
+            "ambiguous_with": list(self.ambiguous_with),
         }
 
 

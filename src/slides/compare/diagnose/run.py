@@ -21,10 +21,13 @@ from slides.compare import dataset as ds
 from slides.compare import optimiser as opt
 from slides.compare import residuals as rsd
 from slides.compare.dataset import Dataset, Options
+from slides.compare.diagnose import held_out as ho
 from slides.compare.diagnose import scoring as sc
 from slides.compare.diagnose import signatures as sg
 from slides.compare.diagnose import units as un
 from slides.compare.diagnose.fit import FitContext, fit_unit, scan_unit
+from slides.compare.diagnose.held_out import worse_errors
+from slides.compare.diagnose.parallel import map_trials
 from slides.compare.diagnose.results import (
     Candidate,
     DiagnoseOptions,
@@ -235,7 +238,9 @@ def _run_round(
     trials += [scans[i] for i in range(len(scans)) if i not in chosen]
     scored = [_scored(inputs, trial, model, features, bic_before, total) for trial in trials]
     scored.sort(key=lambda row: row.rank_key)
+    scored = un.against_design_arrangement(scored, inputs.options.bic_threshold, model.evaluation.n)
     scored, design_refit = _against_design_values(inputs, number, scored, model)
+    scored = _held_out_checked(inputs, number, scored, model)
     candidates = _candidates(inputs, number, scored, model, bic_before)
     accepted_trial = next(
         (row.trial for row, c in zip(scored, candidates, strict=True) if c.accepted), None
@@ -247,11 +252,16 @@ def _scans(
     inputs: _Inputs, number: int, units, model: FittedModel, context: FitContext
 ) -> list[Trial]:
     """The coarse scan of every unit from its null (:func:`.fit.scan_unit`)."""
-    out = []
-    for j, unit in enumerate(units, 1):
-        inputs.say(f"diagnose: round {number}: scan {unit.label} {j}/{len(units)}")
-        out.append(scan_unit(unit, model, context))
-    return out
+    finished = []
+
+    def done(i):
+        finished.append(i)
+        inputs.say(
+            f"diagnose: round {number}: scanned {units[i].label} {len(finished)}/{len(units)}"
+        )
+
+    jobs = [(unit, model, context) for unit in units]
+    return map_trials(scan_unit, jobs, units, workers=inputs.options.workers, done=done)
 
 
 def _chosen_for_full_fits(inputs: _Inputs, scans, model: FittedModel, features, total):
@@ -273,11 +283,22 @@ def _full_fits(
     inputs: _Inputs, number: int, scans, model: FittedModel, context: FitContext
 ) -> list[Trial]:
     """The chosen units fitted stage by stage from their scans (:func:`.fit.fit_unit`)."""
-    out = []
-    for j, scan in enumerate(scans, 1):
-        inputs.say(f"diagnose: round {number}: {scan.effect.name} ({scan.axis}) {j}/{len(scans)}")
-        out.append(fit_unit(scan.unit, model, context, starts=scan.scan_points))
-    return out
+    finished = []
+
+    def done(i):
+        finished.append(i)
+        inputs.say(
+            f"diagnose: round {number}: fitted {scans[i].unit.label} {len(finished)}/{len(scans)}"
+        )
+
+    units = [scan.unit for scan in scans]
+    jobs = [(scan.unit, model, context, scan.scan_points) for scan in scans]
+    return map_trials(_fit_from, jobs, units, workers=inputs.options.workers, done=done)
+
+
+def _fit_from(unit: EffectUnit, model: FittedModel, context: FitContext, starts) -> Trial:
+    """:func:`.fit.fit_unit` from the scan's best points (a job of :func:`.parallel.map_trials`)."""
+    return fit_unit(unit, model, context, starts=starts)
 
 
 def _scored(
@@ -333,22 +354,42 @@ def _scored(
     return Scored(trial, verdict)
 
 
-#: a reported error "rises" when it grows by more than this share of itself: below the
-#: three digits the error is shown with, and far above the fits' convergence noise (a
-#: unit scanned at its null moves the error by 1e-8 to 3e-6 of itself)
-WORSE_TOLERANCE = 1e-4
+def _held_out_checked(inputs: _Inputs, number: int, scored: list[Scored], model) -> list[Scored]:
+    """The units that pass, best first, refitted without part of the data and judged
+    there (:mod:`.held_out`) until one passes: a unit that does not predict what it was
+    not fitted on is not accepted. ``scored`` ranked again."""
+    out = list(scored)
+    for i, row in enumerate(out):
+        if not row.verdict.passes:
+            continue
+        inputs.say(f"diagnose: round {number}: {row.trial.unit.label} on held-out data")
+        check = ho.check(row.trial, model, inputs.data, inputs.fit_options)
+        verdict = replace(row.verdict, held_out=check)
+        if check is not None and not check.passes:
+            verdict = replace(
+                verdict, passes=False, contradictions=(*verdict.contradictions, check.why)
+            )
+        out[i] = Scored(row.trial, verdict)
+        if verdict.passes:
+            break
+    out.sort(key=lambda row: row.rank_key)
+    return out
 
 
-def worse_errors(before, after) -> str:
-    """The reported error measures (the FRF error in dB, the peak error in %) that are
-    worse in the :class:`~slides.compare.residuals.ErrorSummary` ``after`` than in
-    ``before``, as text (empty: none rises by more than :data:`WORSE_TOLERANCE`)."""
+def _ambiguous(row: Scored, scored: list[Scored], threshold: float) -> tuple[str, ...]:
+    """The other units that pass as well, explain a feature ``row`` explains (any, for
+    peak tables) and are within the BIC threshold of it."""
+    mine = {f.describe() for f, _ in row.verdict.explains}
     out = []
-    for name, unit in (("frf_db", "dB"), ("peak_pct", "%")):
-        b, a = getattr(before, name), getattr(after, name)
-        if b is not None and a is not None and a > b * (1.0 + WORSE_TOLERANCE):
-            out.append(f"{b:.3g} -> {a:.3g} {unit}")
-    return "; ".join(out)
+    for other in scored:
+        if other is row or not other.verdict.passes:
+            continue
+        if other.trial.bic - row.trial.bic >= threshold:
+            continue
+        theirs = {f.describe() for f, _ in other.verdict.explains}
+        if (mine & theirs) or not (mine or theirs):
+            out.append(other.trial.unit.label)
+    return tuple(out)
 
 
 def _against_design_values(inputs: _Inputs, number: int, scored: list[Scored], model):
@@ -408,16 +449,34 @@ def _candidates(
     for rank, row in enumerate(scored, 1):
         accepted = row.verdict.passes and not accepted_one
         accepted_one = accepted_one or accepted
-        out.append(_candidate(inputs, number, rank, row, model.evaluation, bic_before, accepted))
+        ambiguous = _ambiguous(row, scored, inputs.options.bic_threshold) if accepted else ()
+        out.append(
+            _candidate(inputs, number, rank, row, model.evaluation, bic_before, accepted, ambiguous)
+        )
     return tuple(out)
 
 
 def _candidate(
-    inputs: _Inputs, number: int, rank: int, row: Scored, current, bic_before, accepted: bool
+    inputs: _Inputs,
+    number: int,
+    rank: int,
+    row: Scored,
+    current,
+    bic_before,
+    accepted: bool,
+    ambiguous: tuple[str, ...] = (),
 ) -> Candidate:
     trial, verdict = row.trial, row.verdict
     ev = trial.evaluation
     note = _note(row, accepted, inputs.options, bool(inputs.data.frfs))
+    if accepted and verdict.held_out is not None:
+        h = verdict.held_out
+        note += f"; on held-out data ({h.by}) {h.error_before:.3g} -> {h.error_after:.3g} {h.unit}"
+    if ambiguous:
+        note += (
+            f"; ambiguous: {', '.join(ambiguous)} explain(s) the same feature about as well "
+            "(within the BIC threshold): the data do not tell them apart"
+        )
     band, where = sc.help_band(current, ev) if verdict.delta_bic > 0 else (None, "")
     misses = tuple(f"{f.describe()}: {r}" for f, r in verdict.misses if r and f.strength > 0)
     own_suspects = _suspects(trial, inputs.machine, inputs.data) if not trial.scanned_only else ()
@@ -446,6 +505,10 @@ def _candidate(
         suspects=own_suspects + verdict.design_suspects,
         scanned_only=trial.scanned_only,
         fit=trial.fit,
+        settings=trial.unit.settings,
+        arrangement="" if trial.alternative is None else trial.alternative.text,
+        held_out=verdict.held_out,
+        ambiguous_with=ambiguous,
     )
 
 
