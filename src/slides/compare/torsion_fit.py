@@ -129,7 +129,8 @@ def parameter_bounds(machine: Machine, axis_name: str, *, hub: str = "catalogue"
     bellows couplings rated for the motor's peak torque
     (:func:`~slides.physics.torsion.bellows_hub_inertia_range`), the nut restraint up to
     what moves the axial mode by 5 % (:func:`~slides.physics.torsion.nut_restraint_bound`;
-    the Hembrug design's axial modes are within 5 % of the measured ones, thesis §3.4.1).
+    about the x design's gap to its measured 203 Hz: thesis §3.4.1 finds the axial modes
+    as designed, so a restraint that moved them more is refuted by the data).
     ``hub="free"``: the two-parameter fit, the hub inertia within the effect's bounds
     and no nut restraint. The coupling stiffness within the effect's bounds below 1e8
     (stiffer is rigid) in both.
