@@ -11,7 +11,8 @@ Stratification inside a class (``k`` the case's index in its class, ``c`` the cl
 index in :data:`CLASSES`): structure ``STRUCTURES[(k + c) % 2]``, damping form
 ``DAMPING_FORMS[(k // 2 + c) % 4]`` (every structure x form pair in 8 consecutive
 cases), sub-type ``k % 3`` (delay: position path / speed path / both; friction: motor /
-slide / both) or ``k % 2`` (outside: encoder head / motor mount; rocking: near 800 Hz /
+slide / both; outside: encoder head / tool cover plate / motor mount) or ``k % 2``
+(rocking: near 800 Hz /
 200-900 Hz; fixed-fixed: far bearing softer / stiffer than the near one), axis x when
 ``(k + c) % 5 == 4`` (else z; the new classes fixed-fixed and rocking: x when ``k % 3
 == 1``), measurement lab-style (time-domain H1, :func:`.measure.lab_h1`) for every case
@@ -42,8 +43,10 @@ Ranges (real-machine ranges, sources in brackets):
 * delay: 0.1-1 ms on the linear encoder, the motor encoder, or both.
 * friction: motor side 1e4-2e5 N s/m (translational; 0.009-0.18 N m s/rad at the 6 mm
   lead), slide 5e3-1e5 N s/m, log-uniform.
-* outside: encoder head 300-1500 Hz, participation 0.1-0.4; motor mount 250-1200 Hz,
-  housing 10-40 x the drive's rotary inertia; damping 1.5-5 %.
+* outside: encoder head 300-1500 Hz, participation 0.1-0.4; the tool accelerometer on a
+  cover plate 250-1200 Hz, participation 0.1-0.4 (thesis §2.1.2: a 305 Hz cover-plate
+  mode); motor mount 250-1200 Hz, housing 10-40 x the drive's rotary inertia; damping
+  1.5-5 %.
 * rocking (the slide pitching on its guideways, library ``rocking.pitch.v1``): pitch
   frequency 700-900 Hz (half the cases: the issue's rigid-body mode near 800 Hz) or
   200-900 Hz, gyration radius 0.15-0.3 m, nut / scale / tool offsets from the centre of
@@ -371,6 +374,8 @@ def _kinds(rng, parts: set, subtype: str) -> tuple[str, ...]:
         need.append(("speed",))
     if subtype == "encoder_head":
         need.append(("slide_angle", "slide_torque"))
+    elif subtype == "cover_plate":
+        need.append(("tool",))
     elif "rocking" in parts:  # seen at the linear scale and at the tool
         need.append(("slide_angle", "slide_torque"))
         need.append(("tool",))
@@ -491,6 +496,13 @@ def _hidden(rng, base: tr.Truth, parts: set, subtype: str, case: Case) -> tr.Tru
             o = tr.Outside(
                 "encoder_head",
                 float(rng.uniform(300.0, 1500.0)),
+                zeta,
+                participation=float(rng.uniform(0.1, 0.4)),
+            )
+        elif subtype == "cover_plate":
+            o = tr.Outside(
+                "cover_plate",
+                float(rng.uniform(250.0, 1200.0)),
                 zeta,
                 participation=float(rng.uniform(0.1, 0.4)),
             )

@@ -285,7 +285,7 @@ def format_figures(fig: dict, title: str = "") -> str:
         "error_halved": "error at least halved (right effect accepted)",
         "two_rounds": "two-effect cases found in two rounds",
         "never_worse": "never worse (no accepted effect raises an error)",
-        "settings_right": "fixed-fixed: nut position with supports fixed-fixed",
+        "settings_right": "fixed-fixed named with supports fixed-fixed",
     }
     for key, label in names.items():
         op, thr = GOALS[key]

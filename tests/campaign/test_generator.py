@@ -123,7 +123,7 @@ def test_delays_are_pure_phase_on_their_own_path():
         np.testing.assert_allclose(ratio, np.exp(-1j * w * delay), atol=1e-9)
 
 
-def test_encoder_head_and_motor_mount_are_seen_only_where_they_act():
+def test_encoder_head_cover_plate_and_motor_mount_are_seen_only_where_they_act():
     t = tr.Truth(design.Z, structure="distributed", axial_elements=40)
     plain = t.frfs(0.2, F)
     head = replace(t, outside=tr.Outside("encoder_head", 600.0, participation=0.2)).frfs(0.2, F)
@@ -136,6 +136,12 @@ def test_encoder_head_and_motor_mount_are_seen_only_where_they_act():
         np.testing.assert_allclose(m[kind], plain[kind], rtol=1e-9)
     assert np.abs(np.log(m["speed"] / plain["speed"])).max() > 0.5
     assert mount.outside_frequency(0.2) == pytest.approx(700.0, rel=1e-6)
+    plate = replace(t, outside=tr.Outside("cover_plate", 305.0, participation=0.3))
+    c = plate.frfs(0.2, F)
+    for kind in ("speed", "slide_torque", "slide_angle"):  # base-excited, at the tool only
+        np.testing.assert_allclose(c[kind], plain[kind], rtol=1e-12)
+    ratio = np.abs(c["tool"] / plain["tool"])
+    assert ratio.max() > 2 and ratio[F > 1500].min() == pytest.approx(0.7, rel=0.02)
 
 
 def test_tool_mode_is_strongest_at_the_tool():
@@ -374,7 +380,8 @@ def test_plan_is_deterministic_nested_and_balanced(plan18):
     assert cases.make_case("torsion", 0, seed=1).truth != again[1].truth
     spans = [c.truth.nut_span.direction for c in plan18 if c.truth.nut_span is not None]
     assert sorted(spans) == [-1, -1, 1, 1]  # nut_span-000/001, torsion+nut_span-000/001
-    kinds = {c.subtype for c in plan18 if c.label == "outside"}  # sub-types cycle with k
+    third = cases.make_case("outside", 2, seed=0)  # sub-types cycle with the index
+    kinds = {c.subtype for c in plan18 if c.label == "outside"} | {third.subtype}
     assert kinds == set(cases.OUTSIDE_SUBTYPES)
     assert {c.subtype for c in plan18 if c.label == "rocking"} == set(cases.ROCKING_BANDS)
     assert {c.subtype for c in plan18 if c.label == "fixed_fixed"} == set(cases.FAR_BEARINGS)

@@ -100,7 +100,7 @@ STRUCTURES = ("lumped", "distributed")
 #: Share of the screw's axial inertia kept in the nominal part (see the module docstring)
 AXIAL_MASS_FACTOR = 2e-3
 DAMPING_FORMS = ("modal", "rayleigh", "hysteretic", "discrete")
-OUTSIDE_KINDS = ("encoder_head", "motor_mount")
+OUTSIDE_KINDS = ("encoder_head", "cover_plate", "motor_mount")
 
 
 # --------------------------------------------------------------------------- hidden physics
@@ -241,6 +241,11 @@ class Outside:
 
     ``encoder_head``  the linear encoder's reading head on a bracket: a base-excited
                       resonator, the reading ``x (1 - r s^2 / (s^2 + 2 z w s + w^2))``;
+    ``cover_plate``   the tool accelerometer on a cover plate bolted to the tool side: the
+                      plate is a base-excited resonator (no feedback on the structure),
+                      the reading ``a_tool (1 - r s^2 / (s^2 + 2 z w s + w^2))`` -- a
+                      resonance with an anti-resonance above it, seen only at the tool
+                      (the thesis's 305 Hz cover-plate mode, there seen in y);
     ``motor_mount``   the motor housing (``inertia_ratio`` x the rotor-side inertia) on a
                       torsional mount to ground; the torque reacts on it and the encoder
                       reads rotor minus housing.
@@ -503,7 +508,7 @@ class Truth:
         """The coupled frequency [Hz] of the outside-library mode at ``p`` (None without one)."""
         if self.outside is None:
             return None
-        if self.outside.kind == "encoder_head":  # base-excited: no feedback on the structure
+        if self.outside.kind in ("encoder_head", "cover_plate"):  # base-excited: no feedback
             return float(self.outside.frequency)
         return self.group_frequency("outside", p)
 
@@ -532,13 +537,16 @@ class Truth:
         dl = self.delay or Delay()
         angle = r["angle"] * np.exp(-s * dl.speed)
         slide = r["slide"] * np.exp(-s * dl.position)
+        tool = r["tool"]
         o = self.outside
-        if o is not None and o.kind == "encoder_head":
+        if o is not None and o.kind in ("encoder_head", "cover_plate"):
             w = _w(o.frequency)
-            slide = slide * (
-                1 - o.participation * s**2 / (s**2 + 2 * o.damping_ratio * w * s + w**2)
-            )
-        return {"angle": angle, "slide": slide, "tool": r["tool"]}
+            bracket = 1 - o.participation * s**2 / (s**2 + 2 * o.damping_ratio * w * s + w**2)
+            if o.kind == "encoder_head":
+                slide = slide * bracket
+            else:
+                tool = tool * bracket
+        return {"angle": angle, "slide": slide, "tool": tool}
 
     def frfs(self, p: float, frequency) -> dict[str, np.ndarray]:
         """The measurable transfers (keys of :data:`KINDS`) in SI, without noise."""
