@@ -44,10 +44,10 @@ Length = quantity("m")
 
 
 class Params(AxisParams):
-    # The pitch of a slide on its guides, with its translation held: machine-tool slides
-    # rock at a few hundred Hz to a few kHz on their guideways (Altintas et al., CIRP
-    # Annals 60(2), 2011, §3; the thesis's Appendix A shows slide modes at 304-375 Hz and
-    # 879 Hz). Below 20 Hz a slide would not be held; above 5 kHz no feed drive sees it.
+    # The pitch of a slide on its guides, with its translation held: the thesis's
+    # Appendix A shows slide modes at 304-375 Hz and 879 Hz (candidates for rigid-body
+    # modes on the oil films); the default is chosen in that band. Below 20 Hz a slide
+    # would not be held; above 5 kHz (beyond half the 8 kHz speed clock) no drive sees it.
     frequency: Annotated[
         quantity("Hz"),
         Field(
@@ -137,10 +137,10 @@ EFFECT = Effect(
         "1.9-1.11, §1.3) for its translation and pitch, driven by the nut force (eq. 2.5 "
         "interface force) at the drive line's offset from the centre of mass, two-way; "
         "the x slide's centre of gravity off the drive line acting as a pendulum "
-        "(§3.3.1); the drive at the centre of gravity and the pitch of feed drive "
-        "tables: Altintas, Verl, Brecher, Uriarte & Pritschow, 'Machine tool feed "
-        "drives', CIRP Annals 60(2), 2011; sensors off the line of motion: Bryan, 'The "
-        "Abbe principle revisited', Precision Engineering 1(3), 1979"
+        "(§3.3.1); feed-drive structural dynamics: Altintas, Verl, Brecher, Uriarte & "
+        "Pritschow, 'Machine tool feed drives', CIRP Annals 60(2), 2011; sensors off the "
+        "line of motion: Bryan, 'The Abbe principle revisited: an updated "
+        "interpretation', Precision Engineering 1(3), 1979"
     ),
     signature=(
         "a resonance and anti-resonance pair in the motor-side FRF (torque -> motor speed) "

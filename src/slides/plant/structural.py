@@ -4,8 +4,8 @@ Inputs (:data:`INPUTS`): motor torque [N m], force at the slide [N], force at th
 [N]. Outputs (:data:`OUTPUTS`): motor angle [rad] and speed [rad/s], slide position [m],
 tool position [m] (feed, x, y, z) and the nut force on the slide [N], per unit input.
 The bare two-mass drive uses the exact rationals of eq. 1.32 / 1.37; any other spec is
-joined by dynamic substructuring (eq. 2.5). Conventions and the evaluation:
-``docs/structural-plant.md``.
+joined by dynamic substructuring (eq. 2.5), a pitching slide solved from the assembled
+matrices. Conventions and the evaluation: ``docs/structural-plant.md``.
 """
 
 from __future__ import annotations
