@@ -165,8 +165,6 @@ def sparse_fit(
     >>> modes(sparse_fit(f, noise, np.full(f.size, 0.01)), f, noise, np.full(f.size, 0.01))
     ()
     """
-    import cvxpy as cp
-
     f = np.asarray(frequency, float)
     r = np.asarray(ratio, complex)
     wgt = 1.0 / np.asarray(sigma, float)
@@ -180,27 +178,20 @@ def sparse_fit(
     norms = np.linalg.norm(pr, axis=0)
     norms[norms == 0] = 1.0
     pr = pr / norms
-    theta = cp.Variable(1 + 2 * k)
     lam = penalty * math.sqrt(2.0 * math.log(2 * k))
-    cost = 0.5 * cp.sum_squares(pr @ theta - yr) + lam * cp.norm1(theta[1:])
-    constraints = []
+    bound = None
     if mobility is not None:
         m = np.asarray(mobility, complex)
         # Re(m (1 + Phi theta)) >= 0 at every point, Phi unweighted and unnormalised
         raw = np.concatenate([np.ones((f.size, 1)), a_cols, b_cols], axis=1) / norms
         lhs = (m[:, None] * raw).real
         scale = np.maximum(np.abs(m), 1e-300)
-        constraints.append((lhs / scale[:, None]) @ theta >= -m.real / scale)
-    problem = cp.Problem(cp.Minimize(cost), constraints)
-    try:
-        problem.solve(solver="OSQP", eps_abs=1e-5, eps_rel=1e-5, max_iter=20000)
-    except cp.error.SolverError:
-        problem.solve(solver="CLARABEL")
-    if theta.value is None:
+        bound = (lhs / scale[:, None], -m.real / scale)
+    th = _lasso(pr, yr, lam, bound)
+    if th is None:
         zero = np.zeros(k)
         chi0 = float(yr @ yr)
         return SparseFit(grid, zero, zero, zero, 0.0, chi0, chi0, lam)
-    th = np.asarray(theta.value, float)
     fitted = pr @ th
     v = th / norms
     a, b = v[1 : 1 + k], v[1 + k :]
@@ -217,6 +208,73 @@ def sparse_fit(
         chi2_after=float(np.sum((fitted - yr) ** 2)),
         lam=lam,
     )
+
+
+def _lasso(a, y, lam: float, bound=None) -> np.ndarray | None:
+    """``argmin 0.5 |a theta - y|^2 + lam |theta[1:]|_1`` subject to ``g theta >= h`` for
+    ``bound = (g, h)``: the lasso as the quadratic program OSQP solves (Stellato et al.,
+    Math. Prog. Comp. 12, 2020), with ``|theta_i| <= t_i``. OSQP directly rather than
+    through cvxpy: the same solver and tolerances, without cvxpy's canonicalisation of
+    each new problem (~60 ms of a ~100 ms fit, on every FRF of every round). CLARABEL
+    (through cvxpy) when OSQP does not solve it. None: no solution."""
+    import osqp
+    import scipy.sparse as sp
+
+    m, p = a.shape
+    q1 = p - 1
+    # x = (theta, r, t): min 0.5 r'r + lam sum t, a theta - r = y, |theta[1:]| <= t (the
+    # residual as its own variable keeps the problem as well conditioned as cvxpy's form)
+    hess = sp.block_diag(
+        [sp.csc_matrix((p, p)), sp.eye(m, format="csc"), sp.csc_matrix((q1, q1))], format="csc"
+    )
+    lin = np.concatenate([np.zeros(p + m), np.full(q1, lam)])
+    eye = sp.eye(q1, format="csc")
+    pick = sp.hstack([sp.csc_matrix((q1, 1)), eye], format="csc")  # theta[1:]
+    none_r = sp.csc_matrix((q1, m))
+    rows = [
+        sp.hstack([sp.csc_matrix(a), -sp.eye(m, format="csc"), sp.csc_matrix((m, q1))]),
+        sp.hstack([pick, none_r, -eye]),
+        sp.hstack([-pick, none_r, -eye]),
+    ]
+    lower = [np.asarray(y, float), np.full(2 * q1, -np.inf)]
+    upper = [np.asarray(y, float), np.zeros(2 * q1)]
+    if bound is not None:
+        g, h = bound
+        rows.append(sp.hstack([sp.csc_matrix(g), sp.csc_matrix((g.shape[0], m + q1))]))
+        lower.append(np.asarray(h, float))
+        upper.append(np.full(g.shape[0], np.inf))
+    solver = osqp.OSQP()
+    solver.setup(
+        P=sp.triu(hess, format="csc"),
+        q=lin,
+        A=sp.vstack(rows, format="csc"),
+        l=np.concatenate(lower),
+        u=np.concatenate(upper),
+        eps_abs=1e-5,
+        eps_rel=1e-5,
+        max_iter=20000,
+        polishing=True,
+        verbose=False,
+    )
+    res = solver.solve(raise_error=False)
+    status = str(res.info.status).lower()
+    if res.x is not None and "solved" in status and "inaccurate" not in status:
+        return np.asarray(res.x[:p], float)
+    return _lasso_clarabel(a, y, lam, bound)
+
+
+def _lasso_clarabel(a, y, lam: float, bound=None) -> np.ndarray | None:
+    import cvxpy as cp
+
+    theta = cp.Variable(a.shape[1])
+    cost = 0.5 * cp.sum_squares(a @ theta - y) + lam * cp.norm1(theta[1:])
+    constraints = [] if bound is None else [bound[0] @ theta >= bound[1]]
+    problem = cp.Problem(cp.Minimize(cost), constraints)
+    try:
+        problem.solve(solver="CLARABEL")
+    except cp.error.SolverError:
+        return None
+    return None if theta.value is None else np.asarray(theta.value, float)
 
 
 def _one_mode(s, fn, zeta, a, b, c):
