@@ -141,3 +141,55 @@ def test_yaml_switches_it_on(design_yaml, baseline_result, axes):
     assert z.eigen.locked_rotor_frequency > z0.eigen.locked_rotor_frequency
     # x untouched (axes: [z])
     assert r.axes["x"].mechanics.k == baseline_result.axes["x"].mechanics.k
+
+
+def test_one_thrust_end_is_as_before(axes):
+    # the design's arrangement (fixed-supported): the chain of §2.2 exactly as it was,
+    # side plate, bearings, EA/span and nut in series (bit for bit)
+    from slides.physics import screw
+
+    ax, mech, _ = axes["z"]
+    for a in (0.2, 0.5, 0.7):
+        m2 = A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=a))
+        k_screw = mech.k_screw * ax.screw.effective_length / a
+        assert m2.k_screw == k_screw
+        assert m2.k == float(
+            screw.series_stiffness(mech.k_side_plate, mech.k_bearings, k_screw, mech.k_nut)
+        )
+
+
+def test_fixed_fixed_has_a_bearing_at_each_end(axes):
+    # each end's bearing (and side plate) in series with its own span, the two in
+    # parallel, then the nut (ball-screw catalogues' axial rigidity); the far end's
+    # bearing defaults to the drive end's
+    ax, mech, _ = axes["z"]
+    ea = mech.k_screw * ax.screw.effective_length
+    drive_end = 1 / (1 / mech.k_side_plate + 1 / mech.k_bearings)
+    for far in (None, 0.8e9):
+        k2 = drive_end if far is None else far
+        p = A.Params(nut_position=0.18, supports="fixed-fixed", far_end_stiffness=far)
+        m2 = A.mechanics(AxisContext("z", ax), mech, p)
+        frame = 1 / (1 / drive_end + 0.18 / ea) + 1 / (1 / k2 + 0.54 / ea)
+        assert m2.k == pytest.approx(1 / (1 / frame + 1 / mech.k_nut), rel=1e-12)
+        assert m2.k_screw == pytest.approx(ea / 0.18 + ea / 0.54, rel=1e-12)  # the screw alone
+    # no thrust at the far end (0): the one-end chain at the same span
+    none = A.Params(nut_position=0.5, supports="fixed-fixed", far_end_stiffness=0.0)
+    one = A.mechanics(AxisContext("z", ax), mech, A.Params(nut_position=0.5))
+    assert A.mechanics(AxisContext("z", ax), mech, none).k == pytest.approx(one.k, rel=1e-12)
+    # a far-end bearing on a screw that takes the thrust at one end is an error
+    with pytest.raises(EffectError, match="far_end_stiffness"):
+        A.mechanics(AxisContext("z", ax), mech, A.Params(far_end_stiffness=1e9))
+
+
+def test_the_alternative_arrangement_and_its_null(axes):
+    ax, mech, _ = axes["z"]
+    (alt,) = A.alternatives(ax)
+    assert alt.settings == {"supports": "fixed-fixed"}
+    assert alt.text.startswith("the screw behaves as held at both ends: supports fixed-fixed")
+    nulls = A.EFFECT.null_values(ax)
+    assert nulls["far_end_stiffness"] == 0.0
+    # at its null the alternative is the design's chain (the span is the design's)
+    p = A.Params(**{**nulls, **alt.settings})
+    m2 = A.mechanics(AxisContext("z", ax), mech, p)
+    assert m2.k == pytest.approx(mech.k, rel=1e-12)
+    assert A.alternatives(None) == ()

@@ -25,6 +25,13 @@ def calibrate(
     out: Path = typer.Option(
         ..., "--out", help="The calibrated design to write (.yaml; never an input file)."
     ),
+    settings: str | None = typer.Option(
+        None,
+        "--set",
+        help="Hold these, comma separated NAME=VALUE (a diagnosis's arrangement, e.g. "
+        "axial_stiffness.z.supports=fixed-fixed: written into the design as "
+        "axes.z.screw.supports).",
+    ),
     positions: str | None = typer.Option(
         None,
         "--positions",
@@ -62,6 +69,7 @@ def calibrate(
             options=fit_options(nut_direction, min_coherence),
             overwrite=overwrite,
             progress=progress_printer(progress),
+            settings=settings or (),
         )
         typer.echo(f"wrote {path}", err=True)
         if report is not None:

@@ -14,6 +14,16 @@ Parameter names (``--fit``, comma separated):
   between a tenth and ten times the design's value; the field catalogue
   (:mod:`slides.model.paths`) says which fields can be fitted.
 
+Settings (``--set``, comma separated ``name=value``) are held, not fitted: a discrete
+choice such as the one a diagnosis names (``axial_stiffness.z.supports=fixed-fixed``, the
+screw held at both ends). A setting that stands for a design field the effect reads
+(its ``needs``: ``supports`` is ``screw.supports``) is written into the design
+(``axes.z.screw.supports``), so that everything reading the design follows it: the
+constraints' critical-speed and buckling factors (:mod:`slides.physics.catalogue`), the
+nut's position bounds; any other (``axial_stiffness.z.fixed_end=far_end``) is held in
+the effect's parameters of that axis. ``axes.<axis>.<path>=value`` sets a design field
+directly.
+
 The fit is :func:`slides.compare.optimiser.fit` over the chosen positions (all by
 default); the others are held out and their errors reported. :func:`slides.io.writers.design.write_design` writes
 a design that ``extends`` the input with the effects switched on and the fitted values
@@ -101,10 +111,82 @@ def _unknown(name: str, machine: Machine, why: str = "") -> ValidationError:
     )
 
 
+def _setting_value(raw: str):
+    """A setting's value: a number where it reads as one, else the text."""
+    try:
+        return float(raw)
+    except ValueError:
+        return raw.strip()
+
+
+def held_settings(machine: Machine, settings) -> tuple[Machine, dict, tuple]:
+    """``(machine, effect settings, design changes)`` for ``--set`` entries (module docstring).
+
+    ``settings``: ``name=value`` strings (or a comma-separated string). The machine has
+    the design changes applied; effect settings map ``(slot, axis) -> {field: value}``;
+    the design changes are ``((path, value), ...)`` for the calibrated design file.
+
+    Raises
+    ------
+    ValidationError
+        A malformed entry, an unknown design field or effect field, a bad value.
+    """
+    entries = settings.split(",") if isinstance(settings, str) else list(settings or ())
+    changes: list[tuple[str, object]] = []
+    held: dict[tuple[str, str], dict] = {}
+    effect_names = {n: s for s in SLOTS for n in registry.known(s)[s] if n != "none"}
+    for raw in entries:
+        if not raw.strip():
+            continue
+        name, eq, value = raw.partition("=")
+        name = name.strip()
+        if not eq or not value.strip():
+            raise ValidationError(f"{raw.strip()!r}: expected NAME=VALUE", field="--set")
+        value = _setting_value(value)
+        if name.startswith("axes."):
+            paths.get(name, field="--set")
+            changes.append((name, value))
+            continue
+        slot, _, rest = name.partition(".")
+        for ename, s in effect_names.items():
+            if name.startswith(ename + "."):
+                slot, rest = s, name[len(ename) + 1 :]
+        eff = _slot_effect(slot, machine) if slot in SLOTS else None
+        axis, _, fld = rest.partition(".")
+        if eff is None or axis not in ("z", "x") or fld not in eff.params.model_fields:
+            raise ValidationError(
+                f"unknown setting {name!r}: expected <slot>.<z|x>.<field> of an effect's "
+                "parameters or axes.<z|x>.<design field>",
+                field="--set",
+            )
+        design = next((n for n in eff.needs if n.split(".")[-1] == fld), None)
+        if design is not None:  # the design's own field: written there
+            changes.append((f"axes.{axis}.{design}", value))
+        else:
+            held.setdefault((eff.slot, axis), {})[fld] = value
+    if changes:
+        try:
+            machine = paths.with_changes(machine, dict(changes))
+        except Exception as exc:  # pydantic's error on a bad value, one line
+            raise ValidationError(
+                f"--set {', '.join(f'{p}={v}' for p, v in changes)}: {str(exc).splitlines()[-1]}",
+                field="--set",
+            ) from None
+    return machine, held, tuple(changes)
+
+
 def resolve(
-    names, machine: Machine, data: Dataset, options: Options = Options()
+    names,
+    machine: Machine,
+    data: Dataset,
+    options: Options = Options(),
+    *,
+    held: dict | None = None,
 ) -> tuple[ModelSpec, tuple[FreeParameter, ...]]:
     """The model spec (effects switched on) and free parameters for ``--fit`` names.
+
+    ``held``: effect settings ``(slot, axis) -> {field: value}`` (:func:`held_settings`),
+    switched on with the effect for that axis.
 
     Raises
     ------
@@ -113,6 +195,9 @@ def resolve(
         data do not cover, a name given twice.
     """
     spec = ModelSpec.from_machine(machine)
+    for (slot, axis), values in (held or {}).items():
+        eff = _slot_effect(slot, machine)
+        spec = spec.switched_on(eff, axis, data.axes, settings=values)
     free: list[FreeParameter] = []
     effect_names = {n: s for s in SLOTS for n in registry.known(s)[s] if n != "none"}
     seen: set[str] = set()
@@ -219,6 +304,9 @@ class Calibration:
         Every measurement, design vs calibrated model.
     before_positions, after_positions : tuple of PositionError
         Error against slide position, design vs calibrated.
+    design_changes : tuple of (str, value)
+        Design fields the settings set (``axes.z.screw.supports``), written into the
+        calibrated design.
     """
 
     design: str
@@ -232,6 +320,7 @@ class Calibration:
     before_positions: tuple[PositionError, ...]
     after_positions: tuple[PositionError, ...]
     options: Options = field(default_factory=Options)
+    design_changes: tuple = ()
 
     def parameters(self) -> list[dict]:
         return self.fit.parameters()
@@ -259,6 +348,7 @@ class Calibration:
             ],
             "effects": self.spec.effects_section(),
             "nut_direction": self.options.nut_direction,
+            "design_changes": {p: v for p, v in self.design_changes},
         }
 
 
@@ -272,6 +362,7 @@ def calibrate(
     data: Dataset | None = None,
     scan: bool = True,
     progress=None,
+    settings=(),
 ) -> Calibration:
     """Fit the named parameters to the measurements.
 
@@ -292,6 +383,9 @@ def calibrate(
     progress : callable, optional
         ``progress(line)`` receives lines ``calibrate: ...`` as the fit goes on (the
         CLI prints them on stderr; nothing is printed here).
+    settings : sequence of str or str
+        ``name=value`` settings held, not fitted (module docstring); the error before
+        is the design's as given, the error after the calibrated model's with them.
 
     Returns
     -------
@@ -306,7 +400,9 @@ def calibrate(
     if data.empty:
         raise ValidationError("no measurement the model can be compared with")
     names = fit.split(",") if isinstance(fit, str) else list(fit)
-    spec, free = resolve(names, machine, data, options)
+    design = machine
+    machine, held, changes = held_settings(machine, settings)
+    spec, free = resolve(names, machine, data, options, held=held)
     groups = data.groups()
     if positions:
         wanted = [p.strip() for p in positions if p.strip()]
@@ -332,7 +428,7 @@ def calibrate(
     if say is not None:
         say("evaluating every position (held out included)")
     fitted = spec.with_values(free, r.values)
-    before_ev = rsd.Objective(ModelSpec.from_machine(machine), (), data, options).evaluate(())
+    before_ev = rsd.Objective(ModelSpec.from_machine(design), (), data, options).evaluate(())
     after_ev = rsd.Objective(fitted, (), data, options).evaluate(())
     return Calibration(
         design=machine.name,
@@ -346,6 +442,7 @@ def calibrate(
         before_positions=position_errors(before_ev),
         after_positions=position_errors(after_ev),
         options=options,
+        design_changes=changes,
     )
 
 
@@ -361,6 +458,7 @@ def design_dict(cal: Calibration, *, source: Path, out: Path) -> dict:
     fitted = [
         (p.key, float(v)) for p, v in zip(cal.fit.free, cal.fit.values, strict=True) if p.is_design
     ]
-    if fitted:
-        data["axes"] = paths.apply({}, fitted)["axes"]
+    changes = [*getattr(cal, "design_changes", ()), *fitted]
+    if changes:
+        data["axes"] = paths.apply({}, changes)["axes"]
     return data

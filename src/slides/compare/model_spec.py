@@ -43,8 +43,13 @@ class ModelSpec:
         eff = registry.get(slot, name)
         return pl.params_for_axis(eff.validate_params(params), axis) is not None
 
-    def switched_on(self, effect: Effect, axis: str | None, axes) -> ModelSpec:
-        """This spec with ``effect`` on for ``axis`` (None: for ``axes``)."""
+    def switched_on(self, effect: Effect, axis: str | None, axes, *, settings=None) -> ModelSpec:
+        """This spec with ``effect`` on for ``axis`` (None: for ``axes``).
+
+        ``settings``: parameter values held for ``axis`` (its per-axis overrides; for
+        every axis when ``axis`` is None), e.g. a diagnosis's discrete alternative
+        ``{"supports": "fixed-fixed"}``.
+        """
         eff = dict(self.effects)
         want = [axis] if axis else list(axes)
         if effect.slot in eff:
@@ -59,6 +64,11 @@ class ModelSpec:
         else:
             params = {"axes": [a for a in ("z", "x") if a in want]}
             params.update(getattr(effect, "fit_settings", None) or {})
+        if settings:
+            if axis is None:
+                params.update(settings)
+            else:
+                params[axis] = {**params.get(axis, {}), **settings}
         eff[effect.slot] = (effect.name, params)
         return replace(self, effects=eff)
 

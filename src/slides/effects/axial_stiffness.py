@@ -2,10 +2,27 @@
 
 Source: a thrust load at the nut stretches only the screw between the nut and the
 axially fixed bearing, so EA / span replaces thesis Table 2.3's EA / effective_length
-(fixed-free, fixed-supported: span = bearing -> nut; fixed-fixed: the two spans in
-parallel, EA / a + EA / (L - a)); see :func:`slides.physics.nut_position.screw_stiffness_at_nut`.
-The chain k (side plate, bearings, screw, nut in series, §2.2) is recomputed; the nut
-damping c stays proportional to the unchanged nut stiffness (ch. 4 assumption 4).
+(fixed-free, fixed-supported, supported-supported: span = thrust bearing -> nut); see
+:func:`slides.physics.nut_position.screw_stiffness_at_nut`. The chain k (side plate,
+bearings, screw, nut in series, §2.2) is recomputed; the nut damping c stays
+proportional to the unchanged nut stiffness (ch. 4 assumption 4). A fixed-fixed screw
+(a thrust bearing at each end) has each end's bearing and housing in series with its
+own span, the two in parallel, then the nut
+(:func:`slides.physics.nut_position.thrust_ends_stiffness`, the ball-screw catalogues'
+axial-rigidity formulas): the drive end's is the design's side plate and bearings, the
+far end's ``far_end_stiffness`` (unset: the same as the drive end's).
+
+A diagnosis tries the other support arrangement as a unit of its own
+(:func:`alternatives`): thrust at both ends where the design takes it at one, at one
+end where the design says fixed-fixed. The measured FRFs tell these apart (the
+compliance of the span is linear in the nut position with one thrust end, a parabola
+with two); they cannot tell fixed-free, fixed-supported and supported-supported apart
+(the same axial chain: those differ in critical speed and buckling, not in the FRF),
+nor which end takes the thrust once the nut's travel per slide travel is fitted (a
+span growing towards the motor is a thrust bearing at the far end, or a nut moving the
+other way). A far-end bearing holds the screw axially, not in torsion: a rolling thrust
+bearing's friction torque is no torsional restraint, so the torsional model keeps the
+screw's far end free whatever the supports.
 
 Evidence: thesis Appendix A, the z axial mode at 121 / 129 / 145 Hz for the z slide at
 160 / 288 / 480 mm (tests/effects/test_axial_stiffness.py reproduces the trend with
@@ -20,7 +37,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from slides.effects.base import AxisContext, AxisParams, Effect
+from slides.effects.base import Alternative, AxisContext, AxisParams, Effect
 from slides.errors import EffectError
 from slides.model.units import quantity
 from slides.physics import nut_position as nutp
@@ -75,6 +92,19 @@ class Params(AxisParams):
         Annotated[quantity("m"), Field(gt=0.0, le=20.0)] | None,
         Field(description="span of the design's EA/L; unset: the axis design's"),
     ] = None
+    # The far end's thrust bearing with its housing in series, of a fixed-fixed screw
+    # only. 0 is no thrust taken there (the one-end chain, the diagnosis's null of the
+    # fixed-fixed alternative); 2e10 N/m is ten times a stiff preloaded support-bearing
+    # set for a 32-50 mm screw (catalogue axial rigidity 0.5-2 kN/um, NSK BSBD / THK
+    # support units), beyond which the bearing is rigid next to any screw span.
+    far_end_stiffness: Annotated[
+        Annotated[quantity("N/m"), Field(ge=0.0, le=2e10)] | None,
+        Field(
+            description="axial stiffness of the far end's thrust bearing and its housing in "
+            "series (supports fixed-fixed only); unset: equal to the drive end's (side plate "
+            "and bearings in series)"
+        ),
+    ] = None
 
 
 def _design(p: Params, axis):
@@ -124,8 +154,68 @@ def mechanics(ctx: AxisContext, mech: AxisMechanics, params: Params) -> AxisMech
         )
     ea = mech.k_screw * l_eff  # E A of the design's screw
     k_screw = float(nutp.screw_stiffness_at_nut(ea, a, length, supports, p.fixed_end))
-    k = float(screw.series_stiffness(mech.k_side_plate, mech.k_bearings, k_screw, mech.k_nut))
+    if supports == "fixed-fixed":  # each end's bearing in series with its own span
+        drive_end = screw.series_stiffness(mech.k_side_plate, mech.k_bearings)
+        frame = nutp.thrust_ends_stiffness(
+            ea,
+            a,
+            length,
+            supports,
+            support_stiffness=drive_end,
+            far_support_stiffness=p.far_end_stiffness,
+        )
+        k = float(screw.series_stiffness(frame, mech.k_nut))
+    else:
+        if p.far_end_stiffness is not None:
+            raise EffectError(
+                f"far_end_stiffness is the far thrust bearing of a fixed-fixed screw; "
+                f"supports {supports} take the thrust at one end",
+                field="effects.axial_stiffness.params.far_end_stiffness",
+            )
+        k = float(screw.series_stiffness(mech.k_side_plate, mech.k_bearings, k_screw, mech.k_nut))
     return replace(mech, k_screw=k_screw, k=k, nut_position=float(a), screw_span=span)
+
+
+#: One thrust end: the arrangement an alternative names (fixed-free and
+#: supported-supported have the same axial chain; the FRF cannot tell them apart).
+ONE_END = "fixed-supported"
+
+
+def alternatives(axis) -> tuple[Alternative, ...]:
+    """The support arrangement a diagnosis tries besides the design's (:attr:`Effect.alternatives`).
+
+    A design with one thrust end: the screw held at both ends (``supports: fixed-fixed``),
+    fitted with the far end's bearing stiffness from the drive end's; its null (no thrust
+    at the far end, the nut where the span is the design's: :attr:`Effect.nulls`) is the
+    design's model. A fixed-fixed design:
+    one thrust end at the driven end. Which end takes the thrust is no alternative: with
+    the nut's travel per slide travel fitted, a thrust bearing at the far end is the same
+    family of spans as one at the motor (module docstring).
+    """
+    if axis is None:
+        return ()
+    s = axis.screw
+    if s.supports == "fixed-fixed":
+        return (
+            Alternative.of(
+                {"supports": ONE_END},
+                "the screw behaves as held axially at one end only: supports "
+                f"{ONE_END} (or fixed-free / supported-supported: the same axial chain, "
+                "a different critical speed and buckling load)",
+                fit=(("nut_position", "nut_rate"),),
+                nulls={"nut_position": s.effective_length},
+            ),
+        )
+    drive_end = float(screw.series_stiffness(axis.stiffness.side_plate, axis.stiffness.bearings))
+    return (
+        Alternative.of(
+            {"supports": "fixed-fixed"},
+            "the screw behaves as held at both ends: supports fixed-fixed (a thrust bearing "
+            "at each end, the two spans in parallel)",
+            fit=(("nut_position", "nut_rate", "far_end_stiffness"),),
+            starts={"far_end_stiffness": drive_end},
+        ),
+    )
 
 
 def suspects(axis, values: dict, positions) -> list[tuple[str, str]]:
@@ -167,9 +257,11 @@ EFFECT = Effect(
     slot="axial_stiffness",
     params=Params,
     source=(
-        "screw axial stiffness EA / span with the span from the thrust bearing to the nut "
-        "(fixed-fixed: EA/a + EA/(L-a)), in series with side plate, bearings and nut "
-        "(thesis §2.2); replaces Table 2.3's fixed effective length"
+        "screw axial stiffness EA / span with the span from the thrust bearing to the nut, "
+        "in series with side plate, bearings and nut (thesis §2.2; fixed-fixed: each end's "
+        "bearing in series with its own span, the two in parallel, ball-screw catalogues' "
+        "axial rigidity, Altintas et al. CIRP Annals 2011); replaces Table 2.3's fixed "
+        "effective length"
     ),
     signature=(
         "axial resonance/anti-resonance (eq. 1.33/1.34) moving with slide position, e.g. "
@@ -187,7 +279,7 @@ EFFECT = Effect(
         "stiffness",
     ),
     fit=(("nut_position", "nut_rate"),),
-    essential=("nut_rate",),
+    essential=("nut_rate", "far_end_stiffness"),
     suspects=suspects,
     nulls=lambda axis: (
         {}
@@ -197,7 +289,11 @@ EFFECT = Effect(
                 axis.screw.length, axis.screw.effective_length, axis.screw.supports, "motor_end"
             ),
             "nut_rate": 0.0,
+            # no thrust at the far end: the one-end chain of the design (the null of the
+            # fixed-fixed alternative, :func:`alternatives`)
+            **({} if axis.screw.supports == "fixed-fixed" else {"far_end_stiffness": 0.0}),
         }
     ),
+    alternatives=alternatives,
     module=__name__,
 )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 import inspect
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Annotated, Any, Literal
 
@@ -53,6 +53,46 @@ class AxisContext:
     def other(self) -> str:
         """The other axis's name."""
         return "x" if self.name == "z" else "z"
+
+
+@dataclass(frozen=True)
+class Alternative:
+    """A discrete alternative to the design that a diagnosis tries as a unit of its own
+    (:attr:`Effect.alternatives`): the screw held at both ends where the design says one.
+
+    Attributes
+    ----------
+    items : tuple of (str, value)
+        The settings, parameter values held (never fitted) while the unit is on, e.g.
+        ``(("supports", "fixed-fixed"),)``; :attr:`settings` as a mapping.
+    text : str
+        One sentence in the design's words, said where it is accepted ("the screw
+        behaves as held at both ends: supports fixed-fixed").
+    fit : tuple of tuple of str
+        Its fit stages (empty: the effect's :attr:`Effect.fit`).
+    nulls : tuple of (str, float)
+        Null values where they differ from the effect's (:attr:`Effect.nulls`): where the
+        alternative reproduces the design's model.
+    starts : tuple of (str, float)
+        Where a fit of it starts instead of its null (its null stays a scan point).
+    """
+
+    items: tuple[tuple[str, Any], ...]
+    text: str = ""
+    fit: tuple[tuple[str, ...], ...] = ()
+    nulls: tuple[tuple[str, float], ...] = ()
+    starts: tuple[tuple[str, float], ...] = ()
+
+    @classmethod
+    def of(cls, settings: Mapping[str, Any], text: str = "", **kw) -> Alternative:
+        """An alternative from a settings mapping (``nulls``, ``starts``: mappings too)."""
+        kw = {k: tuple(v.items()) if isinstance(v, Mapping) else v for k, v in kw.items()}
+        return cls(tuple(settings.items()), text, **kw)
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        """The settings as a new dict (the alternative itself stays as it is)."""
+        return dict(self.items)
 
 
 @dataclass(frozen=True)
@@ -110,6 +150,10 @@ class Effect:
     opt_in : str
         Non-empty: why a diagnosis tries the effect only when it is named (``--only``
         with its slot or name), not among every round's candidates.
+    alternatives : callable or None
+        ``alternatives(axis_design) -> (Alternative, ...)``: discrete alternatives to the
+        design (another support arrangement of the screw) that a diagnosis tries as units
+        of their own, each with its settings held and its continuous parameters fitted.
     module : str
         The module that defines it (``module=__name__``); its docstring is the effect's
         docs paragraph (:attr:`docs`) unless ``doc`` is given.
@@ -133,6 +177,7 @@ class Effect:
     suspects: Callable | None = None
     data_needs: tuple[str, ...] = ()
     opt_in: str = ""
+    alternatives: Callable | None = None
     module: str = ""
     doc: str = ""
 

@@ -81,6 +81,7 @@ def calibrate_files(
     options: Options = Options(),
     overwrite: bool = False,
     progress=None,
+    settings=(),
 ) -> tuple[Calibration, Path]:
     """:func:`~slides.compare.calibrate.calibrate` a design file against a manifest and
     write ``out``.
@@ -94,7 +95,15 @@ def calibrate_files(
     inputs = input_files(design, manifest)
     check_design_output(out, inputs=inputs, overwrite=overwrite)
     machine, data = load(design, manifest)
-    cal = calibrate(machine, data, fit, positions=positions, options=options, progress=progress)
+    cal = calibrate(
+        machine,
+        data,
+        fit,
+        positions=positions,
+        options=options,
+        progress=progress,
+        settings=settings,
+    )
     return cal, write_design(cal, out, source=design, overwrite=overwrite, inputs=inputs)
 
 

@@ -117,7 +117,12 @@ def test_every_object_is_frozen(effect, trial, verdict, model):
 def test_unit_and_setup_say_what_is_tried(effect, model):
     unit = EffectUnit(effect, "z")
     assert unit.label == "sensors.delay.v1 (z)"
-    assert unit.to_dict() == {"effect": "sensors.delay.v1", "slot": "sensors", "axis": "z"}
+    assert unit.to_dict() == {
+        "effect": "sensors.delay.v1",
+        "slot": "sensors",
+        "axis": "z",
+        "settings": {},
+    }
     setup = UnitSetup(model.model_spec, (), np.zeros(0), (DELAY,))
     assert setup.to_dict() == {
         "earlier": [],
@@ -136,6 +141,7 @@ def test_trial_verdict_and_their_rank(trial, verdict):
         "bic": 12.0,
         "scanned_only": True,
         "dropped": [],
+        "settings": {},
     }
     d = verdict.to_dict()
     assert d["passes"] and d["delta_bic"] == 15.0 and d["removed"] == 0.6

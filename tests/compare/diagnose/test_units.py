@@ -114,3 +114,57 @@ def test_a_wrong_design_value_is_not_an_effect(dataset, design_path, tmp_path):
     assert any("a design value is off" in c.note for c in d.rounds[0]), [
         c.note for c in d.rounds[0]
     ]
+
+
+def test_the_other_support_arrangement_is_a_unit_of_its_own(data, machine):
+    # the design holds each screw at one end (fixed-supported): the nut-position effect
+    # is tried as it is and held at both ends, on each axis; no other effect has
+    # alternatives, and "which end" is not one (the fitted nut rate covers it)
+    spec = msp.ModelSpec.from_machine(machine)
+    units, _ = un.candidate_units(spec, data)
+    nut = [u for u in units if u.effect.name == "axial_stiffness.nut_position.v1"]
+    assert [(u.axis, u.settings) for u in nut] == [
+        (a, s) for a in data.axes for s in ({}, {"supports": "fixed-fixed"})
+    ]
+    assert all(not u.settings for u in units if u.effect.slot != "axial_stiffness")
+    alt = next(u for u in nut if u.settings)
+    assert alt.label == "axial_stiffness.nut_position.v1 (z, supports fixed-fixed)"
+    assert alt.to_dict()["settings"] == {"supports": "fixed-fixed"}
+    assert un.stages(alt.effect, alt.alternative) == (
+        ("nut_position", "nut_rate", "far_end_stiffness"),
+    )
+    # a fixed-fixed design gets the one-end arrangement instead
+    from slides.model import paths
+
+    ff = paths.with_changes(machine, {"axes.z.screw.supports": "fixed-fixed"})
+    (one,) = un.alternatives(alt.effect, ff, "z")
+    assert one.settings == {"supports": "fixed-supported"} and "one end" in one.text
+
+
+def test_an_alternative_holds_its_settings_and_starts_at_the_design(data, machine):
+    eff = registry.get("axial_stiffness", "axial_stiffness.nut_position.v1")
+    (alt,) = un.alternatives(eff, machine, "z")
+    spec = msp.ModelSpec.from_machine(machine)
+    fields = un.stages(eff, alt)[0]
+    setup = un.unit_parameters(
+        spec, (), np.zeros(0), eff, "z", machine, data, dset.Options(), fields, alternative=alt
+    )
+    # the setting is held in the effect's z parameters, not fitted
+    assert setup.model_spec.effects["axial_stiffness"][1]["z"] == {"supports": "fixed-fixed"}
+    assert [p.field for p in setup.parameters] == list(fields)
+    p = {q.field: q for q in setup.parameters}
+    # the nut stays between the two bearings; the far bearing starts at the drive end's
+    length = machine.axis("z").screw.length
+    assert p["nut_position"].upper <= 0.99 * length
+    chain = machine.axis("z").stiffness
+    drive_end = 1 / (1 / chain.side_plate + 1 / chain.bearings)
+    assert p["far_end_stiffness"].start == pytest.approx(drive_end, rel=1e-12)
+    # its null (no thrust at the far end, the design's span, no travel) is the design's
+    # model: the FRFs within 1e-3 (module docstring; the far end's log floor is 2e4 N/m
+    # against a 1.6e8 N/m chain)
+    nulls = un.EffectUnit(eff, "z", alt).null_values(machine)
+    start = [min(max(nulls[q.field], q.lower), q.upper) for q in setup.parameters]
+    base = rsd.Objective(spec, (), data).evaluate(())
+    at_null = rsd.Objective(setup.model_spec, setup.parameters, data).evaluate(start)
+    for m0, m1 in zip(base.frf_model, at_null.frf_model, strict=True):
+        assert np.max(np.abs(m1 / m0 - 1)) < 1e-3

@@ -11,10 +11,16 @@ is dropped and the smaller unit scored (nested units compared by BIC).
 
 Only the newest version of each effect (``slot.model.vN``) is a candidate: older
 versions stay registered so that old design files reproduce.
+
+An effect may offer discrete alternatives to the design
+(:attr:`~slides.effects.base.Effect.alternatives`: the screw held at both ends where the
+design holds it at one): each is a unit of its own, its settings held in the effect's
+parameters of its axis while its continuous parameters are fitted from its own null.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import replace
 
@@ -28,7 +34,7 @@ from slides.compare.diagnose.rules import data_gap
 from slides.compare.model_spec import ModelSpec
 from slides.compare.parameters import FreeParameter
 from slides.effects import registry
-from slides.effects.base import Effect
+from slides.effects.base import Alternative, Effect
 from slides.model.design import Machine
 from slides.model.effects import SLOTS
 
@@ -52,8 +58,17 @@ def newest(names) -> list[str]:
     return sorted(n for _, n in best.values())
 
 
-def stages(effect: Effect) -> tuple[tuple[str, ...], ...]:
-    """The effect's fit stages, restricted to fields it can fit (one stage by default)."""
+def fitted_as(effect: Effect, alternative: Alternative | None) -> Effect:
+    """``effect`` with an alternative's own fit stages, where it has them."""
+    if alternative is None or not alternative.fit:
+        return effect
+    return replace(effect, fit=alternative.fit)
+
+
+def stages(effect: Effect, alternative: Alternative | None = None) -> tuple[tuple[str, ...], ...]:
+    """The effect's fit stages (an alternative's own where it has them), restricted to
+    fields it can fit (one stage by default)."""
+    effect = fitted_as(effect, alternative)
     fittable = [f.name for f in prm.fit_fields(effect)]
     declared = getattr(effect, "fit", ()) or ((*fittable,),)
     out = []
@@ -97,7 +112,15 @@ def candidate_units(
                 if spec.acts_on(slot, axis):
                     continue
                 units.append(EffectUnit(eff, axis))
+                for alternative in alternatives(eff, spec.machine, axis):
+                    units.append(EffectUnit(eff, axis, alternative))
     return units, skipped
+
+
+def alternatives(effect: Effect, machine: Machine, axis: str) -> tuple[Alternative, ...]:
+    """The effect's discrete alternatives to the design of ``axis`` (none by default)."""
+    hook = effect.alternatives
+    return () if hook is None else tuple(hook(machine.axis(axis)))
 
 
 def _position_fields(effect: Effect) -> set[str]:
@@ -132,15 +155,39 @@ def _drop_field(spec: ModelSpec, slot: str, axis: str, name: str) -> ModelSpec:
 
 
 def null_start(
-    effect: Effect, axis: str, machine: Machine, new: tuple[FreeParameter, ...]
+    effect: Effect,
+    axis: str,
+    machine: Machine,
+    new: tuple[FreeParameter, ...],
+    alternative: Alternative | None = None,
 ) -> tuple[FreeParameter, ...]:
-    """``new`` started at the effect's null (clipped into the bounds) where it has one."""
-    nulls = effect.null_values(machine.axis(axis))
+    """``new`` started at the effect's null (clipped into the bounds) where it has one;
+    an alternative's nulls, then its own starts, where it has them."""
+    nulls = EffectUnit(effect, axis, alternative).null_values(machine)
+    starts = {} if alternative is None else dict(alternative.starts)
     out = []
     for p in new:
-        if p.field in nulls:
-            v = min(max(float(nulls[p.field]), p.lower), p.upper)
-            p = replace(p, start=v)
+        v = starts.get(p.field, nulls.get(p.field))
+        if v is not None:
+            p = replace(p, start=min(max(float(v), p.lower), p.upper))
+        out.append(p)
+    return tuple(out)
+
+
+def _held_between_bearings(
+    new: tuple[FreeParameter, ...], machine: Machine, axis: str, settings: dict
+) -> tuple[FreeParameter, ...]:
+    """A screw held at both ends by a unit's settings where the design holds it at one:
+    its nut stays between the bearings (the bounds of :func:`.parameters.position_bounds`
+    for a fixed-fixed design)."""
+    if settings.get("supports") != "fixed-fixed":
+        return new
+    length = machine.axis(axis).screw.length
+    out = []
+    for p in new:
+        if p.position:
+            hi = min(p.upper, 0.99 * length)
+            p = replace(p, upper=hi, start=min(p.start, hi))
         out.append(p)
     return tuple(out)
 
@@ -155,17 +202,22 @@ def unit_parameters(
     data: Dataset,
     options: Options,
     fields,
+    *,
+    alternative: Alternative | None = None,
 ) -> UnitSetup:
     """The unit switched on in ``spec``, ready to fit ``fields``.
 
     ``fields`` are the unit's parameters to fit. One nut position per axis: an effect in
-    an earlier slot that fits it carries it, a later one hands its value over.
+    an earlier slot that fits it carries it, a later one hands its value over. An
+    ``alternative``'s settings are held in the effect's parameters of ``axis``.
     """
-    spec = spec.switched_on(effect, axis, data.axes)
+    settings = {} if alternative is None else alternative.settings
+    spec = spec.switched_on(effect, axis, data.axes, settings=settings)
+    fitting = fitted_as(effect, alternative)
     fields = list(fields)
     start = {}
     keep = list(range(len(free)))
-    for name in _position_fields(effect):
+    for name in _position_fields(fitting):
         if name not in fields:
             continue
         # the nut: its position and its travel per slide travel go together
@@ -199,9 +251,10 @@ def unit_parameters(
     earlier = tuple(free[i] for i in keep)
     earlier_values = np.asarray([values[i] for i in keep], float)
     new = prm.effect_parameters(
-        effect, axis, machine=machine, data=data, options=options, fields=fields
+        fitting, axis, machine=machine, data=data, options=options, fields=fields
     )
-    new = null_start(effect, axis, machine, new)
+    new = null_start(effect, axis, machine, new, alternative)
+    new = _held_between_bearings(new, machine, axis, settings)
     new = tuple(
         replace(p, start=min(max(start[p.field], p.lower), p.upper)) if p.field in start else p
         for p in new
@@ -228,4 +281,48 @@ def moved(spec: ModelSpec, machine: Machine, axis: str) -> dict:
         here = pl.params_for_axis(params, axis)
         if here is not None:
             out[eff.slot] = (eff, here)
+    return out
+
+
+def against_design_arrangement(scored: list, threshold: float, n: int) -> list:
+    """The round's scored trials, an alternative arrangement that passes kept only where
+    it beats the design's own arrangement of the same effect and axis by ``threshold``.
+
+    The design's arrangement is what the user wrote: another one must earn it. Every
+    parameter the alternative adds counts here, the ones its fit held undetermined too
+    (``ln n`` each, BIC), so that a free parameter the data cannot fix does not tip a
+    near tie. Rows re-ranked (:attr:`~.results.Scored.rank_key`).
+    """
+    from slides.compare.diagnose.results import Scored
+
+    out = []
+    for row in scored:
+        trial, verdict = row.trial, row.verdict
+        own = next(
+            (
+                r.trial
+                for r in scored
+                if r.trial.alternative is None
+                and r.trial.effect.name == trial.effect.name
+                and r.trial.axis == trial.axis
+            ),
+            None,
+        )
+        if trial.alternative is None or not verdict.passes or own is None:
+            out.append(row)
+            continue
+        asked = {f for stage in stages(trial.effect, trial.alternative) for f in stage}
+        held = asked - {p.field for p in trial.fit.free} - set(trial.dropped)
+        bic = trial.bic + len(held) * math.log(n)
+        if not bic < own.bic - threshold:
+            what = ", ".join(f"{k} {v}" for k, v in trial.alternative.settings.items())
+            why = (
+                f"the design's own arrangement explains the data as well (with {what} the "
+                f"BIC is {own.bic - bic:.0f} lower, counting its {len(asked)} parameters; "
+                f"{threshold:g} needed): the data do not ask for {what}"
+            )
+            verdict = replace(verdict, contradictions=(*verdict.contradictions, why), passes=False)
+            row = Scored(trial, verdict)
+        out.append(row)
+    out.sort(key=lambda row: row.rank_key)
     return out
