@@ -46,24 +46,41 @@ def test_the_null_leaves_the_plant_bit_identical(axes, name):
         assert all(np.array_equal(a[k], b[k]) for k in a)
 
 
-def test_a_drive_line_through_the_centre_of_mass_leaves_the_pitch_unobservable(axes):
-    # the pitch modelled (a RockingSpec) but neither driven nor seen: every FRF equals the
-    # substructured plant's without it (direct solve against eq. 2.5: 1e-9 is rounding),
-    # and the pitch mode is decoupled, at sqrt(k_theta / J) exactly
-    from slides.effects import tool_structure as TS
+#: the other structure effects the pitching slide is assembled with (slot/name, params)
+OTHERS = {
+    "rigid": [],
+    "torsion": [("torsion/torsion.coupled_screw.v1", {})],
+    "tool mode": [("tool_structure/tool_structure.tool_mode.v1", {})],
+    "massless tool mode": [("tool_structure/tool_structure.tool_mode.v1", {"mass_fraction": 0})],
+    "friction": [("friction/friction.viscous.v1", {"b1": 100.0, "b2": 500.0})],
+    "guides": [("friction/friction.presliding.v1", {})],
+    "hydrostatics": [("hydrostatics/hydrostatics.rigid_body.v1", {})],
+    "other axis": [("cross_coupling/cross_coupling.other_axis.v1", {})],
+    "tool mode and other axis": [
+        ("tool_structure/tool_structure.tool_mode.v1", {}),
+        ("cross_coupling/cross_coupling.other_axis.v1", {}),
+    ],
+}
 
-    for steps in ((), ((TS, TS.Params()),)):
-        base = hooked(axes, "z", *steps)
-        p = RockingSpec(13.96, 13.96 * (2 * np.pi * 700.0) ** 2, 3000.0, 0.0, 0.0, 0.0)
-        on = Plant(replace(base.spec, rocking=p))
-        for inp in ("motor_torque", "slide_force", "tool_force"):
-            a, b = on.frfs(W, inp), base.frfs(W, inp)
-            for k in a:
-                assert np.allclose(a[k], b[k], rtol=1e-9, atol=1e-9 * np.abs(b[k]).max()), k
-        extra = np.setdiff1d(
-            np.round(on.modal_frequencies(), 6), np.round(base.modal_frequencies(), 6)
-        )
-        assert extra == pytest.approx([p.frequency_hz], rel=1e-9)
+
+@pytest.mark.parametrize("others", list(OTHERS))
+def test_a_drive_line_through_the_centre_of_mass_leaves_the_pitch_unobservable(baseline, others):
+    # the pitch modelled (a RockingSpec) but neither driven nor seen: every FRF equals the
+    # substructured plant's without it (direct solve against eq. 2.5: 1e-9 is rounding; the
+    # torsional shaft's floating receptances 1e-7), and the pitch mode is decoupled, at
+    # sqrt(k_theta / J) exactly
+    from slides.pipeline import axis_model
+
+    base = axis_model(baseline, "z", effects=OTHERS[others]).plant
+    p = RockingSpec(13.96, 13.96 * (2 * np.pi * 700.0) ** 2, 3000.0, 0.0, 0.0, 0.0)
+    on = Plant(replace(base.spec, rocking=p))
+    rtol = 1e-7 if others == "torsion" else 1e-9
+    for inp in ("motor_torque", "slide_force", "tool_force"):
+        a, b = on.frfs(W, inp), base.frfs(W, inp)
+        for k in a:
+            assert np.allclose(a[k], b[k], rtol=rtol, atol=rtol * np.abs(b[k]).max()), k
+    extra = np.setdiff1d(np.round(on.modal_frequencies(), 6), np.round(base.modal_frequencies(), 6))
+    assert extra == pytest.approx([p.frequency_hz], rel=1e-9)
 
 
 def test_the_coupled_pitch_modes_are_the_hand_derived_eigenproblem(axes):
