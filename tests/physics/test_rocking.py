@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 from slides.physics import rocking as rk
 
@@ -90,3 +92,41 @@ def test_signs_of_the_pitch():
     # and the drive line is always made softer by the pitch: + h_d^2 / k_theta
     own = rk.slide_receptances(s0, MASS, J, K_THETA, 0.0, h_d, [h_d])[0] - 1 / (MASS * s0 * s0)
     assert own.real == pytest.approx(h_d**2 / K_THETA, rel=1e-9) and own.real > 0
+
+
+def _held_modes(h_d, k_theta, nut_mass=1.0, chain=1.6e8):
+    """Undamped frequencies [rad/s] of nut and slide on the chain with the motor held."""
+    m, _, k = rk.slide_matrices(MASS, J, k_theta, 0.0, h_d)
+    m = m + np.diag([nut_mass, 0.0])
+    k = k + np.diag([chain, 0.0])
+    return np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(m, k)).real))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    h_d=st.floats(-1.0, 1.0),
+    k_theta=st.floats(1e5, 1e10),
+    factor=st.floats(1.0, 10.0),
+)
+@example(h_d=0.0, k_theta=1e8, factor=2.0)
+def test_more_pitch_stiffness_never_lowers_a_mode(h_d, k_theta, factor):
+    # Rayleigh: a stiffer guideway (K grows by a positive semi-definite term) raises or
+    # keeps every eigenfrequency; with h_d = 0 the pitch mode is sqrt(k_theta / J) and the
+    # nut-and-slide mode sqrt(k / (m2a + m)) apart
+    a, b = _held_modes(h_d, k_theta), _held_modes(h_d, factor * k_theta)
+    assert np.all(b >= a * (1 - 1e-9))
+    if h_d == 0.0:
+        want = np.sort([np.sqrt(k_theta / J), np.sqrt(1.6e8 / (1.0 + MASS))])
+        assert a == pytest.approx(want, rel=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(h=st.floats(-1.0, 1.0), h_d=st.floats(-1.0, 1.0), scale=st.floats(0.1, 10.0))
+def test_only_the_heights_over_the_gyration_radius_matter(h, h_d, scale):
+    # every height and the radius of gyration scaled together (J by scale^2, k_theta and
+    # c_theta with it, the held frequency kept): the receptances do not change; this is why
+    # a fit holds the radius and fits the heights
+    y = rk.slide_receptances(S, MASS, J, K_THETA, C_THETA, h_d, [h])
+    f = scale**2
+    z = rk.slide_receptances(S, MASS, f * J, f * K_THETA, f * C_THETA, scale * h_d, [scale * h])
+    assert np.allclose(y, z, rtol=1e-9, atol=0)
