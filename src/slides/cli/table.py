@@ -1,4 +1,5 @@
-"""``slides table``: regenerate results/table_4_1.{csv,md}; ``--check`` compares."""
+"""``slides table``: regenerate results/table_4_1.{csv,md} (``--appendix-a``: results/appendix-a/,
+the diagnosis of the thesis's real data); ``--check`` compares."""
 
 from __future__ import annotations
 
@@ -20,11 +21,19 @@ def table(
         "--readme",
         help="Also refresh (with --check: also check) the table block of this README.",
     ),
+    appendix_a: bool = typer.Option(
+        False,
+        "--appendix-a",
+        help="Instead: the diagnosis of the thesis's Appendix A data, OUT/appendix-a/.",
+    ),
 ):
     """Regenerate the thesis's Table 4.1 from the model, with its error against the thesis."""
     from slides import table41
     from slides.io import table41 as files41
 
+    if appendix_a:
+        _appendix_a(configs, out, check)
+        return
     try:
         readme_text = None
         if not check:  # every output checked before the (long) computation
@@ -47,3 +56,26 @@ def table(
     except SlidesError as exc:
         fail(exc)
     typer.echo(table41.to_markdown(rows))
+
+
+def _appendix_a(configs: Path, out: Path, check: bool) -> None:
+    """``--appendix-a``: :mod:`slides.compare.appendix_a` into ``out/appendix-a``."""
+    from slides.compare import appendix_a as apx
+
+    folder = out / apx.FOLDER
+    try:
+        texts = apx.files(apx.compute(configs.resolve().parent))
+        if check:
+            stale = apx.stale_outputs(folder, texts)
+            if stale:
+                raise CheckError(
+                    f"{', '.join(stale)} differ from what the code computes; run "
+                    "`slides table --appendix-a`",
+                    source=str(folder),
+                )
+            typer.echo(f"{folder}/ is up to date")
+            return
+        apx.write_outputs(folder, texts)
+    except SlidesError as exc:
+        fail(exc)
+    typer.echo(f"wrote {', '.join(str(folder / n) for n in texts)}")

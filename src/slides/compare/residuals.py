@@ -14,16 +14,22 @@ wrapped to (-pi, pi]). Each point gives two residuals, ``Re e / sigma`` and
   proportional to ``sqrt(1 - gamma^2) / |gamma|`` (Bendat & Piersol, *Random Data*,
   ch. 9); points with ``gamma^2 < min_coherence`` are dropped.
 
-**Peaks.** A measured peak frequency ``f`` and its model partner ``f_m``
-(:mod:`.modes`) give ``ln(f_m / f) / sigma_f`` with ``sigma_f = (df / sqrt 12) / f``: the
-peak lies somewhere on the excitation's line grid of spacing ``df`` (thesis eq. 3.1:
-3.9 Hz), a uniform error of deviation ``df / sqrt(12)``. A peak with no partner within
-±20 % counts as a 20 % miss (``ln 1.2``), whatever the parameters: the fit cannot lower
-it except by putting a mode there. Mode-table rows (Table 3.3) are matched with every
-mode of their axis.
+**Peaks.** Peak tables enter through their likelihood (:class:`.modes.PeakLikelihood`):
+measured peaks are assigned to model modes per series (one model mode per track of
+peaks across the positions, ``scipy.optimize.linear_sum_assignment``, no nearest
+neighbour). A paired peak gives ``ln(f_m / f) / sigma_f`` with ``sigma_f = (df / sqrt 12)
+/ f``: the peak lies somewhere on the excitation's line grid of spacing ``df`` (thesis
+eq. 3.1: 3.9 Hz), a uniform error of deviation ``df / sqrt(12)``. A peak with no partner
+within ±20 % counts as a 20 % miss (``ln 1.2``), whatever the parameters. A model mode a
+spectrum should show (seen there, within the table's band, at least as high as the
+lowest peak picked in that spectrum) but that has no measured partner costs a 20 % miss
+too: these terms are summed into one residual per spectrum, after the peak and mode-row
+residuals (:attr:`Evaluation.extra` of them; they are not counted in ``n``). Mode-table
+rows (Table 3.3) are assigned to every mode of their axis.
 
-**n and chi^2.** ``n`` is the number of real residuals (2 per FRF point, 1 per peak or
-mode row); ``chi^2`` their sum of squares.
+**n and chi^2.** ``n`` is the number of measured values (2 per FRF point, 1 per peak or
+mode row); ``chi^2`` the sum of squares of every residual (the missing model peaks'
+included).
 """
 
 from __future__ import annotations
@@ -50,7 +56,10 @@ class Evaluation:
     ``frf_model`` holds the model FRF on each item's points; ``frf_error`` the complex
     log errors ``ln(M / H)``; ``matches`` the :class:`~slides.compare.modes.ModeMatch` of
     every peak item then every mode item; ``residuals`` the full residual vector
-    (module docstring); ``failed`` the reason when the model could not be evaluated.
+    (module docstring); ``failed`` the reason when the model could not be evaluated;
+    ``extra`` the number of residuals at the end that are not measured values (the
+    model peaks missing from each spectrum), ``unseen`` those model peaks
+    (:class:`~slides.compare.modes.ModelPeak`).
     """
 
     data: Dataset
@@ -59,6 +68,8 @@ class Evaluation:
     matches: tuple[modes.ModeMatch, ...]
     residuals: np.ndarray
     failed: str | None = None
+    extra: int = 0
+    unseen: tuple[modes.ModelPeak, ...] = ()
 
     @property
     def chi2(self) -> float:
@@ -66,14 +77,15 @@ class Evaluation:
 
     @property
     def n(self) -> int:
-        return int(self.residuals.size)
+        return int(self.residuals.size) - self.extra
 
     def frf_residuals(self, i: int) -> np.ndarray:
         """Normalised residual magnitude per point of FRF item ``i``: ``|e| / sigma``."""
         return np.abs(self.frf_error[i]) / self.data.frfs[i].sigma
 
     def peak_residuals(self) -> np.ndarray:
-        """Residual of every peak then mode item (signed, in sigmas)."""
+        """Residual of every peak then mode item (signed, in sigmas), then the missing
+        model peaks' residual of every spectrum."""
         n_f = 2 * sum(i.index.size for i in self.data.frfs)
         return self.residuals[n_f:]
 
@@ -97,6 +109,8 @@ class ErrorSummary:
         partner counted at the 20 % cap [%].
     unpaired : int
         Peaks and mode rows without a model partner.
+    unseen : int
+        Model peaks a measured spectrum should show but does not (:mod:`.modes`).
     chi2 : float
         Sum of squared residuals [-].
     n : int
@@ -110,6 +124,7 @@ class ErrorSummary:
     unpaired: int
     chi2: float
     n: int
+    unseen: int = 0
 
     @classmethod
     def of(cls, ev: Evaluation) -> ErrorSummary:
@@ -130,7 +145,8 @@ class ErrorSummary:
             ]
             peak = 100.0 * float(np.sqrt(np.mean(np.square(r))))
             unpaired = sum(not m.partner for m in ev.matches)
-        return cls(frf_db, mag, ph, peak, unpaired, ev.chi2, ev.n)
+        unseen = 0 if ev.failed else len(ev.unseen)
+        return cls(frf_db, mag, ph, peak, unpaired, ev.chi2, ev.n, unseen)
 
     @property
     def value(self) -> float:
@@ -156,6 +172,7 @@ class ErrorSummary:
             "frf_phase_deg": self.frf_phase_deg,
             "peak_pct": self.peak_pct,
             "unpaired": self.unpaired,
+            "unseen_model_peaks": self.unseen,
             "chi2": self.chi2,
             "n": self.n,
             "rms_sigma": self.rms_sigma,
@@ -165,6 +182,10 @@ class ErrorSummary:
 #: Residual of every point when the model cannot be evaluated, in units of that
 #: residual's own scale: 50 Np (434 dB) or 50 rad over sigma, beyond any real misfit.
 PENALTY = 50.0
+
+
+#: Evaluations an :class:`Objective` keeps (by their exact parameter values).
+RECENT = 64
 
 
 class Objective:
@@ -195,6 +216,7 @@ class Objective:
         self.options = options
         self.amplitudes = amplitudes
         self.calls = 0
+        self._recent: dict[bytes, Evaluation] = {}
         # the axes the free parameters act on; the others' models are built once
         axes = set()
         for p in self.free:
@@ -206,6 +228,12 @@ class Objective:
         # modes far above the data cannot be partners (PARTNER_RANGE): not searched
         fs = [i.frequency for i in (*data.peaks, *data.modes)]
         self._fmax = modes.PARTNER_RANGE * 1.05 * max(fs) if fs else 2.0e4
+        self._peaks = modes.PeakLikelihood(
+            data.peaks,
+            resolution=options.peak_resolution,
+            fmax=self._fmax,
+            amplitudes=amplitudes,
+        )
         # one frequency grid per setting: every FRF there is read off one plant solve
         grids: dict[tuple, list] = {}
         for item in data.frfs:
@@ -262,8 +290,24 @@ class Objective:
         return False
 
     def evaluate(self, values=()) -> Evaluation:
-        """Model against data at ``values`` [SI]."""
+        """Model against data at ``values`` [SI].
+
+        The last :data:`RECENT` evaluations are kept by their exact values: a scan's
+        lines through one point and a fit started from a scanned point ask for the same
+        values again (about 15 % of a real-data diagnosis's evaluations).
+        """
         self.calls += 1
+        key = np.asarray(values, float).tobytes()
+        hit = self._recent.get(key)
+        if hit is not None:
+            return hit
+        ev = self._evaluate(values)
+        if len(self._recent) >= RECENT:
+            self._recent.pop(next(iter(self._recent)))
+        self._recent[key] = ev
+        return ev
+
+    def _evaluate(self, values) -> Evaluation:
         data = self.data
         try:
             models = self.models(values)
@@ -279,57 +323,69 @@ class Objective:
                 frf_model.append(m)
                 frf_error.append(e)
                 parts += [e.real / item.sigma, e.imag / item.sigma]
-            matches, pr = [], []
-            cap = math.log(modes.PARTNER_RANGE)
-            for i, p in enumerate(data.peaks):
-                hit = self._fixed_peaks.get(i)
-                if hit is not None:
-                    matches.append(hit[0])
-                    pr.append(hit[1])
-                    continue
-                mm = modes.match(
-                    models[p.setting],
-                    frequency=p.frequency,
-                    point_kind=p.point_kind,
-                    source=p.source,
-                    point=p.point,
-                    direction=p.direction,
-                    position_label=p.position_label,
-                    amplitude=p.amplitude if self.amplitudes else None,
-                    resolution=self.options.peak_resolution,
-                    fmax=self._fmax,
-                )
-                matches.append(mm)
-                r = math.log(mm.model_frequency / p.frequency) if mm.partner else cap
-                pr.append(r / p.sigma)
-                if p.axis not in self._touched:
-                    self._fixed_peaks[i] = (mm, pr[-1])
-            for q in data.modes:
-                mm = modes.match(
-                    models[q.setting],
-                    frequency=q.frequency,
-                    point_kind="motor",
-                    source=q.source,
-                    point=q.mode,
-                    direction=q.axis,
-                    any_mode=True,
-                    fmax=self._fmax,
-                )
-                matches.append(mm)
-                r = math.log(mm.model_frequency / q.frequency) if mm.partner else cap
-                pr.append(r / q.sigma)
-            res = np.concatenate([*parts, np.asarray(pr, float)]) if (parts or pr) else np.zeros(0)
-            return Evaluation(data, tuple(frf_model), tuple(frf_error), tuple(matches), res)
+            matches, pr, extra, unseen = self._peak_part(models)
+            res = np.concatenate([*parts, pr, extra]) if (parts or pr.size) else np.zeros(0)
+            return Evaluation(
+                data,
+                tuple(frf_model),
+                tuple(frf_error),
+                matches,
+                res,
+                extra=extra.size,
+                unseen=unseen,
+            )
         except (SlidesError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
-            return Evaluation(data, (), (), (), self.penalty(), failed=str(exc))
+            return Evaluation(
+                data, (), (), (), self.penalty(), failed=str(exc), extra=self._n_extra
+            )
+
+    @property
+    def _n_extra(self) -> int:
+        return self._peaks.n_spectra if self.data.peaks else 0
+
+    def _peak_part(self, models):
+        """Peak and mode-row matches, their residuals and the missing model peaks'
+        residual per spectrum (:class:`~slides.compare.modes.PeakLikelihood`); the peaks
+        of an axis no free parameter acts on are assigned once."""
+        data, lik = self.data, self._peaks
+        pr = np.zeros(len(data.peaks))
+        extra = np.zeros(self._n_extra)
+        fits = []
+        for axis in lik.axes:
+            fit = self._fixed_peaks.get(axis)
+            if fit is None:
+                fit = lik.axis_fit(axis, models)
+                if axis not in self._touched:
+                    self._fixed_peaks[axis] = fit
+            pr[fit.peaks] = fit.residuals
+            extra[fit.spectra] = fit.missing
+            fits.append(fit)
+        rows: tuple = ()
+        if data.modes:
+            r, rows = modes.match_rows(data.modes, models, fmax=self._fmax)
+            pr = np.concatenate([pr, r])
+
+        def matches():
+            out: list = [None] * len(data.peaks)
+            for fit in fits:
+                for i, m in zip(fit.peaks, fit.matches, strict=True):
+                    out[i] = m
+            return (*out, *rows)
+
+        def unseen():
+            return [u for fit in fits for u in fit.unseen]
+
+        return modes.Lazy(matches), pr, extra, modes.Lazy(unseen)
 
     def penalty(self) -> np.ndarray:
-        """Residuals of a model that cannot be evaluated (:data:`PENALTY` per residual scale)."""
+        """Residuals of a model that cannot be evaluated (:data:`PENALTY` per residual
+        scale; nothing for the missing model peaks)."""
         if self._penalty is None:
             parts = [PENALTY / i.sigma for i in self.data.frfs for _ in (0, 1)]
             parts.append(
                 np.array([PENALTY / q.sigma for q in (*self.data.peaks, *self.data.modes)])
             )
+            parts.append(np.zeros(self._n_extra))
             self._penalty = np.concatenate(parts) if parts else np.zeros(0)
         return self._penalty
 

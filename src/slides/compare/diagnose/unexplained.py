@@ -267,14 +267,56 @@ def peaks_left(
         where = (
             f"axis {axis}: {len(cl)} peak{'s' if len(cl) > 1 else ''} ({', '.join(srcs[:6])}{more})"
         )
+        seen = _seen_where(data, [b[1] for b in cl], axis)
+        why = _off_axis(cl, axis)
         text = (
             f"unexplained peak{'s' if len(cl) > 1 else ''} near {f0:.0f} Hz on the {axis} axis "
-            f"({min(f):.0f}-{max(f):.0f} Hz, {len(cl)} measured, {what}); {tail}"
+            f"({min(f):.0f}-{max(f):.0f} Hz, {len(cl)} measured, {what}; {seen}{why}); {tail}"
         )
         cap = 100 * math.log(modes.PARTNER_RANGE)
         err = float(np.sqrt(np.mean([(e if e is not None else cap) ** 2 for *_, e in cl])))
         out.append(Unexplained("peak", f0, (min(f), max(f)), where, err, reduced, text))
     return out
+
+
+def _own_position(item) -> float:
+    axis, x, z = item.setting
+    return x if axis == "x" else z
+
+
+def _off_axis(cluster, axis: str) -> str:
+    """The cluster's peaks seen, at their slide position, only in a direction no effect of
+    the model acts along (:attr:`~slides.compare.modes.ModeMatch.reason`), as a clause."""
+    acting = {_own_position(b[1]) for b in cluster if not b[2].reason}
+    alone = [b[1] for b in cluster if b[2].reason and _own_position(b[1]) not in acting]
+    if not alone:
+        return ""
+    where = sorted({f"the {p.point_kind} in {p.direction}" for p in alone})
+    labels = sorted({p.position_label or f"{_own_position(p) * 1e3:g} mm" for p in alone})
+    return (
+        f"; at position{'s' if len(labels) > 1 else ''} {', '.join(labels)} only at "
+        f"{' and '.join(where)}, a direction no effect of the model acts along: a unit acting "
+        f"along {axis} cannot explain {'them' if len(alone) > 1 else 'it'} there"
+    )
+
+
+def _seen_where(data: Dataset, items, axis: str) -> str:
+    """Where peaks ``items`` were seen, against every spectrum of the same point and
+    direction on ``axis`` ("seen at the tool in y in 8 of 8 spectra, ..., at the tool in
+    z in 0 of 9"): the per-point evidence of a peak cluster."""
+    spectra: dict[tuple, set] = {}
+    for p in data.peaks:
+        if p.axis == axis:
+            spectra.setdefault((p.point_kind, p.direction), set()).add(p.source)
+    hit: dict[tuple, set] = {}
+    for p in items:
+        if hasattr(p, "point_kind"):
+            hit.setdefault((p.point_kind, p.direction), set()).add(p.source)
+    parts = [
+        f"at the {k[0]} in {k[1]} in {len(hit.get(k, ()))} of {len(v)} spectra"
+        for k, v in sorted(spectra.items(), key=lambda kv: (-len(hit.get(kv[0], ())), kv[0]))
+    ]
+    return "seen " + ", ".join(parts) if parts else ""
 
 
 def unexplained(
