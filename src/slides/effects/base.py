@@ -147,6 +147,11 @@ class Effect:
         What measured data must contain for a diagnosis to tell the effect at all, as
         names that :mod:`slides.compare.diagnose.rules` interprets (:data:`DATA_NEEDS`);
         empty: any data.
+    scan_seeds : tuple of dict
+        Parameter values a diagnosis's scan combines with each residual mode's frequency
+        (``{field: value}``; the effect's frequency parameter is set to the mode's): where
+        the effect's null hides its frequency (a pitch mode seen only through non-zero
+        sensor offsets), the scan would not see the mode from the null. Empty: none.
     opt_in : str
         Non-empty: why a diagnosis tries the effect only when it is named (``--only``
         with its slot or name), not among every round's candidates.
@@ -176,6 +181,7 @@ class Effect:
     essential: tuple[str, ...] = ()
     suspects: Callable | None = None
     data_needs: tuple[str, ...] = ()
+    scan_seeds: tuple[dict, ...] = ()
     opt_in: str = ""
     alternatives: Callable | None = None
     module: str = ""

@@ -150,7 +150,20 @@ EFFECT = Effect(
     ),
     structure=structure,
     needs=("masses.slide",),
-    fit=(("frequency", "damping_ratio", "drive_offset", "scale_offset"), ("tool_offset",)),
+    # the pitch shows where the sensors are off the centre of mass: the scale and the tool
+    # offsets both belong to the core (a tool accelerometer sees the pitch most)
+    fit=(("frequency", "damping_ratio", "drive_offset", "scale_offset", "tool_offset"),),
+    # from its null (no offsets) the pitch is unseen: the scan tries each residual mode's
+    # frequency with a weakly (3 cm) and a strongly (10 cm) coupled drive line, sensors
+    # a few and many cm off (the campaign's and the hydrostatic effect's ranges), every
+    # sign of the scale and tool heights against the drive line's (flipping all three
+    # reads the same)
+    scan_seeds=tuple(
+        {"drive_offset": -d, "scale_offset": s * h, "tool_offset": t * 3 * h}
+        for d, h in ((0.03, 0.05), (0.1, 0.1))
+        for s in (-1.0, 1.0)
+        for t in (-1.0, 1.0)
+    ),
     nulls=lambda axis: {"drive_offset": 0.0, "scale_offset": 0.0, "tool_offset": 0.0},
     essential=("drive_offset",),
     module=__name__,

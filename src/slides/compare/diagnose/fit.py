@@ -82,7 +82,8 @@ def scan_unit(unit: EffectUnit, model: FittedModel, context: FitContext) -> Tria
     new = setup.parameters
     objective = rsd.Objective(held, new, data, options)
     null = _null_vector(new, unit.null_values(machine))
-    extra = _extra_points(new, context.features) + ([null] if null is not None else [])
+    extra = _extra_points(new, context.features, seeds=effect.scan_seeds)
+    extra += [null] if null is not None else []
     best, _, nfev = opt.coarse(objective, extra=extra)
     ev = objective.evaluate(best[0])
     if null is not None:  # the scan on thinned data may pick a point worse than the null
@@ -193,6 +194,7 @@ def _fit_stage(objective, new, stage, *, first: bool, starts, features) -> opt.F
     from a scan around the earlier stage's values, then all together."""
     if first:
         points = list(starts) or opt.coarse(objective, extra=_extra_points(new, features))[0]
+        # (a later stage starts from the core's values: the seeds are for the core's scan)
         return opt.local(objective, points[:2], thin_iterations=12, full_iterations=6)
     base = np.array([p.start for p in new], float)
     extra = _extra_points(new, features, base) + _stage_grid(new, stage, base)
@@ -254,11 +256,16 @@ def _hold_undetermined(fit: opt.FitResult, held: ModelSpec, context: FitContext)
     return fit, held
 
 
-def _extra_points(new: tuple[FreeParameter, ...], features, base=None) -> list[np.ndarray]:
+def _extra_points(
+    new: tuple[FreeParameter, ...], features, base=None, seeds=()
+) -> list[np.ndarray]:
     """Scan points informed by the signature: a frequency parameter at each residual
-    mode's frequency, a delay parameter at each dead time the phase slopes show."""
+    mode's frequency, a delay parameter at each dead time the phase slopes show; with
+    ``seeds`` (:attr:`~slides.effects.base.Effect.scan_seeds`) each mode's frequency also
+    with every seed's values."""
     out = []
     base = np.array([q.start for q in new], float) if base is None else np.asarray(base, float)
+    fields = [p.field for p in new]
     for j, p in enumerate(new):
         targets = []
         if p.unit == "Hz":
@@ -270,6 +277,13 @@ def _extra_points(new: tuple[FreeParameter, ...], features, base=None) -> list[n
                 v = base.copy()
                 v[j] = t
                 out.append(v)
+                for seed in seeds if p.unit == "Hz" else ():
+                    w = v.copy()
+                    for name, value in seed.items():
+                        if name in fields:
+                            q = new[fields.index(name)]
+                            w[fields.index(name)] = min(max(float(value), q.lower), q.upper)
+                    out.append(w)
     return out
 
 

@@ -241,6 +241,7 @@ def _run_round(
     scored = un.against_design_arrangement(scored, inputs.options.bic_threshold, model.evaluation.n)
     scored, design_refit = _against_design_values(inputs, number, scored, model)
     scored = _held_out_checked(inputs, number, scored, model)
+    scored = _simpler_if_tied(inputs, number, scored, model)
     candidates = _candidates(inputs, number, scored, model, bic_before)
     accepted_trial = next(
         (row.trial for row, c in zip(scored, candidates, strict=True) if c.accepted), None
@@ -266,9 +267,21 @@ def _scans(
 
 def _chosen_for_full_fits(inputs: _Inputs, scans, model: FittedModel, features, total):
     """Indices of the scans fitted in full: the ``full_fits`` best by BIC, and at most one
-    more whose scan already explains a feature and removes a significant share."""
+    more whose scan already explains a feature and removes a significant share. A
+    discrete alternative (another screw arrangement) whose scan does worse than its
+    effect in the design's own arrangement is not fitted in full: to be accepted it must
+    beat that one by the BIC threshold."""
     options, data, current = inputs.options, inputs.data, model.evaluation
-    order = sorted(range(len(scans)), key=lambda i: scans[i].bic)
+    own = {(t.effect.name, t.axis): t.bic for t in scans if getattr(t, "alternative", None) is None}
+    order = sorted(
+        (
+            i
+            for i, t in enumerate(scans)
+            if getattr(t, "alternative", None) is None
+            or not t.bic > own.get((t.effect.name, t.axis), math.inf)
+        ),
+        key=lambda i: scans[i].bic,
+    )
     chosen = list(order[: options.full_fits])
     for i in order[options.full_fits :]:
         ev = scans[i].evaluation
@@ -376,15 +389,61 @@ def _held_out_checked(inputs: _Inputs, number: int, scored: list[Scored], model)
     return out
 
 
+#: Two units whose chi^2 differ by less than this share of the misfit left beyond noise
+#: (chi^2 - n of the better) are tied: a model that still misses something else (a
+#: delay not yet on) cannot rank them by that difference, which is the misfit's, not the
+#: noise's (a tool mode and a slide pitching with the tool 0.45 m above its centre of mass
+#: both fit a 350 Hz tool resonance to within 0.2 % of a 3.4e6 chi^2).
+TIE_SHARE = 0.01
+
+
+def _tie(row: Scored, threshold: float) -> float:
+    """The BIC difference within which another unit is tied with ``row``."""
+    ev = row.trial.evaluation
+    return max(threshold, TIE_SHARE * max(ev.chi2 - ev.n, 0.0))
+
+
+def _simpler_if_tied(inputs: _Inputs, number: int, scored: list[Scored], model) -> list[Scored]:
+    """Of units tied with the best that passes (:data:`TIE_SHARE`), the one with the fewest
+    parameters first (it must pass held out too); both are reported as ambiguous."""
+    best = next((r for r in scored if r.verdict.passes), None)
+    if best is None:
+        return scored
+    tie = _tie(best, inputs.options.bic_threshold)
+    k = len(best.trial.fit.free)
+    simpler = sorted(
+        (
+            r
+            for r in scored
+            if r is not best
+            and r.verdict.passes
+            and len(r.trial.fit.free) < k
+            and r.trial.bic - best.trial.bic < tie
+        ),
+        key=lambda r: (len(r.trial.fit.free), r.trial.bic),
+    )
+    for row in simpler:
+        check = row.verdict.held_out
+        if check is None:
+            inputs.say(f"diagnose: round {number}: {row.trial.unit.label} on held-out data")
+            check = ho.check(row.trial, model, inputs.data, inputs.fit_options)
+        if check is not None and not check.passes:
+            continue
+        chosen = Scored(row.trial, replace(row.verdict, held_out=check))
+        return [chosen, *(r for r in scored if r is not row)]
+    return scored
+
+
 def _ambiguous(row: Scored, scored: list[Scored], threshold: float) -> tuple[str, ...]:
     """The other units that pass as well, explain a feature ``row`` explains (any, for
-    peak tables) and are within the BIC threshold of it."""
+    peak tables) and are tied with it (:func:`_tie`)."""
     mine = {f.describe() for f, _ in row.verdict.explains}
+    tie = _tie(row, threshold)
     out = []
     for other in scored:
         if other is row or not other.verdict.passes:
             continue
-        if other.trial.bic - row.trial.bic >= threshold:
+        if abs(other.trial.bic - row.trial.bic) >= tie:
             continue
         theirs = {f.describe() for f, _ in other.verdict.explains}
         if (mine & theirs) or not (mine or theirs):
@@ -475,7 +534,8 @@ def _candidate(
     if ambiguous:
         note += (
             f"; ambiguous: {', '.join(ambiguous)} explain(s) the same feature about as well "
-            "(within the BIC threshold): the data do not tell them apart"
+            f"(BIC within {100 * TIE_SHARE:g} % of the misfit left, or the threshold): the "
+            "data do not tell them apart"
         )
     band, where = sc.help_band(current, ev) if verdict.delta_bic > 0 else (None, "")
     misses = tuple(f"{f.describe()}: {r}" for f, r in verdict.misses if r and f.strength > 0)
