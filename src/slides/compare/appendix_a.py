@@ -33,6 +33,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from slides.compare import optimiser as opt
 from slides.compare import residuals as rsd
 from slides.compare.dataset import Dataset
@@ -95,20 +97,42 @@ def compute(root: str | Path = ".", *, progress=None) -> AppendixA:
     final = rsd.Objective(d.spec, d.free, data, options, amplitudes=True)
     after = final.evaluate(d.values)
     fit, calibrated = None, after
-    if d.free:
+    free = tuple(d.free) + _design_fields(d)
+    if free:
         groups = data.groups()
         keep = {groups[p] for p in CALIBRATION_POSITIONS if p in groups}
         part = data.select(lambda pos: pos in keep)
         if progress is not None:
             progress(
-                f"appendix-a: refitting {len(d.free)} parameter(s) on "
+                f"appendix-a: refitting {len(free)} parameter(s) on "
                 f"{', '.join(CALIBRATION_POSITIONS)}"
             )
-        fit = opt.fit(rsd.Objective(d.spec, d.free, part, options), start=d.values, scan="light")
-        calibrated = rsd.Objective(d.spec, d.free, data, options, amplitudes=True).evaluate(
+        start = np.array([*d.values, *(p.start for p in free[len(d.free) :])], float)
+        fit = opt.fit(rsd.Objective(d.spec, free, part, options), start=start, scan="light")
+        calibrated = rsd.Objective(d.spec, free, data, options, amplitudes=True).evaluate(
             fit.values
         )
     return AppendixA(d, data, before, after, fit, calibrated)
+
+
+def _design_fields(d) -> tuple:
+    """The design field the diagnosis found off, per axis, as a free parameter: where
+    the design's nominal values refitted explain a misfit as well as an effect, the first
+    of them (the nut stiffness; the slide mass moves the same mode, :data:`~slides.compare.
+    diagnose.run.DESIGN_ALTERNATIVE`), so that the calibration refits it too."""
+    from slides.compare.diagnose.run import DESIGN_ALTERNATIVE
+    from slides.compare.parameters import design_parameter
+    from slides.errors import ValidationError
+
+    out = []
+    for s in d.suspects:
+        parts = s.field.split(".")
+        if len(parts) > 2 and parts[0] == "axes" and ".".join(parts[2:]) == DESIGN_ALTERNATIVE[0]:
+            try:
+                out.append(design_parameter(d.spec.machine, s.field))
+            except ValidationError:
+                continue
+    return tuple(out)
 
 
 # --------------------------------------------------------------------------- numbers
@@ -157,7 +181,7 @@ def _peak_rows(res: AppendixA) -> list[dict]:
                 "point": p.point,
                 "direction": p.direction,
                 "frequency_hz": _r(p.frequency),
-                "sigma_pct": _r(100 * p.sigma, 3),
+                "sigma_pct": _sig(100 * p.sigma, 4),
                 "before_model_hz": _r(mb.model_frequency) if mb.partner else None,
                 "before_error_pct": _r(mb.error_pct) if mb.partner else None,
                 "before_term": _r(b_r[i] ** 2, 1),
@@ -180,7 +204,7 @@ def _peak_rows(res: AppendixA) -> list[dict]:
                 "point": "motor",
                 "direction": q.axis,
                 "frequency_hz": _r(q.frequency),
-                "sigma_pct": _r(100 * q.sigma, 3),
+                "sigma_pct": _sig(100 * q.sigma, 4),
                 "before_model_hz": _r(mb.model_frequency) if mb.partner else None,
                 "before_error_pct": _r(mb.error_pct) if mb.partner else None,
                 "before_term": _r(b_r[n + j] ** 2, 1),
@@ -219,6 +243,19 @@ def _positions(ev: rsd.Evaluation) -> dict[str, float | None]:
     return {p.label: _r(p.peak_pct) for p in position_errors(ev)}
 
 
+def _paired_at(ev: rsd.Evaluation) -> dict[str, tuple[float | None, int]]:
+    """``{position: (largest |error| of a paired peak [%], peaks without a partner)}``."""
+    out: dict[str, list] = {}
+    for m, p in zip(ev.matches, ev.data.peaks, strict=False):
+        row = out.setdefault(p.position_label, [None, 0])
+        if m.partner:
+            e = abs(m.error_pct)
+            row[0] = e if row[0] is None else max(row[0], e)
+        else:
+            row[1] += 1
+    return {k: (_r(v[0]), v[1]) for k, v in out.items()}
+
+
 def summary(res: AppendixA) -> dict:
     """Everything the files hold, as one JSON-ready dict."""
     d = res.diagnosis
@@ -255,6 +292,18 @@ def summary(res: AppendixA) -> dict:
             )
     held = [g for g in res.data.groups() if g not in CALIBRATION_POSITIONS]
     pos_before, pos_cal = _positions(res.before), _positions(res.calibrated)
+    paired = _paired_at(res.calibrated)
+    positions = [
+        {
+            "position": g,
+            "held_out": g in held,
+            "design_pct": pos_before.get(g),
+            "calibrated_pct": pos_cal.get(g),
+            "calibrated_max_paired_pct": paired.get(g, (None, 0))[0],
+            "calibrated_unpaired": paired.get(g, (None, 0))[1],
+        }
+        for g in res.data.groups()
+    ]
     unexplained = [
         {"kind": u.kind, "frequency_hz": _r(u.frequency, 0), "text": u.text} for u in d.unexplained
     ]
@@ -275,11 +324,7 @@ def summary(res: AppendixA) -> dict:
             "held_out": held,
             "parameters": cal,
             "error_pct": _r(res.calibrated.summary().value),
-            "positions_before_pct": pos_before,
-            "positions_calibrated_pct": pos_cal,
-            "held_out_max_pct": _r(
-                max((pos_cal[g] for g in held if pos_cal.get(g) is not None), default=None)
-            ),
+            "by_position": positions,
         },
         "verdicts": _verdict_rows(res),
         "peaks": peaks,
@@ -359,13 +404,17 @@ def to_markdown(s: dict) -> str:
     ]
     out += [
         "",
-        "| position | held out | design [%] | calibrated [%] |",
-        "| --- | --- | --- | --- |",
+        "RMS peak error per position (unpaired peaks at the 20 % cap), the largest error of a "
+        "paired peak and the peaks without a partner:",
+        "",
+        "| position | held out | design [%] | calibrated [%] | largest paired [%] | unpaired |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
-    for g, v in c["positions_calibrated_pct"].items():
+    for p in c["by_position"]:
         out.append(
-            f"| {g} | {'yes' if g in c['held_out'] else 'no'} | "
-            f"{_fmt(c['positions_before_pct'].get(g))} | {_fmt(v)} |"
+            f"| {p['position']} | {'yes' if p['held_out'] else 'no'} | "
+            f"{_fmt(p['design_pct'])} | {_fmt(p['calibrated_pct'])} | "
+            f"{_fmt(p['calibrated_max_paired_pct'])} | {p['calibrated_unpaired']} |"
         )
     out += [
         "",
@@ -378,7 +427,8 @@ def to_markdown(s: dict) -> str:
         note = v["note"].replace("|", "\\|")
         out.append(
             f"| {v['round']} | {v['rank']} | {v['effect']} | {v['axis']} | "
-            f"{'**yes**' if v['accepted'] else 'no'} | {_fmt(v['delta_bic'])} | "
+            f"{'**yes**' if v['accepted'] else 'no'} | "
+            f"{'-' if v['delta_bic'] is None else v['delta_bic']} | "
             f"{_fmt(v['error_after_pct'])} | {note} |"
         )
     out += [
@@ -406,22 +456,29 @@ def files(res: AppendixA) -> dict[str, str]:
 
 def paragraph(s: dict) -> str:
     """The README's and the docs' paragraph on Appendix A, from ``appendix_a.json``."""
-    acc = ", ".join(f"{a['unit']}" for a in s["accepted"]) or "nothing"
+    acc = ", ".join(a["unit"] for a in s["accepted"]) or "nothing"
     c = s["calibration"]
-    held = [c["positions_calibrated_pct"].get(g) for g in c["held_out"]]
-    held = [h for h in held if h is not None]
-    near = [u for u in s["unexplained"] if u["kind"] == "peak"]
-    left = "; ".join(u["text"] for u in near) or "nothing is left unexplained"
+    held = [p for p in c["by_position"] if p["held_out"]]
+    left = "; ".join(u["text"] for u in s["unexplained"]) or "nothing is left unexplained"
+    cal = ""
+    if held and c["parameters"]:
+        worst = max(held, key=lambda p: p["calibrated_max_paired_pct"] or 0.0)
+        design = [p["name"] for p in c["parameters"] if p["name"].startswith("axes.")]
+        also = f" (and {', '.join(design)}, a design value it names as off)" if design else ""
+        cal = (
+            f" With the accepted units' parameters{also} refitted on positions "
+            f"{', '.join(c['positions'])} only, every paired peak at "
+            f"the held-out positions ({', '.join(p['position'] for p in held)}) is within "
+            f"{worst['calibrated_max_paired_pct']:g} % (position {worst['position']})."
+        )
     return (
-        f"**Real data** (thesis Appendix A, `results/appendix-a/`): the base model's RMS peak "
-        f"frequency error is {s['error_before_pct']:g} % ({s['unpaired_before']} of "
-        f"{s['n']} peaks and mode rows without a partner). Diagnose switches on {acc}; the "
-        f"error falls to {s['error_after_pct']:g} % ({s['unpaired_after']} without a "
-        f"partner). Left: {left}. Calibrated on positions {', '.join(c['positions'])}, the "
-        f"held-out positions' RMS peak error is {min(held):g}-{max(held):g} % "
-        f"(every measurement: {c['error_pct']:g} %)."
-        if held
-        else ""
+        f"**Real data** (thesis Appendix A; generated from `results/appendix-a/`, which CI "
+        f"regenerates): the base model's RMS peak frequency error is "
+        f"{s['error_before_pct']:g} % ({s['unpaired_before']} of {s['n']} peaks and mode "
+        f"rows without a partner). Diagnose switches on {acc}; the error falls to "
+        f"{s['error_after_pct']:g} % ({s['unpaired_after']} without a partner, "
+        f"{s['unseen_model_peaks_after']} model peaks missing from a spectrum). Left: {left}."
+        f"{cal}"
     )
 
 

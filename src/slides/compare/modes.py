@@ -537,10 +537,6 @@ class Lazy(Sequence):
     def __repr__(self) -> str:
         return repr(self._all())
 
-    def __reduce__(self):
-        # pickled (a worker process's result) as the tuple it stands for
-        return (tuple, (self._all(),))
-
 
 @dataclass(frozen=True, eq=False)
 class _SeriesFit:
