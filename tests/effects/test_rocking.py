@@ -334,3 +334,23 @@ def test_diagnosis_names_the_rocking_slide(baseline, configs, tmp_path):
     for name, truth in TRUTH.items():
         value = got[name]["value"] * (sign if name.endswith("offset") else 1)
         assert value == pytest.approx(truth, abs=4 * got[name]["sigma"] + 1e-6 * abs(truth)), name
+
+
+def test_a_force_at_the_tool_acts_at_the_tool_point_of_a_pitching_slide(axes):
+    # the disturbance stage's columns (stages.closed_loop.plant_columns) at the tool: a
+    # cutting force on a pitching slide acts at the tool point (its moment pitches the
+    # slide), so the tool's compliance is the plant's tool_force -> tool_position, not the
+    # drive line's slide_force -> slide_position; by reciprocity (Maxwell-Betti) the force
+    # at the tool turns the motor as a motor torque moves the tool
+    from slides.stages import closed_loop as cl
+
+    spec = _spec(axes)
+    j = spec.m2b * 0.2**2
+    p = RockingSpec(j, j * (2 * np.pi * 800.0) ** 2, 800.0, -0.1, 0.05, 0.3)
+    plant = Plant(replace(spec, rocking=p))
+    cols = cl.plant_columns(plant, S, point="tool")
+    at_tool = plant.response(S, "tool_force")
+    assert np.allclose(cols["y_F"], at_tool["tool_position"], rtol=1e-12, atol=0)
+    assert np.allclose(cols["phi_F"], plant.response(S)["tool_position"], rtol=1e-6, atol=0)
+    drive_line = plant.response(S, "slide_force")["slide_position"]
+    assert np.max(np.abs(cols["y_F"] / drive_line - 1)) > 0.1  # the pitch matters at the tool

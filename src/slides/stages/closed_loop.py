@@ -606,7 +606,11 @@ def plant_columns(plant, s, *, point: str = "slide") -> dict:
         return dict(hit)
     phi_t = plant.angle(s)
     x_t = phi_t * plant.slide(s)
-    at_tool = point == "tool" and plant.has_tool_dof
+    # the tool point differs from the slide's drive line with a tool mode, or on a
+    # pitching slide (the tool x + h_t theta; a force there pitches the slide)
+    at_tool = point == "tool" and (
+        plant.has_tool_dof or getattr(plant.spec, "rocking", None) is not None
+    )
     f = plant.response(s, "tool_force" if at_tool else "slide_force")
     y_t = plant.response(s)["tool_position"] if at_tool else x_t
     y_f = f["tool_position"] if at_tool else f["slide_position"]
