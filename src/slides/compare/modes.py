@@ -73,6 +73,7 @@ RESOLUTION = 3.9
 TRACK_LINK = 1.15
 #: ... and within this factor of the track's lowest (signatures.MOVE_RANGE: 30 %).
 TRACK_SPAN = 1.30
+_LIM = math.log(PARTNER_RANGE)
 #: Cost of a forbidden pairing in the assignment (far above any real term).
 _FORBIDDEN = 1e18
 #: Why a peak in a direction the model does not produce stays unpaired.
@@ -296,6 +297,17 @@ def assign(cost: np.ndarray, unmatched: np.ndarray) -> np.ndarray:
     n, k = cost.shape
     if n == 0:
         return np.zeros(0, int)
+    if k:
+        # each row's own best (a column or alone) is a lower bound of the total; when no
+        # two rows want the same column it is the optimum
+        best = np.argmin(cost, axis=1)
+        low = cost[np.arange(n), best]
+        mine = np.where(low < unmatched, best, -1)
+        taken = mine[mine >= 0]
+        if taken.size == np.unique(taken).size:
+            return mine
+    else:
+        return np.full(n, -1, int)
     big = np.full((n, n), _FORBIDDEN)
     np.fill_diagonal(big, unmatched)
     full = np.hstack([np.where(np.isfinite(cost), cost, _FORBIDDEN), big])
@@ -476,6 +488,12 @@ class _Series:
     tracks: np.ndarray  # (n_tracks, n_peaks) one-hot
     track_rows: np.ndarray  # (n_tracks, n_spectra): the track has a peak there
     band: tuple[float, float]
+    f: np.ndarray  # per peak [Hz]
+    sigma: np.ndarray  # per peak: sigma of ln f
+    cap: np.ndarray  # per peak: ln 1.2 / sigma
+    unmatched: np.ndarray  # per track: its cost left alone
+    floor: np.ndarray  # per spectrum: the lowest peak picked there (nan: no amplitudes)
+    keys: np.ndarray  # per spectrum: its slide position's number
 
 
 def _tracks(f: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -717,7 +735,25 @@ class PeakLikelihood:
             has[track, row] = 1.0
             fb = bands[(key[0], key[1])]
             band = (min(fb) - resolution, max(fb) + resolution)
-            series.append(_Series(key[1], js, pk, row, track, one, has, band))
+            cap = self.cap[pk]
+            series.append(
+                _Series(
+                    key[1],
+                    js,
+                    pk,
+                    row,
+                    track,
+                    one,
+                    has,
+                    band,
+                    self.f[pk],
+                    self.sigma[pk],
+                    cap,
+                    one @ (cap * cap),
+                    np.array([self.spectra[j].floor for j in js]),
+                    self._key[js],
+                )
+            )
         self.series = tuple(series)
 
     @property
@@ -726,20 +762,26 @@ class PeakLikelihood:
 
     def axis_fit(self, axis: str, models) -> AxisFit:
         """Assign and score every peak of ``axis`` (``models``: ``{setting: AxisModel}``)."""
-        tables, order = {}, []
+        tables, order, memo = {}, [], {}
         for n, ser in enumerate(self.series):
             if ser.axis != axis:
                 continue
-            tables[n] = [
-                seen_table(
-                    models[self.spectra[j].setting],
-                    self.spectra[j].point_kind,
-                    self.spectra[j].direction,
-                    resolution=self.resolution,
-                    fmax=self.fmax,
-                )
-                for j in ser.spectra
-            ]
+            tabs = []
+            for j in ser.spectra:
+                sp = self.spectra[j]
+                mod = models[sp.setting]
+                key = (id(mod), sp.point_kind, sp.direction)
+                t = memo.get(key)
+                if t is None:
+                    t = memo[key] = seen_table(
+                        mod,
+                        sp.point_kind,
+                        sp.direction,
+                        resolution=self.resolution,
+                        fmax=self.fmax,
+                    )
+                tabs.append(t)
+            tables[n] = tabs
             order.append(n)
         # series the model produces first: they corroborate the off-axis ones
         order.sort(key=lambda n: not tables[n][0].acts)
@@ -766,56 +808,46 @@ class PeakLikelihood:
     def _series_fit(self, ser: _Series, tabs, K: int, corroborated: np.ndarray) -> _SeriesFit:
         S = len(tabs)
         acts = tabs[0].acts
-        pk = ser.peaks
-        f, sig, cap = self.f[pk], self.sigma[pk], self.cap[pk]
-        cap2 = cap * cap
+        f, sig, cap = ser.f, ser.sigma, ser.cap
         width = max(K, 1)
         G = np.full((S, width), np.nan)
         L = np.full((S, width), np.nan)
         for j, t in enumerate(tabs):
             G[j, t.index] = t.frequency
             L[j, t.index] = t.level
-        lim = math.log(PARTNER_RANGE)
+        lim = _LIM
+        if not acts:  # off-axis: only modes paired at this position in a direction that acts
+            G = np.where(corroborated[ser.keys], G, np.nan)
         with np.errstate(divide="ignore", invalid="ignore"):
             lr = np.log(G[ser.row] / f[:, None])
-        near = np.isfinite(lr) & (np.abs(lr) <= lim)
-        keys = self._key[ser.spectra]
-        if acts:
-            valid = near
-        else:  # off-axis: only modes paired at this position in a direction that acts
-            allowed = corroborated[keys]
-            G = np.where(allowed, G, np.nan)
-            valid = near & allowed[ser.row]
-        c = np.where(valid, (np.where(valid, lr, 0.0) / sig[:, None]) ** 2, cap2[:, None])
+            valid = np.abs(lr) <= lim  # nan compares False
+        c = np.where(valid, lr / sig[:, None], cap[:, None]) ** 2
         C = np.where(ser.tracks @ valid > 0, ser.tracks @ c, np.inf)
-        U = ser.tracks @ cap2
         if acts:
             lo, hi = ser.band
-            floor = np.array([self.spectra[j].floor for j in ser.spectra])
             with np.errstate(invalid="ignore"):
-                E = (G >= lo) & (G <= hi) & (L >= floor[:, None])
-            miss2 = np.where(E, (lim * np.where(E, G, 0.0) / self.line_sigma) ** 2, 0.0)
-            C = C - ser.track_rows @ miss2
-        else:
-            E = np.zeros(G.shape, bool)
-            miss2 = np.zeros(G.shape)
-        a = assign(C[:, :K], U) if K else np.full(U.size, -1)
+                E = (G >= lo) & (G <= hi) & (L >= ser.floor[:, None])
+            miss2 = np.where(E, G * (lim / self.line_sigma), 0.0) ** 2
+            C -= ser.track_rows @ miss2
+        a = assign(C[:, :K], ser.unmatched) if K else np.full(ser.unmatched.size, -1)
         k_of = a[ser.track]
         has_k = np.flatnonzero(k_of >= 0)
-        paired = np.zeros(pk.size, bool)
+        paired = np.zeros(f.size, bool)
         paired[has_k] = valid[has_k, k_of[has_k]]
         r = cap.copy()
         idx = np.flatnonzero(paired)
         r[idx] = lr[idx, k_of[idx]] / sig[idx]
-        taken = np.zeros(G.shape, bool)
-        for t in np.flatnonzero(a >= 0):
-            taken[ser.track_rows[t] > 0, a[t]] = True
-        if acts and idx.size:
-            corroborated[keys[ser.row[idx]], k_of[idx]] = True
-        left = E & ~taken
+        if not acts:
+            z = np.zeros(G.shape, bool)
+            return _SeriesFit(ser, G, L, k_of, paired, r, ~paired, z, z, np.zeros(S))
+        if idx.size:
+            corroborated[ser.keys[ser.row[idx]], k_of[idx]] = True
+        chosen = np.zeros((a.size, width))
+        ok = np.flatnonzero(a >= 0)
+        chosen[ok, a[ok]] = 1.0
+        left = E & ~((ser.track_rows.T @ chosen) > 0)
         missing = np.sqrt(np.sum(np.where(left, miss2, 0.0), axis=1))
-        off = ~paired if not acts else np.zeros(pk.size, bool)
-        return _SeriesFit(ser, G, L, k_of, paired, r, off, left, miss2, missing)
+        return _SeriesFit(ser, G, L, k_of, paired, r, np.zeros(f.size, bool), left, miss2, missing)
 
 
 def match_rows(rows, models, *, fmax: float = 2.0e4):

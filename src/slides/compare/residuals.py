@@ -217,6 +217,8 @@ class Objective:
         self.amplitudes = amplitudes
         self.calls = 0
         self._recent: dict[bytes, Evaluation] = {}
+        self._settings, self._axes = data.settings, data.axes
+        self._fixed_rows: dict = {}
         # the axes the free parameters act on; the others' models are built once
         axes = set()
         for p in self.free:
@@ -257,10 +259,10 @@ class Objective:
         """
         spec = self.spec.with_values(self.free, values) if self.free else self.spec
         effects = spec.effect_set()
-        moving = {a: self._moves(effects, a) for a in self.data.axes}
+        moving = {a: self._moves(effects, a) for a in self._axes}
         built: dict[tuple, pl.AxisModel] = {}
         out = {}
-        for s in self.data.settings:
+        for s in self._settings:
             key = self.model_key(s) if moving.get(s[0], True) else (s[0],)
             if key not in built:
                 if s[0] not in self._touched and key in self._fixed_models:
@@ -360,9 +362,24 @@ class Objective:
             pr[fit.peaks] = fit.residuals
             extra[fit.spectra] = fit.missing
             fits.append(fit)
-        rows: tuple = ()
+        rows: list = []
         if data.modes:
-            r, rows = modes.match_rows(data.modes, models, fmax=self._fmax)
+            r = np.zeros(len(data.modes))
+            rows = [None] * len(data.modes)
+            for axis in self._axes:
+                hit = self._fixed_rows.get(axis)
+                if hit is None:
+                    idx = [i for i, q in enumerate(data.modes) if q.axis == axis]
+                    if not idx:
+                        continue
+                    ra, ma = modes.match_rows([data.modes[i] for i in idx], models, fmax=self._fmax)
+                    hit = (idx, ra, ma)
+                    if axis not in self._touched:
+                        self._fixed_rows[axis] = hit
+                idx, ra, ma = hit
+                r[idx] = ra
+                for i, m in zip(idx, ma, strict=True):
+                    rows[i] = m
             pr = np.concatenate([pr, r])
 
         def matches():
