@@ -40,7 +40,8 @@ def peak(f, *, measurement="5A", axis="z", point="slide", direction="z", pos=0.1
 
 def model(seen: dict, name="z", fmax=2.0e4):
     """A stand-in axis model: ``seen[(point, direction)] = (frequencies, levels, acts)``,
-    modes numbered by their order in the union of every frequency given."""
+    modes numbered by their order in the union of every frequency given (kept for every
+    window the likelihood asks with, :func:`fit`)."""
     allf = sorted({f for fs, _, _ in seen.values() for f in fs})
     cache = {}
     for (point, direction), (fs, levels, acts) in seen.items():
@@ -53,6 +54,9 @@ def model(seen: dict, name="z", fmax=2.0e4):
 
 def fit(peaks, models, fmax=2.0e4):
     lik = md.PeakLikelihood(peaks, resolution=RES, fmax=fmax)
+    for m in {id(m): m for m in models.values()}.values():
+        for key in [k for k in m.cache if len(k) == 5]:
+            m.cache[(*key, lik.windows[m.name])] = m.cache[key]
     out = {}
     for axis in lik.axes:
         out[axis] = lik.axis_fit(axis, models)

@@ -191,22 +191,27 @@ class SeenModes:
     acts: bool
 
 
-def _line_grid(model: AxisModel, resolution: float, fmax: float):
-    """The modes, their flank offsets and the plant's response on the grid that
-    :func:`seen_table` reads (one plant solve per model, every point and direction)."""
-    key = ("line-grid", resolution, fmax)
+def _line_grid(model: AxisModel, resolution: float, fmax: float, window=None):
+    """The modes, the ones within ``window`` (``(lo, hi)`` [Hz], None: all), and the
+    plant's response on the grid that :func:`seen_table` reads around those (one plant
+    solve per model, every point and direction)."""
+    key = ("line-grid", resolution, fmax, window)
     hit = model.cache.get(key)
     if hit is not None:
         return hit
     f, zeta = _poles(model, 1.0, fmax)
-    if f.size == 0:
-        out = (f, zeta, None, None)
+    at = (
+        np.arange(f.size) if window is None else np.flatnonzero((f >= window[0]) & (f <= window[1]))
+    )
+    if at.size == 0:
+        out = (f, zeta, at, None, None)
     else:
-        d = np.clip(np.maximum(3 * zeta, 1.5 * resolution / f), 0.01, 0.2)
-        centre = f[:, None] + resolution * _CENTRE[None, :]
-        grid = np.concatenate([f * (1 - d), f * (1 + d), centre.ravel()])
+        fa = f[at]
+        d = np.clip(np.maximum(3 * zeta[at], 1.5 * resolution / fa), 0.01, 0.2)
+        centre = fa[:, None] + resolution * _CENTRE[None, :]
+        grid = np.concatenate([fa * (1 - d), fa * (1 + d), centre.ravel()])
         s = 2j * np.pi * grid
-        out = (f, zeta, s, model.plant.response(s))
+        out = (f, zeta, at, s, model.plant.response(s))
     model.cache[key] = out
     return out
 
@@ -218,6 +223,7 @@ def seen_table(
     *,
     resolution: float = RESOLUTION,
     fmax: float = 2.0e4,
+    window: tuple[float, float] | None = None,
 ) -> SeenModes:
     """The model modes that show as a peak at ``point`` (``"motor"``, ``"slide"``,
     ``"tool"``) seen in ``direction`` (None: the feed).
@@ -226,17 +232,20 @@ def seen_table(
     ``resolution`` [Hz]) stands :data:`PROMINENCE_DB` above both flanks at
     ``f (1 +- delta)``, ``delta = max(3 zeta, 1.5 resolution / f, 1 %)`` (capped at 20 %):
     a pole whose peak is narrower than a line and tiny (an undamped mode of negligible
-    mass) does not show in a spectrum. One plant solve per model serves every point and
-    direction (kept in ``model.cache``).
+    mass) does not show in a spectrum. Only modes within ``window`` (``(lo, hi)`` [Hz];
+    None: every mode below ``fmax``) are tried: a mode farther than the partner range from
+    every measured peak can pair with none. One plant solve per model serves every point
+    and direction (kept in ``model.cache``).
     """
-    key = ("seen", point, direction, resolution, fmax)
+    key = ("seen", point, direction, resolution, fmax, window)
     hit = model.cache.get(key)
     if hit is not None:
         return hit
-    f, zeta, s, r = _line_grid(model, resolution, fmax)
+    f, zeta, at, s, r = _line_grid(model, resolution, fmax, window)
     along = direction in (None, model.name)
     if s is None:
-        out = SeenModes(np.zeros(0, int), f, zeta, f, along)
+        z = np.zeros(0)
+        out = SeenModes(np.zeros(0, int), z, z, z, along)
         model.cache[key] = out
         return out
     acts = along
@@ -249,13 +258,14 @@ def seen_table(
     else:
         h = s * s * r["slide_position"]
     mag = np.abs(h)
-    n = f.size
+    n = at.size
     lo, hi = mag[:n], mag[n : 2 * n]
     mid = np.sqrt(np.mean(mag[2 * n :].reshape(n, -1) ** 2, axis=1))
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = 20 * np.log10(mid / np.maximum(lo, hi))
-    keep = np.flatnonzero(ratio >= PROMINENCE_DB)
-    out = SeenModes(keep, f[keep], zeta[keep], mid[keep], acts)
+    ok = ratio >= PROMINENCE_DB
+    keep = at[ok]
+    out = SeenModes(keep, f[keep], zeta[keep], mid[ok], acts)
     model.cache[key] = out
     return out
 
@@ -755,6 +765,16 @@ class PeakLikelihood:
                 )
             )
         self.series = tuple(series)
+        #: ``{axis: (lo, hi)}`` [Hz]: the modes :func:`seen_table` tries -- farther than the
+        #: partner range from every peak of the axis, a mode pairs with none and lies
+        #: outside every table's band
+        self.windows = {}
+        for p in self.peaks:
+            lo, hi = self.windows.get(p.axis, (math.inf, 0.0))
+            self.windows[p.axis] = (min(lo, p.frequency), max(hi, p.frequency))
+        self.windows = {
+            a: (lo / PARTNER_RANGE, hi * PARTNER_RANGE) for a, (lo, hi) in self.windows.items()
+        }
 
     @property
     def axes(self) -> tuple[str, ...]:
@@ -779,6 +799,7 @@ class PeakLikelihood:
                         sp.direction,
                         resolution=self.resolution,
                         fmax=self.fmax,
+                        window=self.windows[axis],
                     )
                 tabs.append(t)
             tables[n] = tabs
