@@ -110,7 +110,9 @@ def test_the_docs_paragraph_is_made_from_the_results(summary):
 @pytest.mark.slow
 def test_the_real_data_diagnosis_is_what_results_hold():
     # the full diagnosis of the thesis's real data, every registered effect
-    res = apx.compute(ROOT)
+    from slides.io.comparisons import load
+
+    res = apx.compute(*load(ROOT / apx.DESIGN, ROOT / apx.MANIFEST))
     texts = apx.files(res)
     assert apx.stale_outputs(FOLDER, texts) == []
     d = res.diagnosis

@@ -61,10 +61,12 @@ def table(
 def _appendix_a(configs: Path, out: Path, check: bool) -> None:
     """``--appendix-a``: :mod:`slides.compare.appendix_a` into ``out/appendix-a``."""
     from slides.compare import appendix_a as apx
+    from slides.io.comparisons import load
 
     folder = out / apx.FOLDER
+    root = configs.resolve().parent
     try:
-        texts = apx.files(apx.compute(configs.resolve().parent))
+        texts = apx.files(apx.compute(*load(root / apx.DESIGN, root / apx.MANIFEST)))
         if check:
             stale = apx.stale_outputs(folder, texts)
             if stale:

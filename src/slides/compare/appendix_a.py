@@ -81,16 +81,16 @@ class AppendixA:
     calibrated: rsd.Evaluation
 
 
-def compute(root: str | Path = ".", *, progress=None) -> AppendixA:
-    """Diagnose and calibrate the thesis's real data (module docstring)."""
-    from slides.compare.diagnose import diagnose
-    from slides.io.comparisons import load
+def compute(machine, measurements, *, progress=None) -> AppendixA:
+    """Diagnose and calibrate the thesis's real data (module docstring).
 
-    root = Path(root)
-    machine, measurements = load(root / DESIGN, root / MANIFEST)
-    d = diagnose(machine, measurements, progress=progress)
+    ``machine`` and ``measurements``: :data:`DESIGN` and :data:`MANIFEST` as read by
+    :func:`slides.io.comparisons.load` (the CLI and the tests read them).
+    """
     from slides.compare.dataset import build_dataset
+    from slides.compare.diagnose import diagnose
 
+    d = diagnose(machine, measurements, progress=progress)
     data = build_dataset(measurements, machine, d.fit_options)
     options = d.fit_options
     before = rsd.Objective(ModelSpec.from_machine(machine), (), data, options).evaluate(())
