@@ -6,8 +6,13 @@ resonance the model lacks or misplaces, with where it is seen and how it behaves
 the slide position, or a dead time -- and, for what the sparse fit does not resolve as a
 mode, 1/3-octave bands of an FRF pair whose RMS residual exceeds ``unexplained_sigma``
 sigmas and ``unexplained_db`` dB. Peaks and mode rows: measured peaks without a model
-partner or more than ``peak_tolerance_pct`` away, grouped by axis and frequency. Each
-names the last round's candidate that reduces it most, if one does by ``reduces``.
+partner or more than ``peak_tolerance_pct`` away, grouped by axis and frequency, with
+where they are seen against every spectrum of the same point and direction ("at the tool
+in y in 8 of 8 spectra, ..., at the tool in z in 0 of 9") and the positions where they
+are seen only in a direction no effect of the model acts along (the likelihood's
+direction rule, :mod:`slides.compare.modes`: a unit acting along the axis cannot explain
+them there). Each names the last round's candidate that reduces it most, if one does by
+``reduces``.
 """
 
 from __future__ import annotations
