@@ -354,3 +354,20 @@ def test_a_force_at_the_tool_acts_at_the_tool_point_of_a_pitching_slide(axes):
     assert np.allclose(cols["phi_F"], plant.response(S)["tool_position"], rtol=1e-6, atol=0)
     drive_line = plant.response(S, "slide_force")["slide_position"]
     assert np.max(np.abs(cols["y_F"] / drive_line - 1)) > 0.1  # the pitch matters at the tool
+
+
+def test_a_pitch_seen_at_one_sensor_alone_is_not_the_slide_rocking():
+    # a base-excited resonator at the scale (a reading head on its bracket) is imitated
+    # exactly by a pitch with a tiny drive-line offset and one large sensor offset
+    # (participation h_s h_d / rho^2): with both sensors measured, a rigid slide's pitch
+    # must show at both
+    both = {"slide_position", "tool_acceleration_z"}
+    head = R.Params(drive_offset=-0.014, scale_offset=0.537, tool_offset=-0.0015)
+    assert "alone" in R.not_this(head, both) and "the scale" in R.not_this(head, both)
+    plate = R.Params(drive_offset=-0.023, scale_offset=0.0004, tool_offset=0.549)
+    assert "the tool" in R.not_this(plate, both)
+    # the campaign's rocking slides: both heights within a factor 7
+    slide = R.Params(drive_offset=-0.0215, scale_offset=-0.054, tool_offset=-0.162)
+    assert R.not_this(slide, both) == ""
+    # with one of the two sensors not measured nothing can be said
+    assert R.not_this(head, {"slide_position", "motor_speed"}) == ""

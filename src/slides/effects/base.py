@@ -147,6 +147,11 @@ class Effect:
         What measured data must contain for a diagnosis to tell the effect at all, as
         names that :mod:`slides.compare.diagnose.rules` interprets (:data:`DATA_NEEDS`);
         empty: any data.
+    not_this : callable or None
+        ``not_this(params, outputs) -> str``: why fitted values are not this effect's
+        physics ("" when they are), with ``params`` the axis's merged parameters (SI) and
+        ``outputs`` the measured output quantities; a diagnosis does not accept a unit it
+        contradicts (a slide's pitch seen at one sensor only is a local mode there).
     scan_seeds : tuple of dict
         Parameter values a diagnosis's scan combines with each residual mode's frequency
         (``{field: value}``; the effect's frequency parameter is set to the mode's): where
@@ -181,6 +186,7 @@ class Effect:
     essential: tuple[str, ...] = ()
     suspects: Callable | None = None
     data_needs: tuple[str, ...] = ()
+    not_this: Callable | None = None
     scan_seeds: tuple[dict, ...] = ()
     opt_in: str = ""
     alternatives: Callable | None = None

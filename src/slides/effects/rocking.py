@@ -128,6 +128,34 @@ def structure(ctx: AxisContext, spec: DriveSpec, params: Params) -> DriveSpec:
     return replace(spec, rocking=rocking_spec(spec, params))
 
 
+#: A rigid slide's pitch shows at every sensor off the pitch axis: with the linear scale
+#: and the tool both measured, one of them within this share of the other's height of
+#: the centre of mass sees it alone -- a local mode at that sensor (a reading head on a
+#: bracket, a cover plate under the accelerometer: a base-excited resonator, which a pitch
+#: with a tiny drive-line offset and one large sensor offset imitates exactly). The
+#: campaign's rocking slides have the two heights within a factor 7 (5-20 and 10-35 cm).
+ONE_SENSOR_SHARE = 0.05
+
+
+def not_this(params: Params, outputs) -> str:
+    """Why fitted values are a local mode at one sensor, not the slide's pitch
+    (:attr:`Effect.not_this`); "" when they are a pitch."""
+    scale = any(o.startswith("slide_") for o in outputs)
+    tool = any(o.startswith("tool_") for o in outputs)
+    if not (scale and tool):
+        return ""
+    h_s, h_t = abs(params.scale_offset), abs(params.tool_offset)
+    if min(h_s, h_t) <= ONE_SENSOR_SHARE * max(h_s, h_t):
+        seen, other = ("the scale", "the tool") if h_s > h_t else ("the tool", "the scale")
+        return (
+            f"a pitch seen at {seen} alone ({other} {min(h_s, h_t) * 1e3:.1f} mm and {seen} "
+            f"{max(h_s, h_t) * 1e3:.0f} mm off the centre of mass): a rigid slide's pitch "
+            "shows at every sensor off its axis, so this is a local mode at "
+            f"{seen} (a bracket or a cover plate), not the slide rocking"
+        )
+    return ""
+
+
 EFFECT = Effect(
     name="rocking.pitch.v1",
     slot="rocking",
@@ -149,6 +177,7 @@ EFFECT = Effect(
         "or tool reading above the axial mode that a rigid slide does not give)"
     ),
     structure=structure,
+    not_this=not_this,
     needs=("masses.slide",),
     # the pitch shows where the sensors are off the centre of mass: the scale and the tool
     # offsets both belong to the core (a tool accelerometer sees the pitch most)

@@ -340,6 +340,9 @@ def _scored(
             f"without {', '.join(lost)} (back at its null) it is not this effect: "
             "a design value is off instead (see suspect fields)",
         ]
+    why_not = _not_this(trial, inputs.machine, data) if not trial.scanned_only else ""
+    if why_not:
+        contradictions = [*contradictions, why_not]
     improves = bic_before - trial.bic > 0 and not ev.failed
     worse = worse_errors(current.summary(), ev.summary()) if improves else ""
     if worse:
@@ -365,6 +368,19 @@ def _scored(
         passes,
     )
     return Scored(trial, verdict)
+
+
+def _not_this(trial: Trial, machine: Machine, data: Dataset) -> str:
+    """The effect's own test that its fitted values are its physics
+    (:attr:`~slides.effects.base.Effect.not_this`; "" without one)."""
+    hook = getattr(trial.effect, "not_this", None)
+    if hook is None or trial.fit.evaluation.failed:
+        return ""
+    spec = trial.spec.with_values(trial.fit.free, trial.fit.values)
+    here = un.moved(spec, machine, trial.axis).get(trial.effect.slot)
+    if here is None:
+        return ""
+    return hook(here[1], data.outputs())
 
 
 def _held_out_checked(inputs: _Inputs, number: int, scored: list[Scored], model) -> list[Scored]:
