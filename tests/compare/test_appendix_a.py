@@ -118,3 +118,23 @@ def test_the_real_data_diagnosis_is_what_results_hold():
     d = res.diagnosis
     assert d.after.value < d.before.value
     assert all(m.term is not None for m in res.after.matches)
+    # what a z tool mode at 306 Hz (what nearest-neighbour matching accepted; the
+    # effect's other parameters at their defaults, as then) does on top of the final
+    # model (docs/physics/measurement.md): it pairs the peaks at z = 480 mm but the
+    # spectra of series 8 (the tool in z) lack the peak it puts there, the y peaks at
+    # z = 160 and 288 mm (A, D, E, G, H) stay unpaired by the direction rule, and the
+    # likelihood is worse than without it
+    from slides.compare import residuals as rsd
+    from slides.effects import registry
+
+    tool = registry.get("tool_structure", "tool_structure.tool_mode.v1")
+    spec = d.spec.with_values(d.free, d.values).switched_on(
+        tool, "z", res.data.axes, settings={"frequency": 306.0}
+    )
+    ev = rsd.Objective(spec, (), res.data, d.fit_options).evaluate(())
+    series8 = {u.source for u in ev.unseen if u.source.startswith("appendix_a:8")}
+    assert len(series8) >= 5, series8
+    y = [m for m in ev.matches if m.direction == "y" and 300 <= m.frequency <= 312]
+    alone = sorted(m.position_label for m in y if not m.partner)
+    assert alone == list("ADEGH") and all(m.reason for m in y if not m.partner)
+    assert ev.chi2 > res.after.chi2
