@@ -152,6 +152,9 @@ class Effect:
         physics ("" when they are), with ``params`` the axis's merged parameters (SI) and
         ``outputs`` the measured output quantities; a diagnosis does not accept a unit it
         contradicts (a slide's pitch seen at one sensor only is a local mode there).
+    reads_other_axis : bool
+        Its hooks read the other axis (``AxisContext.mechanics`` of the other axis): a
+        change there changes this effect's unit too (a diagnosis scans it again).
     scan_seeds : tuple of dict
         Parameter values a diagnosis's scan combines with each residual mode's frequency
         (``{field: value}``; the effect's frequency parameter is set to the mode's): where
@@ -187,6 +190,7 @@ class Effect:
     suspects: Callable | None = None
     data_needs: tuple[str, ...] = ()
     not_this: Callable | None = None
+    reads_other_axis: bool = False
     scan_seeds: tuple[dict, ...] = ()
     opt_in: str = ""
     alternatives: Callable | None = None

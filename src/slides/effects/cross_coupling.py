@@ -173,6 +173,7 @@ def structure(ctx: AxisContext, spec: DriveSpec, params: Params) -> DriveSpec:
 EFFECT = Effect(
     name="cross_coupling.other_axis.v1",
     slot="cross_coupling",
+    reads_other_axis=True,
     params=Params,
     source=(
         "the other axis's two-mass axial mode (thesis §1.7, eq. 2.1/1.33, from its own "

@@ -135,5 +135,9 @@ def test_outside_library_resonance_is_unexplained(diagnosed):
     assert u.where.startswith("slide") and "motor" not in u.where
     assert "3 of 3 positions" in u.text and "same frequency at every position" in u.text
     assert u.reduced_by is None and "no library effect reduces it" in u.text
-    # no candidate explains it
-    assert not any(c.explains for c in d.rounds[0])
+    # no candidate explains it -- but a slide pitching with the scale far off its centre
+    # of mass and the tool on it imitates a mode at the scale alone exactly; its own test
+    # (Effect.not_this) says that is not a pitch, so it explains nothing as the effect
+    assert not any(c.explains and not c.not_this for c in d.rounds[0])
+    pitch = [c for c in d.rounds[0] if c.effect == "rocking.pitch.v1" and c.explains]
+    assert all("alone" in c.not_this and not c.accepted for c in pitch)

@@ -108,6 +108,38 @@ def scan_unit(unit: EffectUnit, model: FittedModel, context: FitContext) -> Tria
     )
 
 
+def rescan_unit(unit: EffectUnit, model: FittedModel, context: FitContext, points) -> Trial:
+    """The scan of ``unit`` on ``model`` from an earlier round's best scan ``points``.
+
+    For peak-table data (no signature features, so the same scan points every round), a
+    unit whose axis the rounds since its scan have not touched, and whose effect reads no
+    other axis, has the same scan: its chi^2 at every scan point is the earlier one plus
+    one constant (the other axis's change), so the same points win. Only the best is
+    evaluated again, on the new model (one evaluation instead of the scan's hundred).
+    """
+    setup = _setup(unit, model, context, un.stages(unit.effect, unit.alternative)[0])
+    held = setup.held_spec
+    new = setup.parameters
+    objective = rsd.Objective(held, new, context.data, context.fit_options)
+    best = np.asarray(points[0], float)
+    ev = objective.evaluate(best)
+    fit = opt.FitResult(new, best, np.full(len(new), np.inf), ev, 1, "scan")
+    k = len(setup.earlier) + len(new)
+    bic = opt.bic(ev.chi2, model.evaluation.n, k) if not ev.failed else math.inf
+    return Trial(
+        unit.effect,
+        unit.axis,
+        held,
+        setup.earlier,
+        setup.earlier_values,
+        fit,
+        bic,
+        scanned_only=True,
+        scan_points=tuple(points),
+        alternative=unit.alternative,
+    )
+
+
 def fit_unit(
     unit: EffectUnit,
     model: FittedModel,
@@ -322,4 +354,4 @@ def _null_vector(new, nulls):
     return np.asarray(vals, float) if len(vals) == len(new) else None
 
 
-__all__ = ["FitContext", "fit_unit", "scan_unit"]
+__all__ = ["FitContext", "fit_unit", "rescan_unit", "scan_unit"]

@@ -54,17 +54,11 @@ MIN_POSITIONS = 3
 def split(data: Dataset, axis: str) -> tuple[Dataset, Dataset, str]:
     """``(fitted part, held-out part, what was held out)`` of ``data`` for a unit on ``axis``."""
     z_axis = axis == "z"
-    here = sorted(
-        {(s[2] if z_axis else s[1]) for s in data.settings if s[0] == axis}
-    )
+    here = sorted({(s[2] if z_axis else s[1]) for s in data.settings if s[0] == axis})
     if len(here) >= MIN_POSITIONS:
         out = set(here[1:-1:2])
         labels = sorted(
-            {
-                label
-                for label, (x, z) in data.groups().items()
-                if (z if z_axis else x) in out
-            }
+            {label for label, (x, z) in data.groups().items() if (z if z_axis else x) in out}
         )
 
         def held(setting) -> bool:

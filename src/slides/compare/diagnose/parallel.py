@@ -81,7 +81,9 @@ def _run(key: int, index: int):
     return _portable(fn(*args))
 
 
-def map_trials(fn: Callable, jobs: Sequence[tuple], units, *, workers: int | None = None, done=None):
+def map_trials(
+    fn: Callable, jobs: Sequence[tuple], units, *, workers: int | None = None, done=None
+):
     """``[fn(*job) for job in jobs]``, each a Trial of ``units[i]``, over worker processes.
 
     Parameters

@@ -463,6 +463,10 @@ class Candidate:
         design's words ("the screw behaves as held at both ends: supports fixed-fixed").
     held_out : HeldOutCheck or None
         Its error on data it was not fitted on (:class:`HeldOutCheck`), where made.
+    not_this : str
+        Why its fitted values are not the effect's physics, by the effect's own test
+        (:attr:`~slides.effects.base.Effect.not_this`; "" when they are): such a unit is
+        named as reducing no residual.
     ambiguous_with : tuple of str
         Other units of the round that pass as well, explain the same feature and are not
         worse by the BIC threshold: the data do not tell them apart (their fits are among
@@ -497,6 +501,7 @@ class Candidate:
     arrangement: str = ""
     held_out: HeldOutCheck | None = None
     ambiguous_with: tuple[str, ...] = ()
+    not_this: str = ""
 
     @property
     def label(self) -> str:
@@ -536,6 +541,7 @@ class Candidate:
             "arrangement": self.arrangement,
             "held_out": None if self.held_out is None else self.held_out.to_dict(),
             "ambiguous_with": list(self.ambiguous_with),
+            "not_this": self.not_this,
         }
 
 

@@ -25,7 +25,7 @@ from slides.compare.diagnose import held_out as ho
 from slides.compare.diagnose import scoring as sc
 from slides.compare.diagnose import signatures as sg
 from slides.compare.diagnose import units as un
-from slides.compare.diagnose.fit import FitContext, fit_unit, scan_unit
+from slides.compare.diagnose.fit import FitContext, fit_unit, rescan_unit, scan_unit
 from slides.compare.diagnose.held_out import worse_errors
 from slides.compare.diagnose.parallel import map_trials
 from slides.compare.diagnose.results import (
@@ -75,6 +75,7 @@ class _RoundOutcome:
     round: Round
     accepted_trial: Trial | None
     design_refit: rsd.Evaluation | None
+    scans: tuple[Trial, ...] = ()
 
 
 def diagnose(
@@ -130,13 +131,14 @@ def diagnose(
         say(f"diagnose: feature: {feature.describe()}")
     model, rounds, steps, skipped = design, [], [], {}
     design_refit = None  # the last round's design values refitted, when they won
+    reusable: dict[str, Trial] = {}  # scans a new round need not redo (fit.rescan_unit)
     for number in range(1, options.max_rounds + 1):
         units, skipped_now = un.candidate_units(model.model_spec, data, only)
         for skip in skipped_now:
             skipped.setdefault((skip.effect, skip.axis), skip)
         if not units:
             break
-        outcome = _run_round(inputs, number, units, model, signature.features)
+        outcome = _run_round(inputs, number, units, model, signature.features, reusable)
         rounds.append(outcome.round)
         design_refit = outcome.design_refit
         if outcome.accepted_trial is None:
@@ -148,6 +150,7 @@ def diagnose(
             f"({accepted.error_before:.2f} -> {accepted.error_after:.2f} {accepted.unit})"
         )
         model = _switched_on(inputs, outcome.accepted_trial)
+        reusable = _untouched_scans(data, outcome.scans, outcome.accepted_trial)
         steps.append(Step(accepted.label, model))
         if not _misfit_left(data, model.evaluation):
             say("diagnose: nothing significant left to explain")
@@ -224,15 +227,36 @@ def _signature(inputs: _Inputs, model: FittedModel) -> sg.Signature:
 # --------------------------------------------------------------------------- one round
 
 
+def _untouched_scans(data: Dataset, scans, accepted: Trial) -> dict[str, Trial]:
+    """The round's scans the next round can reuse (:func:`.fit.rescan_unit`): peak-table
+    data only, units on an axis the accepted unit (switched on, its axis refitted) did
+    not touch, of effects that read no other axis. By unit label."""
+    if data.frfs or accepted is None:
+        return {}
+    touched = {accepted.axis}
+    if any(p.axis is None for p in (*accepted.earlier, *accepted.fit.free)):
+        touched |= set(data.axes)  # a shared parameter moves every axis
+    return {
+        t.unit.label: t
+        for t in scans
+        if t.axis not in touched and not getattr(t.effect, "reads_other_axis", False)
+    }
+
+
 def _run_round(
-    inputs: _Inputs, number: int, units: list[EffectUnit], model: FittedModel, features
+    inputs: _Inputs,
+    number: int,
+    units: list[EffectUnit],
+    model: FittedModel,
+    features,
+    reusable: dict | None = None,
 ) -> _RoundOutcome:
     """Scan every unit, fit the best in full, judge each, test the best against the
     design's own values refitted, and accept the best that passes."""
     bic_before = opt.bic(model.evaluation.chi2, inputs.design.evaluation.n, len(model.free))
     total = _total_excess(inputs.data, model.evaluation)
     context = FitContext(inputs.machine, inputs.data, inputs.fit_options, features)
-    scans = _scans(inputs, number, units, model, context)
+    scans = _scans(inputs, number, units, model, context, reusable or {})
     chosen = _chosen_for_full_fits(inputs, scans, model, features, total)
     trials = _full_fits(inputs, number, [scans[i] for i in chosen], model, context)
     trials += [scans[i] for i in range(len(scans)) if i not in chosen]
@@ -246,13 +270,16 @@ def _run_round(
     accepted_trial = next(
         (row.trial for row, c in zip(scored, candidates, strict=True) if c.accepted), None
     )
-    return _RoundOutcome(Round(number, bic_before, candidates), accepted_trial, design_refit)
+    return _RoundOutcome(
+        Round(number, bic_before, candidates), accepted_trial, design_refit, tuple(scans)
+    )
 
 
 def _scans(
-    inputs: _Inputs, number: int, units, model: FittedModel, context: FitContext
+    inputs: _Inputs, number: int, units, model: FittedModel, context: FitContext, reusable
 ) -> list[Trial]:
-    """The coarse scan of every unit from its null (:func:`.fit.scan_unit`)."""
+    """The coarse scan of every unit from its null (:func:`.fit.scan_unit`), or from an
+    earlier round's best points where that scan still holds (:func:`.fit.rescan_unit`)."""
     finished = []
 
     def done(i):
@@ -261,8 +288,18 @@ def _scans(
             f"diagnose: round {number}: scanned {units[i].label} {len(finished)}/{len(units)}"
         )
 
-    jobs = [(unit, model, context) for unit in units]
-    return map_trials(scan_unit, jobs, units, workers=inputs.options.workers, done=done)
+    jobs = [
+        (unit, model, context, getattr(reusable.get(unit.label), "scan_points", None))
+        for unit in units
+    ]
+    return map_trials(_scan_from, jobs, units, workers=inputs.options.workers, done=done)
+
+
+def _scan_from(unit: EffectUnit, model: FittedModel, context: FitContext, points) -> Trial:
+    """A scan, or a rescan from ``points`` (a job of :func:`.parallel.map_trials`)."""
+    if points:
+        return rescan_unit(unit, model, context, points)
+    return scan_unit(unit, model, context)
 
 
 def _chosen_for_full_fits(inputs: _Inputs, scans, model: FittedModel, features, total):
@@ -340,7 +377,7 @@ def _scored(
             f"without {', '.join(lost)} (back at its null) it is not this effect: "
             "a design value is off instead (see suspect fields)",
         ]
-    why_not = _not_this(trial, inputs.machine, data) if not trial.scanned_only else ""
+    why_not = _not_this(trial, inputs.machine, data)
     if why_not:
         contradictions = [*contradictions, why_not]
     improves = bic_before - trial.bic > 0 and not ev.failed
@@ -585,6 +622,7 @@ def _candidate(
         arrangement="" if trial.alternative is None else trial.alternative.text,
         held_out=verdict.held_out,
         ambiguous_with=ambiguous,
+        not_this=_not_this(trial, inputs.machine, inputs.data),
     )
 
 

@@ -56,8 +56,8 @@ def _reducer(last_round, share_of, opts: DiagnoseOptions) -> str | None:
     best, best_share = None, 0.0
     for cand in last_round:
         ev = None if cand.fit is None else cand.fit.evaluation
-        if ev is None or ev.failed:
-            continue
+        if ev is None or ev.failed or getattr(cand, "not_this", ""):
+            continue  # (a unit whose values are not its effect's physics reduces nothing)
         share = share_of(ev)
         if share > best_share:
             best, best_share = cand.label, share
