@@ -71,6 +71,22 @@ def worker_count(workers: int | None = None, jobs: int | None = None) -> int:
     return max(workers, 1)
 
 
+#: What a fit imports on first use (least squares, the sparse modal fit, the statistics
+#: of the verdicts): imported here before the workers are forked, or every worker
+#: imports them again (~0.3-1 s each, more than the work of a scan)
+PRELOAD = ("scipy.optimize", "scipy.sparse", "scipy.stats", "scipy.linalg", "osqp")
+
+
+def _preload() -> None:
+    import importlib
+
+    for name in PRELOAD:
+        try:
+            importlib.import_module(name)
+        except ImportError:  # an optional solver missing: the job imports what it has
+            pass
+
+
 def _portable(trial):
     """``trial`` without its effect (its hooks may be lambdas, which do not pickle)."""
     return replace(trial, effect=None)
@@ -115,6 +131,7 @@ def map_trials(
             if done is not None:
                 done(i)
         return out
+    _preload()
     key = max(_JOBS, default=0) + 1
     _JOBS[key] = [(fn, tuple(job)) for job in jobs]
     results: list = [None] * n
