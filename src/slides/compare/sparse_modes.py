@@ -297,11 +297,35 @@ def _refine(f, r, sigma, f0, zeta0):
         d = (_one_mode(s, fn, zeta, p[2], p[3], p[4] + 1j * p[5]) - (rb - 1.0)) * wb
         return np.concatenate([d.real, d.imag])
 
+    def jac(p):
+        # d/d(ln f, ln zeta, a, b, Re c, Im c) of the mode, N / D with N = a w^2 + 2 b zeta w s,
+        # D = s^2 + 2 zeta w s + w^2 (analytic: the finite differences cost 7 evaluations)
+        w, zeta, a, b = 2 * np.pi * math.exp(p[0]), math.exp(p[1]), p[2], p[3]
+        den = s * s + 2 * zeta * w * s + w * w
+        num = a * w * w + 2 * b * zeta * w * s
+        d_w = ((2 * a * w + 2 * b * zeta * s) * den - num * (2 * zeta * s + 2 * w)) / den**2
+        d_z = (2 * b * w * s * den - num * 2 * w * s) / den**2
+        cols = (
+            np.stack(
+                [
+                    w * d_w,
+                    zeta * d_z,
+                    w * w / den,
+                    2 * zeta * w * s / den,
+                    np.ones_like(s),
+                    1j * np.ones_like(s),
+                ],
+                axis=1,
+            )
+            * wb[:, None]
+        )
+        return np.concatenate([cols.real, cols.imag])
+
     x0 = [math.log(f0), math.log(zeta0), 0.0, 0.0, 0.0, 0.0]
     lo = [math.log(f0 / 1.3), math.log(1e-3), -np.inf, -np.inf, -np.inf, -np.inf]
     hi = [math.log(f0 * 1.3), math.log(0.5), np.inf, np.inf, np.inf, np.inf]
     try:
-        sol = least_squares(res, x0, bounds=(lo, hi), x_scale="jac", max_nfev=30)
+        sol = least_squares(res, x0, jac=jac, bounds=(lo, hi), x_scale="jac", max_nfev=30)
     except ValueError:
         return f0, zeta0, 0.0
     fn, zeta = math.exp(sol.x[0]), math.exp(sol.x[1])

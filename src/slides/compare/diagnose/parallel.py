@@ -97,6 +97,28 @@ def _run(key: int, index: int):
     return _portable(fn(*args))
 
 
+def _call(key: int, index: int):
+    fn, args = _JOBS[key][index]
+    return fn(*args)
+
+
+def map_calls(fn: Callable, jobs: Sequence[tuple], *, workers: int | None = None) -> list:
+    """``[fn(*job) for job in jobs]`` over forked worker processes, in job order (the
+    results must pickle; see the module docstring for the workers)."""
+    n = len(jobs)
+    count = worker_count(workers, n)
+    if count <= 1:
+        return [fn(*job) for job in jobs]
+    _preload()
+    key = max(_JOBS, default=0) + 1
+    _JOBS[key] = [(fn, tuple(job)) for job in jobs]
+    try:
+        with ProcessPoolExecutor(max_workers=count, mp_context=mp.get_context("fork")) as pool:
+            return list(pool.map(_call, [key] * n, range(n)))
+    finally:
+        _JOBS.pop(key, None)
+
+
 def map_trials(
     fn: Callable, jobs: Sequence[tuple], units, *, workers: int | None = None, done=None
 ):

@@ -221,6 +221,7 @@ def _signature(inputs: _Inputs, model: FittedModel) -> sg.Signature:
         inputs.fit_options,
         model.evaluation,
         sparse=inputs.options.sparse,
+        workers=inputs.options.workers,
     )
 
 
@@ -903,11 +904,19 @@ def _roots(objective: rsd.Objective, values) -> dict:
 
 
 def signature_of(
-    spec: ModelSpec, free, values, data: Dataset, options: Options, ev, *, sparse: bool
+    spec: ModelSpec,
+    free,
+    values,
+    data: Dataset,
+    options: Options,
+    ev,
+    *,
+    sparse: bool,
+    workers: int | None = None,
 ) -> sg.Signature:
     """The model-free signature of ``ev`` (the model ``spec`` at ``values``)."""
     obj = rsd.Objective(spec, free, data, options)
-    return sg.analyse(data, ev, _roots(obj, values), sparse=sparse)
+    return sg.analyse(data, ev, _roots(obj, values), sparse=sparse, workers=workers)
 
 
 __all__ = ["DiagnoseOptions", "Diagnosis", "Skipped", "diagnose", "validate", "worse_errors"]

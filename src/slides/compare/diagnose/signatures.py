@@ -35,6 +35,7 @@ import numpy as np
 
 from slides.compare import sparse_modes as sm
 from slides.compare.dataset import Dataset, FrfItem
+from slides.compare.diagnose.parallel import map_calls
 from slides.compare.residuals import Evaluation
 
 #: Which signal a measured output is, for "where does the residual live".
@@ -342,6 +343,7 @@ def analyse(
     model_roots: dict | None = None,
     *,
     sparse: bool = True,
+    workers: int | None = None,
 ) -> Signature:
     """The signature of ``ev`` (module docstring).
 
@@ -355,6 +357,9 @@ def analyse(
         (for :attr:`Feature.near_model`).
     sparse : bool
         Run the sparse modal fit (the slow part); False: phase slopes only.
+    workers : int, optional
+        Worker processes for the FRFs' sparse fits (:mod:`.parallel`; the result does
+        not depend on it).
 
     Returns
     -------
@@ -370,6 +375,7 @@ def analyse(
             plain.append(phase_slope(item, ev.frf_error[i]))
     delay = _delay_feature(data, slopes, plain)
     hits: list[ModeHit] = []
+    jobs, where = [], []
     if sparse:
         for item, signal, ratio, sigma, f, ratio_view in _per_torque(data, ev):
             e = -np.log(ratio)
@@ -395,17 +401,26 @@ def analyse(
                 if item.frf.output == "motor_angle":
                     mob = mob * 2j * np.pi * item.frequency
                 mobility = mob[pick]
-            fit = sm.sparse_fit(ft, rt, st, mobility=mobility)
-            for m in sm.modes(fit, ft, rt, st):
-                hits.append(
-                    ModeHit(
-                        item.frf.id, signal, _position(item), m.frequency, m.damping, m.strength
-                    )
-                )
+            jobs.append((ft, rt, st, mobility))
+            where.append((item, signal))
+    # the FRFs' sparse fits are independent: side by side in worker processes
+    for (item, signal), found in zip(
+        where, map_calls(_residual_modes, jobs, workers=workers), strict=True
+    ):
+        for m in found:
+            hits.append(
+                ModeHit(item.frf.id, signal, _position(item), m.frequency, m.damping, m.strength)
+            )
     features = _merge(hits, data, model_roots or {})
     if delay is not None:
         features = (delay, *features)
     return Signature(tuple(features), tuple(slopes), tuple(hits))
+
+
+def _residual_modes(f, ratio, sigma, mobility) -> tuple:
+    """The residual modes of one FRF's ratio (:func:`slides.compare.sparse_modes.modes` of
+    its sparse fit)."""
+    return sm.modes(sm.sparse_fit(f, ratio, sigma, mobility=mobility), f, ratio, sigma)
 
 
 def _delay_feature(data: Dataset, slopes, plain=()) -> Feature | None:
