@@ -80,3 +80,15 @@ def test_worker_count(monkeypatch):
         par.worker_count()
     with pytest.raises(ValidationError, match="at least 1"):
         par.worker_count(0)
+
+
+def _square_sum(a, b):
+    return float(np.sum(np.asarray(a) ** 2) + b)
+
+
+def test_map_calls_keeps_the_job_order_for_any_worker_count():
+    jobs = [(np.arange(i), i) for i in range(7)]
+    want = [_square_sum(*j) for j in jobs]
+    assert par.map_calls(_square_sum, jobs, workers=1) == want
+    assert par.map_calls(_square_sum, jobs, workers=3) == want
+    assert par._JOBS == {}
