@@ -1,6 +1,6 @@
 """``slides calibrate --set``: a diagnosis's support arrangement written into the design.
 
-The data are those of tests/compare/diagnose/test_supports.py: the library's model FRFs
+The data are those of tests/compare/diagnose/test_units_supports.py: the library's model FRFs
 of the z screw held at both ends (far bearing 0.8e9 N/m), 1 % noise. The calibration
 holds ``axial_stiffness.z.supports=fixed-fixed`` (what the diagnosis names) and fits the
 nut's position, its travel and the far bearing: the calibrated design says
@@ -36,7 +36,7 @@ SET = "axial_stiffness.z.supports=fixed-fixed"
 
 def _supports_module():
     spec = importlib.util.spec_from_file_location(
-        "diagnose_test_supports", HERE / "diagnose" / "test_supports.py"
+        "diagnose_test_units_supports", HERE / "diagnose" / "test_units_supports.py"
     )
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
