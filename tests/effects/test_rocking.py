@@ -371,3 +371,20 @@ def test_a_pitch_seen_at_one_sensor_alone_is_not_the_slide_rocking():
     assert R.not_this(slide, both) == ""
     # with one of the two sensors not measured nothing can be said
     assert R.not_this(head, {"slide_position", "motor_speed"}) == ""
+
+
+def test_a_drive_line_beyond_a_radius_of_gyration_is_not_a_feed_drive():
+    # a fit that needs the nut 237 mm below the centre of mass of a slide of rho = 0.2 m
+    # (the campaign's torsion set speed-torsion-000: a 1.83 kHz torsional mode seen at
+    # the motor) is absorbing another mode; the campaign's pitching slides: |h_d| / rho
+    # <= 0.67
+    both = {"slide_position", "tool_acceleration_z"}
+    far = R.Params(drive_offset=-0.237, scale_offset=0.169, tool_offset=0.225)
+    assert "radii of gyration" in R.not_this(far, both)
+    assert "radii of gyration" in R.not_this(far, {"motor_speed"})
+    near = R.Params(drive_offset=-0.05, scale_offset=0.168, tool_offset=-0.181)
+    assert R.not_this(near, both) == ""
+    # only the height over the radius of gyration counts
+    assert (
+        R.not_this(R.Params(drive_offset=-0.3, gyration_radius=0.4, scale_offset=0.1), both) == ""
+    )

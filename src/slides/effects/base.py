@@ -152,6 +152,11 @@ class Effect:
         physics ("" when they are), with ``params`` the axis's merged parameters (SI) and
         ``outputs`` the measured output quantities; a diagnosis does not accept a unit it
         contradicts (a slide's pitch seen at one sensor only is a local mode there).
+    mode_seeds : callable or None
+        ``mode_seeds(axis_design, frequency) -> [{field: value}, ...]``: parameter values
+        that put the effect's mode at a residual mode's ``frequency`` [Hz] (where no
+        parameter is a frequency, e.g. a torsional coupling's stiffness), scanned with
+        the other scan points.
     reads_other_axis : bool
         Its hooks read the other axis (``AxisContext.mechanics`` of the other axis): a
         change there changes this effect's unit too (a diagnosis scans it again).
@@ -190,6 +195,7 @@ class Effect:
     suspects: Callable | None = None
     data_needs: tuple[str, ...] = ()
     not_this: Callable | None = None
+    mode_seeds: Callable | None = None
     reads_other_axis: bool = False
     scan_seeds: tuple[dict, ...] = ()
     opt_in: str = ""

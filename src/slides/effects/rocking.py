@@ -137,9 +137,27 @@ def structure(ctx: AxisContext, spec: DriveSpec, params: Params) -> DriveSpec:
 ONE_SENSOR_SHARE = 0.05
 
 
+#: A drive line farther than this many radii of gyration from the centre of mass: the
+#: nut would do as much work on the pitch as on the translation (the slide's mass seen at
+#: the nut above the pitch mode falls by 1 / (1 + (h_d / rho)^2), to half at one radius)
+#: -- feed drives are laid out to push near the centre of mass (the drive-at-the-centre
+#: rule of precision design: Slocum, Precision Machine Design, 1992, §7), and a fit that
+#: needs it is absorbing another mode (a torsional one seen at the motor). The campaign's
+#: rocking slides have |h_d| / rho <= 0.67 (nut 3-10 cm, rho 0.15-0.3 m).
+MAX_DRIVE_OFFSET = 1.0
+
+
 def not_this(params: Params, outputs) -> str:
-    """Why fitted values are a local mode at one sensor, not the slide's pitch
-    (:attr:`Effect.not_this`); "" when they are a pitch."""
+    """Why fitted values are a local mode at one sensor, or need a drive line no feed
+    drive has, not the slide's pitch (:attr:`Effect.not_this`); "" when they are a pitch."""
+    ratio = abs(params.drive_offset) / params.gyration_radius
+    if ratio > MAX_DRIVE_OFFSET:
+        return (
+            f"a drive line {abs(params.drive_offset) * 1e3:.0f} mm from the centre of mass, "
+            f"{ratio:.2f} radii of gyration: the nut would pitch the slide as much as it "
+            "pushes it; feed drives push near the centre of mass, so the fit absorbs "
+            "another mode, not the slide rocking"
+        )
     scale = any(o.startswith("slide_") for o in outputs)
     tool = any(o.startswith("tool_") for o in outputs)
     if not (scale and tool):

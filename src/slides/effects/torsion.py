@@ -304,6 +304,25 @@ def suspects(axis, values: dict, positions) -> list[tuple[str, str]]:
     return out
 
 
+def mode_seeds(axis, frequency: float) -> list[dict]:
+    """Scan seeds (:attr:`Effect.mode_seeds`): the coupling stiffness that puts the first
+    torsional mode at ``frequency`` [Hz], two inertias on the coupling spring,
+    ``k = w^2 J1 J2 / (J1 + J2)`` with ``J1`` the rotor and half the coupling, ``J2`` the
+    screw (rho pi d^4 L / 32, root diameter) and the other half (the slide, above the axial
+    mode, held off by the nut's spring). From its null (a rigid coupling) the scan's
+    lines in a decade-wide log range meet a 1-2 kHz mode's basin only by chance."""
+    if axis is None:
+        return []
+    from slides.physics import screw as sc
+
+    s = axis.screw
+    j1 = axis.motor.rotor_inertia + 0.5 * axis.motor.coupling_inertia
+    j2 = float(sc.screw_inertia(s.root, s.length, s.material.density))
+    j2 += 0.5 * axis.motor.coupling_inertia
+    w = 2 * np.pi * float(frequency)
+    return [{"coupling_stiffness": w * w * j1 * j2 / (j1 + j2)}]
+
+
 EFFECT = Effect(
     name="torsion.coupled_screw.v1",
     slot="torsion",
@@ -362,6 +381,7 @@ EFFECT = Effect(
     # (937.1 / 1905.1 Hz vs 937.0 / 1906.7 Hz on the baseline z axis), far below the
     # 1-5 % noise of measured FRFs, at a third of the cost of the default 16
     fit_settings={"elements": 8},
+    mode_seeds=mode_seeds,
     suspects=suspects,
     module=__name__,
 )

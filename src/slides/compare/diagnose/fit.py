@@ -83,6 +83,7 @@ def scan_unit(unit: EffectUnit, model: FittedModel, context: FitContext) -> Tria
     objective = rsd.Objective(held, new, data, options)
     null = _null_vector(new, unit.null_values(machine))
     extra = _extra_points(new, context.features, seeds=effect.scan_seeds)
+    extra += _mode_points(new, context.features, effect, machine.axis(axis))
     extra += [null] if null is not None else []
     best, _, nfev = opt.coarse(objective, extra=extra)
     ev = objective.evaluate(best[0])
@@ -316,6 +317,31 @@ def _extra_points(
                             q = new[fields.index(name)]
                             w[fields.index(name)] = min(max(float(value), q.lower), q.upper)
                     out.append(w)
+    return out
+
+
+def _mode_points(new, features, effect, axis_design) -> list[np.ndarray]:
+    """Scan points from the effect's :attr:`~slides.effects.base.Effect.mode_seeds` at
+    each residual mode's frequency (the other parameters at their starts)."""
+    hook = getattr(effect, "mode_seeds", None)
+    if hook is None:
+        return []
+    fields = [p.field for p in new]
+    base = np.array([q.start for q in new], float)
+    out = []
+    for f in features:
+        if f.kind != "mode":
+            continue
+        for seed in hook(axis_design, f.frequency):
+            v = base.copy()
+            hit = False
+            for name, value in seed.items():
+                if name in fields:
+                    q = new[fields.index(name)]
+                    v[fields.index(name)] = min(max(float(value), q.lower), q.upper)
+                    hit = True
+            if hit:
+                out.append(v)
     return out
 
 

@@ -253,14 +253,53 @@ def _run_round(
     reusable: dict | None = None,
 ) -> _RoundOutcome:
     """Scan every unit, fit the best in full, judge each, test the best against the
-    design's own values refitted, and accept the best that passes."""
+    design's own values refitted, and accept the best that passes. When none passes,
+    the next best scans of multi-stage effects that improve the model are fitted in full
+    too (a second chance: a scan of an effect's core stage ranks a multi-stage effect, a
+    torsional mode that needs the screw's own rigidity, below what its full fit gives)
+    and the round is judged again."""
     bic_before = opt.bic(model.evaluation.chi2, inputs.design.evaluation.n, len(model.free))
     total = _total_excess(inputs.data, model.evaluation)
     context = FitContext(inputs.machine, inputs.data, inputs.fit_options, features)
     scans = _scans(inputs, number, units, model, context, reusable or {})
     chosen = _chosen_for_full_fits(inputs, scans, model, features, total)
-    trials = _full_fits(inputs, number, [scans[i] for i in chosen], model, context)
-    trials += [scans[i] for i in range(len(scans)) if i not in chosen]
+    fitted = dict(
+        zip(
+            chosen,
+            _full_fits(inputs, number, [scans[i] for i in chosen], model, context),
+            strict=True,
+        )
+    )
+    outcome = _judged(inputs, number, scans, fitted, model, features, bic_before, total)
+    if outcome.accepted_trial is None:
+        threshold = inputs.options.bic_threshold
+        more = [
+            i
+            for i in sorted(range(len(scans)), key=lambda i: scans[i].bic)
+            if i not in fitted
+            and scans[i].bic < bic_before - threshold
+            and len(un.stages(scans[i].effect, scans[i].alternative)) > 1
+        ][: inputs.options.full_fits]
+        if more:
+            inputs.say(f"diagnose: round {number}: none passes; fitting the next best in full")
+            fitted.update(
+                zip(
+                    more,
+                    _full_fits(inputs, number, [scans[i] for i in more], model, context),
+                    strict=True,
+                )
+            )
+            outcome = _judged(inputs, number, scans, fitted, model, features, bic_before, total)
+    return outcome
+
+
+def _judged(
+    inputs: _Inputs, number: int, scans, fitted: dict, model, features, bic_before, total
+) -> _RoundOutcome:
+    """The round's verdicts on its trials: the full fits ``fitted`` (by scan index), the
+    other units on their scans."""
+    trials = [fitted[i] for i in sorted(fitted)]
+    trials += [scans[i] for i in range(len(scans)) if i not in fitted]
     scored = [_scored(inputs, trial, model, features, bic_before, total) for trial in trials]
     scored.sort(key=lambda row: row.rank_key)
     scored = un.against_design_arrangement(scored, inputs.options.bic_threshold, model.evaluation.n)
