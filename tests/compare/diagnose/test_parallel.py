@@ -92,3 +92,14 @@ def test_map_calls_keeps_the_job_order_for_any_worker_count():
     assert par.map_calls(_square_sum, jobs, workers=1) == want
     assert par.map_calls(_square_sum, jobs, workers=3) == want
     assert par._JOBS == {}
+
+
+def test_without_worker_processes_the_jobs_run_here(monkeypatch):
+    # a sandbox that cannot start processes: the same results, in this process
+    def broken(*args, **kwargs):
+        raise OSError("no processes here")
+
+    monkeypatch.setattr(par, "ProcessPoolExecutor", broken)
+    jobs = [(np.arange(i), i) for i in range(4)]
+    assert par.map_calls(_square_sum, jobs, workers=2) == [_square_sum(*j) for j in jobs]
+    assert par._JOBS == {}

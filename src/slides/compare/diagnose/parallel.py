@@ -11,7 +11,9 @@ worker fills are its own; cold and warm results are identical, tests/test_kept.p
 
 Workers: ``workers`` given (1: in this process), else the environment variable
 ``SLIDES_WORKERS``, else the cores this process may use, at most :data:`MAX_WORKERS`.
-Where ``fork`` is not available (Windows, macOS' default), everything runs in this process.
+Where ``fork`` is not available (Windows, macOS' default), or the workers cannot be
+started or fail (a sandbox without processes, a result that does not pickle), the jobs
+run in this process: the same results, one after the other.
 """
 
 from __future__ import annotations
@@ -115,6 +117,8 @@ def map_calls(fn: Callable, jobs: Sequence[tuple], *, workers: int | None = None
     try:
         with ProcessPoolExecutor(max_workers=count, mp_context=mp.get_context("fork")) as pool:
             return list(pool.map(_call, [key] * n, range(n)))
+    except Exception:  # no worker processes here (a sandbox, a broken pool): in this one
+        return [fn(*job) for job in jobs]
     finally:
         _JOBS.pop(key, None)
 
@@ -165,6 +169,8 @@ def map_trials(
                 results[i] = replace(future.result(), effect=units[i].effect)
                 if done is not None:
                     done(i)
+    except Exception:  # no worker processes here (a sandbox, a broken pool): in this one
+        return map_trials(fn, jobs, units, workers=1, done=done)
     finally:
         _JOBS.pop(key, None)
     return results
