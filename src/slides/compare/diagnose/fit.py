@@ -92,19 +92,27 @@ def scan_unit(unit: EffectUnit, model: FittedModel, context: FitContext) -> Tria
         if not ev0.failed and (ev.failed or ev0.chi2 < ev.chi2):
             ev = ev0
             best = [null, *best]
-    fit = opt.FitResult(new, best[0], np.full(len(new), np.inf), ev, nfev, "scan")
+    return _scanned(unit, setup, model, best, ev, nfev)
+
+
+def _scanned(unit: EffectUnit, setup, model: FittedModel, points, ev, nfev: int) -> Trial:
+    """The scan's :class:`Trial`: the unit at its best scan point ``points[0]``."""
+    new = setup.parameters
+    fit = opt.FitResult(
+        new, np.asarray(points[0], float), np.full(len(new), np.inf), ev, nfev, "scan"
+    )
     k = len(setup.earlier) + len(new)
     bic = opt.bic(ev.chi2, model.evaluation.n, k) if not ev.failed else math.inf
     return Trial(
-        effect,
-        axis,
-        held,
+        unit.effect,
+        unit.axis,
+        setup.held_spec,
         setup.earlier,
         setup.earlier_values,
         fit,
         bic,
         scanned_only=True,
-        scan_points=tuple(best),
+        scan_points=tuple(points),
         alternative=unit.alternative,
     )
 
@@ -119,26 +127,9 @@ def rescan_unit(unit: EffectUnit, model: FittedModel, context: FitContext, point
     evaluated again, on the new model (one evaluation instead of the scan's hundred).
     """
     setup = _setup(unit, model, context, un.stages(unit.effect, unit.alternative)[0])
-    held = setup.held_spec
-    new = setup.parameters
-    objective = rsd.Objective(held, new, context.data, context.fit_options)
-    best = np.asarray(points[0], float)
-    ev = objective.evaluate(best)
-    fit = opt.FitResult(new, best, np.full(len(new), np.inf), ev, 1, "scan")
-    k = len(setup.earlier) + len(new)
-    bic = opt.bic(ev.chi2, model.evaluation.n, k) if not ev.failed else math.inf
-    return Trial(
-        unit.effect,
-        unit.axis,
-        held,
-        setup.earlier,
-        setup.earlier_values,
-        fit,
-        bic,
-        scanned_only=True,
-        scan_points=tuple(points),
-        alternative=unit.alternative,
-    )
+    objective = rsd.Objective(setup.held_spec, setup.parameters, context.data, context.fit_options)
+    ev = objective.evaluate(np.asarray(points[0], float))
+    return _scanned(unit, setup, model, points, ev, 1)
 
 
 def fit_unit(
