@@ -57,6 +57,7 @@ def test_limited_by_names_a_real_limit_for_the_baseline(baseline, baseline_resul
     assert f"{baseline_result.cutoff_hz:.1f} Hz" in lb.sentence
 
 
+@pytest.mark.slow  # the module's explain() of the baseline: ~23 s
 def test_top_elasticity_matches_an_independent_rerun(baseline, explained):
     """The top smooth elasticity predicts the cut-off of the design changed by explain's
     step (+5 %), evaluated on its own (pipeline.evaluate of a design built from the model
@@ -94,6 +95,7 @@ def test_top_elasticity_matches_an_independent_rerun(baseline, explained):
     assert math.copysign(1, fc - fc0) == math.copysign(1, predicted)
 
 
+@pytest.mark.slow  # the module's explain() of the baseline: ~23 s
 def test_sensitivities_cover_every_numeric_field(baseline, explained):
     movable = {f.path for f in design_fields(baseline) if f.movable}
     listed = {s.field for s in explained.sensitivities}
@@ -113,6 +115,7 @@ def test_sensitivities_cover_every_numeric_field(baseline, explained):
     assert rated.elasticity == 0.0 and rated.constraints["x.motor_torque"] < 0
 
 
+@pytest.mark.slow  # the module's explain() of the baseline: ~23 s
 def test_non_smooth_fields_are_flagged(explained):
     """A field whose +- designs switch an axis's binding limit is not smooth, and the
     kink names both sides."""
@@ -123,6 +126,7 @@ def test_non_smooth_fields_are_flagged(explained):
     assert flagged, "the baseline has fields at a kink (tuning.position_phase_margin_deg)"
 
 
+@pytest.mark.slow  # the module's explain() of the baseline: ~23 s
 def test_suggestions_are_feasible_and_re_evaluated(baseline, explained):
     assert 1 <= len(explained.suggestions) <= 3
     fc0 = explained.machine_cutoff_hz

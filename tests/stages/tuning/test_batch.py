@@ -84,6 +84,7 @@ def _check_same(single: tn.MachineTuning, batch: tn.MachineTuning, where: str) -
         assert b.evaluations == t.evaluations, where
 
 
+@pytest.mark.slow  # ~12 s: every design of a study tuned twice
 def test_batch_tuning_equals_one_at_a_time_over_a_study(study_machines, problems):
     # nothing is kept between calls: each design alone, then all of them in one batch
     single = [tn.tune_machine(b, lim) for b, lim in problems]
