@@ -104,6 +104,11 @@ class FrfItem:
         f = self.frequency
         target = np.geomspace(f[0], f[-1], n)
         pick = np.unique(np.clip(np.searchsorted(f, target), 0, f.size - 1))
+        return self.picked(pick)
+
+    def picked(self, pick) -> FrfItem:
+        """The same FRF on the points ``pick`` (an index array, mask or slice of its
+        points) only."""
         return replace(
             self,
             index=self.index[pick],
@@ -209,15 +214,7 @@ class Dataset:
         for i in self.frfs:
             keep = i.frequency <= fraction * i.frequency[-1]
             if keep.sum() >= 5:
-                out.append(
-                    replace(
-                        i,
-                        index=i.index[keep],
-                        sigma=i.sigma[keep],
-                        weight=i.weight[keep],
-                        log_h=i.log_h[keep],
-                    )
-                )
+                out.append(i.picked(keep))
         return replace(self, frfs=tuple(out))
 
     def has_tool(self) -> bool:

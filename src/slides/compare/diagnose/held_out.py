@@ -26,7 +26,7 @@ import numpy as np
 
 from slides.compare import optimiser as opt
 from slides.compare import residuals as rsd
-from slides.compare.dataset import Dataset, FrfItem, Options
+from slides.compare.dataset import Dataset, Options
 from slides.compare.diagnose.results import FittedModel, HeldOutCheck, Trial
 
 #: a reported error "rises" when it grows by more than this share of itself: below the
@@ -78,27 +78,16 @@ def split(data: Dataset, axis: str) -> tuple[Dataset, Dataset, str]:
         return fitted, kept, "positions " + ", ".join(labels)
     fitted = replace(
         data,
-        frfs=tuple(_every_other(i, 0) for i in data.frfs),
+        frfs=tuple(i.picked(slice(0, None, 2)) for i in data.frfs),
         peaks=data.peaks[0::2],
     )
     kept = replace(
         data,
-        frfs=tuple(i for i in (_every_other(i, 1) for i in data.frfs) if i.index.size),
+        frfs=tuple(i for i in (i.picked(slice(1, None, 2)) for i in data.frfs) if i.index.size),
         peaks=data.peaks[1::2],
         modes=(),
     )
     return fitted, kept, "every other frequency point"
-
-
-def _every_other(item: FrfItem, start: int) -> FrfItem:
-    pick = slice(start, None, 2)
-    return replace(
-        item,
-        index=item.index[pick],
-        sigma=item.sigma[pick],
-        weight=item.weight[pick],
-        log_h=item.log_h[pick],
-    )
 
 
 def check(trial: Trial, model: FittedModel, data: Dataset, options: Options) -> HeldOutCheck | None:
