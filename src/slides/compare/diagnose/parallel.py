@@ -89,14 +89,10 @@ def _preload() -> None:
             pass
 
 
-def _portable(trial):
-    """``trial`` without its effect (its hooks may be lambdas, which do not pickle)."""
-    return replace(trial, effect=None)
-
-
-def _run(key: int, index: int):
-    fn, args = _JOBS[key][index]
-    return _portable(fn(*args))
+def _portable_call(fn: Callable, job: tuple):
+    """``fn(*job)``, a Trial, without its effect (its hooks may be lambdas, which do not
+    pickle)."""
+    return replace(fn(*job), effect=None)
 
 
 def _call(key: int, index: int):
@@ -104,23 +100,40 @@ def _call(key: int, index: int):
     return fn(*args)
 
 
-def map_calls(fn: Callable, jobs: Sequence[tuple], *, workers: int | None = None) -> list:
+def map_calls(
+    fn: Callable, jobs: Sequence[tuple], *, workers: int | None = None, done=None
+) -> list:
     """``[fn(*job) for job in jobs]`` over forked worker processes, in job order (the
-    results must pickle; see the module docstring for the workers)."""
+    results must pickle; see the module docstring for the workers).
+
+    ``done(i)``, optional: job ``i`` has finished (progress; called in this process, in the
+    order the jobs finish)."""
     n = len(jobs)
     count = worker_count(workers, n)
     if count <= 1:
-        return [fn(*job) for job in jobs]
+        out = []
+        for i, job in enumerate(jobs):
+            out.append(fn(*job))
+            if done is not None:
+                done(i)
+        return out
     _preload()
     key = max(_JOBS, default=0) + 1
     _JOBS[key] = [(fn, tuple(job)) for job in jobs]
+    results: list = [None] * n
     try:
         with ProcessPoolExecutor(max_workers=count, mp_context=mp.get_context("fork")) as pool:
-            return list(pool.map(_call, [key] * n, range(n)))
+            futures = {pool.submit(_call, key, i): i for i in range(n)}
+            for future in as_completed(futures):
+                i = futures[future]
+                results[i] = future.result()
+                if done is not None:
+                    done(i)
     except Exception:  # no worker processes here (a sandbox, a broken pool): in this one
-        return [fn(*job) for job in jobs]
+        return map_calls(fn, jobs, workers=1, done=done)
     finally:
         _JOBS.pop(key, None)
+    return results
 
 
 def map_trials(
@@ -140,37 +153,12 @@ def map_trials(
     workers : int, optional
         See the module docstring.
     done : callable, optional
-        ``done(i)`` when job ``i`` has finished (progress; called in this process, in the
-        order the jobs finish).
+        As :func:`map_calls`.
 
     Returns
     -------
     list of Trial
         In the order of ``jobs``.
     """
-    n = len(jobs)
-    count = worker_count(workers, n)
-    if count <= 1:
-        out = []
-        for i, job in enumerate(jobs):
-            out.append(fn(*job))
-            if done is not None:
-                done(i)
-        return out
-    _preload()
-    key = max(_JOBS, default=0) + 1
-    _JOBS[key] = [(fn, tuple(job)) for job in jobs]
-    results: list = [None] * n
-    try:
-        with ProcessPoolExecutor(max_workers=count, mp_context=mp.get_context("fork")) as pool:
-            futures = {pool.submit(_run, key, i): i for i in range(n)}
-            for future in as_completed(futures):
-                i = futures[future]
-                results[i] = replace(future.result(), effect=units[i].effect)
-                if done is not None:
-                    done(i)
-    except Exception:  # no worker processes here (a sandbox, a broken pool): in this one
-        return map_trials(fn, jobs, units, workers=1, done=done)
-    finally:
-        _JOBS.pop(key, None)
-    return results
+    out = map_calls(_portable_call, [(fn, tuple(job)) for job in jobs], workers=workers, done=done)
+    return [replace(t, effect=u.effect) for t, u in zip(out, units, strict=True)]

@@ -373,6 +373,9 @@ class Verdict:
     held_out : HeldOutCheck or None
         The unit refitted without part of the data and judged there (made for the units
         that pass everything else, best first, until one passes it).
+    not_this : str
+        Why its values are not its effect's physics by the effect's own test ("" when
+        they are; also among ``contradictions``).
     """
 
     delta_bic: float
@@ -384,6 +387,7 @@ class Verdict:
     passes: bool
     design_suspects: tuple[Suspect, ...] = ()
     held_out: HeldOutCheck | None = None
+    not_this: str = ""
 
     def to_dict(self) -> dict:
         return {

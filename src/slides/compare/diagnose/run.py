@@ -443,6 +443,7 @@ def _scored(
         explained,
         removed,
         passes,
+        not_this=why_not,
     )
     return Scored(trial, verdict)
 
@@ -662,7 +663,7 @@ def _candidate(
         arrangement="" if trial.alternative is None else trial.alternative.text,
         held_out=verdict.held_out,
         ambiguous_with=ambiguous,
-        not_this=_not_this(trial, inputs.machine, inputs.data),
+        not_this=verdict.not_this,
     )
 
 
