@@ -147,41 +147,67 @@ def response(model: AxisModel, input: str, output: str, frequency) -> np.ndarray
     Unsupported
         When the model has no such transfer (:func:`supports`).
     """
-    why = supports(input, output, model.name)
-    if why:
-        raise Unsupported(why)
+    return responses(model, [(input, output)], frequency)[0]
+
+
+def responses(model: AxisModel, pairs, frequency) -> list[np.ndarray]:
+    """:func:`response` for each ``(input, output)`` of ``pairs`` on one ``frequency``
+    grid [Hz], from one plant solve and one closed-loop evaluation (the FRFs measured at
+    one setting share them)."""
+    for input, output in pairs:
+        why = supports(input, output, model.name)
+        if why:
+            raise Unsupported(why)
     f = np.asarray(frequency, float)
     s = 2j * np.pi * f
-    kind, order = _kind(output, model.name)
-    delay_out = model.sensor_delay(SENSOR.get(output))
-    meas = np.exp(-s * delay_out) if delay_out else 1.0
-    if kind == "current":  # current setpoint -> motor current (or torque)
-        h = model.blocks.current_loop(s)
-        if output == "motor_torque":
+    shared: dict[str, Any] = {}
+
+    def plant():
+        if "t" not in shared:
+            shared["t"] = per_torque(model, s)
+        return shared["t"]
+
+    def loops():
+        if "cl" not in shared:
+            shared["cl"] = closed_loops(model, s)
+        return shared["cl"]
+
+    def current():
+        if "i" not in shared:
+            shared["i"] = model.blocks.current_loop(s)
+        return shared["i"]
+
+    out = []
+    for input, output in pairs:
+        kind, order = _kind(output, model.name)
+        delay_out = model.sensor_delay(SENSOR.get(output))
+        meas = np.exp(-s * delay_out) if delay_out else 1.0
+        if kind == "current":  # current setpoint -> motor current (or torque)
+            h = current()
+            if output == "motor_torque":
+                h = h * model.axis.motor.torque_constant
+            out.append(np.asarray(h * meas))
+            continue
+        if kind == "error":
+            _, tp = loops()
+            fb = np.exp(-s * model.base_blocks.position_feedback_delay)
+            out.append(np.asarray(1.0 - tp * fb * meas))
+            continue
+        t = plant()
+        h = t[kind] * s**order
+        if input == "motor_current":
             h = h * model.axis.motor.torque_constant
-        return np.asarray(h * meas)
-    t = per_torque(model, s)
-    if kind == "error":
-        _, tp = closed_loops(model, s)
-        fb = np.exp(-s * model.base_blocks.position_feedback_delay)
-        return np.asarray(1.0 - tp * fb * meas)
-    out = t[kind] * s**order
-    if input == "motor_torque":
-        h = out
-    elif input == "motor_current":
-        h = out * model.axis.motor.torque_constant
-    elif input == "current_setpoint":
-        h = out * model.axis.motor.torque_constant * model.blocks.current_loop(s)
-    elif input == "motor_angle":
-        d_in = model.sensor_delay("speed")
-        h = out / t["motor"] * (np.exp(s * d_in) if d_in else 1.0)
-    elif input == "speed_setpoint":
-        tv, _ = closed_loops(model, s)
-        h = out / (s * t["motor"]) * tv
-    else:  # position_setpoint
-        _, tp = closed_loops(model, s)
-        h = out / t["slide"] * tp
-    return np.asarray(h * meas)
+        elif input == "current_setpoint":
+            h = h * model.axis.motor.torque_constant * current()
+        elif input == "motor_angle":
+            d_in = model.sensor_delay("speed")
+            h = h / t["motor"] * (np.exp(s * d_in) if d_in else 1.0)
+        elif input == "speed_setpoint":
+            h = h / (s * t["motor"]) * loops()[0]
+        elif input == "position_setpoint":
+            h = h / t["slide"] * loops()[1]
+        out.append(np.asarray(h * meas))
+    return out
 
 
 def model_frf(

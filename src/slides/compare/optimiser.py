@@ -125,11 +125,30 @@ def _lines(free, centre, lo, hi, per_line: int, per_decade: int = 6) -> list[np.
     invalidated_by="nothing: a function of (k, n) with a fixed seed (and the installed scipy)",
 )
 def _unit_halton(k: int, n: int) -> np.ndarray:
-    from scipy.stats import qmc
+    """``scipy.stats.qmc.Halton(d=k, scramble=True, seed=0).random(n)``: read from the
+    stored copy where it holds them (:func:`slides.data.halton_table`; importing
+    scipy.stats costs ~1 s, a third of a quick diagnosis), else from scipy."""
+    stored = _stored_halton().get(k, ())
+    if n <= len(stored):
+        h = np.array(stored[:n], float)
+    else:
+        from scipy.stats import qmc
 
-    h = qmc.Halton(d=k, scramble=True, seed=0).random(n)
+        h = qmc.Halton(d=k, scramble=True, seed=0).random(n)
     h.setflags(write=False)
     return h
+
+
+@kept.memo(
+    name="optimiser.stored_halton",
+    owner=__name__,
+    limit=1,
+    invalidated_by="nothing: a file shipped with the package",
+)
+def _stored_halton() -> dict:
+    from slides.data import halton_table
+
+    return halton_table()
 
 
 def _halton(k: int, lo, hi, n: int) -> list[np.ndarray]:

@@ -244,6 +244,10 @@ class Objective:
         self._at = [
             np.searchsorted(self._grid[self.model_key(i.setting)], i.frequency) for i in data.frfs
         ]
+        groups: dict[tuple, list[int]] = {}
+        for n, item in enumerate(data.frfs):
+            groups.setdefault(self.model_key(item.setting), []).append(n)
+        self._groups = tuple((k, tuple(v)) for k, v in groups.items())
 
     @staticmethod
     def model_key(setting) -> tuple:
@@ -313,18 +317,24 @@ class Objective:
         data = self.data
         try:
             models = self.models(values)
-            frf_model, frf_error, parts = [], [], []
-            for item, at in zip(data.frfs, self._at, strict=True):
-                grid = self._grid[self.model_key(item.setting)]
-                m = mf.response(models[item.setting], item.frf.input, item.frf.output, grid)[at]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    e = np.log(m) - item.log_h
-                e = e.real + 1j * np.angle(np.exp(1j * e.imag))
-                if not np.all(np.isfinite(e)):
-                    raise FloatingPointError("the model FRF is not finite")
-                frf_model.append(m)
-                frf_error.append(e)
-                parts += [e.real / item.sigma, e.imag / item.sigma]
+            n = len(data.frfs)
+            frf_model, frf_error, parts = [None] * n, [None] * n, [None] * (2 * n)
+            for key, idx in self._groups:
+                items = [data.frfs[i] for i in idx]
+                hs = mf.responses(
+                    models[items[0].setting],
+                    [(i.frf.input, i.frf.output) for i in items],
+                    self._grid[key],
+                )
+                for i, item, h in zip(idx, items, hs, strict=True):
+                    m = h[self._at[i]]
+                    with np.errstate(divide="ignore", invalid="ignore"):
+                        e = np.log(m) - item.log_h
+                    e = e.real + 1j * np.angle(np.exp(1j * e.imag))
+                    if not np.all(np.isfinite(e)):
+                        raise FloatingPointError("the model FRF is not finite")
+                    frf_model[i], frf_error[i] = m, e
+                    parts[2 * i], parts[2 * i + 1] = e.real / item.sigma, e.imag / item.sigma
             matches, pr, extra, unseen = self._peak_part(models)
             res = np.concatenate([*parts, pr, extra]) if (parts or pr.size) else np.zeros(0)
             return Evaluation(

@@ -73,10 +73,10 @@ def worker_count(workers: int | None = None, jobs: int | None = None) -> int:
     return max(workers, 1)
 
 
-#: What a fit imports on first use (least squares, the sparse modal fit, the statistics
-#: of the verdicts): imported here before the workers are forked, or every worker
-#: imports them again (~0.3-1 s each, more than the work of a scan)
-PRELOAD = ("scipy.optimize", "scipy.sparse", "scipy.stats", "scipy.linalg", "osqp")
+#: What a fit imports on first use (least squares, the sparse modal fit): imported here
+#: before the workers are forked, or every worker imports them again (~0.3-1 s each, more
+#: than the work of a scan). Not scipy.stats: the diagnosis never needs it (~1 s).
+PRELOAD = ("scipy.optimize", "scipy.sparse", "scipy.linalg", "osqp")
 
 
 def _preload() -> None:
