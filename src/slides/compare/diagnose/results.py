@@ -325,11 +325,17 @@ class HeldOutCheck:
         """One sentence: why it fails (empty when it passes)."""
         if self.passes:
             return ""
+        fall = self.chi2_before - self.chi2_after
+        if fall > self.margin:  # the likelihood falls, the error the user is shown does not
+            chi2 = f"chi2 falls by {fall:.3g}, beyond the noise's {self.margin:.3g}, but the error rises"
+        elif fall > 0:
+            chi2 = f"chi2 falls by {fall:.3g}, not beyond the noise's {self.margin:.3g}"
+        else:
+            chi2 = f"chi2 rises by {-fall:.3g}"
         return (
             f"on held-out data ({self.by}) the error goes {self.error_before:.3g} -> "
-            f"{self.error_after:.3g} {self.unit} and chi2 falls by "
-            f"{self.chi2_before - self.chi2_after:.3g}, not beyond the noise's "
-            f"{self.margin:.3g}: it does not predict data it was not fitted on"
+            f"{self.error_after:.3g} {self.unit} and {chi2}: it does not predict data it "
+            "was not fitted on"
         )
 
     def to_dict(self) -> dict:
