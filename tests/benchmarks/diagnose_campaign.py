@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import tempfile
@@ -41,6 +42,22 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 _BLAS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+#: Steps of the speed probe's loop (about 0.5 s on this machine when it runs fast)
+PROBE_LOOPS = 10**7
+
+
+def speed_probe() -> float:
+    """Seconds a fixed pure-Python loop takes now: how fast the machine runs (best of 3)."""
+    best = math.inf
+    for _ in range(3):
+        t = time.perf_counter()
+        s = 0
+        for i in range(PROBE_LOOPS):
+            s += i
+        best = min(best, time.perf_counter() - t)
+    return best
 
 
 def main(argv=None) -> int:
@@ -122,6 +139,7 @@ def main(argv=None) -> int:
 
     if args.speed:  # every set written first: the timed runs do nothing else
         folders = list(written())
+        probe_before = speed_probe()
         verdicts = run.run_all(
             folders,
             workers=1,
@@ -130,8 +148,10 @@ def main(argv=None) -> int:
             env=run.child_env(saved),
             echo=echo,
         )
+        probe_after = speed_probe()
         summary = {
             "speed": score.speed_figures(verdicts),
+            "probe_seconds": [probe_before, probe_after],
             "generator": "tests/campaign/cases.py speed_plan",
             "seed": args.seed,
             "sets": len(verdicts),
@@ -143,6 +163,11 @@ def main(argv=None) -> int:
             score.format_speed(
                 verdicts, f"Speed benchmark, {len(verdicts)} sets (seed {args.seed})"
             )
+        )
+        print(
+            f"  machine speed probe: {probe_before:.3f} s before, {probe_after:.3f} s after "
+            f"(a fixed {PROBE_LOOPS:.0e}-step Python loop; this machine's CPU speed was seen to "
+            "vary 2x over minutes: compare figures taken at similar probes)"
         )
         print(f"\nsummary: {out / 'summary.json'}")
         return 0
