@@ -247,7 +247,22 @@ class Objective:
         groups: dict[tuple, list[int]] = {}
         for n, item in enumerate(data.frfs):
             groups.setdefault(self.model_key(item.setting), []).append(n)
-        self._groups = tuple((k, tuple(v)) for k, v in groups.items())
+        self._groups = tuple(
+            (k, tuple(v), [(data.frfs[i].frf.input, data.frfs[i].frf.output) for i in v])
+            for k, v in groups.items()
+        )
+        # every FRF's points in one array: the log error is one set of array operations
+        sizes = [i.index.size for i in data.frfs]
+        self._bounds = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+        self._log_h = np.concatenate([i.log_h for i in data.frfs]) if data.frfs else np.zeros(0)
+        sig = [np.broadcast_to(np.asarray(i.sigma, float), (i.index.size,)) for i in data.frfs]
+        self._sigma = np.concatenate(sig) if sig else np.zeros(0)
+        # residual order: each FRF's real parts, then its imaginary parts
+        b = self._bounds
+        self._re_at = np.concatenate(
+            [np.arange(2 * b[i], 2 * b[i] + sizes[i]) for i in range(len(sizes))]
+        ).astype(int) if sizes else np.zeros(0, int)
+        self._im_at = self._re_at + np.repeat(np.asarray(sizes, int), sizes)
 
     @staticmethod
     def model_key(setting) -> tuple:
@@ -317,30 +332,28 @@ class Objective:
         data = self.data
         try:
             models = self.models(values)
-            n = len(data.frfs)
-            frf_model, frf_error, parts = [None] * n, [None] * n, [None] * (2 * n)
-            for key, idx in self._groups:
-                items = [data.frfs[i] for i in idx]
-                hs = mf.responses(
-                    models[items[0].setting],
-                    [(i.frf.input, i.frf.output) for i in items],
-                    self._grid[key],
-                )
-                for i, item, h in zip(idx, items, hs, strict=True):
-                    m = h[self._at[i]]
-                    with np.errstate(divide="ignore", invalid="ignore"):
-                        e = np.log(m) - item.log_h
-                    e = e.real + 1j * np.angle(np.exp(1j * e.imag))
-                    if not np.all(np.isfinite(e)):
-                        raise FloatingPointError("the model FRF is not finite")
-                    frf_model[i], frf_error[i] = m, e
-                    parts[2 * i], parts[2 * i + 1] = e.real / item.sigma, e.imag / item.sigma
+            b = self._bounds
+            m_all = np.empty(b[-1], complex)
+            for key, idx, pairs in self._groups:
+                hs = mf.responses(models[data.frfs[idx[0]].setting], pairs, self._grid[key])
+                for i, h in zip(idx, hs, strict=True):
+                    m_all[b[i] : b[i + 1]] = h[self._at[i]]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                e_all = np.log(m_all) - self._log_h
+            e_all = e_all.real + 1j * np.angle(np.exp(1j * e_all.imag))
+            if not np.all(np.isfinite(e_all)):
+                raise FloatingPointError("the model FRF is not finite")
+            res_frf = np.empty(2 * b[-1])
+            res_frf[self._re_at] = e_all.real / self._sigma
+            res_frf[self._im_at] = e_all.imag / self._sigma
+            frf_model = tuple(m_all[b[i] : b[i + 1]] for i in range(len(data.frfs)))
+            frf_error = tuple(e_all[b[i] : b[i + 1]] for i in range(len(data.frfs)))
             matches, pr, extra, unseen = self._peak_part(models)
-            res = np.concatenate([*parts, pr, extra]) if (parts or pr.size) else np.zeros(0)
+            res = np.concatenate([res_frf, pr, extra])
             return Evaluation(
                 data,
-                tuple(frf_model),
-                tuple(frf_error),
+                frf_model,
+                frf_error,
                 matches,
                 res,
                 extra=extra.size,

@@ -21,7 +21,7 @@ A run records which effects were on, with their sources.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -82,29 +82,63 @@ def run_chain(
     slide: dict[str, float] | None = None,
     nut_direction: int = NUT_DIRECTION,
 ) -> dict[str, ChainAxis]:
-    """Mechanics of both axes, then spec, plant and loop blocks of each of ``names``.
+    """Mechanics of the axes (each when first needed: those of ``names``, and the other
+    where an effect reads it), then spec, plant and loop blocks of each of ``names``.
 
     ``slide`` maps an axis name to its slide position [m] (default 0), which moves that
     axis's position fields (:func:`slides.pipeline.slots.params_for_axis`).
     """
-    slide = slide or {}
-    here = {n: effects_for_axis(effects, n, slide.get(n, 0.0), nut_direction) for n in AXES}
-    mech = {n: hooked_mechanics(machine, n, here[n]) for n in AXES}
+    mech = _Mechanics(machine, effects, slide or {}, nut_direction)
     out = {}
     for n in names:
+        here = mech.effects_of(n)
         axis = machine.axis(n)
         ctx = AxisContext(n, axis, machine, mech)
         spec = DriveSpec.from_mechanics(mech[n], n)
-        for eff, p in here[n]:
+        for eff, p in here:
             if eff.structure:
                 spec = eff.structure(ctx, spec, p)
         plant = Plant(spec)
         base = blocks = loop_blocks(axis, plant)
-        for eff, p in here[n]:
+        for eff, p in here:
             if eff.loop:
                 blocks = eff.loop(ctx, blocks, p)
         out[n] = ChainAxis(mech[n], spec, plant, base, blocks)
     return out
+
+
+class _Mechanics(Mapping):
+    """``{axis name: AxisMechanics}`` after the mechanics hooks, each axis computed when
+    first read: an axis evaluated alone does not build the other's unless an effect
+    reads it (``cross_coupling``); the same values as building both up front."""
+
+    def __init__(self, machine: Machine, effects: EffectSet, slide: dict, nut_direction: int):
+        self._machine, self._effects = machine, effects
+        self._slide, self._direction = slide, nut_direction
+        self._here: dict[str, list] = {}
+        self._mech: dict[str, AxisMechanics] = {}
+
+    def effects_of(self, name: str) -> list:
+        """The effects acting on axis ``name``, with their parameters at its slide position
+        (:func:`~slides.pipeline.slots.effects_for_axis`)."""
+        if name not in self._here:
+            self._here[name] = effects_for_axis(
+                self._effects, name, self._slide.get(name, 0.0), self._direction
+            )
+        return self._here[name]
+
+    def __getitem__(self, name: str) -> AxisMechanics:
+        if name not in AXES:
+            raise KeyError(name)
+        if name not in self._mech:
+            self._mech[name] = hooked_mechanics(self._machine, name, self.effects_of(name))
+        return self._mech[name]
+
+    def __iter__(self):
+        return iter(AXES)
+
+    def __len__(self) -> int:
+        return len(AXES)
 
 
 # --------------------------------------------------------------------------- errors
