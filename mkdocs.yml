@@ -58,6 +58,7 @@ nav:
       - Sweep a study: guide/sweep.md
       - Search: guide/search.md
       - Explain: guide/explain.md
+      - Guaranteed cut-off: guide/robust.md
       - Report, table, schema: guide/report.md
       - Measured data: guide/measured.md
       - At the cutting edge: guide/cutting.md

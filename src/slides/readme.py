@@ -66,6 +66,8 @@ class Example:
         Commands run first, not shown (e.g. the sweep a search compares with).
     keep : int or None
         Keep only the first ``keep`` lines of the output (then ``...``).
+    start : str or None
+        Show the output from its first line that contains ``start`` (``...`` before).
     outputs : tuple of str
         Arguments of ``shown`` that are files the command writes: written into the
         temporary folder instead.
@@ -77,6 +79,7 @@ class Example:
     before: tuple[tuple[str, ...], ...] = ()
     keep: int | None = None
     outputs: tuple[str, ...] = ()
+    start: str | None = None
 
 
 RESULTS = "{results}"  # replaced by the temporary results folder
@@ -114,6 +117,21 @@ EXAMPLES: tuple[Example, ...] = (
     ),
     Example("explain", ("explain", "configs/hembrug100.yaml")),
     Example(
+        "run-robust",
+        ("run", "configs/examples/study-best.yaml", "--robust"),
+        start="guaranteed cut-off",
+    ),
+    Example(
+        "explain-robust",
+        (
+            "explain",
+            "configs/examples/study-best.yaml",
+            "--robust",
+            "--fields",
+            "axes.z.stiffness.*",
+        ),
+    ),
+    Example(
         "report",
         ("report", "results/designs", "--out", "report.html", "--fields", "axes.*.screw.*"),
         before=(("sweep", "configs/hembrug100*.yaml", *QUIET),),
@@ -148,10 +166,13 @@ def _invoke(args: list[str]) -> tuple[int, str]:
     return r.exit_code, r.stdout
 
 
-def _abridge(text: str, keep: int | None) -> str:
+def _abridge(text: str, keep: int | None, start: str | None = None) -> str:
     for pattern, repl in _TIMINGS:
         text = pattern.sub(repl, text)
     lines = text.rstrip("\n").splitlines()
+    if start is not None:
+        at = next((i for i, line in enumerate(lines) if start in line), 0)
+        lines = (["..."] if at else []) + lines[at:]
     if keep is not None and len(lines) > keep:
         lines = [*lines[:keep], "..."]
     return "\n".join(line.rstrip() for line in lines)
@@ -191,7 +212,7 @@ def example_text(ex: Example, *, root: str | Path, results: str | Path) -> str:
         raise RuntimeError(f"example {ex.name}: slides {' '.join(ex.shown)} exited {code}")
     out = out.replace(str(results) + os.sep, "results/")
     out = out.replace(str(Path(results).parent) + os.sep, "")  # the outputs' folder
-    return _abridge(out, ex.keep)
+    return _abridge(out, ex.keep, ex.start)
 
 
 def block(ex: Example, text: str) -> str:

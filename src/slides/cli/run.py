@@ -20,6 +20,12 @@ def run(
         None, "--plot", help="Write Bode plots of both axes (.png, .pdf or .svg)."
     ),
     overwrite: bool = overwrite_option(),
+    robust: bool = typer.Option(
+        False,
+        "--robust",
+        help="Also the guaranteed cut-off over the design's tolerances (its tolerances: "
+        "section, else the documented defaults): retuned, and with the nominal gains.",
+    ),
 ):
     """Evaluate DESIGN: eigenfrequencies, plant, closed loop (auto-tuned), constraints.
 
@@ -28,18 +34,34 @@ def run(
     """
     from slides.cli._common import infeasible
     from slides.io.outputs import check_plot, design_inputs
-    from slides.io.readers.designs import load_machine
+    from slides.io.readers.designs import load_box, load_machine
     from slides.io.writers.report import machine_dict, machine_text
     from slides.pipeline import evaluate
 
     try:
         if plot is not None:
             check_plot(plot, inputs=design_inputs(design), overwrite=overwrite)
-        result = evaluate(load_machine(design))
+        machine = load_machine(design)
+        box = load_box(design, machine) if robust else ()
+        result = evaluate(machine)
+        rob = None
+        if robust and result.stable:
+            from slides.analyses.robust import robust as run_robust
+
+            rob = run_robust(machine, box, base=result)
         if as_json:
-            typer.echo(json.dumps(machine_dict(result), indent=2))
+            out = machine_dict(result)
+            if rob is not None:
+                from slides.io.writers.robust import robust_dict
+
+                out["robust"] = robust_dict(rob)
+            typer.echo(json.dumps(out, indent=2))
         else:
             typer.echo(machine_text(result))
+            if rob is not None:
+                from slides.io.writers.robust import robust_text
+
+                typer.echo(robust_text(rob))
         if plot is not None:
             from slides.io.plots.bode import bode_machine
 

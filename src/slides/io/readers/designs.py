@@ -9,6 +9,7 @@ from slides.errors import ValidationError
 from slides.files import resolved
 from slides.io.readers.yaml_files import check_kind, read_yaml
 from slides.model.design import Machine
+from slides.model.tolerances import DEFAULTS, Rule, parse, resolve
 from slides.model.validation import deep_merge
 
 
@@ -28,11 +29,34 @@ def resolve_extends(path: str | Path, data: dict, _seen=()) -> dict:
     return deep_merge(pdata, child)
 
 
+def without_tolerances(data: dict) -> dict:
+    """Design data without its ``tolerances:`` section (data about the parts a builder
+    buys, read by :func:`load_tolerances`; the nominal design never reads it)."""
+    return {k: v for k, v in data.items() if k != "tolerances"}
+
+
 def load_machine(path: str | Path) -> Machine:
     """Read, resolve ``extends`` and validate one design file
     (:func:`slides.effects.registry.machine_from_data`)."""
     raw = read_yaml(path)
     check_kind(raw, "design", source=str(path))
-    data = resolve_extends(path, raw)
+    data = without_tolerances(resolve_extends(path, raw))
     data.pop("kind", None) if data.get("kind") == "design" else None
     return machine_from_data(data, source=str(path))
+
+
+def load_tolerances(path: str | Path) -> tuple[Rule, ...] | None:
+    """The design file's ``tolerances:`` section (``extends`` resolved) as rules
+    (:func:`slides.model.tolerances.parse`): None for ``tolerances: none``, the
+    documented :data:`~slides.model.tolerances.DEFAULTS` without a section."""
+    data = resolve_extends(path, read_yaml(path))
+    if "tolerances" not in data:
+        return DEFAULTS
+    return parse(data["tolerances"], source=str(path))
+
+
+def load_box(path: str | Path, machine: Machine) -> tuple:
+    """The tolerance box of the design file ``path`` (its :func:`load_tolerances`
+    resolved on ``machine``, :func:`slides.model.tolerances.resolve`); empty for
+    ``tolerances: none``."""
+    return resolve(machine, load_tolerances(path), source=str(path))

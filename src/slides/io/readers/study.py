@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from slides.errors import StudyError
-from slides.io.readers.designs import resolve_extends
+from slides.io.readers.designs import resolve_extends, without_tolerances
 from slides.io.readers.yaml_files import check_kind, read_yaml
 from slides.sweep.study import Study, check_study, study_from_data
 
@@ -25,8 +25,8 @@ def load_study(path: str | Path, data: dict | None = None) -> tuple[Study, dict]
         bp = p.parent / study.base
         if not bp.exists():
             raise StudyError(f"base design {study.base!r} not found", source=str(p), field="base")
-        base = resolve_extends(bp, read_yaml(bp))
+        base = without_tolerances(resolve_extends(bp, read_yaml(bp)))
     else:
-        base = resolve_extends(p, dict(study.base))
+        base = without_tolerances(resolve_extends(p, dict(study.base)))
     check_study(study, base, source=str(p))
     return study, base

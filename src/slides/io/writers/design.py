@@ -19,7 +19,7 @@ from slides.effects.registry import machine_from_data
 from slides.errors import ModelError, SlidesError
 from slides.files import atomic_write, check_output
 from slides.io.outputs import DESIGN_SUFFIXES, design_inputs
-from slides.io.readers.designs import resolve_extends
+from slides.io.readers.designs import resolve_extends, without_tolerances
 from slides.model.design import Machine
 
 
@@ -78,7 +78,9 @@ def write_design(cal: Calibration, out, *, source, overwrite: bool = False, inpu
     )
     text = "\n".join(lines) + "\n" + yaml.safe_dump(content, sort_keys=False)
     try:  # loaded back (its extends resolved from where it will be) before it is written
-        machine_from_data(resolve_extends(out, yaml.safe_load(text)), source=str(out))
+        machine_from_data(
+            without_tolerances(resolve_extends(out, yaml.safe_load(text))), source=str(out)
+        )
     except SlidesError as exc:
         raise ModelError(
             f"the calibrated design does not load ({exc.message}); nothing written",
