@@ -82,8 +82,15 @@ def test_resolve_on_the_design(configs):
 def test_defaults_name_their_sources(configs):
     m = load_machine(configs / "hembrug100.yaml")
     box = tol.resolve(m, tol.DEFAULTS)
-    assert len(box) == 10 and all(t.source for t in box)
-    assert all(t.low <= t.value <= t.high for t in box)
+    # the field catalogue's bands: screw lead (ISO 3408-3), nut and bearing rigidity, damping
+    assert {t.field.split(".", 2)[2] for t in box} == {
+        "screw.lead",
+        "stiffness.nut.stiffness",
+        "stiffness.bearings",
+        "stiffness.damping_per_nut_stiffness",
+    }
+    assert len(box) == 8 and all(t.source for t in box)
+    assert all(t.low < t.value < t.high for t in box)
 
 
 def test_design_file_section_defaults_and_none(tmp_path, configs):

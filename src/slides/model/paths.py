@@ -159,13 +159,34 @@ SERIES: dict[str, Series] = {
     ),
 }
 
-#: Per axis-relative path: the default tolerance band (only where a source gives one).
+#: Per axis-relative path: the default tolerance band of a built machine's part, only
+#: where a catalogue, standard or the thesis gives one, with its source (what
+#: ``--robust`` uses without a design's own ``tolerances:`` section,
+#: :mod:`slides.model.tolerances`; masses and delays have none: a design states them).
 TOLERANCES: dict[str, Tolerance] = {
     "screw.lead": Tolerance(
         -_LEAD_BAND,
         _LEAD_BAND,
         f"ISO 3408-3 class {LEAD_CLASS}: v300p "
         f"{cat.TRAVEL_VARIATION_300[LEAD_CLASS] * 1e6:g} um per 300 mm, half either side",
+    ),
+    "stiffness.nut.stiffness": Tolerance(
+        -0.20,
+        0.10,
+        "ball-nut axial rigidity ~ preload^(1/3) (the THK and NSK catalogues' rigidity "
+        "formula): preload halved by running-in and wear -21 %, set 30 % high +9 %",
+    ),
+    "stiffness.bearings": Tolerance(
+        -0.10,
+        0.10,
+        "preloaded angular-contact thrust set, rigidity ~ preload^(1/3), the catalogues' "
+        "+-30 % preload scatter",
+    ),
+    "stiffness.damping_per_nut_stiffness": Tolerance(
+        -0.30,
+        0.30,
+        "thesis Tables 3.4/3.5: the same mode's fitted damping differs by that much between "
+        "the x and z axes of one machine",
     ),
 }
 

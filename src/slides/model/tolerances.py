@@ -15,22 +15,8 @@ section, ``--robust`` uses :data:`DEFAULTS`, each with its source. The section i
 about the parts a builder buys, not about the nominal design: it is not part of the
 design's hash, and a nominal evaluation never reads it.
 
-Where the defaults come from (each entry's ``source``):
-
-* **Ball-nut stiffness** ``-20 % / +10 %``: a preloaded nut's axial rigidity grows with
-  the cube root of its preload (``K = K_N (F_a0 / (0.1 C_a))^(1/3)``, the rigidity
-  formula of the THK and NSK ball-screw catalogues); a preload that falls to half by
-  running-in and wear costs 21 %, one set 30 % high at assembly gains 9 %.
-* **Support bearings** ``+-10 %``: the same cube-root law for a preloaded angular-contact
-  thrust set, with the catalogues' +-30 % preload scatter.
-* **Slide masses** ``+-3 %``: assumed for a cast and machined slide with its covers (no
-  standard gives a mass tolerance; change it to the foundry's figure).
-* **Axial damping** ``-30 % / +30 %``: the thesis's fitted modal damping of the same mode
-  differs by that much between the x and z axes of one machine (Tables 3.4/3.5: the
-  first mode's xi_1 = 0.133 on x, 0.060 on z; 0.034 / 0.020 for the second).
-* **Position feedback delay** ``-0 / +10 %``: the NC's actual-value processing can only
-  add time to the nominal clock-derived value (assumed 10 % for interpolation and bus
-  jitter).
+The defaults' one home is the field catalogue (:data:`slides.model.paths.TOLERANCES`,
+each band with its source); docs/guide/robust.md tabulates them.
 """
 
 from __future__ import annotations
@@ -101,31 +87,18 @@ class Toleranced:
         }
 
 
-_SOURCE_NUT = (
-    "ball-nut axial rigidity ~ preload^(1/3) (THK / NSK catalogue rigidity formula): "
-    "preload halved by wear -21 %, set 30 % high +9 %"
-)
-_SOURCE_BEARING = (
-    "preloaded angular-contact thrust set, rigidity ~ preload^(1/3), catalogue preload "
-    "scatter +-30 %"
-)
-_SOURCE_MASS = "assumed +-3 % for a cast, machined slide with covers (no standard gives one)"
-_SOURCE_DAMPING = (
-    "thesis Tables 3.4/3.5: the same mode's fitted damping differs by that much between "
-    "the x and z axes of one machine"
-)
-_SOURCE_DELAY = (
-    "assumed: actual-value processing only adds time to the clock-derived nominal (+10 %)"
-)
+def _defaults() -> tuple[Rule, ...]:
+    """The field catalogue's default bands (:data:`slides.model.paths.TOLERANCES`, each
+    with its source) as rules on both axes."""
+    out = []
+    for rel, t in paths.TOLERANCES.items():
+        out.append(Rule(f"axes.*.{rel}", Band(abs(t.low), t.high, t.relative, t.source)))
+    return tuple(out)
 
-#: The tolerances ``--robust`` uses when a design has no ``tolerances:`` section.
-DEFAULTS: tuple[Rule, ...] = (
-    Rule("axes.*.stiffness.nut.stiffness", Band(0.20, 0.10, True, _SOURCE_NUT)),
-    Rule("axes.*.stiffness.bearings", Band(0.10, 0.10, True, _SOURCE_BEARING)),
-    Rule("axes.*.masses.slide", Band(0.03, 0.03, True, _SOURCE_MASS)),
-    Rule("axes.*.stiffness.damping_per_nut_stiffness", Band(0.30, 0.30, True, _SOURCE_DAMPING)),
-    Rule("axes.*.drive.position_feedback_delay", Band(0.0, 0.10, True, _SOURCE_DELAY)),
-)
+
+#: The tolerances ``--robust`` uses when a design has no ``tolerances:`` section: the
+#: field catalogue's bands (:data:`slides.model.paths.TOLERANCES`).
+DEFAULTS: tuple[Rule, ...] = _defaults()
 
 _PERCENT = re.compile(r"^\s*(?:\+-|±)?\s*([0-9.eE+-]+)\s*%\s*$")
 
