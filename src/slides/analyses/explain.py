@@ -424,7 +424,11 @@ class Sensitivity:
     cut-offs differ by less than the tuner's numerical tolerance (:data:`TUNER_NOISE`):
     the field does not move the cut-off measurably. The tuned cut-off is the exact
     optimum, continuous in the design, so the elasticity is the slope of a continuous
-    function. ``cutoff_minus_hz``/``cutoff_plus_hz``: the two evaluations.
+    function. ``cutoff_minus_hz``/``cutoff_plus_hz``: the two evaluations; one-sided,
+    :attr:`cutoff_change_down_hz` and :attr:`cutoff_change_up_hz` from the design's own
+    ``base_cutoff_hz``, :attr:`one_sided_kink` when the two sides disagree, and
+    ``switch_down``/``switch_up``: what switches between the design's limits and each
+    step's (the cut-off axis, the kxp axis, an axis's binding limit; empty: nothing).
     """
 
     field: str
@@ -440,6 +444,39 @@ class Sensitivity:
     kink: str = ""
     note: str = ""
     resolved: bool = True
+    switch_down: str = ""
+    switch_up: str = ""
+    base_cutoff_hz: float | None = None
+
+    @property
+    def cutoff_change_down_hz(self) -> float | None:
+        """The cut-off change of the step down, re-tuned [Hz] (None without cut-offs)."""
+        if self.cutoff_minus_hz is None or self.base_cutoff_hz is None:
+            return None
+        return self.cutoff_minus_hz - self.base_cutoff_hz
+
+    @property
+    def cutoff_change_up_hz(self) -> float | None:
+        """The cut-off change of the step up, re-tuned [Hz] (None without cut-offs)."""
+        if self.cutoff_plus_hz is None or self.base_cutoff_hz is None:
+            return None
+        return self.cutoff_plus_hz - self.base_cutoff_hz
+
+    @property
+    def one_sided_kink(self) -> bool:
+        """The two one-sided slopes disagree: opposite signs (each beyond the tuner's
+        noise), or one more than twice the other (a limit switching at the design)."""
+        dn, up = self.cutoff_change_down_hz, self.cutoff_change_up_hz
+        if dn is None or up is None or self.base_cutoff_hz is None:
+            return False
+        noise = TUNER_NOISE * self.base_cutoff_hz
+        s_dn, s_up = -dn, up  # slopes per step, both read as "per step up"
+        if abs(s_dn) <= noise and abs(s_up) <= noise:
+            return False
+        if s_dn * s_up < 0 and min(abs(s_dn), abs(s_up)) > noise:
+            return True
+        big, small = max(abs(s_dn), abs(s_up)), min(abs(s_dn), abs(s_up))
+        return big > 2.0 * small + noise
 
     def as_dict(self) -> dict:
         return {
@@ -457,6 +494,11 @@ class Sensitivity:
             "kink": self.kink,
             "resolved": self.resolved,
             "note": self.note,
+            "cutoff_change_down_hz": self.cutoff_change_down_hz,
+            "cutoff_change_up_hz": self.cutoff_change_up_hz,
+            "one_sided_kink": self.one_sided_kink,
+            "switch_down": self.switch_down,
+            "switch_up": self.switch_up,
         }
 
 
@@ -524,6 +566,7 @@ def sensitivities(
     results = _evaluate(designs, memory_budget)
     fc0 = base.cutoff_hz
     u0 = _utilisations(base)
+    sig0 = _signature(limited_by(base))
     out = []
     dlnp = math.log((1 + step) / (1 - step))
     for i, f in enumerate(todo):
@@ -557,28 +600,46 @@ def sensitivities(
                 )
         ulo, uhi = _utilisations(lo), _utilisations(hi)
         cons = {k: (uhi[k] - ulo[k]) / (2 * step) * 0.1 for k in u0}
-        out.append(
-            Sensitivity(
-                f.path,
-                float(f.value),
-                f.unit,
-                step,
-                e,
-                d10,
-                cons,
-                smooth,
-                flo,
-                fhi,
-                kink,
-                note,
-                resolved,
-            )
+        sens = Sensitivity(
+            f.path,
+            float(f.value),
+            f.unit,
+            step,
+            e,
+            d10,
+            cons,
+            smooth,
+            flo,
+            fhi,
+            kink,
+            note,
+            resolved,
+            _switch(sig0, sig_lo),
+            _switch(sig0, sig_hi),
+            fc0,
         )
+        out.append(sens)
     out.sort(key=lambda s: -abs(s.elasticity) if s.elasticity is not None else 1.0)
     for path, why in notes.items():
         f = next(x for x in fields if x.path == path)
         fixed.append(DesignField(f.path, f.value, f.unit, False, why))
     return out, fixed
+
+
+def _switch(base: tuple, step: tuple) -> str:
+    """What switches between the design's limits ``base`` and a step's (empty: nothing)."""
+    if base == step:
+        return ""
+    (c0, k0, n0), (c1, k1, n1) = base, step
+    parts = []
+    if c0 != c1:
+        parts.append(f"the cut-off axis {c0} -> {c1}")
+    if k0 != k1:
+        parts.append(f"the kxp axis {k0} -> {k1}")
+    for axis, a, b in zip(AXES, n0, n1, strict=False):
+        if a != b:
+            parts.append(f"{axis}'s limit {a} -> {b}")
+    return ", ".join(parts)
 
 
 def _sig_text(sig: tuple) -> str:

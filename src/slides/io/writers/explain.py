@@ -49,7 +49,8 @@ def explain_text(ex: Explanation, *, top: int = TEXT_TOP) -> str:
         "",
         f"sensitivities (central differences +-{ex.step:.0%} with re-tuning; "
         f"{len(sens)} fields, top {min(top, len(sens))} by |elasticity|)",
-        f"  {'field':44s} {'value (SI)':>16s} {'elasticity':>10s} {'Hz/+10%':>8s}  "
+        f"  {'field':44s} {'value (SI)':>16s} {'elasticity':>10s} {'Hz/+10%':>8s} "
+        f"{'-' + format(ex.step, '.0%') + ' / +' + format(ex.step, '.0%') + ' [Hz]':>17s}  "
         "largest constraint change /+10%",
     ]
     for s in sens[:top]:
@@ -60,10 +61,19 @@ def explain_text(ex: Explanation, *, top: int = TEXT_TOP) -> str:
             flags.append("not smooth")
         if not s.resolved:
             flags.append("within the tuner's numerical tolerance")
+        if s.one_sided_kink:
+            switch = "; ".join(
+                f"{side}: {text}"
+                for side, text in (("down", s.switch_down), ("up", s.switch_up))
+                if text
+            )
+            flags.append("kink" + (f" ({switch})" if switch else ""))
         flag = f"  [{', '.join(flags)}]" if flags else ""
+        dn, up = s.cutoff_change_down_hz, s.cutoff_change_up_hz
+        sides = "-" if dn is None or up is None else f"{dn:+.2f} / {up:+.2f}"
         lines.append(
             f"  {s.field:44s} {_si(s.value, s.unit):>16s} {s.elasticity:>+10.3f} "
-            f"{s.cutoff_change_hz_per_10pct:>+8.2f}  {cons}{flag}"
+            f"{s.cutoff_change_hz_per_10pct:>+8.2f} {sides:>17s}  {cons}{flag}"
         )
     zero = sum(1 for s in sens if s.elasticity == 0.0)
     kinks = [s for s in sens if not s.smooth]
