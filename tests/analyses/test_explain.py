@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from slides.analyses.explain import design_fields, explain, limited_by, with_field
+from slides.analyses.explain import design_fields, design_with, explain, limited_by
 from slides.model.design import Gains, Machine
 from slides.pipeline import evaluate
 from slides.stages import tuning as tn
@@ -128,16 +128,22 @@ def test_non_smooth_fields_are_flagged(explained):
 
 @pytest.mark.slow  # the module's explain() of the baseline: ~23 s
 def test_suggestions_are_feasible_and_re_evaluated(baseline, explained):
+    """Every suggestion, applied and run through the pipeline, raises the cut-off by
+    what it says and keeps every constraint; they are ranked by that gain."""
     assert 1 <= len(explained.suggestions) <= 3
     fc0 = explained.machine_cutoff_hz
+    gains = [g.gain_hz for g in explained.suggestions]
+    assert gains == sorted(gains, reverse=True)
     for g in explained.suggestions:
-        assert not g.field.startswith(("tuning.", "axes.z.constraints", "axes.x.constraints"))
-        res = evaluate(with_field(baseline, g.field, g.new_value))
+        assert g.changes
+        for c in g.changes:
+            assert not c.field.startswith(("tuning.", "axes.z.constraints", "axes.x.constraints"))
+            assert c.new_value != c.value
+        res = evaluate(design_with(baseline, g))
         assert res.feasible
         assert res.cutoff_hz == pytest.approx(g.actual_cutoff_hz)
+        assert res.cutoff_hz > fc0 * (1 + 1e-4)
         assert g.max_utilisation <= 1.0 + 1e-9
-        assert abs(g.new_value / g.value - 1.0) == pytest.approx(0.10)
-        assert g.predicted_cutoff_hz > fc0
 
 
 def test_explain_fields_glob(baseline):

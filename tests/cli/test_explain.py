@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from typer.testing import CliRunner
 
 from slides.cli import app
@@ -45,7 +46,9 @@ def test_explain_json_keys(configs):
     fixed = [s for s in data["sensitivities"] if not s["movable"]]
     assert any(s["field"] == "axes.x.screw.supports" for s in fixed)
     for g in data["suggestions"]:
-        assert {"field", "predicted_cutoff_hz", "actual_cutoff_hz"} <= set(g)
+        assert {"lever", "changes", "predicted_cutoff_hz", "actual_cutoff_hz", "gain_hz"} <= set(g)
+        assert g["gain_hz"] > 0 and g["changes"]
+        assert {"field", "value", "new_value"} <= set(g["changes"][0])
 
 
 def test_explain_text(configs):
@@ -80,3 +83,22 @@ def test_explain_infeasible_exit_3(configs, tmp_path):
     r = invoke("explain", d, "--fields", "axes.x.masses.slide")
     assert r.exit_code == 3, r.output
     assert "limited by" in r.stdout and "E220" in r.output
+
+
+def test_write_design_applies_the_best_suggestion(configs, tmp_path):
+    """--write-design writes the best suggestion as a design that extends the input;
+    `slides run` on it gives the cut-off explain reported (the study's best design)."""
+    out = tmp_path / "best.yaml"
+    src = configs / "examples" / "study-best.yaml"
+    r = invoke("explain", src, "--json", "--fields", "axes.z.*", "--write-design", out)
+    assert r.exit_code == 0, r.output
+    best = json.loads(r.stdout)["suggestions"][0]
+    text = out.read_text()
+    assert "extends:" in text and "study-best.yaml" in text
+    ran = invoke("run", out, "--json")
+    assert ran.exit_code == 0, ran.output
+    assert json.loads(ran.stdout)["cutoff_frequency_hz"] == pytest.approx(
+        best["actual_cutoff_hz"], abs=1e-3  # run --json rounds to 1 mHz
+    )
+    again = invoke("explain", src, "--fields", "axes.z.masses.*", "--write-design", out)
+    assert again.exit_code == 2 and out.read_text() == text  # never over an existing file

@@ -13,11 +13,15 @@
   cannot take a relative step and are listed as not movable; a field whose +- designs
   switch the machine's cut-off axis, its kxp axis or the binding limit is flagged as
   not smooth (the cut-off has a kink inside the step).
-* :func:`suggestions` -- the changes of +-10 % with the largest predicted gain
-  (the cut-off times 1.1^elasticity, or 0.9^elasticity) whose exact re-evaluation keeps every constraint satisfied, with
-  the predicted and the actual cut-off. Requirements (the tuner's limits ``tuning.*``,
-  the constraint limits ``axes.*.constraints.*``, the duty cycle ``axes.*.duty.*``) are
-  in the sensitivities but never suggested: relaxing a requirement is not a design change.
+* :func:`suggestions` -- the levers that raise the machine cut-off most when applied:
+  continuous moves along the one-sided sensitivities (onto the catalogue series where
+  the field has one) and the discrete levers (DSC, the supported clock pairs, the
+  mounting arrangements, the neighbouring catalogue screw sizes and leads, the preload
+  classes), then pairs of the best; each re-evaluated through the whole pipeline and
+  ranked by its actual gain, offered only when every constraint holds and the gain is
+  real. Requirements (the tuner's limits ``tuning.*``, the constraint limits
+  ``axes.*.constraints.*``, the duty cycle ``axes.*.duty.*``) and model parameters are
+  never suggested: relaxing a requirement is not a design change.
 * :func:`explain` -- all three.
 
 Everything is SI; the results are frozen dataclasses.
@@ -649,39 +653,160 @@ def _sig_text(sig: tuple) -> str:
 
 # --------------------------------------------------------------------------- suggestions
 @dataclass(frozen=True)
-class Suggestion:
-    """One change: ``field`` from ``value`` to ``new_value`` (SI), the cut-off the
-    elasticity predicts and the one the exact re-evaluation gives, its constraints'
-    worst utilisation ``max_utilisation`` (<= 1: all satisfied)."""
+class Change:
+    """One field of a suggestion: ``field`` from ``value`` to ``new_value`` (SI, or the
+    choice), in ``unit``."""
 
     field: str
     unit: str
-    value: float
-    new_value: float
-    change: float
-    predicted_cutoff_hz: float
+    value: object
+    new_value: object
+
+    def as_dict(self) -> dict:
+        return {"field": self.field, "value": self.value, "new_value": self.new_value,
+                "unit": self.unit}
+
+
+@dataclass(frozen=True)
+class Suggestion:
+    """One lever, applied and re-evaluated through the whole pipeline: its ``changes``,
+    what kind of lever it is (``lever``: a continuous step, a catalogue size, DSC, a clock
+    pair, a mounting arrangement, a preload class, or a pair of those), the cut-off the
+    one-sided sensitivities predict (None where they say nothing: a discrete lever),
+    the cut-off the exact re-evaluation gives and its gain, and its constraints' worst
+    utilisation ``max_utilisation`` (<= 1: all satisfied)."""
+
+    lever: str
+    changes: tuple[Change, ...]
+    predicted_cutoff_hz: float | None
     actual_cutoff_hz: float
+    gain_hz: float
     max_utilisation: float
     worst_constraint: str
     limited_by: str | None
 
+    @property
+    def text(self) -> str:
+        return " + ".join(f"{c.field} {_v(c.value, c.unit)} -> {_v(c.new_value, c.unit)}" for c in self.changes)
+
     def as_dict(self) -> dict:
         return {
-            "field": self.field,
-            "unit": self.unit,
-            "value": self.value,
-            "new_value": self.new_value,
-            "change": self.change,
+            "lever": self.lever,
+            "changes": [c.as_dict() for c in self.changes],
             "predicted_cutoff_hz": self.predicted_cutoff_hz,
             "actual_cutoff_hz": self.actual_cutoff_hz,
+            "gain_hz": self.gain_hz,
             "max_utilisation": self.max_utilisation,
             "worst_constraint": self.worst_constraint,
             "limited_by": self.limited_by,
         }
 
 
+def _v(value, unit: str) -> str:
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    if isinstance(value, float):
+        return f"{value:g} {unit}" if unit not in ("", "-") else f"{value:g}"
+    return str(value)
+
+
 def _is_requirement(path: str) -> bool:
     return not paths.advised(path)
+
+
+#: fields a builder does not buy or set: model parameters, never suggested
+NOT_A_PART = ("axes.*.stiffness.nut.reference_diameter", "axes.*.screw.efficiency",
+              "axes.*.screw.material.*")
+#: the best single levers combined in pairs
+PAIRS_OF = 5
+#: a gain smaller than this share of the cut-off is the tuner's tolerance, not a gain
+REAL_GAIN = 1e-4
+
+
+def _series_step(path: str, value: float, up: bool) -> float | None:
+    """The next catalogue value of ``path`` above (``up``) or below ``value`` (None: no
+    series, or none that way)."""
+    entry = paths.find(path)
+    series = getattr(entry, "series", None) if entry is not None else None
+    if series is None or series.relative_to is not None:
+        return None
+    vals = sorted(series.values)
+    if up:
+        nxt = [v for v in vals if v > value * (1 + 1e-9)]
+        return nxt[0] if nxt else None
+    prv = [v for v in vals if v < value * (1 - 1e-9)]
+    return prv[-1] if prv else None
+
+
+def _levers(machine: Machine, sens: list[Sensitivity], step: float) -> list[tuple[str, dict]]:
+    """Candidate levers ``(kind, {field: new value})``: continuous moves along their
+    one-sided gains (onto the catalogue series where the field has one), and the discrete
+    levers: DSC, the supported clock pairs, the mounting arrangements, the neighbouring
+    catalogue screw sizes and leads, the preload classes."""
+    out: list[tuple[str, dict]] = []
+    seen = set()
+
+    def add(kind, changes):
+        key = tuple(sorted((k, repr(v)) for k, v in changes.items()))
+        if key not in seen and changes:
+            seen.add(key)
+            out.append((kind, changes))
+
+    for s in sens:
+        if s.elasticity is None or _is_requirement(s.field):
+            continue
+        if any(fnmatch.fnmatchcase(s.field, g) for g in NOT_A_PART):
+            continue
+        dn, up = s.cutoff_change_down_hz, s.cutoff_change_up_hz
+        if dn is None or up is None or max(dn, up) <= 0:
+            continue
+        go_up = up >= dn
+        nxt = _series_step(s.field, s.value, go_up)
+        if nxt is not None:
+            add("catalogue size", {s.field: nxt})
+        elif paths.find(s.field) is None or paths.find(s.field).series is None:
+            add("continuous step", {s.field: s.value * (1 + (step if go_up else -step))})
+    for axis in AXES:
+        a = machine.axis(axis)
+        add("DSC", {f"axes.{axis}.drive.dsc": not a.drive.dsc})
+        for arr in ("fixed-free", "fixed-supported", "fixed-fixed", "supported-supported"):
+            if arr != a.screw.supports:
+                add("mounting", {f"axes.{axis}.screw.supports": arr})
+        for f, v in (("screw.diameter", a.screw.diameter), ("screw.lead", a.screw.lead)):
+            for up in (True, False):
+                nxt = _series_step(f"axes.{axis}.{f}", v, up)
+                if nxt is not None:
+                    add("catalogue size", {f"axes.{axis}.{f}": nxt})
+        ca = a.nut.dynamic_load_rating
+        for frac in paths.PRELOAD_FRACTIONS:
+            if abs(frac * ca - a.nut.preload) > 1e-9 * ca:
+                add("preload class", {f"axes.{axis}.nut.preload": frac * ca})
+    both = {f"axes.{n}.drive.dsc": not machine.axis(n).drive.dsc for n in AXES}
+    if len({v for v in both.values()}) == 1:
+        add("DSC", both)
+    for pos, spd in paths.CLOCK_PAIRS:
+        changes = {}
+        for n in AXES:
+            d = machine.axis(n).drive
+            if (d.position_clock, d.speed_clock) != (pos, spd):
+                changes[f"axes.{n}.drive.position_clock"] = pos
+                changes[f"axes.{n}.drive.speed_clock"] = spd
+        add("clock pair", changes)
+    return out
+
+
+def _predicted(fc0: float, sens: dict, changes: dict) -> float | None:
+    """The cut-off the one-sided sensitivities predict for ``changes`` (None: a change no
+    sensitivity covers, a discrete lever)."""
+    total = 0.0
+    for f, v in changes.items():
+        s = sens.get(f)
+        if s is None or not isinstance(v, float) or s.cutoff_change_up_hz is None:
+            return None
+        rel = v / s.value - 1.0
+        side = s.cutoff_change_up_hz if rel > 0 else s.cutoff_change_down_hz
+        total += side * abs(rel) / s.step
+    return fc0 + total
 
 
 def suggestions(
@@ -693,50 +818,80 @@ def suggestions(
     count: int = SUGGESTIONS,
     memory_budget: int = tuning.MEMORY_BUDGET,
 ) -> list[Suggestion]:
-    """The ``count`` changes of ``step`` (in the direction that raises the cut-off) with
-    the largest predicted gain whose exact evaluation is stable and meets every
-    constraint; requirement fields (:data:`REQUIREMENTS`) are never suggested."""
+    """The ``count`` levers that raise the machine cut-off most when applied, each
+    re-evaluated through the whole pipeline and ranked by its actual gain; offered only
+    if every constraint holds and the gain is real (above :data:`REAL_GAIN` of the
+    cut-off). Candidates: :func:`_levers`, then pairs of the :data:`PAIRS_OF` best.
+    Requirement fields (:data:`REQUIREMENTS`) and model parameters (:data:`NOT_A_PART`)
+    are never suggested."""
     fc0 = base.cutoff_hz
     if fc0 is None:
         return []
-    cands = [
-        s
-        for s in sens
-        if s.elasticity is not None and s.elasticity != 0.0 and not _is_requirement(s.field)
-    ]
-    cands.sort(key=lambda s: -abs(s.elasticity))
-    picked, designs = [], []
-    for s in cands[:CANDIDATES]:
-        k = 1.0 + math.copysign(step, s.elasticity)
+    by_field = {s.field: s for s in sens}
+    levers = _levers(machine, sens, step)
+    scored = _score(machine, levers, fc0, by_field, memory_budget)
+    singles = sorted(scored, key=lambda g: -g.gain_hz)[:PAIRS_OF]
+    pairs = []
+    for i, g in enumerate(singles):
+        for h in singles[i + 1 :]:
+            fg = {c.field for c in g.changes}
+            if fg & {c.field for c in h.changes}:
+                continue
+            merged = {c.field: c.new_value for c in (*g.changes, *h.changes)}
+            pairs.append((f"{g.lever} + {h.lever}", merged))
+    scored += _score(machine, pairs, fc0, by_field, memory_budget)
+    scored.sort(key=lambda g: -g.gain_hz)
+    return scored[:count]
+
+
+def _score(machine, levers, fc0, by_field, memory_budget) -> list[Suggestion]:
+    """The feasible levers with a real gain, as suggestions (one batch)."""
+    built, designs = [], []
+    for kind, changes in levers:
         try:
-            designs.append(with_field(machine, s.field, s.value * k))
+            designs.append(machine_from_data(paths.apply(machine, changes), source=machine.name))
         except SlidesError:
             continue
-        picked.append((s, k))
+        built.append((kind, changes))
     results = _evaluate(designs, memory_budget)
     out = []
-    for (s, k), res in zip(picked, results, strict=True):
+    for (kind, changes), res in zip(built, results, strict=True):
         if isinstance(res, Exception) or not res.feasible or res.cutoff_hz is None:
+            continue
+        gain = res.cutoff_hz - fc0
+        if gain <= REAL_GAIN * fc0:
             continue
         u = _utilisations(res)
         worst = max(u, key=u.get)
-        out.append(
-            Suggestion(
-                s.field,
-                s.unit,
-                s.value,
-                s.value * k,
-                k - 1.0,
-                fc0 * k**s.elasticity,
-                res.cutoff_hz,
-                u[worst],
-                worst,
-                limited_by(res).label,
-            )
+        ch = tuple(
+            Change(f, _unit(f), _value(machine, f), v)
+            for f, v in changes.items()
+            if _value(machine, f) != v
         )
-        if len(out) == count:
-            break
+        out.append(
+            Suggestion(kind, ch, _predicted(fc0, by_field, changes), res.cutoff_hz, gain,
+                       u[worst], worst, limited_by(res).label)
+        )
     return out
+
+
+def _unit(path: str) -> str:
+    e = paths.find(path)
+    return e.unit if e is not None and e.unit else "-"
+
+
+def _value(machine: Machine, path: str):
+    obj = machine
+    for part in path.split("."):
+        obj = obj[int(part)] if part.isdigit() else getattr(obj, part)
+    return obj
+
+
+def design_with(machine: Machine, g: Suggestion) -> Machine:
+    """``machine`` with suggestion ``g`` applied."""
+    return machine_from_data(
+        paths.apply(machine, {c.field: c.new_value for c in g.changes}), source=machine.name
+    )
 
 
 # --------------------------------------------------------------------------- explain
@@ -811,7 +966,9 @@ __all__ = [
     "Explanation",
     "LimitedBy",
     "Sensitivity",
+    "Change",
     "Suggestion",
+    "design_with",
     "design_fields",
     "dynamics",
     "explain",

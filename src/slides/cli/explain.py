@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
+from slides.cli._common import overwrite_option
 from slides.errors import SlidesError
 
 
@@ -18,6 +19,12 @@ def explain(
     fields: str | None = typer.Option(
         None, "--fields", help="Only the design fields matching this glob (axes.*.screw.*)."
     ),
+    write_design: Path | None = typer.Option(
+        None,
+        "--write-design",
+        help="Write the best suggestion as a design file that extends DESIGN (.yaml).",
+    ),
+    overwrite: bool = overwrite_option(),
     robust: bool = typer.Option(
         False,
         "--robust",
@@ -27,7 +34,8 @@ def explain(
 ):
     """Explain DESIGN: the binding tuning limit per axis and for the machine, the
     elasticity of the machine cut-off to every numeric field (re-tuned, +-5 %) with the
-    constraints' changes, and three checked suggestions.
+    constraints' changes, and the three levers that raise the cut-off most, each applied
+    and re-evaluated (DSC, clock pairs, mountings, catalogue sizes, preload, 10 % steps).
 
     Exit codes: 0 feasible; 2 bad input; 3 evaluated but infeasible or without a stable
     tuning (the report is printed first).
@@ -38,6 +46,11 @@ def explain(
     from slides.io.writers.explain import explain_dict, explain_text
 
     try:
+        if write_design is not None:
+            from slides.io.outputs import design_inputs
+            from slides.io.writers.design import check_design_output
+
+            check_design_output(write_design, inputs=design_inputs(design), overwrite=overwrite)
         machine = load_machine(design)
         box = load_box(design, machine) if robust else ()
         ex = run_explain(machine, fields=fields)
@@ -59,6 +72,16 @@ def explain(
                 from slides.io.writers.robust import robust_text
 
                 typer.echo(robust_text(rob))
+        if write_design is not None:
+            if not ex.suggestions:
+                typer.echo("no suggestion to write: nothing written", err=True)
+            else:
+                from slides.io.writers.design import write_suggested_design
+
+                write_suggested_design(
+                    ex.suggestions[0], machine, write_design, source=design, overwrite=overwrite
+                )
+                typer.echo(f"wrote {write_design}", err=True)
         if not ex.result.feasible:
             raise infeasible(design, ex.result.problems())
     except SlidesError as exc:

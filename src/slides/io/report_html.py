@@ -407,11 +407,11 @@ def explain_section(ex) -> str:
         )
     parts.append("</tbody></table><h3>Suggestions (re-evaluated exactly)</h3><ol>")
     for g in ex.suggestions:
+        pred = "-" if g.predicted_cutoff_hz is None else f"{g.predicted_cutoff_hz:.2f} Hz"
         parts.append(
-            f"<li>{_esc(g.field)} {g.value:.4g} &rarr; {g.new_value:.4g} {_esc(g.unit)} "
-            f"({g.change:+.0%}): predicted {g.predicted_cutoff_hz:.2f} Hz, actual "
-            f"{g.actual_cutoff_hz:.2f} Hz; worst constraint {_esc(g.worst_constraint)} "
-            f"{g.max_utilisation:.2f}</li>"
+            f"<li>{_esc(g.lever)}: {_esc(g.text)}: actual {g.actual_cutoff_hz:.2f} Hz "
+            f"({g.gain_hz:+.2f} Hz), predicted {pred}; worst constraint "
+            f"{_esc(g.worst_constraint)} {g.max_utilisation:.2f}</li>"
         )
     if not ex.suggestions:
         parts.append("<li>none keeps every constraint</li>")

@@ -88,3 +88,40 @@ def write_design(cal: Calibration, out, *, source, overwrite: bool = False, inpu
         ) from None
     atomic_write(out, text)
     return out
+
+
+def write_suggested_design(
+    suggestion, machine: Machine, out, *, source, overwrite: bool = False
+) -> Path:
+    """Write ``suggestion`` (:class:`slides.analyses.explain.Suggestion`) as a design that
+    ``extends`` ``source`` with only its changes (SI numbers), loaded back before it is
+    written, atomically, never over an input or an existing file unless told."""
+    import os
+
+    from slides.model import paths
+
+    source = Path(source)
+    out = check_design_output(out, inputs=design_inputs(source), overwrite=overwrite)
+    changes = {c.field: c.new_value for c in suggestion.changes}
+    content = {
+        "extends": os.path.relpath(source.resolve(), out.resolve().parent),
+        "name": f"{machine.name}-suggested",
+        "description": f"{machine.name} with {suggestion.lever}: {suggestion.text}",
+        **paths.apply({}, changes),
+    }
+    text = (
+        f"# Suggested by `slides explain` for {source.name}: {suggestion.lever}, "
+        f"{suggestion.gain_hz:+.2f} Hz re-evaluated ({suggestion.actual_cutoff_hz:.2f} Hz).\n"
+        + yaml.safe_dump(content, sort_keys=False)
+    )
+    try:
+        machine_from_data(
+            without_tolerances(resolve_extends(out, yaml.safe_load(text))), source=str(out)
+        )
+    except SlidesError as exc:
+        raise ModelError(
+            f"the suggested design does not load ({exc.message}); nothing written",
+            source=str(out),
+        ) from None
+    atomic_write(out, text)
+    return out

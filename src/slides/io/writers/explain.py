@@ -82,14 +82,18 @@ def explain_text(ex: Explanation, *, top: int = TEXT_TOP) -> str:
         f"{len(ex.fixed)} cannot move (integers, choices, unset, zero or invalid alone: "
         "see --json)"
     )
-    lines += ["", "suggestions (+-10 %, re-evaluated exactly, every constraint met)"]
+    lines += [
+        "",
+        "suggestions (each applied and re-evaluated, ranked by its actual gain; every "
+        "constraint met)",
+    ]
     if not ex.suggestions:
-        lines.append("  none: no change of the largest elasticities keeps every constraint")
+        lines.append("  none: no lever raises the cut-off and keeps every constraint")
     for i, g in enumerate(ex.suggestions, 1):
+        pred = "-" if g.predicted_cutoff_hz is None else f"{g.predicted_cutoff_hz:.2f} Hz"
         lines.append(
-            f"  {i}. {g.field} {_si(g.value, g.unit)} -> {_si(g.new_value, g.unit)} "
-            f"({g.change:+.0%}): predicted {g.predicted_cutoff_hz:.2f} Hz, actual "
-            f"{g.actual_cutoff_hz:.2f} Hz; worst constraint {g.worst_constraint} "
-            f"{g.max_utilisation:.2f}"
+            f"  {i}. {g.lever}: {g.text}: {ex.machine_cutoff_hz:.2f} -> "
+            f"{g.actual_cutoff_hz:.2f} Hz ({g.gain_hz:+.2f} Hz; predicted {pred}); worst "
+            f"constraint {g.worst_constraint} {g.max_utilisation:.2f}"
         )
     return "\n".join(lines)

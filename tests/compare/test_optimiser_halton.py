@@ -26,7 +26,7 @@ def write(path: Path) -> None:  # pragma: no cover - run by hand after a scipy c
         f"# d = 1..12, written by scipy {scipy.__version__}: the scans' space-filling samples "
         "(slides.compare.optimiser),",
         "# read from here because importing scipy.stats costs ~1 s per diagnosis. "
-        "tests/compare/test_halton_table.py",
+        "tests/compare/test_optimiser_halton.py",
         "# holds them equal to the installed scipy's; one row per point: d, index, its d "
         "coordinates in [0, 1).",
         "d,index,coordinates",
