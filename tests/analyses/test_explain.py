@@ -7,6 +7,7 @@ import math
 import pytest
 
 from slides.analyses.explain import design_fields, design_with, explain, limited_by
+from slides.io.readers.designs import load_machine
 from slides.model.design import Gains, Machine
 from slides.pipeline import evaluate
 from slides.stages import tuning as tn
@@ -149,3 +150,64 @@ def test_suggestions_are_feasible_and_re_evaluated(baseline, explained):
 def test_explain_fields_glob(baseline):
     ex = explain(baseline, fields="axes.x.screw.*")
     assert ex.sensitivities and all(s.field.startswith("axes.x.screw.") for s in ex.sensitivities)
+
+
+def _brute_force_levers(machine):
+    """Every single lever: each part field (advised, not a model parameter) at -20, -10,
+    -5, +5, +10, +20 %, every catalogue value of the screw diameters and leads, DSC on one
+    axis or both, every supported clock pair, every mounting, every preload class."""
+    import fnmatch
+
+    from slides.analyses.explain import NOT_A_PART, _levers
+    from slides.model import paths
+
+    out = []
+    for f in design_fields(machine):
+        if not f.movable or not paths.advised(f.path):
+            continue
+        if any(fnmatch.fnmatchcase(f.path, g) for g in NOT_A_PART):
+            continue
+        entry = paths.find(f.path)
+        if entry is not None and entry.series is not None and entry.series.relative_to is None:
+            out += [{f.path: v} for v in entry.series.values if v != f.value]
+        else:
+            out += [{f.path: f.value * (1 + k)} for k in (-0.2, -0.1, -0.05, 0.05, 0.1, 0.2)]
+    out += [c for kind, c in _levers(machine, [], 0.1) if kind != "continuous step"]
+    return out
+
+
+@pytest.mark.slow  # ~1 min per design: a few hundred designs, then pairs of the best 15
+@pytest.mark.parametrize("design", ["hembrug100.yaml", "examples/study-best.yaml"])
+def test_top_suggestion_against_brute_force(design, configs):
+    """The top suggestion reaches >= 0.98 x the best of a brute-force search over every
+    single lever (above) and every pair of the 15 best singles (every pair of all levers
+    would be ~10^5 designs)."""
+    from slides.effects.registry import machine_from_data
+    from slides.model import paths
+    from slides.pipeline import evaluate_many
+
+    baseline = load_machine(configs / design)
+    explained = explain(baseline)
+    singles = _brute_force_levers(baseline)
+    built = []
+    for c in singles:
+        try:
+            built.append((c, machine_from_data(paths.apply(baseline, c), source="bf")))
+        except Exception:
+            continue
+    res = evaluate_many([m for _, m in built])
+    ok = [(r.cutoff_hz, c) for (c, _), r in zip(built, res, strict=True)
+          if not isinstance(r, Exception) and r.feasible and r.cutoff_hz is not None]
+    ok.sort(key=lambda t: -t[0])
+    best = [c for _, c in ok[:15]]
+    pairs = [
+        {**a, **b} for i, a in enumerate(best) for b in best[i + 1 :] if not set(a) & set(b)
+    ]
+    pres = evaluate_many([machine_from_data(paths.apply(baseline, c), source="bf") for c in pairs])
+    top = max(
+        [ok[0][0]]
+        + [r.cutoff_hz for r in pres if not isinstance(r, Exception) and r.feasible and r.cutoff_hz]
+    )
+    got = explained.suggestions[0].actual_cutoff_hz
+    print(f"\n{design}: top suggestion {got:.2f} Hz, brute force {top:.2f} Hz over {len(built)} singles, {len(pairs)} pairs")
+    assert got >= 0.98 * top

@@ -14,10 +14,9 @@
   switch the machine's cut-off axis, its kxp axis or the binding limit is flagged as
   not smooth (the cut-off has a kink inside the step).
 * :func:`suggestions` -- the levers that raise the machine cut-off most when applied:
-  continuous moves along the one-sided sensitivities (onto the catalogue series where
-  the field has one) and the discrete levers (DSC, the supported clock pairs, the
-  mounting arrangements, the neighbouring catalogue screw sizes and leads, the preload
-  classes), then pairs of the best; each re-evaluated through the whole pipeline and
+  continuous moves along the one-sided sensitivities and the discrete levers (every
+  catalogue screw size and lead, DSC, the supported clock pairs, the mounting
+  arrangements, the preload classes), then pairs of the best; each re-evaluated through the whole pipeline and
   ranked by its actual gain, offered only when every constraint holds and the gain is
   real. Requirements (the tuner's limits ``tuning.*``, the constraint limits
   ``axes.*.constraints.*``, the duty cycle ``axes.*.duty.*``) and model parameters are
@@ -718,31 +717,19 @@ def _is_requirement(path: str) -> bool:
 NOT_A_PART = ("axes.*.stiffness.nut.reference_diameter", "axes.*.screw.efficiency",
               "axes.*.screw.material.*")
 #: the best single levers combined in pairs
-PAIRS_OF = 5
+PAIRS_OF = 8
+#: the relative steps a continuous field is moved by, in the direction its one-sided
+#: sensitivities favour
+MOVES = (0.05, 0.10, 0.20)
 #: a gain smaller than this share of the cut-off is the tuner's tolerance, not a gain
 REAL_GAIN = 1e-4
 
 
-def _series_step(path: str, value: float, up: bool) -> float | None:
-    """The next catalogue value of ``path`` above (``up``) or below ``value`` (None: no
-    series, or none that way)."""
-    entry = paths.find(path)
-    series = getattr(entry, "series", None) if entry is not None else None
-    if series is None or series.relative_to is not None:
-        return None
-    vals = sorted(series.values)
-    if up:
-        nxt = [v for v in vals if v > value * (1 + 1e-9)]
-        return nxt[0] if nxt else None
-    prv = [v for v in vals if v < value * (1 - 1e-9)]
-    return prv[-1] if prv else None
-
-
 def _levers(machine: Machine, sens: list[Sensitivity], step: float) -> list[tuple[str, dict]]:
-    """Candidate levers ``(kind, {field: new value})``: continuous moves along their
-    one-sided gains (onto the catalogue series where the field has one), and the discrete
-    levers: DSC, the supported clock pairs, the mounting arrangements, the neighbouring
-    catalogue screw sizes and leads, the preload classes."""
+    """Candidate levers ``(kind, {field: new value})``: continuous moves of :data:`MOVES`
+    in the direction their one-sided gains favour, and the discrete levers: every
+    catalogue screw size and lead (ISO 3408-2), DSC, the supported clock pairs, the
+    mounting arrangements, the preload classes."""
     out: list[tuple[str, dict]] = []
     seen = set()
 
@@ -761,11 +748,10 @@ def _levers(machine: Machine, sens: list[Sensitivity], step: float) -> list[tupl
         if dn is None or up is None or max(dn, up) <= 0:
             continue
         go_up = up >= dn
-        nxt = _series_step(s.field, s.value, go_up)
-        if nxt is not None:
-            add("catalogue size", {s.field: nxt})
-        elif paths.find(s.field) is None or paths.find(s.field).series is None:
-            add("continuous step", {s.field: s.value * (1 + (step if go_up else -step))})
+        entry = paths.find(s.field)
+        if entry is None or entry.series is None:
+            for k in MOVES:
+                add("continuous step", {s.field: s.value * (1 + (k if go_up else -k))})
     for axis in AXES:
         a = machine.axis(axis)
         add("DSC", {f"axes.{axis}.drive.dsc": not a.drive.dsc})
@@ -773,10 +759,9 @@ def _levers(machine: Machine, sens: list[Sensitivity], step: float) -> list[tupl
             if arr != a.screw.supports:
                 add("mounting", {f"axes.{axis}.screw.supports": arr})
         for f, v in (("screw.diameter", a.screw.diameter), ("screw.lead", a.screw.lead)):
-            for up in (True, False):
-                nxt = _series_step(f"axes.{axis}.{f}", v, up)
-                if nxt is not None:
-                    add("catalogue size", {f"axes.{axis}.{f}": nxt})
+            for size in paths.find(f"axes.{axis}.{f}").series.values:  # every catalogue size
+                if abs(size - v) > 1e-9 * v:
+                    add("catalogue size", {f"axes.{axis}.{f}": size})
         ca = a.nut.dynamic_load_rating
         for frac in paths.PRELOAD_FRACTIONS:
             if abs(frac * ca - a.nut.preload) > 1e-9 * ca:

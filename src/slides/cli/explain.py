@@ -35,7 +35,7 @@ def explain(
     """Explain DESIGN: the binding tuning limit per axis and for the machine, the
     elasticity of the machine cut-off to every numeric field (re-tuned, +-5 %) with the
     constraints' changes, and the three levers that raise the cut-off most, each applied
-    and re-evaluated (DSC, clock pairs, mountings, catalogue sizes, preload, 10 % steps).
+    and re-evaluated (DSC, clock pairs, mountings, catalogue sizes, preload, 5-20 % steps).
 
     Exit codes: 0 feasible; 2 bad input; 3 evaluated but infeasible or without a stable
     tuning (the report is printed first).
