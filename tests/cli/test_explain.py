@@ -85,6 +85,7 @@ def test_explain_infeasible_exit_3(configs, tmp_path):
     assert "limited by" in r.stdout and "E220" in r.output
 
 
+@pytest.mark.slow  # two explains of the study's best (~12 s)
 def test_write_design_applies_the_best_suggestion(configs, tmp_path):
     """--write-design writes the best suggestion as a design that extends the input;
     `slides run` on it gives the cut-off explain reported (the study's best design)."""

@@ -47,7 +47,8 @@ from slides.stages.closed_loop import speed_stage
 STEP = 0.05
 #: relative change the suggestions make
 SUGGESTION_STEP = 0.10
-#: how many suggestions; how many candidates are re-evaluated exactly to find them
+#: how many suggestions; how many continuous fields (those whose better one-sided step
+#: gains most) are moved to find them
 SUGGESTIONS, CANDIDATES = 3, 12
 #: field globs that are requirements, not design choices: never suggested (the field
 #: catalogue's ``advised``)
@@ -739,6 +740,7 @@ def _levers(machine: Machine, sens: list[Sensitivity], step: float) -> list[tupl
             seen.add(key)
             out.append((kind, changes))
 
+    movable = []
     for s in sens:
         if s.elasticity is None or _is_requirement(s.field):
             continue
@@ -747,6 +749,11 @@ def _levers(machine: Machine, sens: list[Sensitivity], step: float) -> list[tupl
         dn, up = s.cutoff_change_down_hz, s.cutoff_change_up_hz
         if dn is None or up is None or max(dn, up) <= 0:
             continue
+        movable.append((max(dn, up), s))
+    # the continuous fields whose better side gains most (their one-sided changes)
+    movable.sort(key=lambda t: -t[0])
+    for _, s in movable[:CANDIDATES]:
+        dn, up = s.cutoff_change_down_hz, s.cutoff_change_up_hz
         go_up = up >= dn
         entry = paths.find(s.field)
         if entry is None or entry.series is None:
@@ -802,18 +809,24 @@ def suggestions(
     step: float = SUGGESTION_STEP,
     count: int = SUGGESTIONS,
     memory_budget: int = tuning.MEMORY_BUDGET,
+    pattern: str | None = None,
 ) -> list[Suggestion]:
     """The ``count`` levers that raise the machine cut-off most when applied, each
     re-evaluated through the whole pipeline and ranked by its actual gain; offered only
     if every constraint holds and the gain is real (above :data:`REAL_GAIN` of the
     cut-off). Candidates: :func:`_levers`, then pairs of the :data:`PAIRS_OF` best.
     Requirement fields (:data:`REQUIREMENTS`) and model parameters (:data:`NOT_A_PART`)
-    are never suggested."""
+    are never suggested; with ``pattern`` (a glob over the field paths) only levers whose
+    every field matches it."""
     fc0 = base.cutoff_hz
     if fc0 is None:
         return []
     by_field = {s.field: s for s in sens}
     levers = _levers(machine, sens, step)
+    if pattern is not None:
+        levers = [
+            (kind, ch) for kind, ch in levers if all(fnmatch.fnmatchcase(f, pattern) for f in ch)
+        ]
     scored = _score(machine, levers, fc0, by_field, memory_budget)
     singles = sorted(scored, key=lambda g: -g.gain_hz)[:PAIRS_OF]
     pairs = []
@@ -937,7 +950,7 @@ def explain(
     sens, fixed = sensitivities(
         machine, base=base, pattern=fields, step=step, memory_budget=memory_budget
     )
-    sugg = suggestions(machine, sens, base, memory_budget=memory_budget)
+    sugg = suggestions(machine, sens, base, memory_budget=memory_budget, pattern=fields)
     return Explanation(
         machine, base, limited_by(base), tuple(sens), tuple(fixed), tuple(sugg), step
     )
