@@ -145,18 +145,17 @@ def test_robust_cli_json_fields(tmp_path, configs):
     d.write_text(
         f"extends: {configs / 'hembrug100.yaml'}\n"
         "tolerances:\n  axes.z.stiffness.nut.stiffness: {minus: 20 %, plus: 10 %}\n"
-        "  axes.z.masses.slide: 3 %\n"
     )
     res = runner.invoke(app, ["run", str(d), "--robust", "--json"])
     assert res.exit_code == 0, res.output
     r = json.loads(res.output)["robust"]
     nominal = evaluate(load_machine(configs / "hembrug100.yaml")).cutoff_hz
     assert r["nominal_cutoff_hz"] == pytest.approx(nominal)
-    assert {t["field"] for t in r["tolerances"]} == {"axes.z.stiffness.nut.stiffness", "axes.z.masses.slide"}
+    assert [t["field"] for t in r["tolerances"]] == ["axes.z.stiffness.nut.stiffness"]
     assert {"field", "low", "high"} <= set(r["tolerances"][0])
     rt, ng = r["retuned"], r["nominal_gains"]
     assert 0 < rt["cutoff_hz"] <= nominal + 1e-9
-    assert set(rt["worst_at"]) == {"axes.z.stiffness.nut.stiffness", "axes.z.masses.slide"}
+    assert set(rt["worst_at"]) == {"axes.z.stiffness.nut.stiffness"}
     assert isinstance(ng["stable"], bool) and isinstance(ng["violations"], list)
     assert ng["cutoff_hz"] <= nominal + 1e-9
     # the worst machine, re-evaluated on its own, has the reported cut-off
@@ -164,7 +163,7 @@ def test_robust_cli_json_fields(tmp_path, configs):
     worst = rb.machines_at(machine, (), np.zeros((1, 0)), extra=rt["worst_at"])[0]
     assert evaluate(worst).cutoff_hz == pytest.approx(rt["cutoff_hz"], rel=1e-9)
     text = runner.invoke(app, ["run", str(d), "--robust"])
-    assert "guaranteed cut-off over the tolerances (2 fields)" in text.output
+    assert "guaranteed cut-off over the tolerances (1 field)" in text.output
 
 
 def test_nominal_gains_are_the_nominal_tuning(configs):

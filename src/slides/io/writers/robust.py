@@ -41,7 +41,8 @@ def robust_text(r: Robust) -> str:
     re-tuned), the two guarantees and each tuning limit under the nominal gains."""
     fc = r.nominal_cutoff_hz
     rt = r.retuned
-    lines = ["", f"guaranteed cut-off over the tolerances ({len(r.tolerances)} fields)"]
+    n = len(r.tolerances)
+    lines = ["", f"guaranteed cut-off over the tolerances ({n} field{'s' if n != 1 else ''})"]
     sources: list[str] = []
     lines.append(
         f"  {'field':<44} {'design':>12}  {'band':<22} {'alone, re-tuned (low / high end)':<30}"
