@@ -46,6 +46,16 @@ def overwrite_option(*aliases: str):
     return typer.Option(False, "--overwrite", *aliases, help=OVERWRITE_HELP)
 
 
+def robust_option():
+    """The ``--robust`` flag of ``run`` and ``explain``: the guaranteed cut-off too."""
+    return typer.Option(
+        False,
+        "--robust",
+        help="Also the guaranteed cut-off over the design's tolerances (its tolerances: "
+        "section, else the documented defaults): retuned, and with the nominal gains.",
+    )
+
+
 def given(ctx: typer.Context, name: str) -> bool:
     """True when the option ``name`` (its parameter name) was given on the command line
     (or by an environment variable), not left at its default."""

@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
-from slides.cli._common import overwrite_option
+from slides.cli._common import overwrite_option, robust_option
 from slides.errors import SlidesError
 
 
@@ -25,12 +25,7 @@ def explain(
         help="Write the best suggestion as a design file that extends DESIGN (.yaml).",
     ),
     overwrite: bool = overwrite_option(),
-    robust: bool = typer.Option(
-        False,
-        "--robust",
-        help="Also the guaranteed cut-off over the design's tolerances (as slides run "
-        "--robust).",
-    ),
+    robust: bool = robust_option(),
 ):
     """Explain DESIGN: the binding tuning limit per axis and for the machine, the
     elasticity of the machine cut-off to every numeric field (re-tuned, +-5 %) with the

@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from slides.cli import app, fail
-from slides.cli._common import overwrite_option
+from slides.cli._common import overwrite_option, robust_option
 from slides.errors import SlidesError
 
 
@@ -20,12 +20,7 @@ def run(
         None, "--plot", help="Write Bode plots of both axes (.png, .pdf or .svg)."
     ),
     overwrite: bool = overwrite_option(),
-    robust: bool = typer.Option(
-        False,
-        "--robust",
-        help="Also the guaranteed cut-off over the design's tolerances (its tolerances: "
-        "section, else the documented defaults): retuned, and with the nominal gains.",
-    ),
+    robust: bool = robust_option(),
 ):
     """Evaluate DESIGN: eigenfrequencies, plant, closed loop (auto-tuned), constraints.
 

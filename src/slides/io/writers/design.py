@@ -77,13 +77,19 @@ def write_design(cal: Calibration, out, *, source, overwrite: bool = False, inpu
         f"(every measurement); nut_direction {cal.options.nut_direction:+d}."
     )
     text = "\n".join(lines) + "\n" + yaml.safe_dump(content, sort_keys=False)
-    try:  # loaded back (its extends resolved from where it will be) before it is written
+    return _write_checked(text, out, "calibrated")
+
+
+def _write_checked(text: str, out: Path, what: str) -> Path:
+    """Write the design ``text`` to ``out`` atomically once it loads back (its
+    ``extends`` resolved from where it will be); nothing written when it does not."""
+    try:
         machine_from_data(
             without_tolerances(resolve_extends(out, yaml.safe_load(text))), source=str(out)
         )
     except SlidesError as exc:
         raise ModelError(
-            f"the calibrated design does not load ({exc.message}); nothing written",
+            f"the {what} design does not load ({exc.message}); nothing written",
             source=str(out),
         ) from None
     atomic_write(out, text)
@@ -114,14 +120,4 @@ def write_suggested_design(
         f"{suggestion.gain_hz:+.2f} Hz re-evaluated ({suggestion.actual_cutoff_hz:.2f} Hz).\n"
         + yaml.safe_dump(content, sort_keys=False)
     )
-    try:
-        machine_from_data(
-            without_tolerances(resolve_extends(out, yaml.safe_load(text))), source=str(out)
-        )
-    except SlidesError as exc:
-        raise ModelError(
-            f"the suggested design does not load ({exc.message}); nothing written",
-            source=str(out),
-        ) from None
-    atomic_write(out, text)
-    return out
+    return _write_checked(text, out, "suggested")
