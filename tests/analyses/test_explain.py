@@ -147,6 +147,7 @@ def test_suggestions_are_feasible_and_re_evaluated(baseline, explained):
         assert g.max_utilisation <= 1.0 + 1e-9
 
 
+@pytest.mark.slow  # ~5 s: a second explain of the baseline
 def test_explain_fields_glob(baseline):
     ex = explain(baseline, fields="axes.x.screw.*")
     assert ex.sensitivities and all(s.field.startswith("axes.x.screw.") for s in ex.sensitivities)

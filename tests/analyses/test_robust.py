@@ -140,6 +140,7 @@ def _small_box(machine):
     )
 
 
+@pytest.mark.slow  # ~6 s: two slides run --robust on a one-field box
 def test_robust_cli_json_fields(tmp_path, configs):
     d = tmp_path / "small.yaml"
     d.write_text(

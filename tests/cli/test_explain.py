@@ -20,6 +20,7 @@ def _files(folder):
     return sorted(p.name for p in folder.iterdir())
 
 
+@pytest.mark.slow  # ~6 s: an explain of the x screw fields with its suggestions
 def test_explain_json_keys(configs):
     r = invoke("explain", configs / "hembrug100.yaml", "--json", "--fields", "axes.x.screw.*")
     assert r.exit_code == 0, r.output
