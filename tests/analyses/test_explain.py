@@ -173,7 +173,7 @@ def _brute_force_levers(machine):
             out += [{f.path: v} for v in entry.series.values if v != f.value]
         else:
             out += [{f.path: f.value * (1 + k)} for k in (-0.2, -0.1, -0.05, 0.05, 0.1, 0.2)]
-    out += [c for kind, c in _levers(machine, [], 0.1) if kind != "continuous step"]
+    out += [c for kind, c in _levers(machine, []) if kind != "continuous step"]
     return out
 
 

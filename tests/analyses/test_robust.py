@@ -21,7 +21,7 @@ from typer.testing import CliRunner
 from slides.analyses import robust as rb
 from slides.cli import app
 from slides.errors import ValidationError
-from slides.io.readers.designs import load_box, load_machine, load_tolerances
+from slides.io.readers.designs import load_box, load_machine, load_tolerances, load_with_box
 from slides.model import tolerances as tol
 from slides.pipeline import evaluate
 from slides.pipeline.batch import evaluate_many
@@ -103,6 +103,7 @@ def test_design_file_section_defaults_and_none(tmp_path, configs):
     assert load_machine(off) == load_machine(configs / "hembrug100.yaml").model_copy(
         update={"name": load_machine(off).name}
     )
+    assert load_with_box(BEST) == (load_machine(BEST), load_box(BEST, load_machine(BEST)))
     fields = {t.field for t in load_box(BEST, load_machine(BEST))}
     assert "axes.z.stiffness.damping_per_nut_stiffness" in fields
     assert "axes.x.stiffness.damping_per_nut_stiffness" not in fields

@@ -45,8 +45,6 @@ from slides.stages.closed_loop import speed_stage
 
 #: relative step of the central differences
 STEP = 0.05
-#: relative change the suggestions make
-SUGGESTION_STEP = 0.10
 #: how many suggestions; how many continuous fields (those whose better one-sided step
 #: gains most) are moved to find them
 SUGGESTIONS, CANDIDATES = 3, 12
@@ -389,8 +387,7 @@ def design_fields(machine: Machine, pattern: str | None = None) -> list[DesignFi
             continue
         if pattern is not None and not fnmatch.fnmatchcase(path, pattern):
             continue
-        entry = paths.find(path)
-        unit = entry.unit if entry is not None and entry.unit else "-"
+        unit = paths.shown_unit(path)
         if isinstance(v, bool):
             out.append(DesignField(path, v, unit, False, "a choice (yes/no)"))
         elif isinstance(v, int):
@@ -411,6 +408,11 @@ def with_field(machine: Machine, path: str, value) -> Machine:
     """``machine`` with the field at ``path`` set to ``value`` (SI), validated."""
     data = paths.apply(machine, {path: value})
     return machine_from_data(data, source=f"{machine.name}: {path}")
+
+
+def with_fields(machine: Machine, changes: dict) -> Machine:
+    """``machine`` with ``changes`` (path -> SI value or choice) set, validated."""
+    return machine_from_data(paths.apply(machine, changes), source=machine.name)
 
 
 # --------------------------------------------------------------------------- sensitivities
@@ -471,7 +473,7 @@ class Sensitivity:
         """The two one-sided slopes disagree: opposite signs (each beyond the tuner's
         noise), or one more than twice the other (a limit switching at the design)."""
         dn, up = self.cutoff_change_down_hz, self.cutoff_change_up_hz
-        if dn is None or up is None or self.base_cutoff_hz is None:
+        if dn is None or up is None:  # (both None without the design's own cut-off)
             return False
         noise = TUNER_NOISE * self.base_cutoff_hz
         s_dn, s_up = -dn, up  # slopes per step, both read as "per step up"
@@ -726,7 +728,7 @@ MOVES = (0.05, 0.10, 0.20)
 REAL_GAIN = 1e-4
 
 
-def _levers(machine: Machine, sens: list[Sensitivity], step: float) -> list[tuple[str, dict]]:
+def _levers(machine: Machine, sens: list[Sensitivity]) -> list[tuple[str, dict]]:
     """Candidate levers ``(kind, {field: new value})``: continuous moves of :data:`MOVES`
     in the direction their one-sided gains favour, and the discrete levers: every
     catalogue screw size and lead (ISO 3408-2), DSC, the supported clock pairs, the
@@ -806,7 +808,6 @@ def suggestions(
     sens: list[Sensitivity],
     base: MachineResult,
     *,
-    step: float = SUGGESTION_STEP,
     count: int = SUGGESTIONS,
     memory_budget: int = tuning.MEMORY_BUDGET,
     pattern: str | None = None,
@@ -822,7 +823,7 @@ def suggestions(
     if fc0 is None:
         return []
     by_field = {s.field: s for s in sens}
-    levers = _levers(machine, sens, step)
+    levers = _levers(machine, sens)
     if pattern is not None:
         levers = [
             (kind, ch) for kind, ch in levers if all(fnmatch.fnmatchcase(f, pattern) for f in ch)
@@ -847,7 +848,7 @@ def _score(machine, levers, fc0, by_field, memory_budget) -> list[Suggestion]:
     built, designs = [], []
     for kind, changes in levers:
         try:
-            designs.append(machine_from_data(paths.apply(machine, changes), source=machine.name))
+            designs.append(with_fields(machine, changes))
         except SlidesError:
             continue
         built.append((kind, changes))
@@ -861,10 +862,9 @@ def _score(machine, levers, fc0, by_field, memory_budget) -> list[Suggestion]:
             continue
         u = _utilisations(res)
         worst = max(u, key=u.get)
+        now = {f: paths.value(machine, f) for f in changes}
         ch = tuple(
-            Change(f, _unit(f), _value(machine, f), v)
-            for f, v in changes.items()
-            if _value(machine, f) != v
+            Change(f, paths.shown_unit(f), now[f], v) for f, v in changes.items() if now[f] != v
         )
         out.append(
             Suggestion(kind, ch, _predicted(fc0, by_field, changes), res.cutoff_hz, gain,
@@ -873,23 +873,9 @@ def _score(machine, levers, fc0, by_field, memory_budget) -> list[Suggestion]:
     return out
 
 
-def _unit(path: str) -> str:
-    e = paths.find(path)
-    return e.unit if e is not None and e.unit else "-"
-
-
-def _value(machine: Machine, path: str):
-    obj = machine
-    for part in path.split("."):
-        obj = obj[int(part)] if part.isdigit() else getattr(obj, part)
-    return obj
-
-
 def design_with(machine: Machine, g: Suggestion) -> Machine:
     """``machine`` with suggestion ``g`` applied."""
-    return machine_from_data(
-        paths.apply(machine, {c.field: c.new_value for c in g.changes}), source=machine.name
-    )
+    return with_fields(machine, {c.field: c.new_value for c in g.changes})
 
 
 # --------------------------------------------------------------------------- explain
@@ -975,4 +961,5 @@ __all__ = [
     "sensitivities",
     "suggestions",
     "with_field",
+    "with_fields",
 ]

@@ -37,9 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from slides.analyses.explain import limit_label
-from slides.effects.registry import machine_from_data
-from slides.model import paths
+from slides.analyses.explain import limit_label, with_fields
 from slides.model.design import Machine
 from slides.model.tolerances import Toleranced
 from slides.pipeline.batch import evaluate_many
@@ -171,11 +169,7 @@ class Robust:
     def as_dict(self) -> dict:
         return {
             "nominal_cutoff_hz": self.nominal_cutoff_hz,
-            "tolerances": [
-                {"field": t.field, "low": t.low, "high": t.high, "value": t.value,
-                 "unit": t.unit, "source": t.source}
-                for t in self.tolerances
-            ],
+            "tolerances": [t.as_dict() for t in self.tolerances],
             "retuned": {
                 "cutoff_hz": self.retuned.value,
                 "worst_at": dict(self.retuned.worst_at),
@@ -193,13 +187,10 @@ class Robust:
 def machines_at(machine: Machine, box: Sequence[Toleranced], points, extra=None) -> list:
     """The machines of ``box`` at coordinates ``points`` (rows of ``u in [0, 1]^n``),
     each with ``extra`` changes (path -> value) too."""
-    out = []
-    for u in np.atleast_2d(np.asarray(points, float)):
-        changes = {t.field: t.low + float(x) * (t.high - t.low) for t, x in zip(box, u, strict=True)}
-        if extra:
-            changes.update(extra)
-        out.append(machine_from_data(paths.apply(machine, changes), source=machine.name))
-    return out
+    return [
+        with_fields(machine, {**_at(box, u), **(extra or {})})
+        for u in np.atleast_2d(np.asarray(points, float))
+    ]
 
 
 def design_point(box: Sequence[Toleranced]) -> np.ndarray:

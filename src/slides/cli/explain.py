@@ -37,7 +37,7 @@ def explain(
     """
     from slides.analyses.explain import explain as run_explain
     from slides.cli._common import infeasible
-    from slides.io.readers.designs import load_box, load_machine
+    from slides.io.readers.designs import load_machine, load_with_box
     from slides.io.writers.explain import explain_dict, explain_text
 
     try:
@@ -46,8 +46,7 @@ def explain(
             from slides.io.writers.design import check_design_output
 
             check_design_output(write_design, inputs=design_inputs(design), overwrite=overwrite)
-        machine = load_machine(design)
-        box = load_box(design, machine) if robust else ()
+        machine, box = load_with_box(design) if robust else (load_machine(design), ())
         ex = run_explain(machine, fields=fields)
         rob = None
         if robust and ex.result.stable:

@@ -29,15 +29,14 @@ def run(
     """
     from slides.cli._common import infeasible
     from slides.io.outputs import check_plot, design_inputs
-    from slides.io.readers.designs import load_box, load_machine
+    from slides.io.readers.designs import load_machine, load_with_box
     from slides.io.writers.report import machine_dict, machine_text
     from slides.pipeline import evaluate
 
     try:
         if plot is not None:
             check_plot(plot, inputs=design_inputs(design), overwrite=overwrite)
-        machine = load_machine(design)
-        box = load_box(design, machine) if robust else ()
+        machine, box = load_with_box(design) if robust else (load_machine(design), ())
         result = evaluate(machine)
         rob = None
         if robust and result.stable:

@@ -444,6 +444,12 @@ def find(path: str) -> FieldPath | None:
     return catalogue().get(pattern(path))
 
 
+def shown_unit(path: str) -> str:
+    """The SI unit of the field at ``path`` as reports show it (``"-"``: none)."""
+    entry = find(path)
+    return entry.unit if entry is not None and entry.unit else "-"
+
+
 def close_matches(path: str, known=None, n: int = 3) -> list[str]:
     """Up to ``n`` known paths close to ``path``."""
     known = list(catalogue()) if known is None else list(known)

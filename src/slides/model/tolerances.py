@@ -49,13 +49,6 @@ class Band:
             return (min(lo, hi), max(lo, hi))
         return (value - self.minus, value + self.plus)
 
-    def text(self) -> str:
-        if self.relative:
-            if self.minus == self.plus:
-                return f"+-{100 * self.minus:.3g} %"
-            return f"-{100 * self.minus:.3g} % / +{100 * self.plus:.3g} %"
-        return f"-{self.minus:.3g} / +{self.plus:.3g}"
-
 
 @dataclass(frozen=True)
 class Rule:
@@ -103,7 +96,7 @@ DEFAULTS: tuple[Rule, ...] = _defaults()
 _PERCENT = re.compile(r"^\s*(?:\+-|±)?\s*([0-9.eE+-]+)\s*%\s*$")
 
 
-def _amount(raw: Any, unit: str, where: str) -> tuple[float, bool]:
+def _amount(raw: Any, unit: str, where: str, source: str) -> tuple[float, bool]:
     """``(amount >= 0, relative)`` of one side of a band."""
     if isinstance(raw, str):
         m = _PERCENT.match(raw)
@@ -114,7 +107,9 @@ def _amount(raw: Any, unit: str, where: str) -> tuple[float, bool]:
                 v = math.nan
             if not (math.isfinite(v) and 0.0 <= v < 1.0):
                 raise ValidationError(
-                    f"expected a share from 0 % to below 100 %, got {raw!r}", field=where
+                    f"expected a share from 0 % to below 100 %, got {raw!r}",
+                    source=source,
+                    field=where,
                 )
             return v, True
         text = raw.strip().removeprefix("+-").removeprefix("±").strip()
@@ -124,10 +119,14 @@ def _amount(raw: Any, unit: str, where: str) -> tuple[float, bool]:
         v = to_si(text, unit)
     except ValueError as exc:
         raise ValidationError(
-            f"expected a share in % or an amount in {unit}: {exc}", field=where
+            f"expected a share in % or an amount in {unit}: {exc}", source=source, field=where
         ) from None
     if v < 0:
-        raise ValidationError(f"expected an amount >= 0 (minus and plus are sizes), got {raw!r}", field=where)
+        raise ValidationError(
+            f"expected an amount >= 0 (minus and plus are sizes), got {raw!r}",
+            source=source,
+            field=where,
+        )
     return v, False
 
 
@@ -166,11 +165,8 @@ def parse(section: Any, *, source: str = "") -> tuple[Rule, ...] | None:
                     source=source,
                     field=where,
                 )
-            try:
-                lo, rel_lo = _amount(raw["minus"], unit, where + ".minus")
-                hi, rel_hi = _amount(raw["plus"], unit, where + ".plus")
-            except ValidationError as exc:
-                raise ValidationError(exc.message, source=source, field=exc.field) from None
+            lo, rel_lo = _amount(raw["minus"], unit, where + ".minus", source)
+            hi, rel_hi = _amount(raw["plus"], unit, where + ".plus", source)
             if rel_lo != rel_hi:
                 raise ValidationError(
                     "expected minus and plus both in % or both as amounts",
@@ -180,10 +176,7 @@ def parse(section: Any, *, source: str = "") -> tuple[Rule, ...] | None:
             note = str(raw.get("source", ""))
             band = Band(lo, hi, rel_lo, note)
         else:
-            try:
-                v, rel = _amount(raw, unit, where)
-            except ValidationError as exc:
-                raise ValidationError(exc.message, source=source, field=exc.field) from None
+            v, rel = _amount(raw, unit, where, source)
             band = Band(v, v, rel, note)
         rules.append(Rule(pattern, band))
     return tuple(rules)
@@ -219,7 +212,7 @@ def resolve(machine, rules: tuple[Rule, ...] | None, *, source: str = "") -> tup
     values = {
         p: v
         for p, _, v in paths.leaves(machine)
-        if isinstance(v, float) and not isinstance(v, bool) and math.isfinite(v)
+        if isinstance(v, float) and math.isfinite(v)
     }
     out: dict[str, Toleranced] = {}
     for rule in rules:
@@ -234,12 +227,10 @@ def resolve(machine, rules: tuple[Rule, ...] | None, *, source: str = "") -> tup
         for p in hits:
             v = values[p]
             lo, hi = rule.band.limits(v)
-            entry = paths.find(p)
-            unit = entry.unit if entry is not None and entry.unit else "-"
             if lo == hi:
                 out.pop(p, None)  # a zero band: the field is exact
                 continue
-            out[p] = Toleranced(p, v, lo, hi, unit, rule.band.source)
+            out[p] = Toleranced(p, v, lo, hi, paths.shown_unit(p), rule.band.source)
     return tuple(out.values())
 
 

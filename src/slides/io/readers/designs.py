@@ -35,24 +35,36 @@ def without_tolerances(data: dict) -> dict:
     return {k: v for k, v in data.items() if k != "tolerances"}
 
 
+def _design_data(path: str | Path) -> dict:
+    """One design file read, its kind checked and its ``extends`` resolved."""
+    raw = read_yaml(path)
+    check_kind(raw, "design", source=str(path))
+    return resolve_extends(path, raw)
+
+
+def _machine(path: str | Path, data: dict) -> Machine:
+    data = without_tolerances(data)
+    data.pop("kind", None) if data.get("kind") == "design" else None
+    return machine_from_data(data, source=str(path))
+
+
+def _rules(path: str | Path, data: dict) -> tuple[Rule, ...] | None:
+    if "tolerances" not in data:
+        return DEFAULTS
+    return parse(data["tolerances"], source=str(path))
+
+
 def load_machine(path: str | Path) -> Machine:
     """Read, resolve ``extends`` and validate one design file
     (:func:`slides.effects.registry.machine_from_data`)."""
-    raw = read_yaml(path)
-    check_kind(raw, "design", source=str(path))
-    data = without_tolerances(resolve_extends(path, raw))
-    data.pop("kind", None) if data.get("kind") == "design" else None
-    return machine_from_data(data, source=str(path))
+    return _machine(path, _design_data(path))
 
 
 def load_tolerances(path: str | Path) -> tuple[Rule, ...] | None:
     """The design file's ``tolerances:`` section (``extends`` resolved) as rules
     (:func:`slides.model.tolerances.parse`): None for ``tolerances: none``, the
     documented :data:`~slides.model.tolerances.DEFAULTS` without a section."""
-    data = resolve_extends(path, read_yaml(path))
-    if "tolerances" not in data:
-        return DEFAULTS
-    return parse(data["tolerances"], source=str(path))
+    return _rules(path, _design_data(path))
 
 
 def load_box(path: str | Path, machine: Machine) -> tuple:
@@ -60,3 +72,10 @@ def load_box(path: str | Path, machine: Machine) -> tuple:
     resolved on ``machine``, :func:`slides.model.tolerances.resolve`); empty for
     ``tolerances: none``."""
     return resolve(machine, load_tolerances(path), source=str(path))
+
+
+def load_with_box(path: str | Path) -> tuple[Machine, tuple]:
+    """:func:`load_machine` and its :func:`load_box`, the file read once."""
+    data = _design_data(path)
+    machine = _machine(path, data)
+    return machine, resolve(machine, _rules(path, data), source=str(path))
