@@ -225,16 +225,13 @@ def _retuned_cutoffs(machine, box):
     return f
 
 
-#: The tuner's pits: a machine of the study-best box (u = 0.239, 0.440, 0.494, 0.983,
-#: 0.415, 0.994 in the fields of SIX) where the tuner gives 82.75 Hz, while moving any
-#: single field to any of 9 places gives 88-92 Hz and the gains tuned 2 % of the z nut
-#: band away, run there, keep every limit and give 90.42 Hz: the tuner is short of its
-#: optimum there, and the uniform sample finds the pit that no structured search does.
-PIT = "the tuner is short of its optimum at an isolated machine of the box (a pit)"
-#: The tuned cut-off is rough at the 0.1 % level: at the baseline box's worst corner,
-#: 2 % steps of the z nut stiffness give 45.50 / 45.49 / 45.45 / 45.47 / 45.45 Hz; the
-#: uniform sample finds a machine 0.08 % below the search's 45.47 Hz
-ROUGH = "the tuned cut-off is rough at the 0.1 % level; the sample finds a lower machine"
+#: History: until 2026-12-25 the tuner had a pit in the study-best box (u = 0.239, 0.440,
+#: 0.494, 0.983, 0.415, 0.994 in the fields of SIX: 82.75 Hz, where moving any single
+#: field gave 88-92 Hz and a neighbour's gains, run there, kept every limit and gave
+#: 90.42 Hz; the pool's 7 kvp places missed the ridge below a knife edge), and at the
+#: baseline box the uniform sample found a machine 0.08 % below the search's. Both tests
+#: below were strict xfails then; with the finer pool and the kxp-limit start
+#: (docs/tuning.md) the machine gives 90.42 Hz and both hold.
 
 _REFERENCES: dict = {}
 
@@ -257,7 +254,7 @@ def _retuned_reference(design, configs):
     "design",
     [
         "hembrug100.yaml",
-        pytest.param("examples/study-best.yaml", marks=pytest.mark.xfail(strict=True, reason=PIT)),
+        "examples/study-best.yaml",
     ],
 )
 def test_guarantee_within_2_percent_of_reference(design, configs):
@@ -267,12 +264,10 @@ def test_guarantee_within_2_percent_of_reference(design, configs):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "design, why",
-    [("hembrug100.yaml", ROUGH), ("examples/study-best.yaml", PIT)],
-)
-def test_guarantee_not_above_reference(design, why, configs, request):
-    request.applymarker(pytest.mark.xfail(strict=True, reason=why))
+@pytest.mark.parametrize("design", ["hembrug100.yaml", "examples/study-best.yaml"])
+def test_guarantee_not_above_reference(design, configs):
+    """The search finds a machine at least as low as the reference's (it is a guarantee:
+    a worst case above one the sample found would promise too much)."""
     got, ref = _retuned_reference(design, configs)
     assert got <= ref + 1e-9 * ref
 

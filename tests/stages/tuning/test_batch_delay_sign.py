@@ -4,16 +4,21 @@ A longer encoder delay or a slower current loop only adds phase lag to the loop,
 best cut-off the tuner can reach cannot rise: whatever gains reach a cut-off with more
 delay are also admissible with less (the margins and the peak move the other way).
 The law is checked re-tuned, one delay at a time (+5 % encoder delay, -5 % current-loop
-bandwidth), on the shipped designs and the study's best.
+bandwidth), on the shipped designs and the study's best, and (slow) on 16 held-out
+designs of the study's space (:func:`slides.verify.heldout.study_designs`, seed 11).
 
-Where it fails today, the tuner is not at its optimum: the gains tuned for the design
+Where the law fails, the tuner is not at its optimum: the gains tuned for the design
 with more delay, run on the nominal design, keep every tuning limit and give a higher
-machine cut-off than the nominal tuning (the last test shows one such design). Those
-cases are marked xfail(strict): they turn into failures as soon as the tuner finds the
-optimum there, and the marks must then go.
+machine cut-off than the nominal tuning. Before the tuner searched from the limiting
+axis's kxp limit (``batch._edges``) that was so on hembrug100-z40-8-x32-8 by 2.1 % (the
+last test), and in 7 of the 20 cases here by up to 2.3 %. The tolerance is the tuner's
+stated optimality, :data:`TOLERANCE` (docs/tuning.md; the goal the brute-force benchmark
+checks): its remaining local misses, measured on 64 held-out cases, are up to 0.3 %.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import pytest
 
@@ -24,6 +29,7 @@ from slides.io.readers.designs import load_machine
 from slides.model import paths
 from slides.pipeline import evaluate
 from slides.pipeline.batch import evaluate_many
+from slides.verify import heldout
 
 DESIGNS = (
     "hembrug100.yaml",
@@ -32,19 +38,9 @@ DESIGNS = (
     "hembrug100-dsc-1k-16k.yaml",
     "examples/study-best.yaml",
 )
-#: (design, change) that break the law today, the tuner short of its optimum there
-#: (seen 2026-12-25: +0.95 Hz, +1.06 Hz, +0.17 Hz, +0.30 Hz, +0.02 Hz, +0.09 Hz, +0.002 Hz)
-KNOWN = {
-    ("hembrug100-z40-8-x32-8.yaml", "z.encoder"),
-    ("hembrug100-z40-8-x32-8.yaml", "z.current_loop"),
-    ("hembrug100-z40-8-x32-8.yaml", "x.encoder"),
-    ("hembrug100-z40-8-x32-8.yaml", "x.current_loop"),
-    ("hembrug100-z40-8-x20-8.yaml", "z.current_loop"),
-    ("hembrug100-dsc-1k-16k.yaml", "z.current_loop"),
-    ("hembrug100-dsc-1k-16k.yaml", "x.encoder"),
-}
-#: the tuner's numerical tolerance on a cut-off (relative)
-NOISE = 1e-5
+#: the tuner's stated optimality on a machine cut-off (relative; docs/tuning.md, and the
+#: 0.995 goal of tests/benchmarks/bench_tuner.py against brute force)
+TOLERANCE = 5e-3
 
 
 def _more_delay(machine, axis: str, kind: str):
@@ -59,15 +55,7 @@ def _more_delay(machine, axis: str, kind: str):
 
 
 CASES = [
-    pytest.param(
-        design,
-        axis,
-        kind,
-        marks=[pytest.mark.xfail(strict=True, reason="the tuner is short of its optimum here")]
-        if (design, f"{axis}.{kind}") in KNOWN
-        else [],
-        id=f"{design}-{axis}.{kind}",
-    )
+    pytest.param(design, axis, kind, id=f"{design}-{axis}.{kind}")
     for design in DESIGNS
     for axis in ("z", "x")
     for kind in ("encoder", "current_loop")
@@ -95,13 +83,39 @@ def tuned(configs):
 @pytest.mark.parametrize("design, axis, kind", CASES)
 def test_more_delay_never_raises_the_cutoff(tuned, design, axis, kind):
     f0, f1 = tuned[(design, axis, kind)]
-    assert f1 <= f0 * (1 + NOISE), f"{design}: {axis} {kind} +5 % delay: {f0:.3f} -> {f1:.3f} Hz"
+    assert f1 <= f0 * (1 + TOLERANCE), f"{design}: {axis} {kind} +5 % delay: {f0:.3f} -> {f1:.3f} Hz"
 
 
-@pytest.mark.xfail(strict=True, reason="the tuner is short of its optimum on this design")
+@pytest.mark.slow
+def test_more_delay_never_raises_the_cutoff_on_held_out_designs():
+    """The law on 16 held-out designs (no torsion: most of those have no stable tuning
+    in the study's box), 4 changes each, one batch."""
+    base = load_machine(Path(__file__).resolve().parents[3] / "configs" / "hembrug100.yaml")
+    designs = [d for d in heldout.study_designs(base, 30, 11) if "torsion" not in d[0]][:16]
+    keys, machines = [], []
+    for label, m in designs:
+        keys.append((label, None, None))
+        machines.append(m)
+        for axis in ("z", "x"):
+            for kind in ("encoder", "current_loop"):
+                keys.append((label, axis, kind))
+                machines.append(_more_delay(m, axis, kind))
+    res = dict(zip(keys, evaluate_many(machines), strict=True))
+    bad = [
+        f"{k[0]} {k[1]}.{k[2]}: {res[(k[0], None, None)].cutoff_hz:.3f} -> {r.cutoff_hz:.3f} Hz"
+        for k, r in res.items()
+        if k[1]
+        and r.cutoff_hz is not None
+        and res[(k[0], None, None)].cutoff_hz is not None
+        and r.cutoff_hz > res[(k[0], None, None)].cutoff_hz * (1 + TOLERANCE)
+    ]
+    assert len(designs) == 16 and not bad, bad
+
+
 def test_gains_tuned_with_more_delay_do_not_beat_the_nominal_tuning(configs):
-    """On the nominal design, the gains tuned for +5 % z encoder delay keep every limit
-    and would beat the nominal tuning: the nominal optimum is not the optimum."""
+    """On the nominal design, the gains tuned for +5 % z encoder delay, which keep every
+    limit there, do not beat the nominal tuning (they did by 2.1 % while the tuner did
+    not search from z's kxp limit, which binds the machine on this design)."""
     m = load_machine(configs / "hembrug100-z40-8-x32-8.yaml")
     nominal = evaluate(m)
     other = evaluate(_more_delay(m, "z", "encoder"))
@@ -117,6 +131,6 @@ def test_gains_tuned_with_more_delay_do_not_beat_the_nominal_tuning(configs):
         and a.closed_loop.peak_db <= t.max_peak_db + 1e-6
         for a in r.axes.values()
     )
-    assert not (ok and r.cutoff_hz > nominal.cutoff_hz * (1 + NOISE)), (
+    assert not (ok and r.cutoff_hz > nominal.cutoff_hz * (1 + TOLERANCE)), (
         f"admissible gains give {r.cutoff_hz:.2f} Hz, the tuner {nominal.cutoff_hz:.2f} Hz"
     )

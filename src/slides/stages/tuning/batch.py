@@ -36,8 +36,12 @@ MAX_BATCH = 256
 REACH = 1e-9
 #: the rise of kxp that tells which axis limits it (:func:`_set_limiting`)
 RISE = 1e-3
-#: the joint search's starts: the envelopes' best kxp (and the own-limited attempt)
-JOINT_STARTS = ("envelope",)
+#: the joint search's starts: the envelopes' best kxp and the limiting axis's kxp limit
+#: (:func:`_edges`; the own-limited attempt where neither gives one)
+JOINT_STARTS = ("envelope", "edge")
+#: an axis's kxp limit starts a joint search where it lies within this factor above the
+#: kxp where the envelopes' minimum is best (the machine's optimum may then sit on it)
+EDGE_NEAR = 1.15
 #: how many of the best kxp of the smallest envelope start a joint search, each within
 #: START_WITHIN of the best one's envelope (near the study's best design the winning
 #: basin started at 0.94 of it)
@@ -160,7 +164,8 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
     # 1. the distinct axes of the call, each on its gain grid
     bank, designs = gain_bank(machines, memory_budget)
     n_axes = len(bank)
-    kgrid, pool_own, env, theta, pool_rows = shared.pool_envelopes(bank)
+    pool = shared.pool_envelopes(bank)
+    kgrid, pool_own, env, theta, pool_rows = pool.kgrid, pool.own, pool.env, pool.theta, pool.count
     # 2. every axis's own optimum (kxp free)
     has_pool = np.isfinite(pool_own[:, 0, 0])
     own_axes = np.flatnonzero(has_pool)
@@ -194,8 +199,16 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
         for i, (d, (_, problem)) in enumerate(zip(designs, machines, strict=True))
         if problem.shared_kxp and len(d) > 1 and all(own_ok[a] for _, a in d)
     ]
+    # the axis of each shared design whose pool admits the smallest kxp: its kxp limit
+    edges = _edges(
+        bank,
+        pool,
+        sorted(
+            {min((a for _, a in designs[i]), key=lambda a: pool.top[a]) for i in shared_designs}
+        ),
+    )
     plans = _shared_search(
-        bank, designs, shared_designs, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta
+        bank, designs, shared_designs, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta, edges
     )
     # 4. the dense polish: own optima and the joint designs (kxp free), then every axis of
     # a design at its design's polished kxp (the own-limited ones at their weakest axis's)
@@ -267,7 +280,9 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
                     axes[n] = own[n]
                 else:
                     extra = joint_dense[i].rows[q] if p["kind"] == "joint" else 0
-                    axes[n] = _from_polished(f, next(slots), base[n] + p["rows"][q] + extra, problem)
+                    axes[n] = _from_polished(
+                        f, next(slots), base[n] + p["rows"][q] + extra, problem
+                    )
         if any(t.gains is None for t in axes.values()):
             n = next(n for n, t in axes.items() if t.gains is None)
             out.append(MachineTuning(axes, own, usable, None, n, f"axis {n}: {axes[n].reason}"))
@@ -414,7 +429,34 @@ def _pad(x, ns):
     return out
 
 
-def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta):
+def _edges(bank, pool, axes) -> dict:
+    """Per bank axis of ``axes``: ``(K, tn, kvp)``, the largest kxp it admits with any
+    speed loop and that speed loop (the compass on the largest admissible kxp from the
+    pool rows that admit the largest, as :func:`max_kxp`). The machine's kxp cannot
+    exceed its axes' smallest such limit, and where that limit binds (thesis §4.1.1: "the
+    maximum value for the proportional gain in the position control ... is limited in
+    the z-axis") the machine's optimum sits on it, with the limiting axis's speed loop
+    traded for a higher kxp; a joint search starts there."""
+    seeds = [(a, s) for a in axes for s in range(pool.top_seeds.shape[1])]
+    seeds = [(a, s) for a, s in seeds if np.isfinite(pool.top_seeds[a, s, 0])]
+    if not seeds:
+        return {}
+    sa = np.array([a for a, _ in seeds])
+    ss = np.array([s for _, s in seeds])
+    st = compass.start(
+        bank, sa[:, None], pool.top_seeds[sa, ss, 1][:, None], pool.top_seeds[sa, ss, 0][:, None]
+    )
+    st, found, _, _ = compass.descend(bank, st, kfix="max")
+    out = {}
+    for r, a in enumerate(sa.tolist()):
+        if np.isfinite(found[r]) and (a not in out or found[r] > out[a][0]):
+            out[a] = (float(found[r]), float(st.tn[r, 0]), float(st.kvp[r, 0]))
+    return out
+
+
+def _shared_search(
+    bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta, edges=None
+):
     """Per design of ``ids``: its plan on the gain grid (:mod:`shared` steps 1-2)."""
     plans = {}
     if not ids:
@@ -472,13 +514,22 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, en
     for i in joint:
         axes = np.array([a for _, a in designs[i]])
         p = plans[i]
-        starts = [
-            [t, k]
-            for _, k, t in shared.envelope_starts(
-                kgrid, env, theta, axes, ENVELOPE_STARTS, START_WITHIN
-            )
-        ]
-        cands = {"envelope": starts, "own": [[p["tn"], p["kvp"]]]}
+        found = shared.envelope_starts(kgrid, env, theta, axes, ENVELOPE_STARTS, START_WITHIN)
+        starts = [[t, k] for _, k, t in found]
+        cands = {"envelope": starts, "own": [[p["tn"], p["kvp"]]], "edge": []}
+        for q, a in enumerate(axes):
+            if a not in (edges or {}) or not found:
+                continue
+            top, t_e, k_e = edges[a]
+            if top > EDGE_NEAR * kgrid[found[0][0]]:
+                continue  # the envelopes peak well below the limit
+            below = np.flatnonzero(kgrid <= top)
+            if not below.size:
+                continue
+            j = below[-1]
+            tn_s, kvp_s = theta[axes, j, 1].copy(), theta[axes, j, 0].copy()
+            tn_s[q], kvp_s[q] = t_e, k_e
+            cands["edge"].append([tn_s, kvp_s])
         use = [c for w in JOINT_STARTS for c in cands[w] if np.isfinite(c[0]).all()]
         for cand in use or cands["own"]:
             row = np.full(ns, -1)
@@ -586,7 +637,8 @@ def _at_kxp(axes, memory_budget) -> list[AxisTuning]:
     """Axes tuned at a given kxp each: the pool's speed loop nearest to it, refined at it."""
     bank, designs = gain_bank([({"axis": b}, problem) for b, problem, _ in axes], memory_budget)
     which = [d[0][1] for d in designs]
-    kgrid, pool_own, env, theta, pool_rows = shared.pool_envelopes(bank)
+    pool = shared.pool_envelopes(bank)
+    kgrid, theta, pool_rows = pool.kgrid, pool.theta, pool.count
     k = np.array([float(a[2]) for a in axes])
     j = shared.nearest(kgrid, k)
     which = np.array(which)

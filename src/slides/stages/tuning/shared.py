@@ -17,6 +17,8 @@ exceed the weakest axis's own optimum (its best cut-off with kxp free). So:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from slides.stages.tuning.bank import Bank
@@ -31,36 +33,63 @@ OWN_STARTS, BASIN = 2, 2.0
 #: a further basin starts only when its pool score is within this part of the best's (0:
 #: always; 0.9 lost 0.2-0.5 % on Table 4.1 cells for 10 % of the own searches' time)
 OWN_WITHIN = 0.0
+#: pool rows per axis kept as starts of the search for its largest admissible kxp
+TOP_SEEDS = 4
 
 
-def pool_envelopes(bank: Bank):
-    """Each axis's coarse pool on the kxp grid.
+@dataclass(frozen=True)
+class Pool:
+    """Each axis's coarse pool on the kxp grid (:func:`pool_envelopes`).
 
-    Returns ``(kgrid, own, env, theta, count)``: ``own[a, s]`` the pool's best ``(kvp,
-    tn)`` in each of :data:`OWN_STARTS` basins (the best, then the best whose Tn lies a
-    factor :data:`BASIN` or more from every earlier one, if its score is within
-    :data:`OWN_WITHIN` of the best's; NaN: none), ``env[a, j]`` the best cut-off at ``kgrid[j]``,
-    ``theta[a, j]`` its ``(kvp, tn)``, ``count[a]`` the pool's rows.
+    ``own[a, s]``: the pool's best ``(kvp, tn)`` in each of :data:`OWN_STARTS` basins
+    (the best, then the best whose Tn lies a factor :data:`BASIN` or more from every
+    earlier one, if its score is within :data:`OWN_WITHIN` of the best's; NaN: none);
+    ``env[a, j]``: the best cut-off at ``kgrid[j]``, ``theta[a, j]`` its ``(kvp, tn)``;
+    ``count[a]``: the pool's rows; ``top[a]``: the largest kxp any pool row admits, and
+    ``top_seeds[a]`` the ``(kvp, tn)`` of the :data:`TOP_SEEDS` rows that admit the
+    largest (the starts of the search for the axis's kxp limit).
     """
+
+    kgrid: np.ndarray
+    own: np.ndarray
+    env: np.ndarray
+    theta: np.ndarray
+    count: np.ndarray
+    top: np.ndarray
+    top_seeds: np.ndarray
+
+
+def pool_envelopes(bank: Bank) -> Pool:
+    """Each axis's coarse pool on the kxp grid (:class:`Pool`)."""
     n = len(bank)
     kgrid = np.geomspace(bank.kxp_box[:, 0].min(), bank.kxp_box[:, 1].max(), KGRID)
     ax, kvp, tn, _, _ = coarse_pool(bank, np.arange(n))
     scores = np.full((ax.size, kgrid.size), -np.inf)
+    row_top = np.full(ax.size, -np.inf)
     for rows, gl in bank.passes(ax, kvp, tn):
         # only the grid's gains each row admits
         r, j = np.nonzero((kgrid >= gl.kmin[:, None]) & (kgrid <= gl.kup[:, None]))
         sc = np.full((rows.size, kgrid.size), -np.inf)
         sc[r, j] = gl.score(r, kgrid[j])
         scores[rows] = sc
+        valid = np.arange(gl.iv_hi.shape[1]) < gl.iv_count[:, None]
+        row_top[rows] = np.max(np.where(valid, gl.iv_hi, -np.inf), axis=1)
     best_row = scores.max(axis=1)
     own = np.full((n, OWN_STARTS, 2), np.nan)
     env = np.full((n, kgrid.size), -np.inf)
     theta = np.full((n, kgrid.size, 2), np.nan)
     count = np.bincount(ax, minlength=n)
+    top = np.full(n, -np.inf)
+    top_seeds = np.full((n, TOP_SEEDS, 2), np.nan)
     for a in range(n):
         sel = np.flatnonzero(ax == a)
         if not sel.size:
             continue
+        by_top = sel[np.argsort(-row_top[sel], kind="stable")][:TOP_SEEDS]
+        by_top = by_top[np.isfinite(row_top[by_top])]
+        if by_top.size:
+            top[a] = row_top[by_top[0]]
+            top_seeds[a, : by_top.size] = np.c_[kvp[by_top], tn[by_top]]
         picked: list = []
         for i in sel[np.argsort(-best_row[sel], kind="stable")]:
             if len(picked) == OWN_STARTS or not np.isfinite(best_row[i]):
@@ -73,7 +102,7 @@ def pool_envelopes(bank: Bank):
         j = np.argmax(scores[sel], axis=0)
         env[a] = scores[sel][j, np.arange(kgrid.size)]
         theta[a] = np.c_[kvp[sel][j], tn[sel][j]]
-    return kgrid, own, env, theta, count
+    return Pool(kgrid, own, env, theta, count, top, top_seeds)
 
 
 def nearest(kgrid, k) -> np.ndarray:

@@ -22,7 +22,7 @@ from slides.stages.tuning.limits import gain_intervals
 
 #: Tn points of the closed-form scan over the box, bisections of the feasible range's
 #: start, Tn and u points of the coarse pool
-SCAN_TN, ONSET_STEPS, POOL_TN, POOL_U = 24, 6, 12, 7
+SCAN_TN, ONSET_STEPS, POOL_TN, POOL_U = 24, 6, 12, 11
 #: a move in Tn looks for its kvp interval within this factor of the current kvp
 NEAR = 4.0
 #: a kvp (or kxp) is kept this far inside an end of its feasible interval [ln], so that a
