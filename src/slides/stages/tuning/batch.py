@@ -52,6 +52,9 @@ ENVELOPE_STARTS, START_WITHIN = 3, 0.9
 OWN_LIMITED_REACH = 0.9
 #: levels and first step (of the search's) of each axis's refinement at the shared kxp
 REFINE_LEVELS, REFINE_STEP = 4, 0.5
+#: the profile search's first step and last step in ln kxp, and the gain a step must
+#: make to be kept (relative)
+PROFILE_STEP, PROFILE_END, PROFILE_GAIN = 0.02, 0.005, 1e-6
 #: pool rows refined per axis for its largest kxp (:func:`max_kxp`)
 MAX_KXP_SEEDS = 4
 
@@ -165,7 +168,7 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
     bank, designs = gain_bank(machines, memory_budget)
     n_axes = len(bank)
     pool = shared.pool_envelopes(bank)
-    kgrid, pool_own, env, theta, pool_rows = pool.kgrid, pool.own, pool.env, pool.theta, pool.count
+    pool_own, pool_rows = pool.own, pool.count
     # 2. every axis's own optimum (kxp free)
     has_pool = np.isfinite(pool_own[:, 0, 0])
     own_axes = np.flatnonzero(has_pool)
@@ -208,7 +211,7 @@ def _tune(machines, memory_budget: int) -> list[MachineTuning]:
         ),
     )
     plans = _shared_search(
-        bank, designs, shared_designs, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta, edges
+        bank, designs, shared_designs, own_fc, own_k, own_tn, own_kvp, pool, edges
     )
     # 4. the dense polish: own optima and the joint designs (kxp free), then every axis of
     # a design at its design's polished kxp (the own-limited ones at their weakest axis's)
@@ -454,10 +457,10 @@ def _edges(bank, pool, axes) -> dict:
     return out
 
 
-def _shared_search(
-    bank, designs, ids, own_fc, own_k, own_tn, own_kvp, kgrid, env, theta, edges=None
-):
-    """Per design of ``ids``: its plan on the gain grid (:mod:`shared` steps 1-2)."""
+def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, pool, edges):
+    """Per design of ``ids``: its plan on the gain grid (:mod:`shared` steps 1-2, then
+    each axis refined at the design's kxp and the kxp moved along the profile)."""
+    kgrid, env, theta = pool.kgrid, pool.env, pool.theta
     plans = {}
     if not ids:
         return plans
@@ -563,29 +566,117 @@ def _shared_search(
         total = sum(int(rows[rr, :n].sum()) for rr, o in enumerate(owner) if o == i)
         p["rows"] = [pr + total // n for pr in p["rows"]]
     # 3. each axis of a joint design refined alone at the design's kxp (the one whose
-    # cut-off is the machine's gains a little more than the joint search's steps give)
+    # cut-off is the machine's gains a little more than the joint search's steps give),
+    # from its joint speed loop, its own optimum's and the pool's best at that kxp (the
+    # joint search can end in another basin of Tn than the best one there: study case
+    # 00365, z at Tn 16 ms where a basin at 29 ms gives 0.8 % more near the same kxp)
     fx = [
-        (i, q)
+        (i, q, src)
         for i in joint
         if np.isfinite(plans[i].get("k", np.nan))
         for q in range(len(designs[i]))
+        for src in ("joint", "own")
     ]
+    fx = [f for f in fx if f[2] == "joint" or np.isfinite(own_tn[designs[f[0]][f[1]][1]])]
     if fx:
+
+        def seed(i, q, src):
+            a = designs[i][q][1]
+            return (
+                (plans[i]["tn"][q], plans[i]["kvp"][q])
+                if src == "joint"
+                else (own_tn[a], own_kvp[a])
+            )
+
         axm = np.full((len(fx), ns), -1)
-        axm[:, 0] = [designs[i][q][1] for i, q in fx]
-        tn0 = _pad([plans[i]["tn"][q] for i, q in fx], ns)
-        kvp0 = _pad([plans[i]["kvp"][q] for i, q in fx], ns)
-        st, _, _, rows = compass.descend(
+        axm[:, 0] = [designs[i][q][1] for i, q, _ in fx]
+        tn0 = _pad([seed(*f)[0] for f in fx], ns)
+        kvp0 = _pad([seed(*f)[1] for f in fx], ns)
+        st, fc, _, rows = compass.descend(
             bank,
             compass.start(bank, axm, tn0, kvp0),
-            kfix=np.array([plans[i]["k"] for i, _ in fx]),
+            kfix=np.array([plans[i]["k"] for i, _, _ in fx]),
             levels=REFINE_LEVELS,
             step=REFINE_STEP,
         )
-        for r, (i, q) in enumerate(fx):
-            plans[i]["tn"][q], plans[i]["kvp"][q] = st.tn[r, 0], st.kvp[r, 0]
+        best: dict = {}
+        for r, (i, q, _) in enumerate(fx):
             plans[i]["rows"][q] += int(rows[r, 0])
+            if (i, q) not in best or fc[r] > fc[best[(i, q)]]:
+                best[(i, q)] = r
+        value = {}
+        for (i, q), r in best.items():
+            plans[i]["tn"][q], plans[i]["kvp"][q] = st.tn[r, 0], st.kvp[r, 0]
+            value[i] = min(value.get(i, np.inf), float(fc[r]))
+        _profile(bank, designs, plans, value, ns, pool)
     return plans
+
+
+def _profile(bank, designs, plans, value, ns, pool) -> None:
+    """4. The shared kxp moved along the machine's profile ``min_a F_a(kxp)``, each axis's
+    ``F_a`` its own best cut-off at that kxp (every axis refined alone there, from its
+    speed loop at the current kxp): steps of :data:`PROFILE_STEP` in ln kxp both ways, a
+    step kept while it gains and halved when it does not, down to :data:`PROFILE_END`.
+    Given the kxp the axes are independent, so this is the exact coordinate the joint
+    compass moves only through the speed loops; where two axes' cut-offs cross (or one's
+    kxp limit binds) the joint compass stopped up to 0.7 % short of it."""
+    step = {i: PROFILE_STEP for i, v in value.items() if np.isfinite(v)}
+    while step:
+        reqs, seeds = [], []
+        for i in step:
+            for sign in (-1.0, 1.0):
+                k_new = plans[i]["k"] * np.exp(sign * step[i])
+                j = shared.nearest(pool.kgrid, k_new)[0]
+                for q, (_, a) in enumerate(designs[i]):
+                    here = (plans[i]["tn"][q], plans[i]["kvp"][q])
+                    for t, v in (here, pool.theta[a, j, ::-1], pool.theta_alt[a, j, ::-1]):
+                        if np.isfinite(t):
+                            reqs.append((i, sign, q))
+                            seeds.append((t, v, k_new))
+        # the seeds read at the new kxp as they are; the best of each axis is refined
+        axm = np.full((len(reqs), ns), -1)
+        axm[:, 0] = [designs[i][q][1] for i, _, q in reqs]
+        tn0 = _pad([t for t, _, _ in seeds], ns)
+        kvp0 = _pad([v for _, v, _ in seeds], ns)
+        k = np.array([kk for _, _, kk in seeds])
+        first, _ = compass.start(bank, axm, tn0, kvp0).score(k)
+        pick: dict = {}
+        for r, key in enumerate(reqs):
+            plans[key[0]]["rows"][key[2]] += 1
+            if key not in pick or first[r] > first[pick[key]]:
+                pick[key] = r
+        keys = list(pick)
+        sel = np.array([pick[key] for key in keys])
+        st, fc, _, rows = compass.descend(
+            bank,
+            compass.start(bank, axm[sel], tn0[sel], kvp0[sel]),
+            kfix=k[sel],
+            levels=REFINE_LEVELS,
+            step=REFINE_STEP,
+        )
+        k = k[sel]
+        per: dict = {}  # (i, sign, q): its row
+        for r, (i, sign, q) in enumerate(keys):
+            plans[i]["rows"][q] += int(rows[r, 0])
+            per[(i, sign, q)] = r
+        got: dict = {}
+        for i in step:
+            for sign in (-1.0, 1.0):
+                at = [per.get((i, sign, q)) for q in range(len(designs[i]))]
+                v = -np.inf if None in at else min(float(fc[r]) for r in at)
+                got[(i, sign)] = (v, at)
+        for i in list(step):
+            sign = max((-1.0, 1.0), key=lambda sg: got[(i, sg)][0])
+            v, at = got[(i, sign)]
+            if v > value[i] * (1.0 + PROFILE_GAIN):
+                value[i] = v
+                plans[i]["k"] = float(k[at[0]])
+                plans[i]["tn"] = np.array([st.tn[r, 0] for r in at])
+                plans[i]["kvp"] = np.array([st.kvp[r, 0] for r in at])
+            else:
+                step[i] *= 0.5
+                if step[i] < PROFILE_END:
+                    del step[i]
 
 
 def _axis_tuning(bank, a, problem, pool_ok, dense, q, rows) -> AxisTuning:

@@ -47,7 +47,9 @@ class Pool:
     ``env[a, j]``: the best cut-off at ``kgrid[j]``, ``theta[a, j]`` its ``(kvp, tn)``;
     ``count[a]``: the pool's rows; ``top[a]``: the largest kxp any pool row admits, and
     ``top_seeds[a]`` the ``(kvp, tn)`` of the :data:`TOP_SEEDS` rows that admit the
-    largest (the starts of the search for the axis's kxp limit).
+    largest (the starts of the search for the axis's kxp limit); ``theta_alt[a, j]``: the
+    best row at ``kgrid[j]`` whose Tn lies a factor :data:`BASIN` or more from
+    ``theta[a, j]``'s (NaN: none), a start in the other basin of Tn.
     """
 
     kgrid: np.ndarray
@@ -57,6 +59,7 @@ class Pool:
     count: np.ndarray
     top: np.ndarray
     top_seeds: np.ndarray
+    theta_alt: np.ndarray
 
 
 def pool_envelopes(bank: Bank) -> Pool:
@@ -78,6 +81,7 @@ def pool_envelopes(bank: Bank) -> Pool:
     own = np.full((n, OWN_STARTS, 2), np.nan)
     env = np.full((n, kgrid.size), -np.inf)
     theta = np.full((n, kgrid.size, 2), np.nan)
+    theta_alt = np.full((n, kgrid.size, 2), np.nan)
     count = np.bincount(ax, minlength=n)
     top = np.full(n, -np.inf)
     top_seeds = np.full((n, TOP_SEEDS, 2), np.nan)
@@ -102,7 +106,13 @@ def pool_envelopes(bank: Bank) -> Pool:
         j = np.argmax(scores[sel], axis=0)
         env[a] = scores[sel][j, np.arange(kgrid.size)]
         theta[a] = np.c_[kvp[sel][j], tn[sel][j]]
-    return Pool(kgrid, own, env, theta, count, top, top_seeds)
+        # the best row of another basin of Tn at each kxp (a factor BASIN from the best's)
+        far = np.abs(np.log(tn[sel][:, None] / tn[sel][j][None, :])) >= np.log(BASIN)
+        sc2 = np.where(far, scores[sel], -np.inf)
+        j2 = np.argmax(sc2, axis=0)
+        ok = np.isfinite(sc2[j2, np.arange(kgrid.size)])
+        theta_alt[a, ok] = np.c_[kvp[sel][j2], tn[sel][j2]][ok]
+    return Pool(kgrid, own, env, theta, count, top, top_seeds, theta_alt)
 
 
 def nearest(kgrid, k) -> np.ndarray:
