@@ -129,6 +129,11 @@ class FrfError:
     max_magnitude_db, max_phase_deg : float
         Largest absolute errors.
     bands : tuple of BandError
+    unit : str
+        SI unit of the FRF (``"m/N"``, ``"(m/s^2)/N"``, ...).
+    coherence : ndarray or None
+        The measurement's ordinary coherence on the compared points (None: the data carry
+        none).
     """
 
     id: str
@@ -148,6 +153,8 @@ class FrfError:
     max_magnitude_db: float
     max_phase_deg: float
     bands: tuple[BandError, ...]
+    unit: str = ""
+    coherence: np.ndarray | None = None
 
     @property
     def failing_bands(self) -> tuple[BandError, ...]:
@@ -221,6 +228,10 @@ def frf_error(
         max_magnitude_db=float(np.max(np.abs(mag))),
         max_phase_deg=float(np.max(np.abs(ph))),
         bands=tuple(out),
+        unit=str(getattr(frf, "unit", "") or ""),
+        coherence=None
+        if getattr(frf, "coherence", None) is None
+        else np.asarray(frf.coherence, float)[item.index],
     )
 
 
@@ -326,9 +337,7 @@ class CompareResult:
         }
 
 
-def picked_peaks(
-    data: Dataset, ev: Evaluation, objective: rsd.Objective
-) -> tuple[ModeMatch, ...]:
+def picked_peaks(data: Dataset, ev: Evaluation, objective: rsd.Objective) -> tuple[ModeMatch, ...]:
     """Peaks picked from the measured acceleration/speed FRFs, matched with the model."""
     from slides.pipeline import axis_model
 

@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 
 from slides.io.plots.figures import pyplot, save_figure
+from slides.io.plots.style import PALETTE, finish, hz_axis, styled
 
-COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple")
+COLORS = PALETTE[:4]
 REGION_COLORS = {"suppressed": "0.92", "peak": "#cfe2ff", "plant_following": "#fff2cc"}
 
 
@@ -16,70 +17,96 @@ def _db(h):
     return 20 * np.log10(np.abs(h))
 
 
+def build_disturbance(results, *, title: str = ""):
+    """The figure of :func:`plot_disturbance` (not saved)."""
+    with styled() as plt:
+        fig, (am, ap) = plt.subplots(2, 1, figsize=(9, 7), sharex=True, height_ratios=(2, 1))
+        first = results[0][1]
+        sm = first.sampled_summary
+        for name, (lo, hi) in (
+            ("suppressed", sm.suppressed),
+            ("peak", sm.peak_band),
+            ("plant_following", sm.plant_following),
+        ):
+            am.axvspan(lo, hi, color=REGION_COLORS[name], zorder=0, lw=0, label="_span")
+            am.text(
+                np.sqrt(lo * hi),
+                0.97,
+                name.replace("_", "-"),
+                transform=am.get_xaxis_transform(),
+                ha="center",
+                va="top",
+                fontsize=7,
+                color="0.35",
+            )
+        # the magnitude axis spans the closed-loop curves; the open-loop plant (which
+        # grows without bound towards DC) is drawn where it lies within that span
+        closed = np.concatenate([np.r_[_db(d.compliance), _db(d.continuous)] for _, d in results])
+        lo_db, hi_db = closed.min(), closed.max()
+        pad = 0.06 * (hi_db - lo_db)
+        for (label, d), color in zip(results, PALETTE, strict=False):
+            f = d.frequency_hz
+            am.plot(f, _db(d.compliance), color=color, lw=1.6, label=f"{label}: sampled cascade")
+            am.plot(f, _db(d.continuous), color=color, lw=1.0, ls="--", label=f"{label}: eq. 2.11")
+            plant = _db(d.plant)
+            plant = np.where((plant >= lo_db - pad) & (plant <= hi_db + pad), plant, np.nan)
+            am.plot(f, plant, color=color, lw=0.8, ls=":", label=f"{label}: open-loop plant")
+            # the global maximum (the summary's, refined between grid points), its value
+            top = d.sampled_summary.peak
+            am.plot(
+                [top.frequency_hz],
+                [top.db],
+                "o",
+                color=color,
+                ms=6,
+                label=f"{label}: maximum {top.um_per_n:.3g} um/N at {top.frequency_hz:.0f} Hz",
+            )
+            pk = d.sampled_summary.axial_peak
+            if abs(pk.frequency_hz / top.frequency_hz - 1) > 0.01:  # the axial mode's, apart
+                am.plot(
+                    [pk.frequency_hz],
+                    [pk.db],
+                    "^",
+                    color=color,
+                    ms=5,
+                    label=f"{label}: axial-mode peak {pk.um_per_n:.3g} um/N "
+                    f"at {pk.frequency_hz:.0f} Hz",
+                )
+            ap.plot(f, np.degrees(np.unwrap(np.angle(d.compliance))), color=color, lw=1.2)
+            ap.plot(f, np.degrees(np.unwrap(np.angle(d.continuous))), color=color, lw=0.8, ls="--")
+        for db, um in ((-140, "0.1"), (-160, "0.01"), (-180, "0.001"), (-200, "0.0001")):
+            if lo_db - pad <= db <= hi_db + pad:
+                am.axhline(db, color="0.6", lw=0.5)  # Table 4.4
+                am.text(
+                    0.995,
+                    db + 0.5,
+                    f"{um} um/N",
+                    fontsize=6,
+                    color="0.4",
+                    ha="right",
+                    transform=am.get_yaxis_transform(),
+                )
+        am.set_ylabel("compliance [dB re 1 m/N]")
+        ap.set_ylabel("phase [deg]")
+        hz_axis(ap)
+        am.set_title(
+            title
+            or f"load-side disturbance rejection, axis {first.axis} ({first.point}); "
+            f"regions of {results[0][0]} (sampled)",
+        )
+        finish(am, fontsize=7)
+        finish(ap, legend=False)
+        return fig
+
+
 def plot_disturbance(results, path: Path, *, title: str = "") -> Path:
     """Compliance magnitude (dB re 1 m/N) and phase of ``[(label, DisturbanceResult), ...]``.
 
     Sampled cascade solid, thesis eq. 2.11 dashed, open-loop plant dotted (fig. 2.19);
-    the regions of the first result shaded, peaks marked.
+    the regions of the first result shaded, the true maximum of each curve marked with
+    its value (and the axial mode's peak where it lies elsewhere).
     """
-    plt = pyplot()
-    fig, (am, ap) = plt.subplots(2, 1, figsize=(8.5, 7), sharex=True, height_ratios=(2, 1))
-    first = results[0][1]
-    sm = first.sampled_summary
-    for name, (lo, hi) in (
-        ("suppressed", sm.suppressed),
-        ("peak", sm.peak_band),
-        ("plant_following", sm.plant_following),
-    ):
-        am.axvspan(lo, hi, color=REGION_COLORS[name], zorder=0, lw=0)
-        am.text(
-            np.sqrt(lo * hi),
-            0.97,
-            name.replace("_", "-"),
-            transform=am.get_xaxis_transform(),
-            ha="center",
-            va="top",
-            fontsize=7,
-            color="0.35",
-        )
-    lows = []
-    for (label, d), color in zip(results, COLORS, strict=False):
-        f = d.frequency_hz
-        am.semilogx(f, _db(d.compliance), color=color, lw=1.6, label=f"{label}: sampled cascade")
-        am.semilogx(f, _db(d.continuous), color=color, lw=1.0, ls="--", label=f"{label}: eq. 2.11")
-        am.semilogx(f, _db(d.plant), color=color, lw=0.8, ls=":", label=f"{label}: open-loop plant")
-        pk = d.sampled_summary.axial_peak
-        am.plot(pk.frequency_hz, pk.db, "o", color=color, ms=5)
-        am.annotate(
-            f"{pk.um_per_n:.3f} um/N @ {pk.frequency_hz:.0f} Hz",
-            (pk.frequency_hz, pk.db),
-            xytext=(6, 4),
-            textcoords="offset points",
-            fontsize=7,
-            color=color,
-        )
-        ap.semilogx(f, np.degrees(np.angle(d.compliance)), color=color, lw=1.2)
-        ap.semilogx(f, np.degrees(np.angle(d.continuous)), color=color, lw=0.8, ls="--")
-        lows.append(np.min(_db(d.compliance)))
-    for db, um in ((-140, "0.1"), (-160, "0.01"), (-180, "0.001"), (-200, "0.0001")):
-        am.axhline(db, color="0.6", lw=0.5)  # Table 4.4
-        am.text(first.frequency_hz[-1], db + 0.5, f"{um} um/N", fontsize=6, color="0.4", ha="right")
-    top = max(max(_db(d.compliance).max(), _db(d.continuous).max()) for _, d in results)
-    am.set_ylim(max(min(lows), top - 80), top + 8)
-    am.set_ylabel("compliance [dB re 1 m/N]")
-    ap.set_ylabel("phase [deg]")
-    ap.set_xlabel("frequency [Hz]")
-    ap.set_ylim(-185, 185)
-    am.set_title(
-        title
-        or f"load-side disturbance rejection, axis {first.axis} ({first.point}); "
-        f"regions of {results[0][0]} (sampled)",
-        fontsize=10,
-    )
-    am.legend(fontsize=7, loc="lower left", ncol=1)
-    for ax in (am, ap):
-        ax.grid(True, which="both", alpha=0.3)
-    return save_figure(fig, path)
+    return save_figure(build_disturbance(results, title=title), path)
 
 
 def plot_spindle(smap, path: Path, *, disturbance=None, title: str = "") -> Path:
@@ -146,7 +173,7 @@ def plot_spindle(smap, path: Path, *, disturbance=None, title: str = "") -> Path
     return save_figure(fig, path)
 
 
-def plot_tracking(results, path: Path, *, exaggeration: float | None = None) -> Path:
+def build_tracking(results, *, exaggeration: float | None = None):
     """Eccentric turning: polar plot of the contour with the radial error exaggerated
     (fig. 4.15), roundness error vs angle (fig. 4.16), tracking error vs time (fig. 4.14).
 
@@ -191,23 +218,38 @@ def plot_tracking(results, path: Path, *, exaggeration: float | None = None) -> 
     sc = first.setpoint.circle
     pol.plot([sc.angle], [k * sc.eccentricity * 1e6], "ko", ms=4)
     pol.set_title(
-        f"contour, radial error x{k:.0f} (fig. 4.15)\ndashed: setpoint; dots: circle midpoints",
+        f"contour, radial error x{k:.0f} (fig. 4.15)\nrings: deviation from R = "
+        f"{r0 * 1e3:g} mm\ndashed: setpoint; dots: circle midpoints",
         fontsize=9,
     )
-    pol.set_rlim(0, (r0 + 1.6 * k * e0) * 1e6)
-    pol.set_yticklabels([])
+    rmax = r0 + 1.6 * k * e0
+    pol.set_rlim(0, rmax * 1e6)
+    # rings labelled with the radial deviation from R they stand for, in um (the plotted
+    # radius is R + k (r - R))
+    from matplotlib.ticker import MaxNLocator
+
+    dev_lo, dev_hi = -r0 / k, (rmax - r0) / k
+    steps = MaxNLocator(nbins=8, steps=[1, 2, 2.5, 5, 10]).tick_values(dev_lo * 1e6, dev_hi * 1e6)
+    steps = steps[(steps > dev_lo * 1e6) & (steps < dev_hi * 1e6)]
+    pol.set_rticks((r0 + k * steps * 1e-6) * 1e6)
+    pol.set_yticklabels([f"{v:+g} um" if v else "R" for v in steps], fontsize=7)
+    pol.set_rlabel_position(112.5)
     dev.set_xlabel("workpiece angle [deg]")
     dev.set_ylabel("deviation from least-squares circle [um]")
-    dev.set_xlim(0, 360)
     dev.set_title("roundness error (fig. 4.16)", fontsize=9)
     dev.grid(alpha=0.3)
-    dev.legend(fontsize=7)
     err.set_xlabel("time [ms] (one revolution)")
     err.set_ylabel("setpoint - actual [um]")
     err.set_title(f"tracking error at {first.spindle_speed:g} rad/s (fig. 4.14)", fontsize=9)
     err.grid(alpha=0.3)
-    err.legend(fontsize=7)
-    return save_figure(fig, path)
+    for ax in (dev, err):
+        finish(ax, fontsize=7)
+    return fig
+
+
+def plot_tracking(results, path: Path, *, exaggeration: float | None = None) -> Path:
+    """Write :func:`build_tracking` of ``results`` to ``path``."""
+    return save_figure(build_tracking(results, exaggeration=exaggeration), path)
 
 
 def plot_lobes(result, path: Path, *, title: str = "", max_drawn: int = 40) -> Path:
