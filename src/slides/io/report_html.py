@@ -17,6 +17,7 @@ from __future__ import annotations
 import base64
 import csv
 import html
+import json
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,7 +61,12 @@ table{border-collapse:collapse;font-size:13px;margin:.5em 0 1.5em}
 th,td{border:1px solid #ccc;padding:2px 6px;text-align:right}
 td.t,th.t{text-align:left;white-space:nowrap}
 .scroll{max-height:480px;overflow:auto;display:inline-block;border:1px solid #ccc}
-table.sortable th{cursor:pointer;background:#eef}
+table.sortable th{cursor:pointer;background:#e8ecf8}
+table.sortable thead th{position:sticky;top:0;z-index:1}
+table.sortable th:focus{outline:2px solid #0072B2;outline-offset:-2px}
+th[aria-sort=ascending]::after{content:" \\25B2"}
+th[aria-sort=descending]::after{content:" \\25BC"}
+tr.infeasible td,tr.unstable td,tr.failed td{background:#fbeaea;color:#6b1a1a}
 .bar{display:inline-block;height:9px;background:#4a8;margin-right:4px;vertical-align:middle}
 .bad{background:#d44}
 pre{background:#f6f6f6;padding:1em;overflow:auto;font-size:12px}
@@ -72,13 +78,32 @@ ERROR_HOOK = """window.onerror=function(msg,src,line){var e=document.getElementB
 if(e){e.hidden=false;e.textContent+=msg+' (line '+line+')\\n';}
 document.documentElement.setAttribute('data-js-error','1');};"""
 
-SORT_JS = """document.querySelectorAll('table.sortable').forEach(function(t){
-t.querySelectorAll('th').forEach(function(th,i){th.addEventListener('click',function(){
-var b=t.tBodies[0],rows=Array.from(b.rows),asc=th.getAttribute('data-asc')!=='1';
-th.setAttribute('data-asc',asc?'1':'0');
-rows.sort(function(a,c){var x=a.cells[i].textContent,y=c.cells[i].textContent,
+ROWS_JS = """function slidesRows(){var d=document.getElementById('ranking-rows'),
+t=document.getElementById('ranking');if(!d||!t)return;var data=JSON.parse(d.textContent),
+b=t.tBodies[0],f=document.createDocumentFragment();data.rows.forEach(function(r){
+var tr=document.createElement('tr');tr.className=r[0];tr.setAttribute('data-group',r[1]);
+r[2].forEach(function(v,i){var td=document.createElement('td');if(data.text[i])td.className='t';
+td.textContent=v;tr.appendChild(td);});f.appendChild(tr);});b.appendChild(f);}
+"""
+
+SORT_JS = """slidesRows();document.querySelectorAll('table.sortable').forEach(function(t){
+var heads=t.querySelectorAll('th');
+heads.forEach(function(th,i){function sort(){
+var b=t.tBodies[0],rows=Array.from(b.rows),asc=th.getAttribute('aria-sort')!=='ascending';
+heads.forEach(function(h){h.setAttribute('aria-sort','none');});
+th.setAttribute('aria-sort',asc?'ascending':'descending');
+rows.sort(function(a,c){var ga=+(a.getAttribute('data-group')||0),gc=+(c.getAttribute('data-group')||0);
+if(ga!==gc)return ga-gc;var x=a.cells[i].textContent,y=c.cells[i].textContent,
 nx=parseFloat(x),ny=parseFloat(y),r=(isNaN(nx)||isNaN(ny))?x.localeCompare(y):nx-ny;
-return asc?r:-r;});rows.forEach(function(r){b.appendChild(r);});});});});
+return asc?r:-r;});var f=document.createDocumentFragment();
+rows.forEach(function(r){f.appendChild(r);});b.appendChild(f);}
+th.addEventListener('click',sort);
+th.addEventListener('keydown',function(e){if(e.key==='Enter'||e.key===' '){e.preventDefault();sort();}});});});
+var q=document.getElementById('filter'),t=document.getElementById('ranking');
+if(q&&t){var n=document.getElementById('shown-rows');q.addEventListener('input',function(){
+var v=q.value.toLowerCase(),k=0;Array.from(t.tBodies[0].rows).forEach(function(r){
+var on=!v||r.textContent.toLowerCase().indexOf(v)>=0;r.hidden=!on;if(on)k++;});
+n.textContent=v?k+' of '+t.tBodies[0].rows.length+' rows':'';});}
 document.body.setAttribute('data-ready','1');"""
 
 
@@ -110,7 +135,11 @@ def _esc(x) -> str:
 
 
 def _png(data: bytes, alt: str) -> str:
-    return f'<img alt="{_esc(alt)}" src="data:image/png;base64,{base64.b64encode(data).decode()}">'
+    """An embedded PNG, decoded off the page's critical path (async, lazy)."""
+    return (
+        f'<img alt="{_esc(alt)}" decoding="async" loading="lazy" '
+        f'src="data:image/png;base64,{base64.b64encode(data).decode()}">'
+    )
 
 
 def _value(text: str):
@@ -264,7 +293,7 @@ def study_source(folder: Path, *, study: Path | None = None) -> Source:
             machines = _study_machines(st, base, records, 1, source=src)
         title = st.description or f"Study {st.name}"
         text = read_text(path)
-        name = str(path)
+        name = shown_path(path)
         inputs.append(path)
     else:
         machines = _design_files(folder) if folder.name == "designs" else {}
@@ -305,18 +334,28 @@ def design_source(path: Path) -> Source:
     m = load_machine(path)
     key = design_key(m)
     rec = flatten(m, evaluate(m)) | {"key": key, "rank": 1}
-    text = "\n\n".join(f"# {p}\n{read_text(p)}" for p in design_inputs(path))
+    text = "\n\n".join(f"# {shown_path(p)}\n{read_text(p)}" for p in design_inputs(path))
     return Source(
         f"Design {m.name}",
         "design",
         [rec],
-        str(path),
+        shown_path(path),
         text,
         {key: m},
         DEFAULT_OBJECTIVE,
         "min",
         tuple(design_inputs(path)),
     )
+
+
+def shown_path(path) -> str:
+    """A path as the report shows it: relative to the working directory where it lies
+    below it, else its file name (never a local absolute path)."""
+    p = Path(path)
+    try:
+        return str(p.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return p.name
 
 
 def _max_util(rec: dict):
@@ -327,23 +366,59 @@ def _max_util(rec: dict):
     return f"{v:.2f} ({k.removesuffix('_utilisation').replace('_', ' ', 1)})"
 
 
+def shown_value(key: str, v) -> str:
+    """A ranking value at the precision a user reads: cut-offs to 0.1 Hz, gains to 3
+    significant figures, the rest as the ranking writes it."""
+    if isinstance(v, float):
+        if key.endswith("cutoff_hz"):
+            return f"{v:.1f}"
+        if key.endswith(("kxp_per_s", "_kvp")):
+            return f"{v:.3g}"
+        if key.endswith("_hz") or key.endswith("_mm"):
+            return f"{v:g}"
+    return cell(v)
+
+
+#: text columns (left-aligned, sorted as text)
+TEXT_COLUMNS = ("name", "status", "limited_by", "reason")
+
+
 def ranking_table(records: list[dict]) -> str:
+    """The ranking as a sortable table: a feasible row first, every other row styled as
+    what it is (``infeasible``, ``unstable``, ``failed``) with its reason, and kept after
+    the feasible ones whichever column sorts (``data-group``)."""
+    from slides.sweep.ranking import status_group
+
+    cols = (*COLUMNS, ("reason", "reason"))
     head = "".join(
-        f'<th class="{"t" if k in ("name", "status", "limited_by") else ""}">{_esc(t)}</th>'
-        for k, t in COLUMNS
+        f'<th tabindex="0" class="{"t" if k in TEXT_COLUMNS else ""}" aria-sort="none">'
+        f"{_esc(t)}</th>"
+        for k, t in cols
     )
+    groups = {"feasible": 0, "infeasible": 1, "unstable": 2, "failed": 3}
     rows = []
     for r in records:
-        cells = []
-        for k, _ in COLUMNS:
-            v = _max_util(r) if k == "max_utilisation" else r.get(k)
-            cls = ' class="t"' if k in ("name", "status", "limited_by") else ""
-            cells.append(f"<td{cls}>{_esc(cell(v))}</td>")
-        rows.append("<tr>" + "".join(cells) + "</tr>")
+        g = status_group(r)
+        cells = [
+            shown_value(k, _max_util(r) if k == "max_utilisation" else r.get(k)) for k, _ in cols
+        ]
+        rows.append([g, groups.get(g, 3), cells])
+    # the rows travel as JSON and are built once, after DOMContentLoaded (ROWS_JS): a
+    # thousand-row table laid out while the page parses held DOMContentLoaded back 0.7-1.2 s
+    data = json.dumps({"text": [k in TEXT_COLUMNS for k, _ in cols], "rows": rows})
     return (
+        '<p><label for="filter">Filter rows: </label><input id="filter" type="search" '
+        'placeholder="e.g. DSC, z:peak, infeasible" size="32"> '
+        '<span id="shown-rows"></span></p>'
         f'<div class="scroll"><table class="sortable" id="ranking"><thead><tr>{head}</tr>'
-        "</thead><tbody>" + "\n".join(rows) + "</tbody></table></div>"
+        "</thead><tbody></tbody></table></div>"
+        f'<script type="application/json" id="ranking-rows">{_script_text(data)}</script>'
     )
+
+
+def _script_text(text: str) -> str:
+    """``text`` safe inside a ``<script>`` element (no ``</`` to end it early)."""
+    return text.replace("</", "<\\/")
 
 
 def _ranking(records: list[dict], objective: str, sense: str):
@@ -504,7 +579,8 @@ def _render(src: Source, *, top: int, fields: str | None) -> tuple[str, list[dic
         f"<style>{STYLE}</style></head><body>"
         "<div id='js-errors' hidden></div>\n"
         + "\n".join(body)
-        + f"\n<script>{SORT_JS}</script></body></html>\n"
+        + f"\n<script>{ROWS_JS}document.addEventListener('DOMContentLoaded',function(){{"
+        f"setTimeout(function(){{{SORT_JS}}},0);}});</script></body></html>\n"
     )
     return page, best
 
