@@ -62,28 +62,33 @@ CASES = [
 ]
 
 
-@pytest.fixture(scope="module")
-def tuned(configs):
-    """{(design, axis, kind): (nominal cut-off, cut-off with more delay)}, one batch."""
+def _with_more_delay(named):
+    """``{(name, axis, kind): (nominal cut-off, cut-off with more delay)}`` of the named
+    machines ``[(name, machine)]``, each delay changed alone, all in one batch."""
     keys, machines = [], []
-    for design in DESIGNS:
-        m = load_machine(configs / design)
-        keys.append((design, None, None))
+    for name, m in named:
+        keys.append((name, None, None))
         machines.append(m)
         for axis in ("z", "x"):
             for kind in ("encoder", "current_loop"):
-                keys.append((design, axis, kind))
+                keys.append((name, axis, kind))
                 machines.append(_more_delay(m, axis, kind))
     res = dict(zip(keys, evaluate_many(machines), strict=True))
-    return {
-        k: (res[(k[0], None, None)].cutoff_hz, r.cutoff_hz) for k, r in res.items() if k[1]
-    }
+    return {k: (res[(k[0], None, None)].cutoff_hz, r.cutoff_hz) for k, r in res.items() if k[1]}
+
+
+@pytest.fixture(scope="module")
+def tuned(configs):
+    """:func:`_with_more_delay` of the shipped designs."""
+    return _with_more_delay([(d, load_machine(configs / d)) for d in DESIGNS])
 
 
 @pytest.mark.parametrize("design, axis, kind", CASES)
 def test_more_delay_never_raises_the_cutoff(tuned, design, axis, kind):
     f0, f1 = tuned[(design, axis, kind)]
-    assert f1 <= f0 * (1 + TOLERANCE), f"{design}: {axis} {kind} +5 % delay: {f0:.3f} -> {f1:.3f} Hz"
+    assert f1 <= f0 * (1 + TOLERANCE), (
+        f"{design}: {axis} {kind} +5 % delay: {f0:.3f} -> {f1:.3f} Hz"
+    )
 
 
 @pytest.mark.slow
@@ -92,22 +97,10 @@ def test_more_delay_never_raises_the_cutoff_on_held_out_designs():
     in the study's box), 4 changes each, one batch."""
     base = load_machine(Path(__file__).resolve().parents[3] / "configs" / "hembrug100.yaml")
     designs = [d for d in heldout.study_designs(base, 30, 11) if "torsion" not in d[0]][:16]
-    keys, machines = [], []
-    for label, m in designs:
-        keys.append((label, None, None))
-        machines.append(m)
-        for axis in ("z", "x"):
-            for kind in ("encoder", "current_loop"):
-                keys.append((label, axis, kind))
-                machines.append(_more_delay(m, axis, kind))
-    res = dict(zip(keys, evaluate_many(machines), strict=True))
     bad = [
-        f"{k[0]} {k[1]}.{k[2]}: {res[(k[0], None, None)].cutoff_hz:.3f} -> {r.cutoff_hz:.3f} Hz"
-        for k, r in res.items()
-        if k[1]
-        and r.cutoff_hz is not None
-        and res[(k[0], None, None)].cutoff_hz is not None
-        and r.cutoff_hz > res[(k[0], None, None)].cutoff_hz * (1 + TOLERANCE)
+        f"{k[0]} {k[1]}.{k[2]}: {f0:.3f} -> {f1:.3f} Hz"
+        for k, (f0, f1) in _with_more_delay(designs).items()
+        if f0 is not None and f1 is not None and f1 > f0 * (1 + TOLERANCE)
     ]
     assert len(designs) == 16 and not bad, bad
 
@@ -126,7 +119,10 @@ def test_gains_tuned_with_more_delay_do_not_beat_the_nominal_tuning(configs):
         a.closed_loop.stable
         and a.closed_loop.speed_margins.phase_margin_deg >= t.speed_phase_margin_deg - 1e-6
         and a.closed_loop.position_margins.phase_margin_deg >= t.position_phase_margin_deg - 1e-6
-        and min(a.closed_loop.speed_margins.gain_margin_db, a.closed_loop.position_margins.gain_margin_db)
+        and min(
+            a.closed_loop.speed_margins.gain_margin_db,
+            a.closed_loop.position_margins.gain_margin_db,
+        )
         >= t.gain_margin_db - 1e-6
         and a.closed_loop.peak_db <= t.max_peak_db + 1e-6
         for a in r.axes.values()
