@@ -1,5 +1,6 @@
 """The cutting figures (issue 25): the disturbance plot marks the true maximum with its
-value; the polar plot's rings are labelled in um; every figure passes the picture checks."""
+value; the polar plot's rings are labelled in um; the figures the lobes, spindle and
+disturbance commands build pass the picture checks."""
 
 from __future__ import annotations
 
@@ -7,9 +8,11 @@ import re
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from slides.analyses.disturbance import machine_disturbance
 from slides.analyses.tracking import track_axis
+from slides.cli import app
 from slides.io.plots.cutting import build_disturbance, build_tracking
 from slides.io.plots.style import problems
 
@@ -51,3 +54,34 @@ def test_tracking_rings_are_labelled_in_um(baseline_result):
         text = lab.get_text()
         if text.endswith(" um"):
             assert r * 1e-6 == pytest.approx(5e-3 + k * float(text[:-3]) * 1e-6, rel=1e-9)
+
+
+@pytest.fixture
+def captured(monkeypatch):
+    """The figures a command builds, taken at the save (nothing is written)."""
+    from slides.io.plots import cutting
+
+    figs = []
+
+    def keep(fig, path, **_):
+        figs.append(fig)
+        return path
+
+    monkeypatch.setattr(cutting, "save_figure", keep)
+    return figs
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["lobes", "hembrug100.yaml"],
+        ["spindle", "hembrug100.yaml"],
+        ["disturbance", "hembrug100.yaml", "--axis", "x"],
+    ],
+)
+def test_the_cutting_commands_figures_pass_the_picture_checks(command, captured, configs, tmp_path):
+    args = [command[0], str(configs / command[1]), *command[2:], "--plot", str(tmp_path / "f.png")]
+    r = CliRunner().invoke(app, args)
+    assert r.exit_code == 0, r.output
+    assert len(captured) == 1
+    assert problems(captured[0]) == []

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from slides.io.plots.figures import pyplot, save_figure
-from slides.io.plots.style import PALETTE, finish, hz_axis, styled
+from slides.io.plots.style import PALETTE, finish, hz_axis, place_legend, styled
 
 COLORS = PALETTE[:4]
 REGION_COLORS = {"suppressed": "0.92", "peak": "#cfe2ff", "plant_following": "#fff2cc"}
@@ -109,32 +109,34 @@ def plot_disturbance(results, path: Path, *, title: str = "") -> Path:
     return save_figure(build_disturbance(results, title=title), path)
 
 
-def plot_spindle(smap, path: Path, *, disturbance=None, title: str = "") -> Path:
-    """Slide error vs spindle speed with the threshold and the recommended windows; below,
-    the compliance with the avoided band and the harmonics of the best and worst speeds."""
-    plt = pyplot()
+def build_spindle(smap, *, disturbance=None, title: str = ""):
+    """The figure of :func:`plot_spindle` (not saved)."""
+    with styled() as plt:
+        return _spindle(plt, smap, disturbance, title)
+
+
+def _spindle(plt, smap, disturbance, title):
     rows = 2 if disturbance is not None else 1
     fig, axes = plt.subplots(rows, 1, figsize=(8.5, 3.6 * rows + 0.6), squeeze=False)
     ax = axes[0, 0]
     rpm = smap.rpm
-    ax.plot(rpm, smap.error * 1e6, color="tab:blue", lw=1.3, label="magnitude sum")
-    ax.plot(rpm, smap.rms * 1e6, color="tab:blue", lw=0.8, ls=":", label="RMS")
-    ax.axhline(smap.threshold * 1e6, color="tab:red", lw=0.8, ls="--", label="threshold")
+    ax.plot(rpm, smap.error * 1e6, color=PALETTE[0], lw=1.3, label="magnitude sum")
+    ax.plot(rpm, smap.rms * 1e6, color=PALETTE[0], lw=0.8, ls=":", label="RMS")
+    ax.axhline(smap.threshold * 1e6, color=PALETTE[1], lw=0.8, ls="--", label="threshold")
     to_rpm = 60 / (2 * np.pi)
     for i, (lo, hi) in enumerate(smap.windows):
         ax.axvspan(
             lo * to_rpm,
             hi * to_rpm,
-            color="tab:green",
+            color=PALETTE[2],
             alpha=0.2,
             lw=0,
-            label="recommended" if i == 0 else None,
+            label="recommended" if i == 0 else "_span",
         )
     ax.set_xlabel("spindle speed [rpm]")
     ax.set_ylabel("slide error [um]")
     ax.set_yscale("log")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
+    finish(ax, fontsize=7)
     ax.set_title(
         title
         or f"N = {smap.interruptions}, F0 = {smap.force:g} N, d = {smap.contact:g}: slide error"
@@ -142,18 +144,18 @@ def plot_spindle(smap, path: Path, *, disturbance=None, title: str = "") -> Path
     if disturbance is not None:
         bx = axes[1, 0]
         d = disturbance
-        bx.semilogx(d.frequency_hz, _db(d.compliance), color="k", lw=1.2)
+        bx.plot(d.frequency_hz, _db(d.compliance), color="k", lw=1.2, label="compliance")
         for i, band in enumerate(smap.avoid_bands):
             bx.axvspan(
                 *band,
                 color=REGION_COLORS["peak"],
                 lw=0,
-                label="avoided (high compliance)" if i == 0 else None,
+                label="avoided (high compliance)" if i == 0 else "_span",
             )
         n = np.arange(1, len(smap.coefficients) + 1)
         for speed, color, lab in (
-            (smap.best_speed, "tab:green", "best"),
-            (smap.worst_speed, "tab:red", "worst"),
+            (smap.best_speed, PALETTE[2], "best"),
+            (smap.worst_speed, PALETTE[1], "worst"),
         ):
             fh = n * smap.interruptions * speed / (2 * np.pi)
             keep = (fh <= d.frequency_hz[-1]) & (np.abs(smap.coefficients) > 0)
@@ -166,11 +168,16 @@ def plot_spindle(smap, path: Path, *, disturbance=None, title: str = "") -> Path
                 ms=4,
                 label=f"{lab}: {speed * to_rpm:.0f} rpm harmonics",
             )
-        bx.set_xlabel("frequency [Hz]")
+        hz_axis(bx)
         bx.set_ylabel("compliance [dB re 1 m/N]")
-        bx.grid(True, which="both", alpha=0.3)
-        bx.legend(fontsize=7)
-    return save_figure(fig, path)
+        finish(bx, fontsize=7)
+    return fig
+
+
+def plot_spindle(smap, path: Path, *, disturbance=None, title: str = "") -> Path:
+    """Slide error vs spindle speed with the threshold and the recommended windows; below,
+    the compliance with the avoided band and the harmonics of the best and worst speeds."""
+    return save_figure(build_spindle(smap, disturbance=disturbance, title=title), path)
 
 
 def build_tracking(results, *, exaggeration: float | None = None):
@@ -252,34 +259,40 @@ def plot_tracking(results, path: Path, *, exaggeration: float | None = None) -> 
     return save_figure(build_tracking(results, exaggeration=exaggeration), path)
 
 
-def plot_lobes(result, path: Path, *, title: str = "", max_drawn: int = 40) -> Path:
-    """Stability lobes (depth of cut vs spindle speed, stable region shaded) and, below,
-    the real and imaginary parts of the oriented FRF with the chatter band."""
-    plt = pyplot()
+def build_lobes(result, *, title: str = "", max_drawn: int = 40):
+    """The figure of :func:`plot_lobes` (not saved)."""
+    with styled() as plt:
+        return _lobes(plt, result, title, max_drawn)
+
+
+def _lobes(plt, result, title, max_drawn):
     lb = result.lobes
     rpm = 30.0 / np.pi
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(8.5, 7.6), height_ratios=(3, 2))
     lo, hi = lb.grid[0], lb.grid[-1]
     fin = np.isfinite(lb.depth)
-    # the lobes that reach the speed range, the lowest numbers first
+    env = np.where(np.isfinite(lb.envelope), lb.envelope, np.nan) * 1e3
+    ceiling = 1.25 * (np.nanmax(env) if np.isfinite(env).any() else lb.min_depth * 1e3)
+    # the lobes that reach the speed range, the lowest numbers first, each drawn up to the
+    # plot's ceiling (a lobe rises without bound at its ends)
     drawn = 0
     for row in lb.speed:
         keep = fin & (row >= lo) & (row <= hi)
         if keep.any() and drawn < max_drawn:
-            ax.plot(row[keep] * rpm, lb.depth[keep] * 1e3, color="0.6", lw=0.5)
+            depth = lb.depth[keep] * 1e3
+            ax.plot(row[keep] * rpm, np.where(depth <= ceiling, depth, np.nan), color="0.6", lw=0.5)
             drawn += 1
-    env = np.where(np.isfinite(lb.envelope), lb.envelope, np.nan) * 1e3
-    ax.fill_between(lb.grid * rpm, 0, env, color="tab:green", alpha=0.18, lw=0, label="stable")
-    ax.plot(lb.grid * rpm, env, color="tab:green", lw=1.4, label="stability limit")
+    ax.fill_between(lb.grid * rpm, 0, env, color=PALETTE[2], alpha=0.18, lw=0, label="stable")
+    ax.plot(lb.grid * rpm, env, color=PALETTE[2], lw=1.4, label="stability limit")
     ax.axhline(
         lb.min_depth * 1e3,
-        color="tab:red",
+        color=PALETTE[1],
         ls="--",
         lw=0.9,
         label=f"stable at every speed: {lb.min_depth * 1e3:.3g} mm ({lb.min_depth_hz:.0f} Hz)",
     )
     for s, d in lb.pockets(3):
-        ax.plot(s * rpm, d * 1e3, "v", color="tab:blue", ms=6)
+        ax.plot(s * rpm, d * 1e3, "v", color=PALETTE[0], ms=6)
         ax.annotate(
             f"{s * rpm:.0f} rpm",
             (s * rpm, d * 1e3),
@@ -288,24 +301,28 @@ def plot_lobes(result, path: Path, *, title: str = "", max_drawn: int = 40) -> P
             fontsize=7,
         )
     ax.set_xlim(lo * rpm, hi * rpm)
-    top = np.nanmax(env) if np.isfinite(env).any() else lb.min_depth * 1e3
-    ax.set_ylim(0, 1.25 * top)
+    ax.set_ylim(0, ceiling)
     ax.set_xlabel("spindle speed [rpm]")
     ax.set_ylabel("limiting depth of cut [mm]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    place_legend(ax, fontsize=7)
     ax.set_title(
         title
         or f"{result.source} {result.axis} ({result.point}): K = {lb.stiffness * 1e-6:.0f} N/mm^2,"
         f" mu = {result.orientation:g}"
     )
     f = lb.omega / (2 * np.pi)
-    bx.semilogx(f, lb.compliance.real * 1e6, color="tab:blue", lw=1.1, label="Re G")
-    bx.semilogx(f, lb.compliance.imag * 1e6, color="tab:orange", lw=1.0, label="Im G")
-    bx.axvline(lb.min_depth_hz, color="tab:red", ls="--", lw=0.8, label="most critical chatter")
+    bx.plot(f, lb.compliance.real * 1e6, color=PALETTE[0], lw=1.1, label="Re G")
+    bx.plot(f, lb.compliance.imag * 1e6, color=PALETTE[4], lw=1.0, label="Im G")
+    bx.axvline(lb.min_depth_hz, color=PALETTE[1], ls="--", lw=0.8, label="most critical chatter")
     bx.axhline(0.0, color="k", lw=0.5)
+    hz_axis(bx)
     bx.set_xlabel("chatter frequency [Hz]")
     bx.set_ylabel("oriented compliance [um/N]")
-    bx.grid(True, which="both", alpha=0.3)
-    bx.legend(fontsize=7)
-    return save_figure(fig, path)
+    finish(bx, fontsize=7)
+    return fig
+
+
+def plot_lobes(result, path: Path, *, title: str = "", max_drawn: int = 40) -> Path:
+    """Stability lobes (depth of cut vs spindle speed, stable region shaded) and, below,
+    the real and imaginary parts of the oriented FRF with the chatter band."""
+    return save_figure(build_lobes(result, title=title, max_drawn=max_drawn), path)
