@@ -37,6 +37,7 @@ from pathlib import Path
 from slides.errors import SlidesError, StoreError, ValidationError
 from slides.sweep.cases import Case
 from slides.sweep.evaluate import evaluate_batch
+from slides.sweep.progress import WarmEta
 from slides.sweep.store import CaseStore
 
 
@@ -461,14 +462,15 @@ def run_cases(
     t0 = time.perf_counter()
     plan = _Plan(store)
     n_engines = (dask_workers or 2) if scheduler else (dask_workers or workers)
-    bar = None
+    bar = eta = None
 
     def batches() -> Iterator[list]:
-        nonlocal batch, bar
+        nonlocal batch, bar, eta
         for chunk, last in _windows(cases):
             todo = plan.classify(chunk)
             if bar is not None:
                 bar.total = plan.todo + max(0, (total or 0) - plan.classified)
+                eta.total = bar.total
                 bar.refresh()
             if not todo:
                 continue
@@ -494,7 +496,11 @@ def run_cases(
                     desc=label or "sweep",
                     dynamic_ncols=True,
                     mininterval=0.5,
+                    # the ETA is WarmEta's (the rate after the first batch), not tqdm's
+                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
+                    "[{elapsed}, {rate_fmt}{postfix}]",
                 )
+                eta = WarmEta(bar.total)
             for a in range(0, len(payloads), batch):
                 yield payloads[a : a + batch]
 
@@ -537,6 +543,8 @@ def run_cases(
                 store.put_many(recs)  # one transaction: the whole batch, or none of it
                 evaluated += len(recs)
                 if bar is not None:
+                    eta.update(bar.n + len(recs))
+                    bar.set_postfix_str(eta.text(), refresh=False)
                     bar.update(len(recs))
         if engine is not None:
             engine.shutdown()
