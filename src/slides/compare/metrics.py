@@ -228,10 +228,8 @@ def frf_error(
         max_magnitude_db=float(np.max(np.abs(mag))),
         max_phase_deg=float(np.max(np.abs(ph))),
         bands=tuple(out),
-        unit=str(getattr(frf, "unit", "") or ""),
-        coherence=None
-        if getattr(frf, "coherence", None) is None
-        else np.asarray(frf.coherence, float)[item.index],
+        unit=frf.unit,
+        coherence=None if frf.coherence is None else np.asarray(frf.coherence, float)[item.index],
     )
 
 

@@ -387,7 +387,7 @@ def ranking_table(records: list[dict]) -> str:
     """The ranking as a sortable table: a feasible row first, every other row styled as
     what it is (``infeasible``, ``unstable``, ``failed``) with its reason, and kept after
     the feasible ones whichever column sorts (``data-group``)."""
-    from slides.sweep.ranking import status_group
+    from slides.sweep.ranking import STATUSES, status_group
 
     cols = (*COLUMNS, ("reason", "reason"))
     head = "".join(
@@ -395,14 +395,14 @@ def ranking_table(records: list[dict]) -> str:
         f"{_esc(t)}</th>"
         for k, t in cols
     )
-    groups = {"feasible": 0, "infeasible": 1, "unstable": 2, "failed": 3}
+    groups = {st: i for i, st in enumerate(STATUSES)}
     rows = []
     for r in records:
         g = status_group(r)
         cells = [
             shown_value(k, _max_util(r) if k == "max_utilisation" else r.get(k)) for k, _ in cols
         ]
-        rows.append([g, groups.get(g, 3), cells])
+        rows.append([g, groups[g], cells])
     # the rows travel as JSON and are built once, after DOMContentLoaded (ROWS_JS): a
     # thousand-row table laid out while the page parses held DOMContentLoaded back 0.7-1.2 s
     data = json.dumps({"text": [k in TEXT_COLUMNS for k, _ in cols], "rows": rows})

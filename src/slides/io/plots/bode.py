@@ -12,6 +12,7 @@ up to 0 dB). Nothing is clipped: every axis is autoscaled with a margin.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -21,16 +22,6 @@ from slides.io.plots.style import AXIS_COLORS, finish, hz_axis, styled
 
 #: the plotted band ends at this multiple of the highest cut-off or crossover of an axis
 BAND = 8.0
-
-
-class _cut:
-    """A closed loop's arrays restricted to the points ``keep`` (its margins as they are)."""
-
-    def __init__(self, cl, keep):
-        for name in ("omega", "position_frf", "speed_frf", "position_open", "speed_open"):
-            setattr(self, name, np.asarray(getattr(cl, name))[keep])
-        for name in ("cutoff_hz", "position_margins", "speed_margins"):
-            setattr(self, name, getattr(cl, name))
 
 
 def _db(h):
@@ -82,7 +73,13 @@ def build_bode(result):
                 if x and np.isfinite(x)
             )
             keep = cl.omega / (2 * np.pi) <= BAND * top
-            cl = _cut(cl, keep)
+            cl = replace(
+                cl,
+                **{
+                    n: np.asarray(getattr(cl, n))[keep]
+                    for n in ("omega", "position_frf", "speed_frf", "position_open", "speed_open")
+                },
+            )
             f = cl.omega / (2 * np.pi)
             cut = f" (cut-off {cl.cutoff_hz:.1f} Hz)" if cl.cutoff_hz else " (no cut-off)"
             cm.plot(f, _db(cl.position_frf), color=color, label=f"{name} position loop{cut}")

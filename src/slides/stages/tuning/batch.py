@@ -432,6 +432,19 @@ def _pad(x, ns):
     return out
 
 
+def _largest_kxp(bank, axes, tn, kvp):
+    """The compass on the largest admissible kxp from the speed loops ``(tn, kvp)`` of
+    bank axes ``axes`` (one start each): ``(state, found, best)``, ``best[a]`` the row
+    of axis ``a``'s largest ``found`` (its first start where none is finite)."""
+    st = compass.start(bank, axes[:, None], tn[:, None], kvp[:, None])
+    st, found, _, _ = compass.descend(bank, st, kfix="max")
+    best: dict = {}
+    for r, a in enumerate(axes.tolist()):
+        if a not in best or found[r] > found[best[a]]:
+            best[a] = r
+    return st, found, best
+
+
 def _edges(bank, pool, axes) -> dict:
     """Per bank axis of ``axes``: ``(K, tn, kvp)``, the largest kxp it admits with any
     speed loop and that speed loop (the compass on the largest admissible kxp from the
@@ -446,15 +459,12 @@ def _edges(bank, pool, axes) -> dict:
         return {}
     sa = np.array([a for a, _ in seeds])
     ss = np.array([s for _, s in seeds])
-    st = compass.start(
-        bank, sa[:, None], pool.top_seeds[sa, ss, 1][:, None], pool.top_seeds[sa, ss, 0][:, None]
-    )
-    st, found, _, _ = compass.descend(bank, st, kfix="max")
-    out = {}
-    for r, a in enumerate(sa.tolist()):
-        if np.isfinite(found[r]) and (a not in out or found[r] > out[a][0]):
-            out[a] = (float(found[r]), float(st.tn[r, 0]), float(st.kvp[r, 0]))
-    return out
+    st, found, best = _largest_kxp(bank, sa, pool.top_seeds[sa, ss, 1], pool.top_seeds[sa, ss, 0])
+    return {
+        a: (float(found[r]), float(st.tn[r, 0]), float(st.kvp[r, 0]))
+        for a, r in best.items()
+        if np.isfinite(found[r])
+    }
 
 
 def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, pool, edges):
@@ -567,9 +577,9 @@ def _shared_search(bank, designs, ids, own_fc, own_k, own_tn, own_kvp, pool, edg
         p["rows"] = [pr + total // n for pr in p["rows"]]
     # 3. each axis of a joint design refined alone at the design's kxp (the one whose
     # cut-off is the machine's gains a little more than the joint search's steps give),
-    # from its joint speed loop, its own optimum's and the pool's best at that kxp (the
-    # joint search can end in another basin of Tn than the best one there: study case
-    # 00365, z at Tn 16 ms where a basin at 29 ms gives 0.8 % more near the same kxp)
+    # from its joint speed loop and from its own optimum's (the joint search can end in
+    # another basin of Tn than the axis's own; the pool's two basins at each kxp are the
+    # profile step's starts)
     fx = [
         (i, q, src)
         for i in joint
@@ -785,12 +795,7 @@ def max_kxp(axes, *, memory_budget: int = MEMORY_BUDGET) -> list:
         return out
     sa = np.array([a for a, _ in seeds])
     sr = np.array([i for _, i in seeds])
-    st = compass.start(bank, sa[:, None], tn[sr][:, None], kvp[sr][:, None])
-    st, found, _, _ = compass.descend(bank, st, kfix="max")
-    pick = {}
-    for r, a in enumerate(sa):
-        if a not in pick or found[r] > found[pick[a]]:
-            pick[a] = r
+    st, _, pick = _largest_kxp(bank, sa, tn[sr], kvp[sr])
     axes_ok = np.array(sorted(pick))
     st_rows = np.array([pick[a] for a in axes_ok])
     slot = {a: (b, problem) for (b, problem), a in zip(axes, which, strict=True)}
